@@ -1,1 +1,97 @@
 """Software controllers that stand in for the bench DSP (numpy only, time passed in)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Any
+
+from .base import (
+    Controller,
+    HoldReference,
+    InertialEstimator,
+    MeasurementLike,
+    NominalModel,
+    Reference,
+    StepReference,
+)
+from .gains import PidGains, SmcGains, SmcRbfGains, gains_from_dict
+from .pid import PidController
+from .smc_rbf import PlainSmcController, SmcRbfController
+
+__all__ = [
+    "Controller",
+    "MeasurementLike",
+    "Reference",
+    "StepReference",
+    "HoldReference",
+    "InertialEstimator",
+    "NominalModel",
+    "SmcGains",
+    "SmcRbfGains",
+    "PidGains",
+    "SmcRbfController",
+    "PlainSmcController",
+    "PidController",
+    "PAPER_GAINS",
+    "CONTROLLER_NAMES",
+    "gains_from_dict",
+    "make_controller",
+]
+
+CONTROLLER_NAMES = ("smc_rbf", "smc", "pid")
+
+#: The gains exactly as printed in the paper (Sec. 3.2), with its typos read as documented in
+#: smc_rbf.py: sgn switching, no β, no weight bounding, no torque limit, no gravity model.
+PAPER_GAINS: Mapping[str, SmcRbfGains | SmcGains | PidGains] = MappingProxyType({
+    "smc_rbf": SmcRbfGains(Lambda=(80.0, 80.0), gamma=(10.0, 10.0), nu=(10.0, 10.0),
+                           switching="sgn", Gamma=(100.0, 100.0),
+                           centres=(-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0), b=8.0),
+    "smc": SmcGains(Lambda=(80.0, 80.0), gamma=(10.0, 10.0), nu=(10.0, 10.0),
+                    switching="sgn"),
+    "pid": PidGains(Kp=(1200.0, 900.0), Ki=(800.0, 600.0), Kd=(35.0, 17.0)),
+})
+
+
+def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | None,
+                    reference: Reference | object, model: NominalModel | None,
+                    dt_s: float) -> Controller:
+    """Build controller ``name`` ("smc_rbf", "smc", "pid").
+
+    Parameters
+    ----------
+    name
+        Which controller.
+    gains
+        A mapping (e.g. from YAML; missing keys take the dataclass defaults, unknown keys are
+        rejected with ``ValueError("controllers.<name>.<key> ...")``) or a gains dataclass of
+        the right type.
+    reference
+        The inertial reference (``StepReference``, ``HoldReference``, ...).
+    model
+        Nominal model (``mass_matrix`` required for the SMCs; may be None for "pid" without
+        gravity feed-forward).
+    dt_s
+        Nominal loop period, s, > 0.
+    """
+    if name not in CONTROLLER_NAMES:
+        raise ValueError(f"controllers.name must be one of {', '.join(CONTROLLER_NAMES)}, "
+                         f"got {name!r}")
+    if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float)) or not dt_s > 0:
+        raise ValueError(f"controllers.dt_s must be > 0, got {dt_s!r}")
+    if gains is None or isinstance(gains, Mapping):
+        g = gains_from_dict(name, gains)
+    else:
+        g = gains
+    want = {"smc_rbf": SmcRbfGains, "smc": SmcGains, "pid": PidGains}[name]
+    if not isinstance(g, want) or (name == "smc" and isinstance(g, SmcRbfGains)):
+        raise TypeError(f"controllers.{name} needs {want.__name__}, got {type(g).__name__}")
+    if name == "pid":
+        assert isinstance(g, PidGains)
+        return PidController(g, reference, model, dt_s)
+    if model is None:
+        raise ValueError(f"controllers.{name} needs a model with mass_matrix, got None")
+    assert isinstance(g, SmcGains)
+    if name == "smc_rbf":
+        return SmcRbfController(g, reference, model, dt_s, use_rbf=True)
+    return PlainSmcController(g, reference, model, dt_s)

@@ -1,0 +1,246 @@
+"""What every software controller shares: the interface, the references, the inertial estimate.
+
+Units are SI throughout: angles in rad, rates in rad/s, torques in N·m (joint side, Eq. 1's
+tau), time in s. Time is always passed in (``t_s``); nothing here reads a clock.
+
+Axis 1 is azimuth (``az``), axis 2 is elevation (``el``); see docs/ARCHITECTURE.md.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = [
+    "Controller",
+    "MeasurementLike",
+    "Reference",
+    "StepReference",
+    "HoldReference",
+    "InertialEstimator",
+    "NominalModel",
+]
+
+
+@runtime_checkable
+class MeasurementLike(Protocol):
+    """Anything with encoder angles (relative, rad) and gyro rates (inertial, rad/s).
+
+    ``plant.Measurement`` fits, and so does any object assembled from protocol frames.
+    """
+
+    q_az_rad: float
+    q_el_rad: float
+    omega_az_rad_s: float
+    omega_el_rad_s: float
+
+
+class Controller(abc.ABC):
+    """A hosted software controller: measurement in, joint-side torque demand out."""
+
+    @abc.abstractmethod
+    def reset(self) -> None:
+        """Forget all state (estimator, integrators, adaptive weights, counters)."""
+
+    @abc.abstractmethod
+    def update(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
+        """One control tick at time ``t_s``; returns ``(tau_az_nm, tau_el_nm)``."""
+
+
+# --------------------------------------------------------------------------- references
+class Reference(abc.ABC):
+    """The commanded **inertial** gun angles as a function of time.
+
+    Subclasses implement :meth:`reference`. Controllers call :meth:`sample`, the allocation-free
+    form of the same thing (6 floats); the default :meth:`sample` goes through
+    :meth:`reference`, and the concrete references below override it for speed.
+    """
+
+    @abc.abstractmethod
+    def reference(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(qd, dqd, ddqd)``, each shape (2,): angle (rad), rate (rad/s), accel (rad/s²)."""
+
+    def sample(self, t_s: float) -> tuple[float, float, float, float, float, float]:
+        """``(qd_az, qd_el, dqd_az, dqd_el, ddqd_az, ddqd_el)`` as plain floats."""
+        qd, dqd, ddqd = self.reference(t_s)
+        return (
+            float(qd[0]), float(qd[1]),
+            float(dqd[0]), float(dqd[1]),
+            float(ddqd[0]), float(ddqd[1]),
+        )
+
+
+class _DuckReference(Reference):
+    """Adapts any object with a ``reference(t_s)`` method (not a :class:`Reference`)."""
+
+    def __init__(self, inner: object) -> None:
+        self._inner = inner
+
+    def reference(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._inner.reference(t_s)  # type: ignore[attr-defined, no-any-return]
+
+
+def as_reference(ref: object) -> Reference:
+    """Return ``ref`` as a :class:`Reference` (wrapping a duck-typed one)."""
+    if isinstance(ref, Reference):
+        return ref
+    if not callable(getattr(ref, "reference", None)):
+        raise TypeError(f"reference must have a reference(t_s) method, got {type(ref).__name__}")
+    return _DuckReference(ref)
+
+
+@dataclass(frozen=True)
+class StepReference(Reference):
+    """Eq. 16: a step of both axes at ``t_step_s``; rate and acceleration commands are 0.
+
+    Defaults are the paper's: 0 → 0.2 rad (azimuth) and 0 → 0.1 rad (elevation) at t = 2 s.
+    As in Eq. 16, ``dqd = ddqd = 0`` everywhere (the Dirac of a step is not commanded).
+    """
+
+    step_az_rad: float = 0.2
+    step_el_rad: float = 0.1
+    t_step_s: float = 2.0
+    initial_az_rad: float = 0.0
+    initial_el_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("step_az_rad", "step_el_rad", "t_step_s", "initial_az_rad",
+                     "initial_el_rad"):
+            v = getattr(self, name)
+            if not math.isfinite(v):
+                raise ValueError(f"reference.{name} must be finite, got {v!r}")
+
+    def sample(self, t_s: float) -> tuple[float, float, float, float, float, float]:
+        if t_s >= self.t_step_s:
+            return (self.initial_az_rad + self.step_az_rad,
+                    self.initial_el_rad + self.step_el_rad, 0.0, 0.0, 0.0, 0.0)
+        return (self.initial_az_rad, self.initial_el_rad, 0.0, 0.0, 0.0, 0.0)
+
+    def reference(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = self.sample(t_s)
+        return np.array(s[0:2]), np.array(s[2:4]), np.array(s[4:6])
+
+
+@dataclass(frozen=True)
+class HoldReference(Reference):
+    """Hold a constant inertial angle (0 by default): the road / stabilisation test."""
+
+    az_rad: float = 0.0
+    el_rad: float = 0.0
+
+    def sample(self, t_s: float) -> tuple[float, float, float, float, float, float]:
+        return (self.az_rad, self.el_rad, 0.0, 0.0, 0.0, 0.0)
+
+    def reference(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return np.array([self.az_rad, self.el_rad]), np.zeros(2), np.zeros(2)
+
+
+# --------------------------------------------------------------------------- estimator
+class InertialEstimator:
+    """Inertial gun angles from encoder + gyro, the way a stabilizer in stabilised mode works.
+
+    ``theta_hat = q_enc(first update) + ∫ omega_gyro dt``, trapezoidal rule, with ``dt`` taken
+    from successive ``t_s`` (never from a clock). With a static hull and ideal sensors this
+    equals the encoder angle; with a moving hull it is the gun's inertial angle (plus the
+    drift of any gyro bias, as on the real thing).
+
+    Parameters
+    ----------
+    nominal_dt_s
+        The loop period. Used only to count ticks whose actual ``dt`` differs from it by more
+        than half a period (``dt_anomaly_count``): overruns and repeats are reported, not hidden.
+    """
+
+    __slots__ = ("nominal_dt_s", "theta_az_rad", "theta_el_rad", "dt_s", "dt_anomaly_count",
+                 "_t_prev_s", "_w_az_prev", "_w_el_prev", "_started")
+
+    def __init__(self, nominal_dt_s: float | None = None) -> None:
+        if nominal_dt_s is not None and not (nominal_dt_s > 0 and math.isfinite(nominal_dt_s)):
+            raise ValueError(f"dt_s must be > 0, got {nominal_dt_s!r}")
+        self.nominal_dt_s = nominal_dt_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.theta_az_rad = 0.0
+        self.theta_el_rad = 0.0
+        self.dt_s = 0.0
+        self.dt_anomaly_count = 0
+        self._t_prev_s = 0.0
+        self._w_az_prev = 0.0
+        self._w_el_prev = 0.0
+        self._started = False
+
+    def update(self, t_s: float, q_az_rad: float, q_el_rad: float,
+               omega_az_rad_s: float, omega_el_rad_s: float) -> float:
+        """Advance to ``t_s``; returns the ``dt_s`` used (0 on the first update).
+
+        Raises ``ValueError`` if time runs backwards.
+        """
+        if not self._started:
+            self._started = True
+            self.theta_az_rad = q_az_rad
+            self.theta_el_rad = q_el_rad
+            dt = 0.0
+        else:
+            dt = t_s - self._t_prev_s
+            if dt < 0.0:
+                raise ValueError(f"time ran backwards: t_s={t_s!r} after {self._t_prev_s!r}")
+            half = 0.5 * dt
+            self.theta_az_rad += half * (self._w_az_prev + omega_az_rad_s)
+            self.theta_el_rad += half * (self._w_el_prev + omega_el_rad_s)
+            nom = self.nominal_dt_s
+            if nom is not None and abs(dt - nom) > 0.5 * nom:
+                self.dt_anomaly_count += 1
+        self._t_prev_s = t_s
+        self._w_az_prev = omega_az_rad_s
+        self._w_el_prev = omega_el_rad_s
+        self.dt_s = dt
+        return dt
+
+
+# --------------------------------------------------------------------------- nominal model
+MassMatrixFn = Callable[[np.ndarray], np.ndarray]
+GravityFn = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class NominalModel:
+    """The controller's (nominal) model of the plant, injected: controllers never import plant.
+
+    Parameters
+    ----------
+    mass_matrix
+        ``q (2,) rad -> M(q) (2, 2) kg·m²``, evaluated at the **encoder** (relative) angles.
+        The composition layer passes ``lambda q: plant.dynamics.mass_matrix(q, params)``.
+    gravity
+        Optional ``q (2,) rad -> G(q) (2,) N·m`` for gravity feed-forward; ``None`` = no model.
+    """
+
+    mass_matrix: MassMatrixFn
+    gravity: GravityFn | None = None
+
+    def __post_init__(self) -> None:
+        if not callable(self.mass_matrix):
+            raise TypeError("model.mass_matrix must be callable")
+        if self.gravity is not None and not callable(self.gravity):
+            raise TypeError("model.gravity must be callable or None")
+
+
+def mass_matrix_floats(fn: MassMatrixFn, q_az_rad: float, q_el_rad: float
+                       ) -> tuple[float, float, float, float]:
+    """``(M11, M12, M21, M22)`` as floats from a mass-matrix callable."""
+    m = fn(np.array((q_az_rad, q_el_rad)))
+    (m11, m12), (m21, m22) = m.tolist() if hasattr(m, "tolist") else m
+    return float(m11), float(m12), float(m21), float(m22)
+
+
+def gravity_floats(fn: GravityFn, q_az_rad: float, q_el_rad: float) -> tuple[float, float]:
+    """``(G1, G2)`` N·m as floats from a gravity callable."""
+    g = fn(np.array((q_az_rad, q_el_rad)))
+    g1, g2 = g.tolist() if hasattr(g, "tolist") else g
+    return float(g1), float(g2)

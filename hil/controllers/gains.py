@@ -1,0 +1,253 @@
+"""Typed, validated controller gains: YAML dicts in, frozen dataclasses out, checked once.
+
+Every per-axis gain is a pair ``(az, el)``; a scalar in the input is broadcast to both axes.
+Every error names the dotted key, what was expected and what was got, e.g.
+``controllers.smc_rbf.Lambda must be > 0, got -1``. Unknown keys are rejected.
+
+Symbols follow the paper (Eqs. 3, 7, 10, 13–15): ``Lambda`` = Λ, ``gamma`` = γ, ``nu`` = ν
+(the paper's second "γ = 10", see smc_rbf.py), ``Gamma`` = Γ, ``b`` = Gaussian width,
+``eps_N``/``tau_dN`` = ε_N/τ_dN of the robust term β.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, TypeVar
+
+__all__ = ["SmcGains", "SmcRbfGains", "PidGains", "gains_from_dict"]
+
+Pair = tuple[float, float]
+_G = TypeVar("_G", bound="_Gains")
+
+
+def _number(key: str, v: Any, *, low: float | None, strict: bool, orig: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"{key} must be a number, got {orig!r}")
+    x = float(v)
+    if not math.isfinite(x):
+        raise ValueError(f"{key} must be finite, got {orig!r}")
+    if low is not None and (x <= low if strict else x < low):
+        raise ValueError(f"{key} must be {'>' if strict else '>='} {low:g}, got {orig!r}")
+    return x
+
+
+def _pair(key: str, v: Any, *, low: float | None = 0.0, strict: bool = True) -> Pair:
+    """A per-axis value: scalar (broadcast) or a length-2 sequence ``(az, el)``."""
+    if isinstance(v, (list, tuple)):
+        if len(v) != 2:
+            raise ValueError(f"{key} must be a number or a pair (az, el), got {v!r}")
+        return (_number(f"{key}[0]", v[0], low=low, strict=strict, orig=v[0]),
+                _number(f"{key}[1]", v[1], low=low, strict=strict, orig=v[1]))
+    x = _number(key, v, low=low, strict=strict, orig=v)
+    return (x, x)
+
+
+def _choice(key: str, v: Any, choices: tuple[str, ...]) -> str:
+    if not isinstance(v, str) or v not in choices:
+        raise ValueError(f"{key} must be one of {', '.join(choices)}, got {v!r}")
+    return v
+
+
+def _flag(key: str, v: Any) -> bool:
+    if not isinstance(v, bool):
+        raise ValueError(f"{key} must be true or false, got {v!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class _Gains:
+    KEY: ClassVar[str] = "controllers"
+
+    def _set(self, name: str, value: Any) -> None:
+        object.__setattr__(self, name, value)
+
+    def _k(self, name: str) -> str:
+        return f"{self.KEY}.{name}"
+
+    def _set_pair(self, name: str, *, low: float | None = 0.0, strict: bool = True,
+                  optional: bool = False) -> None:
+        v = getattr(self, name)
+        if optional and v is None:
+            return
+        self._set(name, _pair(self._k(name), v, low=low, strict=strict))
+
+    @classmethod
+    def from_dict(cls: type[_G], d: Mapping[str, Any] | None, base: _G | None = None) -> _G:
+        """Gains from a (YAML) mapping; missing keys keep ``base`` (default: the defaults)."""
+        d = dict(d or {})
+        names = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(d) - set(names))
+        if unknown:
+            raise ValueError(f"{cls.KEY}.{unknown[0]} is not a known key; expected one of "
+                             f"{', '.join(names)}")
+        if base is None:
+            return cls(**d)
+        return dataclasses.replace(base, **d)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (pairs as lists) for YAML/JSON dumps and run records."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = list(v) if isinstance(v, tuple) else v
+        return out
+
+
+@dataclass(frozen=True)
+class SmcGains(_Gains):
+    """Sliding-mode controller, Eqs. 3, 7, 13, 14 (network part in :class:`SmcRbfGains`).
+
+    Attributes
+    ----------
+    Lambda : (az, el), 1/s, > 0
+        Sliding-surface slope Λ of Eq. 3, s = ė + Λe. Paper: diag(80, 80).
+    gamma : (az, el), 1/s, > 0
+        Linear reaching gain γ of Eq. 7. Paper: diag(10, 10).
+    nu : (az, el), rad/s², >= 0
+        Switching gain ν of Eq. 7 (printed as a second "γ = 10" in the paper). Paper: 10.
+    switching : "sgn" | "sat" | "tanh"
+        sw(s): the paper's sgn, or a boundary layer sat(s/φ) / tanh(s/φ). Default "sat" (bench).
+    phi : (az, el), rad/s, > 0
+        Boundary-layer width φ (unused with "sgn").
+    eps_N, tau_dN : (az, el), N·m, >= 0
+        Robust term β of Eq. 13 (magnitude ε_N + τ_dN); 0 = off, as in the paper's Eq. 14.
+    tau_max_nm : (az, el), N·m, > 0, or None
+        Torque limit (clip, counted); None = unlimited.
+    gravity_ff : bool
+        Add the model's G(q_enc) as feed-forward (needs ``model.gravity``).
+    """
+
+    KEY: ClassVar[str] = "controllers.smc"
+
+    Lambda: Pair = (80.0, 80.0)
+    gamma: Pair = (10.0, 10.0)
+    nu: Pair = (10.0, 10.0)
+    switching: str = "sat"
+    phi: Pair = (0.05, 0.05)
+    eps_N: Pair = (0.0, 0.0)
+    tau_dN: Pair = (0.0, 0.0)
+    tau_max_nm: Pair | None = None
+    gravity_ff: bool = False
+
+    def __post_init__(self) -> None:
+        self._set_pair("Lambda")
+        self._set_pair("gamma")
+        self._set_pair("nu", strict=False)
+        _choice(self._k("switching"), self.switching, ("sgn", "sat", "tanh"))
+        self._set_pair("phi")
+        self._set_pair("eps_N", strict=False)
+        self._set_pair("tau_dN", strict=False)
+        self._set_pair("tau_max_nm", optional=True)
+        _flag(self._k("gravity_ff"), self.gravity_ff)
+
+
+@dataclass(frozen=True)
+class SmcRbfGains(SmcGains):
+    """SMC with RBF compensation, Eqs. 9, 10, 14, 15, plus the weight-bounding options.
+
+    Attributes
+    ----------
+    Gamma : (az, el), > 0
+        Γ of Eq. 10, applied on the right: Ŵ̇ = σ sᵀ Γ⁻¹ (column i learns at rate 1/Γ_i).
+        Paper: diag(100, 100).
+    centres : tuple of float
+        Node centres c_j; node j's centre is c_j on all 4 inputs. Paper: −3 … 3 (7 nodes).
+    b : float, > 0
+        Gaussian width b of Eq. 15. Paper: 8.
+    weight_bound : "none" | "sigma" | "e"
+        Leakage: none (paper), σ-modification (−κŴ) or e-modification (−κ‖s‖Ŵ).
+    kappa : float, >= 0
+        Leakage gain κ (1/s for "sigma", s/rad... i.e. 1/‖s‖·s⁻¹ for "e").
+    w_norm_max : float > 0 or None
+        Clip the Frobenius norm of Ŵ after each update; None = no clip.
+    """
+
+    KEY: ClassVar[str] = "controllers.smc_rbf"
+
+    Gamma: Pair = (100.0, 100.0)
+    centres: tuple[float, ...] = field(default=(-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0))
+    b: float = 8.0
+    weight_bound: str = "none"
+    kappa: float = 0.0
+    w_norm_max: float | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self._set_pair("Gamma")
+        c = self.centres
+        if not isinstance(c, (list, tuple)) or len(c) == 0:
+            raise ValueError(f"{self._k('centres')} must be a non-empty list of numbers, "
+                             f"got {c!r}")
+        self._set("centres", tuple(_number(f"{self._k('centres')}[{i}]", v, low=None,
+                                           strict=False, orig=v) for i, v in enumerate(c)))
+        self._set("b", _number(self._k("b"), self.b, low=0.0, strict=True, orig=self.b))
+        _choice(self._k("weight_bound"), self.weight_bound, ("none", "sigma", "e"))
+        self._set("kappa", _number(self._k("kappa"), self.kappa, low=0.0, strict=False,
+                                   orig=self.kappa))
+        if self.w_norm_max is not None:
+            self._set("w_norm_max", _number(self._k("w_norm_max"), self.w_norm_max, low=0.0,
+                                            strict=True, orig=self.w_norm_max))
+
+
+@dataclass(frozen=True)
+class PidGains(_Gains):
+    """Per-axis PID on the inertial-angle estimate (pid.py). Defaults: the paper's gains.
+
+    Attributes
+    ----------
+    Kp : (az, el), N·m/rad, >= 0. Paper: Kp1 = 1200, Kp2 = 900.
+    Ki : (az, el), N·m/(rad·s), >= 0. Paper: Ki1 = 800, Ki2 = 600.
+    Kd : (az, el), N·m·s/rad, >= 0. Paper: Kd1 = 35, Kd2 = 17.
+    derivative : "gyro" | "filtered"
+        D on measurement: −Kd·ω_gyro (default), or −Kd·(first-order filtered dθ̂/dt).
+    derivative_tau_s : float, s, > 0
+        Filter time constant for ``derivative = "filtered"``.
+    anti_windup : "conditional" | "back_calculation" | "none"
+    tracking_time_s : (az, el), s, > 0, or None
+        Back-calculation tracking time T_t; None = √(T_i·T_d) (Åström), or T_i if Kd = 0.
+    tau_max_nm : (az, el), N·m, > 0, or None
+        Torque limit (clip, counted; the anti-windup acts against it); None = unlimited.
+    gravity_ff : bool
+        Add the model's G(q_enc) as feed-forward (needs ``model.gravity``).
+    """
+
+    KEY: ClassVar[str] = "controllers.pid"
+
+    Kp: Pair = (1200.0, 900.0)
+    Ki: Pair = (800.0, 600.0)
+    Kd: Pair = (35.0, 17.0)
+    derivative: str = "gyro"
+    derivative_tau_s: float = 0.002
+    anti_windup: str = "conditional"
+    tracking_time_s: Pair | None = None
+    tau_max_nm: Pair | None = None
+    gravity_ff: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("Kp", "Ki", "Kd"):
+            self._set_pair(name, strict=False)
+        _choice(self._k("derivative"), self.derivative, ("gyro", "filtered"))
+        self._set("derivative_tau_s", _number(self._k("derivative_tau_s"),
+                                              self.derivative_tau_s, low=0.0, strict=True,
+                                              orig=self.derivative_tau_s))
+        _choice(self._k("anti_windup"), self.anti_windup,
+                ("conditional", "back_calculation", "none"))
+        self._set_pair("tracking_time_s", optional=True)
+        self._set_pair("tau_max_nm", optional=True)
+        _flag(self._k("gravity_ff"), self.gravity_ff)
+
+
+_BY_NAME: dict[str, type[_Gains]] = {"smc_rbf": SmcRbfGains, "smc": SmcGains, "pid": PidGains}
+
+
+def gains_from_dict(name: str, d: Mapping[str, Any] | None) -> _Gains:
+    """Validated gains for controller ``name`` ("smc_rbf", "smc", "pid") from a mapping."""
+    try:
+        cls = _BY_NAME[name]
+    except KeyError:
+        raise ValueError(f"controllers.name must be one of {', '.join(_BY_NAME)}, "
+                         f"got {name!r}") from None
+    return cls.from_dict(d)

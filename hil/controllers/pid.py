@@ -1,0 +1,166 @@
+"""Per-axis PID on the inertial-angle estimate: the paper's comparison controller.
+
+Per axis, at tick k (dt_k = t_k − t_{k−1}, 0 on the first tick)::
+
+    e_k   = qd_k − θ̂_k                                    θ̂ from InertialEstimator
+    D_k   = −Kd·ω_gyro,k                  (derivative = "gyro", default)
+          = −Kd·ḋ_k, ḋ_k = (T_f·ḋ_{k−1} + θ̂_k − θ̂_{k−1}) / (T_f + dt_k)   ("filtered")
+    v_k   = Kp·e_k + I_k + D_k [+ G(q_enc)]
+    τ_k   = clip(v_k, ±tau_max)
+
+Choices, documented because the paper gives only the three gains:
+
+* Derivative on measurement, not on the error, so a reference step gives no derivative kick.
+  The default uses the gyro rate directly: in stabilised mode it *is* the derivative of the
+  inertial angle, measured without lag or differentiation noise. ``"filtered"`` (backward-Euler
+  first-order filter of dθ̂/dt, time constant ``derivative_tau_s``) is offered for a bench
+  whose gyro is poor; it equals the gyro variant up to the filter lag.
+* The integral is rectangular with the current error, I_k = I_{k−1} + Ki·e_k·dt_k.
+* Anti-windup against ``tau_max_nm``:
+  ``conditional`` (clamping): skip the increment when the output computed with the old
+  integral, v⁻ = Kp·e + I_{k−1} + D [+ G], is already at or beyond the limit and e has its
+  sign (integrating would push further into saturation); otherwise integrate fully.
+  ``back_calculation``: I_k = I_{k−1} + dt_k·(Ki·e_k + (clip(v⁻) − v⁻)/T_t), T_t default
+  √(T_i·T_d) (Åström & Hägglund), T_i = Kp/Ki, T_d = Kd/Kp (T_i if Kd = 0).
+  ``none``: integrate always. Without a torque limit all three coincide.
+* Optional gravity feed-forward G(q_enc) from the injected model (inside the limit).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .base import (
+    Controller,
+    InertialEstimator,
+    MeasurementLike,
+    NominalModel,
+    Reference,
+    as_reference,
+    gravity_floats,
+)
+from .gains import PidGains
+
+__all__ = ["PidController"]
+
+
+def _default_tracking_time_s(kp: float, ki: float, kd: float) -> float:
+    if ki == 0.0:
+        return math.inf  # no integrator to wind up
+    if kp == 0.0:
+        return 1.0 / ki  # pure I(+D): one "integral time" of a unit gain
+    ti = kp / ki
+    return math.sqrt(ti * kd / kp) if kd > 0.0 else ti
+
+
+class PidController(Controller):
+    """Two independent PIDs (az, el) on θ̂, D on the gyro rate, anti-windup on the limit.
+
+    Parameters
+    ----------
+    gains
+        :class:`PidGains` (defaults: the paper's Kp/Ki/Kd).
+    reference
+        Inertial reference, :class:`Reference` (or anything with ``reference(t_s)``).
+    model
+        Only needed for ``gains.gravity_ff``; may be None otherwise.
+    dt_s
+        Nominal loop period (for the estimator's dt-anomaly counter); None = not checked.
+
+    Attributes
+    ----------
+    integral_nm : tuple of float
+        The integral terms (az, el), N·m.
+    saturation_count : int
+        Ticks in which at least one axis was clipped.
+    """
+
+    def __init__(self, gains: PidGains, reference: Reference | object,
+                 model: NominalModel | None = None, dt_s: float | None = None) -> None:
+        if gains.gravity_ff and (model is None or model.gravity is None):
+            raise ValueError(f"{gains.KEY}.gravity_ff is true but the model has no gravity")
+        self.gains = gains
+        self.model = model
+        self.reference = as_reference(reference)
+        self.estimator = InertialEstimator(dt_s)
+        self._sample = self.reference.sample
+        self._grav = model.gravity if (gains.gravity_ff and model is not None) else None
+        self._kp = gains.Kp
+        self._ki = gains.Ki
+        self._kd = gains.Kd
+        self._filtered = gains.derivative == "filtered"
+        self._tf = gains.derivative_tau_s
+        self._aw = gains.anti_windup
+        lim = gains.tau_max_nm
+        self._lim = lim if lim is not None else (math.inf, math.inf)
+        tt = gains.tracking_time_s
+        if tt is None:
+            tt = tuple(_default_tracking_time_s(gains.Kp[i], gains.Ki[i], gains.Kd[i])
+                       for i in range(2))
+        self.tracking_time_s: tuple[float, float] = (float(tt[0]), float(tt[1]))
+        self.reset()
+
+    def reset(self) -> None:
+        self.estimator.reset()
+        self._i = [0.0, 0.0]
+        self._dfilt = [0.0, 0.0]
+        self._th_prev = [0.0, 0.0]
+        self.saturation_count = 0
+
+    @property
+    def integral_nm(self) -> tuple[float, float]:
+        return self._i[0], self._i[1]
+
+    def _axis(self, i: int, dt: float, e: float, th: float, om: float, g: float) -> float:
+        if self._filtered:
+            if dt > 0.0:
+                self._dfilt[i] = (self._tf * self._dfilt[i] + (th - self._th_prev[i])) / (
+                    self._tf + dt)
+            self._th_prev[i] = th
+            rate = self._dfilt[i]
+        else:
+            rate = om
+        v_pd = self._kp[i] * e - self._kd[i] * rate + g  # D on measurement: no kick
+        integ = self._i[i]
+        inc = self._ki[i] * e * dt
+        lim = self._lim[i]
+        aw = self._aw
+        if aw == "conditional":
+            v_pre = v_pd + integ
+            if not ((v_pre >= lim and e > 0.0) or (v_pre <= -lim and e < 0.0)):
+                integ += inc
+        elif aw == "back_calculation":
+            v_pre = v_pd + integ
+            v_sat = lim if v_pre > lim else (-lim if v_pre < -lim else v_pre)
+            integ += inc + dt * (v_sat - v_pre) / self.tracking_time_s[i]
+        else:
+            integ += inc
+        self._i[i] = integ
+        return v_pd + integ
+
+    def update(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
+        q1 = meas.q_az_rad
+        q2 = meas.q_el_rad
+        om1 = meas.omega_az_rad_s
+        om2 = meas.omega_el_rad_s
+        est = self.estimator
+        dt = est.update(t_s, q1, q2, om1, om2)
+        qd1, qd2, _, _, _, _ = self._sample(t_s)
+        g1 = g2 = 0.0
+        if self._grav is not None:
+            g1, g2 = gravity_floats(self._grav, q1, q2)
+        th1 = est.theta_az_rad
+        th2 = est.theta_el_rad
+        v1 = self._axis(0, dt, qd1 - th1, th1, om1, g1)
+        v2 = self._axis(1, dt, qd2 - th2, th2, om2, g2)
+        l1, l2 = self._lim
+        clipped = False
+        if v1 > l1 or v1 < -l1:
+            v1 = math.copysign(l1, v1)
+            clipped = True
+        if v2 > l2 or v2 < -l2:
+            v2 = math.copysign(l2, v2)
+            clipped = True
+        if clipped:
+            self.saturation_count += 1
+        return v1, v2
