@@ -1,0 +1,113 @@
+"""Gain dataclasses and the factory: validation messages name the dotted key."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hil.controllers import (
+    PAPER_GAINS,
+    HoldReference,
+    NominalModel,
+    PidController,
+    PidGains,
+    PlainSmcController,
+    SmcGains,
+    SmcRbfController,
+    SmcRbfGains,
+    StepReference,
+    gains_from_dict,
+    make_controller,
+)
+
+MODEL = NominalModel(mass_matrix=lambda q: np.eye(2))
+
+
+def test_error_message_names_dotted_key() -> None:
+    with pytest.raises(ValueError) as ei:
+        gains_from_dict("smc_rbf", {"Lambda": -1})
+    assert str(ei.value) == "controllers.smc_rbf.Lambda must be > 0, got -1"
+    with pytest.raises(ValueError, match=r"^controllers\.smc\.gamma\[1\] must be > 0, got 0$"):
+        gains_from_dict("smc", {"gamma": [1, 0]})
+    with pytest.raises(ValueError, match=r"^controllers\.pid\.Kd\[0\] must be >= 0, got -2"):
+        gains_from_dict("pid", {"Kd": [-2, 1]})
+
+
+@pytest.mark.parametrize(
+    ("name", "d", "msg"),
+    [
+        ("smc_rbf", {"Lamda": 3}, r"controllers\.smc_rbf\.Lamda is not a known key"),
+        ("smc", {"Gamma": 100}, r"controllers\.smc\.Gamma is not a known key"),
+        ("pid", {"Kp1": 1}, r"controllers\.pid\.Kp1 is not a known key"),
+        ("smc_rbf", {"switching": "sign"}, r"controllers\.smc_rbf\.switching must be one of"),
+        ("smc_rbf", {"b": 0}, r"controllers\.smc_rbf\.b must be > 0, got 0"),
+        ("smc_rbf", {"centres": []}, r"controllers\.smc_rbf\.centres must be a non-empty"),
+        ("smc_rbf", {"centres": [0, "x"]}, r"controllers\.smc_rbf\.centres\[1\] must be a num"),
+        ("smc_rbf", {"kappa": -0.1}, r"controllers\.smc_rbf\.kappa must be >= 0"),
+        ("smc_rbf", {"weight_bound": "clip"}, r"controllers\.smc_rbf\.weight_bound must be"),
+        ("smc_rbf", {"w_norm_max": 0}, r"controllers\.smc_rbf\.w_norm_max must be > 0"),
+        ("smc", {"phi": [0.1, 0.1, 0.1]}, r"controllers\.smc\.phi must be a number or a pair"),
+        ("smc", {"nu": float("nan")}, r"controllers\.smc\.nu must be finite"),
+        ("smc", {"tau_max_nm": [1, -1]}, r"controllers\.smc\.tau_max_nm\[1\] must be > 0"),
+        ("smc", {"gravity_ff": "yes"}, r"controllers\.smc\.gravity_ff must be true or false"),
+        ("smc", {"eps_N": True}, r"controllers\.smc\.eps_N must be a number"),
+        ("pid", {"anti_windup": "clamp"}, r"controllers\.pid\.anti_windup must be one of"),
+        ("pid", {"derivative_tau_s": 0}, r"controllers\.pid\.derivative_tau_s must be > 0"),
+        ("pid", {"tracking_time_s": -1}, r"controllers\.pid\.tracking_time_s must be > 0"),
+        ("lqr", {}, r"controllers\.name must be one of smc_rbf, smc, pid, got 'lqr'"),
+    ],
+)
+def test_validation_errors(name: str, d: dict, msg: str) -> None:
+    with pytest.raises(ValueError, match=msg):
+        gains_from_dict(name, d)
+
+
+def test_scalars_broadcast_and_lists_become_tuples() -> None:
+    g = gains_from_dict("smc_rbf", {"Lambda": 5, "gamma": [1, 2], "centres": [0, 1]})
+    assert isinstance(g, SmcRbfGains)
+    assert g.Lambda == (5.0, 5.0) and g.gamma == (1.0, 2.0) and g.centres == (0.0, 1.0)
+    assert SmcRbfGains.from_dict(g.to_dict()) == g  # round trip through plain dicts
+
+
+def test_gains_are_frozen() -> None:
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        PidGains().Kp = (1.0, 1.0)  # type: ignore[misc]
+
+
+def test_paper_gains_as_printed() -> None:
+    s = PAPER_GAINS["smc_rbf"]
+    assert isinstance(s, SmcRbfGains)
+    assert (s.Lambda, s.Gamma, s.gamma, s.nu, s.b) == ((80, 80), (100, 100), (10, 10),
+                                                        (10, 10), 8)
+    assert s.centres == (-3, -2, -1, 0, 1, 2, 3) and s.switching == "sgn"
+    assert s.eps_N == s.tau_dN == (0, 0) and s.weight_bound == "none"
+    p = PAPER_GAINS["pid"]
+    assert (p.Kp, p.Ki, p.Kd) == ((1200, 900), (800, 600), (35, 17))
+    assert p == PidGains()  # paper gains are the PID defaults
+    assert not isinstance(PAPER_GAINS["smc"], SmcRbfGains)
+
+
+def test_make_controller_builds_each_kind() -> None:
+    ref = StepReference()
+    assert isinstance(make_controller("smc_rbf", {}, ref, MODEL, 1e-3), SmcRbfController)
+    smc = make_controller("smc", {"Lambda": 5}, ref, MODEL, 1e-3)
+    assert isinstance(smc, PlainSmcController) and not smc.use_rbf
+    assert isinstance(make_controller("pid", None, ref, None, 1e-3), PidController)
+    c = make_controller("smc_rbf", PAPER_GAINS["smc_rbf"], HoldReference(), MODEL, 1e-3)
+    assert c.gains is PAPER_GAINS["smc_rbf"]
+
+
+def test_make_controller_rejects_bad_inputs() -> None:
+    ref = StepReference()
+    with pytest.raises(ValueError, match="controllers.dt_s must be > 0"):
+        make_controller("pid", {}, ref, None, 0.0)
+    with pytest.raises(ValueError, match="needs a model"):
+        make_controller("smc", {}, ref, None, 1e-3)
+    with pytest.raises(TypeError):
+        make_controller("smc", SmcRbfGains(), ref, MODEL, 1e-3)
+    with pytest.raises(TypeError):
+        make_controller("pid", SmcGains(), ref, MODEL, 1e-3)
+    with pytest.raises(TypeError):
+        make_controller("pid", {}, object(), None, 1e-3)
