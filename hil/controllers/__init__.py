@@ -8,8 +8,10 @@ from typing import Any
 
 from .base import (
     Controller,
+    GravityFn,
     HoldReference,
     InertialEstimator,
+    MassMatrixFn,
     MeasurementLike,
     NominalModel,
     Reference,
@@ -53,9 +55,14 @@ PAPER_GAINS: Mapping[str, SmcRbfGains | SmcGains | PidGains] = MappingProxyType(
 })
 
 
+def _no_mass_matrix(q: Any) -> Any:
+    raise ValueError("controllers: no mass_matrix was given to the model")
+
+
 def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | None,
-                    reference: Reference | object, model: NominalModel | None,
-                    dt_s: float) -> Controller:
+                    reference: Reference | object,
+                    model: NominalModel | MassMatrixFn | None,
+                    dt_s: float, *, gravity: GravityFn | None = None) -> Controller:
     """Build controller ``name`` ("smc_rbf", "smc", "pid").
 
     Parameters
@@ -70,10 +77,22 @@ def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | 
         The inertial reference (``StepReference``, ``HoldReference``, ...).
     model
         Nominal model (``mass_matrix`` required for the SMCs; may be None for "pid" without
-        gravity feed-forward).
+        gravity feed-forward), or a bare ``mass_matrix(q)`` callable.
     dt_s
         Nominal loop period, s, > 0.
+    gravity
+        Gravity callable ``G(q)`` when ``model`` is a bare callable (or None); it is used
+        only where the gains ask for ``gravity_ff``.
     """
+    if model is not None and not isinstance(model, NominalModel):
+        model = NominalModel(mass_matrix=model, gravity=gravity)
+    elif gravity is not None:
+        if model is None:
+            model = NominalModel(mass_matrix=_no_mass_matrix, gravity=gravity)
+        elif model.gravity is None:
+            model = NominalModel(mass_matrix=model.mass_matrix, gravity=gravity)
+        else:
+            raise ValueError("controllers: gravity given twice (model.gravity and gravity=)")
     if name not in CONTROLLER_NAMES:
         raise ValueError(f"controllers.name must be one of {', '.join(CONTROLLER_NAMES)}, "
                          f"got {name!r}")
@@ -89,7 +108,7 @@ def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | 
     if name == "pid":
         assert isinstance(g, PidGains)
         return PidController(g, reference, model, dt_s)
-    if model is None:
+    if model is None or model.mass_matrix is _no_mass_matrix:
         raise ValueError(f"controllers.{name} needs a model with mass_matrix, got None")
     assert isinstance(g, SmcGains)
     if name == "smc_rbf":

@@ -99,17 +99,18 @@ class StepReference(Reference):
     """Eq. 16: a step of both axes at ``t_step_s``; rate and acceleration commands are 0.
 
     Defaults are the paper's: 0 → 0.2 rad (azimuth) and 0 → 0.1 rad (elevation) at t = 2 s.
+    Positional order is ``StepReference(t_step_s, step_az_rad, step_el_rad, ...)``.
     As in Eq. 16, ``dqd = ddqd = 0`` everywhere (the Dirac of a step is not commanded).
     """
 
+    t_step_s: float = 2.0
     step_az_rad: float = 0.2
     step_el_rad: float = 0.1
-    t_step_s: float = 2.0
     initial_az_rad: float = 0.0
     initial_el_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("step_az_rad", "step_el_rad", "t_step_s", "initial_az_rad",
+        for name in ("t_step_s", "step_az_rad", "step_el_rad", "initial_az_rad",
                      "initial_el_rad"):
             v = getattr(self, name)
             if not math.isfinite(v):

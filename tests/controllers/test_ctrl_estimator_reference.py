@@ -51,6 +51,7 @@ def test_step_reference_is_eq16() -> None:
     assert not np.any(dqd) and not np.any(ddqd)
     r2 = StepReference(step_az_rad=-0.1, step_el_rad=0.05, t_step_s=1.0, initial_el_rad=0.02)
     assert r2.sample(1.0)[:2] == (-0.1, pytest.approx(0.07))
+    assert StepReference(1.0, 0.3, 0.4).sample(1.0)[:2] == (0.3, 0.4)  # (t_step_s, az, el)
 
 
 def test_hold_reference() -> None:

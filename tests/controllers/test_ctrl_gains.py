@@ -111,3 +111,26 @@ def test_make_controller_rejects_bad_inputs() -> None:
         make_controller("pid", SmcGains(), ref, MODEL, 1e-3)
     with pytest.raises(TypeError):
         make_controller("pid", {}, object(), None, 1e-3)
+
+
+def test_make_controller_accepts_bare_callables_as_hil_compose_passes_them() -> None:
+    from typing import NamedTuple
+
+    class Meas(NamedTuple):
+        q_az_rad: float
+        q_el_rad: float
+        omega_az_rad_s: float
+        omega_el_rad_s: float
+
+    grav = lambda q: np.array([0.0, 50.0])  # noqa: E731
+    c = make_controller("smc", {"gravity_ff": True, "Lambda": 1, "gamma": 1, "nu": 0},
+                        HoldReference(1.0, 0.0), lambda q: 2.0 * np.eye(2), 1e-3, gravity=grav)
+    # τ = M·γ·s + G = 2·1·(1·1) + 0, 0 + 50
+    assert c.update(0.0, Meas(0.0, 0.0, 0.0, 0.0)) == (2.0, 50.0)
+    p = make_controller("pid", {"gravity_ff": True, "Kp": 0, "Ki": 0, "Kd": 0},
+                        HoldReference(), None, 1e-3, gravity=grav)
+    assert p.update(0.0, Meas(0.0, 0.0, 0.0, 0.0)) == (0.0, 50.0)
+    with pytest.raises(ValueError, match="needs a model"):
+        make_controller("smc", {}, HoldReference(), None, 1e-3, gravity=grav)
+    with pytest.raises(ValueError, match="controllers.pid.gravity_ff"):
+        make_controller("pid", {"gravity_ff": True}, HoldReference(), None, 1e-3)

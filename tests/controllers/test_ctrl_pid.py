@@ -31,7 +31,7 @@ def test_no_derivative_kick_on_reference_step() -> None:
     g = PidGains(Kp=(100.0, 50.0), Ki=(0.0, 0.0), Kd=(10.0, 4.0))
     for deriv in ("gyro", "filtered"):
         c = PidController(PidGains(**{**g.to_dict(), "derivative": deriv}),
-                          StepReference(0.2, 0.1, t_step_s=0.002))
+                          StepReference(t_step_s=0.002, step_az_rad=0.2, step_el_rad=0.1))
         still = Meas(0.0, 0.0, 0.0, 0.0)
         taus = [c.update(k * 1e-3, still) for k in range(4)]
         # before the step: 0; after: exactly Kp·Δr, no Kd·Δr/dt spike
