@@ -1,0 +1,205 @@
+"""Eq. 1 of the paper, extended with hull motion, rotor inertia and an equilibrator.
+
+Public functions (numpy, for analysis and tests) give the terms of Eq. 1 for a still hull:
+:func:`mass_matrix`, :func:`coriolis` (the vector C(q, q̇)·q̇), :func:`gravity`,
+:func:`friction`. :func:`derivative` is the one formula the integrators use; it is written
+with plain arithmetic and the functions of a namespace ``xp`` so the same code runs on
+Python floats with ``math`` (the real-time :class:`plant.Plant`) and on numpy arrays
+(:class:`plant.batch.BatchPlant`). :func:`coefficients` turns :class:`PlantParams` into the
+flat tuple of numbers it reads. The model is documented in docs/plant.md.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from plant.actuators import dead_zone, torque_arm
+from plant.params import PlantParams
+
+
+class Coefficients(NamedTuple):
+    """Precomputed numbers of the derivative (floats for one plant, arrays for a batch)."""
+
+    m11_0: Any  # ½m1R1² + m2R1², kg·m²
+    b: Any  # m2·R1·R2, kg·m²
+    c: Any  # ⅓m2R2² = M22, kg·m²
+    g: Any  # m/s²
+    grav_mass: Any  # m2·l_cm not balanced by a counter-mass, kg·m (× (g+a_z)·cos(q2+θ))
+    eq_spring: Any  # spring equilibrator torque amplitude, N·m (× cos q2)
+    fv1: Any  # azimuth viscous, N·m·s/rad
+    fc1: Any  # azimuth Coulomb, N·m
+    fsc1: Any  # azimuth static − Coulomb, N·m
+    ivs1: Any  # 1 / Stribeck velocity, s/rad
+    ive1: Any  # 1 / smoothing velocity, s/rad
+    fv2: Any
+    fc2: Any
+    fsc2: Any
+    ivs2: Any
+    ive2: Any
+    td1: Any  # τd1, N·m
+    td2: Any  # τd2, N·m
+    jr1: Any  # N²·Jm azimuth, kg·m²
+    k1: Any  # joint torque per motor torque, azimuth (N·η)
+    k2: Any  # elevation: 2π·η_s/lead (per m of arm) or η_s (ideal joint-torque source)
+    jm2: Any  # elevation rotor inertia × (2π/lead)² (linkage) or × 1 (ideal), kg·m²(/m²)
+    la: Any  # linkage a, m
+    lb: Any  # linkage b, m
+    phi0: Any  # linkage φ0, rad
+    ks: Any  # backlash stiffness, N·m/rad
+    alpha: Any  # backlash half gap, rad
+    cs: Any  # backlash damping, N·m·s/rad
+
+
+class Flags(NamedTuple):
+    """Structure of the model (must be the same for every plant of a batch)."""
+
+    backlash: bool
+    linkage: bool
+
+
+def coefficients(p: PlantParams) -> Coefficients:
+    """Flatten ``p`` into the numbers :func:`derivative` reads."""
+    body, az, el = p.body, p.actuator.az, p.actuator.el
+    m2l = body.m2_kg * body.l_cm_m
+    eq = p.equilibrator
+    bal = (1.0 - eq.unbalance) * m2l if eq.enabled else 0.0
+    grav_mass = m2l - (bal if eq.kind == "mass" else 0.0)
+    eq_spring = bal * body.g_m_s2 if eq.kind == "spring" else 0.0
+    fa, fe = p.friction.az, p.friction.el
+    lk = el.linkage
+    if lk is None:
+        k2, jm2, la, lb, phi0 = el.screw_efficiency, el.rotor_inertia_kg_m2, 1.0, 1.0, 1.0
+    else:
+        k2 = 2.0 * math.pi * el.screw_efficiency / el.lead_m
+        jm2 = el.rotor_inertia_kg_m2 * (2.0 * math.pi / el.lead_m) ** 2
+        la, lb, phi0 = lk.a_m, lk.b_m, lk.phi0_rad
+    bl = az.backlash
+    return Coefficients(
+        m11_0=0.5 * body.m1_kg * body.r1_m**2 + body.m2_kg * body.r1_m**2,
+        b=body.m2_kg * body.r1_m * body.r2_m,
+        c=body.m2_kg * body.r2_m**2 / 3.0,
+        g=body.g_m_s2,
+        grav_mass=grav_mass,
+        eq_spring=eq_spring,
+        fv1=fa.viscous_nm_s_rad, fc1=fa.coulomb_nm, fsc1=fa.static_nm - fa.coulomb_nm,
+        ivs1=1.0 / fa.stribeck_rad_s, ive1=1.0 / fa.smoothing_rad_s,
+        fv2=fe.viscous_nm_s_rad, fc2=fe.coulomb_nm, fsc2=fe.static_nm - fe.coulomb_nm,
+        ivs2=1.0 / fe.stribeck_rad_s, ive2=1.0 / fe.smoothing_rad_s,
+        td1=p.disturbance.tau_az_nm,
+        td2=p.disturbance.tau_el_nm,
+        jr1=az.reflected_inertia_kg_m2,
+        k1=az.gear_ratio * az.efficiency,
+        k2=k2, jm2=jm2, la=la, lb=lb, phi0=phi0,
+        ks=bl.stiffness_nm_rad, alpha=bl.half_gap_rad, cs=bl.damping_nm_s_rad,
+    )
+
+
+def flags(p: PlantParams) -> Flags:
+    return Flags(backlash=p.actuator.az.backlash.enabled, linkage=p.actuator.el.linkage is not None)
+
+
+def stribeck(xp: Any, v: Any, fv: Any, fc: Any, fsc: Any, ivs: Any, ive: Any) -> Any:
+    """Smooth Stribeck friction torque at relative rate v, N·m (tanh(v/v_eps) for sgn v)."""
+    x = v * ivs
+    return fv * v + (fc + fsc * xp.exp(-x * x)) * xp.tanh(v * ive)
+
+
+def derivative(xp: Any, k: Coefficients, fl: Flags,
+               q2: Any, w1: Any, w2: Any, wm: Any, qm_minus_q1: Any,
+               tm1: Any, tm2: Any,
+               psi_d: Any, psi_dd: Any, th: Any, th_d: Any, th_dd: Any, a_z: Any,
+               ) -> tuple[Any, Any, Any]:
+    """Accelerations (q̈1, q̈2, θ̈m) of the joints and of the azimuth motor side, rad/s².
+
+    Parameters: q2 relative elevation (rad), w1, w2 relative rates (rad/s), wm and
+    qm_minus_q1 the joint-referred motor rate and shaft twist (backlash only, else ignored),
+    tm1, tm2 the lagged motor torques (N·m), hull yaw rate/acceleration psi_d/psi_dd, pitch
+    th/th_d/th_dd (rad, rad/s, rad/s²) and vertical acceleration a_z (m/s², up positive).
+
+    With inertial rates p = q̇ + ḣ and M(q2) of Eq. 1 (the relative elevation sets the
+    turret's inertia about its own axis), Lagrange's equations give
+        M(q)(q̈ + ḧ) + Ṁ·p − ½·pᵀ(∂M/∂q)p + Jr·q̈ + ½·J̇r·q̇2 + G + F(q̇) + τd = τ,
+    Ṁ = ∂M/∂q2·q̇2 (relative rate). For a still hull this is Eq. 1 with the C(q, q̇)q̇ of
+    PAPER-NOTES; with Jr = 0 and ḣ = 0 it is Eq. 1 exactly.
+    """
+    sin2 = xp.sin(q2)
+    cos2 = xp.cos(q2)
+    c = k.c
+    m11 = k.m11_0 + k.b * cos2 + c * cos2 * cos2  # Eq. 1 M11
+    m22 = c  # Eq. 1 M22; M12 = M21 = 0 (Eq. 1), so the 2×2 solve below decouples.
+    # −∂M11/∂q2 = b·sin q2 + c·sin 2q2
+    dm = k.b * sin2 + 2.0 * c * sin2 * cos2
+    p1 = w1 + psi_d
+    cor1 = -dm * p1 * w2  # (C p)1 = Ṁ11·p1
+    cor2 = 0.5 * dm * p1 * p1  # (C p)2 = −½·∂M11/∂q2·p1²
+    # Eq. 1 G2 = ½m2gR2·cos q2, here on the inertial elevation and in the hull's accelerating
+    # frame, minus what the equilibrator supplies.
+    grav2 = k.grav_mass * (k.g + a_z) * xp.cos(q2 + th) - k.eq_spring * cos2
+    fr1 = stribeck(xp, w1, k.fv1, k.fc1, k.fsc1, k.ivs1, k.ive1)
+    fr2 = stribeck(xp, w2, k.fv2, k.fc2, k.fsc2, k.ivs2, k.ive2)
+    if fl.linkage:
+        r, dr = torque_arm(xp, q2, k.la, k.lb, k.phi0)
+        tau2 = k.k2 * r * tm2
+        jr2 = k.jm2 * r * r  # Jm·(2π·r/lead)²: the rotor turns at (2π/lead)·r(q2)·q̇2
+        half_djr2 = k.jm2 * r * dr  # ½·dJr2/dq2
+    else:
+        tau2 = k.k2 * tm2
+        jr2 = k.jm2
+        half_djr2 = 0.0
+    # Eq. 1 row 2 (τd2 of the paper's printed "[τd2, τd2]" read as [τd1, τd2]: a typo).
+    a2 = (tau2 - m22 * th_dd - cor2 - half_djr2 * w2 * w2 - grav2 - fr2 - k.td2) / (m22 + jr2)
+    if fl.backlash:
+        dz = dead_zone(qm_minus_q1, k.alpha)
+        shaft = k.ks * dz + k.cs * (wm - w1) * (dz != 0.0)
+        # Eq. 1 row 1 (τd1; see the typo note above); the rotor is a separate body here.
+        a1 = (shaft - m11 * psi_dd - cor1 - fr1 - k.td1) / m11
+        am = (k.k1 * tm1 - shaft) / k.jr1
+    else:
+        a1 = (k.k1 * tm1 - m11 * psi_dd - cor1 - fr1 - k.td1) / (m11 + k.jr1)
+        am = 0.0 * a1
+    return a1, a2, am
+
+
+# --------------------------------------------------------------------------------------------
+# Terms of Eq. 1 for a still hull (numpy; not used in the hot path)
+
+
+def mass_matrix(q: Any, params: PlantParams) -> np.ndarray:
+    """Eq. 1 M(q), kg·m², shape (2, 2) (bodies only; rotor inertia not included)."""
+    b = params.body
+    q2 = float(np.asarray(q, dtype=float)[1])
+    m11 = (0.5 * b.m1_kg * b.r1_m**2 + b.m2_kg * b.r1_m**2
+           + b.m2_kg * b.r1_m * b.r2_m * math.cos(q2)
+           + b.m2_kg * b.r2_m**2 * math.cos(q2) ** 2 / 3.0)
+    m12 = 0.0  # Eq. 1: M12 = M21 = 0
+    return np.array([[m11, m12], [m12, b.m2_kg * b.r2_m**2 / 3.0]])
+
+
+def coriolis(q: Any, dq: Any, params: PlantParams) -> np.ndarray:
+    """The vector C(q, q̇)·q̇ of Eq. 1, N·m (the printed C is not the Christoffel
+    factorisation but its product with q̇ equals it; PAPER-NOTES)."""
+    b = params.body
+    q2 = float(np.asarray(q, dtype=float)[1])
+    dq1, dq2 = (float(x) for x in np.asarray(dq, dtype=float))
+    bb = b.m2_kg * b.r1_m * b.r2_m
+    cc = b.m2_kg * b.r2_m**2 / 3.0
+    s = bb * math.sin(q2) + cc * math.sin(2.0 * q2)
+    return np.array([-s * dq1 * dq2, 0.5 * s * dq1 * dq1])
+
+
+def gravity(q: Any, params: PlantParams) -> np.ndarray:
+    """Eq. 1 G(q) = [0, ½m2·g·R2·cos q2] minus the equilibrator, N·m (still hull, a_z = 0)."""
+    k = coefficients(params)
+    q2 = float(np.asarray(q, dtype=float)[1])
+    return np.array([0.0, k.grav_mass * k.g * math.cos(q2) - k.eq_spring * math.cos(q2)])
+
+
+def friction(dq: Any, params: PlantParams) -> np.ndarray:
+    """F(q̇) of Eq. 1: smooth Stribeck friction on the relative rates, N·m."""
+    k = coefficients(params)
+    dq1, dq2 = (float(x) for x in np.asarray(dq, dtype=float))
+    return np.array([stribeck(math, dq1, k.fv1, k.fc1, k.fsc1, k.ivs1, k.ive1),
+                     stribeck(math, dq2, k.fv2, k.fc2, k.fsc2, k.ivs2, k.ive2)])

@@ -1,0 +1,272 @@
+"""The real-time plant: state, fixed-step RK4, actuators, end stops and sensors.
+
+Everything in :meth:`Plant.step` runs on Python floats with ``math``: no numpy in the hot
+path. Hull inputs are linearly interpolated at the RK4 stage times; the torque demand is
+held over the tick and passed through the exact solution of the current-loop lag.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import dataclass
+
+from plant.actuators import az_motor_demand, dead_zone, el_motor_demand, lag_decay, torque_arm
+from plant.dynamics import coefficients, derivative, flags
+from plant.excitation import HullMotion
+from plant.params import PlantParams
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the stabilizer's sensors report at tick k (state at t = k·dt).
+
+    Encoders: relative angles, quantised to 2π/2^bits (ideal when bits = 0). Gyros: inertial
+    rates q̇ + ḣ plus bias plus white noise.
+    """
+
+    tick: int
+    t_s: float
+    q_az_rad: float
+    q_el_rad: float
+    omega_az_rad_s: float
+    omega_el_rad_s: float
+
+
+@dataclass(frozen=True)
+class PlantTruth:
+    """The true state at tick k, for recording and scoring (never for the controller)."""
+
+    tick: int
+    t_s: float
+    q_az_rad: float  # relative angles
+    q_el_rad: float
+    dq_az_rad_s: float  # relative rates
+    dq_el_rad_s: float
+    theta_az_rad: float  # inertial angles q + h
+    theta_el_rad: float
+    omega_az_rad_s: float  # inertial rates q̇ + ḣ
+    omega_el_rad_s: float
+    hull_yaw_rad: float
+    hull_pitch_rad: float
+    tau_az_nm: float  # applied joint torques (after limits and lag; shaft torque w/ backlash)
+    tau_el_nm: float
+    tau_cmd_az_nm: float  # last commanded joint torques
+    tau_cmd_el_nm: float
+    saturated_az: bool  # the last command hit a limit
+    saturated_el: bool
+    at_end_stop: bool  # elevation against a hard stop after the last tick
+    motor_az_rad: float  # joint-referred azimuth motor angle (= q_az_rad without backlash)
+
+
+def _quantise(x: float, lsb: float) -> float:
+    """Mid-tread quantiser (round to the nearest count); identity for lsb = 0."""
+    return math.floor(x / lsb + 0.5) * lsb if lsb > 0 else x
+
+
+class Plant:
+    """Turret azimuth + gun elevation of Eq. 1 with actuators, hull motion and sensors.
+
+    Parameters
+    ----------
+    params : PlantParams
+    dt_s : float
+        Fixed integration step, s.
+    excitation : HullMotion or None
+        Hull motion (inertial yaw, pitch, vertical acceleration); None is a still hull.
+        Beyond its end the last sample is held.
+    seed : int
+        Seed of the gyro noise, combined with ``params.sensors.seed``.
+    """
+
+    def __init__(self, params: PlantParams, dt_s: float = 1e-3,
+                 excitation: HullMotion | None = None, seed: int = 0) -> None:
+        if not dt_s > 0 or not math.isfinite(dt_s):
+            raise ValueError(f"dt_s must be > 0 and finite, got {dt_s!r}")
+        self.params = params
+        self.dt_s = float(dt_s)
+        self.excitation = excitation
+        self.seed = seed
+        self._k = coefficients(params)
+        self._fl = flags(params)
+        az, el = params.actuator.az, params.actuator.el
+        self._d1_half = lag_decay(0.5 * dt_s, az.lag_s)
+        self._d1_full = lag_decay(dt_s, az.lag_s)
+        self._d2_half = lag_decay(0.5 * dt_s, el.lag_s)
+        self._d2_full = lag_decay(dt_s, el.lag_s)
+        self._el_min = params.travel.el_min_rad
+        self._el_max = params.travel.el_max_rad
+        s = params.sensors
+        self._lsb = (s.az.encoder_lsb_rad, s.el.encoder_lsb_rad)
+        self._gyro = (s.az.gyro_bias_rad_s, s.az.gyro_noise_std_rad_s,
+                      s.el.gyro_bias_rad_s, s.el.gyro_noise_std_rad_s)
+        if excitation is not None:
+            if len(excitation.t_s) < 2:
+                raise ValueError("excitation needs at least two samples")
+            self._hx = (excitation.yaw_rad.tolist(), excitation.yaw_rate_rad_s.tolist(),
+                        excitation.yaw_acc_rad_s2.tolist(), excitation.pitch_rad.tolist(),
+                        excitation.pitch_rate_rad_s.tolist(),
+                        excitation.pitch_acc_rad_s2.tolist(), excitation.accel_z_m_s2.tolist())
+            self._h_t0 = float(excitation.t_s[0])
+            self._h_inv_dt = 1.0 / excitation.dt_s
+            self._h_last = len(excitation.t_s) - 1
+        self.reset()
+
+    # ---------------------------------------------------------------------------------------
+    def reset(self, q_az_rad: float = 0.0, q_el_rad: float = 0.0,
+              dq_az_rad_s: float = 0.0, dq_el_rad_s: float = 0.0) -> None:
+        """Back to tick 0 at (q_az_rad, q_el_rad) with relative rates (dq_az_rad_s,
+        dq_el_rad_s) (default at rest), zero torque, counters cleared. The azimuth motor side
+        starts at the turret angle and rate (backlash gap centred)."""
+        self.tick = 0
+        self.t_s = 0.0
+        self._q1, self._q2 = float(q_az_rad), float(q_el_rad)
+        self._w1, self._w2 = float(dq_az_rad_s), float(dq_el_rad_s)
+        self._qm, self._wm = self._q1, self._w1  # motor side (backlash only)
+        self._tm1 = self._tm2 = 0.0  # lagged motor torques
+        self._cmd = (0.0, 0.0)
+        self._sat = (False, False)
+        self._stop = False
+        self.saturations_az = 0
+        self.saturations_el = 0
+        self.end_stop_hits = 0
+        self._rng = random.Random(f"{self.params.sensors.seed}:{self.seed}")
+        self._hull_now = self._hull_at(0.0)
+        self._draw_noise()
+
+    @property
+    def saturations(self) -> int:
+        """Ticks whose command hit a limit, both axes."""
+        return self.saturations_az + self.saturations_el
+
+    def _draw_noise(self) -> None:
+        b1, s1, b2, s2 = self._gyro
+        g = self._rng.gauss
+        self._noise = (b1 + (g(0.0, s1) if s1 > 0 else 0.0), b2 + (g(0.0, s2) if s2 > 0 else 0.0))
+
+    def _hull_at(self, t: float) -> tuple[float, ...]:
+        """(ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z) at t, linearly interpolated, ends held."""
+        if self.excitation is None:
+            return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        x = (t - self._h_t0) * self._h_inv_dt
+        last = self._h_last
+        if x <= 0.0:
+            i, f = 0, 0.0
+        elif x >= last:
+            i, f = last - 1, 1.0
+        else:
+            i = int(x)
+            f = x - i
+        hx = self._hx
+        return tuple(h[i] + f * (h[i + 1] - h[i]) for h in hx)
+
+    # ---------------------------------------------------------------------------------------
+    def step(self, tau_cmd_az_nm: float, tau_cmd_el_nm: float) -> None:
+        """Advance one tick of dt_s with the joint-side torque commands held (RK4)."""
+        p = self.params.actuator
+        u1, sat1 = az_motor_demand(tau_cmd_az_nm, p.az)
+        u2, sat2 = el_motor_demand(tau_cmd_el_nm, self._q2, p.el)
+        self._cmd = (float(tau_cmd_az_nm), float(tau_cmd_el_nm))
+        self._sat = (sat1, sat2)
+        self.saturations_az += sat1
+        self.saturations_el += sat2
+
+        h = self.dt_s
+        hh = 0.5 * h
+        k, fl = self._k, self._fl
+        e1 = self._tm1 - u1
+        e2 = self._tm2 - u2
+        tm1_0, tm2_0 = self._tm1, self._tm2
+        tm1_h, tm2_h = u1 + e1 * self._d1_half, u2 + e2 * self._d2_half
+        tm1_f, tm2_f = u1 + e1 * self._d1_full, u2 + e2 * self._d2_full
+        H0 = self._hull_now
+        Hh = self._hull_at(self.t_s + hh)
+        Hf = self._hull_at(self.t_s + h)
+
+        q1, q2, w1, w2, qm, wm = self._q1, self._q2, self._w1, self._w2, self._qm, self._wm
+        f = derivative
+        a1, a2, am = f(math, k, fl, q2, w1, w2, wm, qm - q1, tm1_0, tm2_0,
+                       H0[1], H0[2], H0[3], H0[4], H0[5], H0[6])
+        v1b, v2b, vmb = w1 + hh * a1, w2 + hh * a2, wm + hh * am
+        b1, b2, bm = f(math, k, fl, q2 + hh * w2, v1b, v2b, vmb, qm - q1 + hh * (wm - w1),
+                       tm1_h, tm2_h, Hh[1], Hh[2], Hh[3], Hh[4], Hh[5], Hh[6])
+        v1c, v2c, vmc = w1 + hh * b1, w2 + hh * b2, wm + hh * bm
+        c1, c2, cm = f(math, k, fl, q2 + hh * v2b, v1c, v2c, vmc, qm - q1 + hh * (vmb - v1b),
+                       tm1_h, tm2_h, Hh[1], Hh[2], Hh[3], Hh[4], Hh[5], Hh[6])
+        v1d, v2d, vmd = w1 + h * c1, w2 + h * c2, wm + h * cm
+        d1, d2, dm = f(math, k, fl, q2 + h * v2c, v1d, v2d, vmd, qm - q1 + h * (vmc - v1c),
+                       tm1_f, tm2_f, Hf[1], Hf[2], Hf[3], Hf[4], Hf[5], Hf[6])
+        h6 = h / 6.0
+        q1 = q1 + h6 * (w1 + 2.0 * (v1b + v1c) + v1d)
+        q2 = q2 + h6 * (w2 + 2.0 * (v2b + v2c) + v2d)
+        qm = qm + h6 * (wm + 2.0 * (vmb + vmc) + vmd)
+        w1 = w1 + h6 * (a1 + 2.0 * (b1 + c1) + d1)
+        w2 = w2 + h6 * (a2 + 2.0 * (b2 + c2) + d2)
+        wm = wm + h6 * (am + 2.0 * (bm + cm) + dm)
+        if not fl.backlash:
+            qm, wm = q1, w1
+
+        # Hard end stops on the relative elevation: clamp, kill the outward velocity.
+        stop = False
+        if q2 > self._el_max:
+            q2, stop = self._el_max, True
+            if w2 > 0.0:
+                w2 = 0.0
+        elif q2 < self._el_min:
+            q2, stop = self._el_min, True
+            if w2 < 0.0:
+                w2 = 0.0
+        if stop and not self._stop:
+            self.end_stop_hits += 1
+        self._stop = stop
+
+        self._q1, self._q2, self._w1, self._w2, self._qm, self._wm = q1, q2, w1, w2, qm, wm
+        self._tm1, self._tm2 = tm1_f, tm2_f
+        self._hull_now = Hf
+        self.tick += 1
+        self.t_s = self.tick * h
+        self._draw_noise()
+
+    # ---------------------------------------------------------------------------------------
+    def measure(self) -> Measurement:
+        """Encoder angles (relative, quantised) and gyro rates (inertial, noisy) now."""
+        H = self._hull_now
+        n1, n2 = self._noise
+        return Measurement(
+            tick=self.tick, t_s=self.t_s,
+            q_az_rad=_quantise(self._q1, self._lsb[0]),
+            q_el_rad=_quantise(self._q2, self._lsb[1]),
+            omega_az_rad_s=self._w1 + H[1] + n1,
+            omega_el_rad_s=self._w2 + H[4] + n2,
+        )
+
+    def applied_torques(self) -> tuple[float, float]:
+        """Joint torques the actuators apply now (after limits and lag), N·m."""
+        k = self._k
+        if self._fl.backlash:
+            dz = dead_zone(self._qm - self._q1, k.alpha)
+            tau1 = k.ks * dz + k.cs * (self._wm - self._w1) * (dz != 0.0)
+        else:
+            tau1 = k.k1 * self._tm1
+        if self._fl.linkage:
+            r, _ = torque_arm(math, self._q2, k.la, k.lb, k.phi0)
+            tau2 = k.k2 * r * self._tm2
+        else:
+            tau2 = k.k2 * self._tm2
+        return tau1, tau2
+
+    def truth(self) -> PlantTruth:
+        H = self._hull_now
+        tau1, tau2 = self.applied_torques()
+        return PlantTruth(
+            tick=self.tick, t_s=self.t_s,
+            q_az_rad=self._q1, q_el_rad=self._q2,
+            dq_az_rad_s=self._w1, dq_el_rad_s=self._w2,
+            theta_az_rad=self._q1 + H[0], theta_el_rad=self._q2 + H[3],
+            omega_az_rad_s=self._w1 + H[1], omega_el_rad_s=self._w2 + H[4],
+            hull_yaw_rad=H[0], hull_pitch_rad=H[3],
+            tau_az_nm=tau1, tau_el_nm=tau2,
+            tau_cmd_az_nm=self._cmd[0], tau_cmd_el_nm=self._cmd[1],
+            saturated_az=self._sat[0], saturated_el=self._sat[1],
+            at_end_stop=self._stop, motor_az_rad=self._qm,
+        )
