@@ -1,0 +1,95 @@
+"""CAN buses from YAML profiles (configs/buses/): any python-can interface, no branches.
+
+A profile names the python-can ``interface`` and ``channel``, optional ``options`` passed
+verbatim to ``can.Bus`` and the ``bitrate`` of the physical link (used for bus-load
+figures; SocketCAN takes it from ``ip link``). A profile that cannot be opened becomes one
+:class:`~hil.errors.BusError` line: which bus, why, what to try.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import can
+
+from hil.config import check_keys, load_yaml, resolve
+from hil.errors import BusError, ConfigError
+
+PROFILE_KEYS = {"interface", "channel", "bitrate", "options", "host_dsp", "description"}
+HOST_DSP = ("inline", "process")
+
+HINTS = {
+    "socketcan": "is the interface up? for vcan: modprobe vcan; ip link add dev vcan0 type vcan; "
+    "ip link set up vcan0 (this kernel may have no CAN at all: use --bus virtual or --bus udp, "
+    "or tools/vm.py)",
+    "udp_multicast": "is msgpack installed and is multicast allowed on the loopback?",
+    "virtual": "",
+}
+
+
+@dataclass(frozen=True)
+class BusProfile:
+    name: str
+    interface: str
+    channel: str
+    bitrate: int = 1_000_000
+    options: dict[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+    # how `hil loop` hosts the software DSP on this bus: in the plant's own thread
+    # (in-process buses) or as a `hil dsp` child process (buses that cross processes)
+    host_dsp: str = "process"
+
+    def describe(self) -> str:
+        return f"{self.name} ({self.interface}:{self.channel})"
+
+
+def load_bus_profile(name_or_path: str) -> BusProfile:
+    """Read and validate ``configs/buses/<name>.yaml`` (or a path)."""
+    path = resolve("buses", name_or_path)
+    data = load_yaml(path)
+    check_keys(data, PROFILE_KEYS, "", path)
+    for key in ("interface", "channel"):
+        if not isinstance(data.get(key), (str, int)) or data.get(key) == "":
+            raise ConfigError(f"{path}: {key} must be given (a python-can {key} name)")
+    interface = str(data["interface"])
+    if interface not in can.VALID_INTERFACES:
+        raise ConfigError(
+            f"{path}: interface {interface!r} is not a python-can interface "
+            f"(known: {', '.join(sorted(can.VALID_INTERFACES))})"
+        )
+    bitrate = data.get("bitrate", 1_000_000)
+    if isinstance(bitrate, bool) or not isinstance(bitrate, int) or bitrate <= 0:
+        raise ConfigError(f"{path}: bitrate must be a positive integer in bit/s, got {bitrate!r}")
+    options = data.get("options") or {}
+    if not isinstance(options, dict):
+        raise ConfigError(f"{path}: options must be a mapping of can.Bus keyword arguments")
+    host_dsp = data.get("host_dsp", "process")
+    if host_dsp not in HOST_DSP:
+        raise ConfigError(
+            f"{path}: host_dsp must be one of {', '.join(HOST_DSP)}, got {host_dsp!r}"
+        )
+    return BusProfile(
+        name=path.stem,
+        interface=interface,
+        channel=str(data["channel"]),
+        bitrate=bitrate,
+        options=dict(options),
+        path=path,
+        host_dsp=host_dsp,
+    )
+
+
+def open_bus(profile: BusProfile, channel: str | None = None) -> can.BusABC:
+    """Open the bus of ``profile`` (optionally on another channel); failure is one line."""
+    try:
+        return can.Bus(
+            interface=profile.interface, channel=channel or profile.channel, **profile.options
+        )
+    except (can.CanError, OSError, ImportError, ValueError, TypeError) as exc:
+        hint = HINTS.get(profile.interface, "check the interface name, channel and driver")
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise BusError(
+            f"cannot open bus {profile.describe()}: {reason}" + (f"; {hint}" if hint else "")
+        ) from None

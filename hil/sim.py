@@ -1,0 +1,109 @@
+"""Offline closed loop: plant and software controller, no bus, as fast as Python goes.
+
+Per tick k (t = k*dt_s): measure -> controller.update(t, measurement) -> plant.step.
+With ``quantize_wire`` the measurement and the command pass through exactly the rounding
+the CAN frames apply (protocol.quantize), so the result equals a lock-step run over a bus
+(tests/hil/test_lockstep_equivalence.py proves it).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hil import compose, wire
+from hil.config import Preset
+from hil.jsonio import write_json
+from hil.metrics import run_metrics
+from hil.scenarios import Scenario
+from hil.signals import SignalWriter, read_signals
+
+
+@dataclass
+class SimResult:
+    summary: dict[str, Any]
+    signals: dict[str, Any]
+    out_dir: Path | None
+
+
+def run_offline(
+    preset: Preset,
+    scenario: Scenario,
+    controller_name: str,
+    out_dir: Path | None,
+    *,
+    quantize_wire: bool = False,
+    seed: int = 0,
+) -> SimResult:
+    """Run the closed loop for ``scenario.duration_s`` and write the run directory.
+
+    Returns the summary (as written to ``summary.json``) and the signal columns.
+    """
+    dt_s = preset.dt_s
+    plant = compose.make_plant(preset, scenario, seed=seed)
+    controller = compose.make_controller(preset, scenario, controller_name)
+    controller.reset()
+    n_ticks = int(round(scenario.duration_s / dt_s))
+    ref_fn = scenario.reference.reference
+
+    tmp_dir = None
+    if out_dir is None:
+        import tempfile
+
+        tmp_dir = tempfile.TemporaryDirectory(prefix="hil-sim-")
+        run_dir = Path(tmp_dir.name)
+    else:
+        run_dir = Path(out_dir)
+        run_dir.mkdir(parents=True, exist_ok=True)
+    writer = SignalWriter(run_dir / "signals.csv")
+    wall0 = time.perf_counter()
+    clipped = 0
+    try:
+        for k in range(n_ticks):
+            t_s = k * dt_s
+            meas = plant.measure()
+            if quantize_wire:
+                meas = wire.through_wire(meas)
+            tau = controller.update(t_s, meas)
+            if quantize_wire:
+                tau, was_clipped = wire.command_through_wire(tau)
+                clipped += was_clipped
+            truth = plant.truth()
+            qd = ref_fn(t_s)[0]
+            writer.append(
+                compose.signal_row(k, dt_s, truth, meas, (qd[0], qd[1]), tau, 0, False)
+            )
+            plant.step(tau[0], tau[1])
+            if writer.pending >= 2000:
+                writer.flush()
+    finally:
+        writer.close()
+    wall_s = time.perf_counter() - wall0
+
+    signals = read_signals(run_dir / "signals.csv")
+    summary: dict[str, Any] = {
+        "mode": "offline",
+        "preset": preset.name,
+        "scenario": scenario.spec.label,
+        "controller": controller_name,
+        "rate_hz": preset.rate_hz,
+        "duration_s": scenario.duration_s,
+        "ticks": n_ticks,
+        "quantize_wire": quantize_wire,
+        "seed": seed,
+        "window_s": list(scenario.window_s),
+        "metrics": run_metrics(signals, scenario),
+        "plant": compose.plant_counters(plant),
+        "commands_clipped_to_wire_range": clipped,
+        "wall_time_s": wall_s,
+        "ended": "completed",
+    }
+    write_json(run_dir / "summary.json", summary)
+    if tmp_dir is not None:
+        tmp_dir.cleanup()
+    return SimResult(summary, signals, None if tmp_dir is not None else run_dir)
+
+
+
