@@ -176,7 +176,9 @@ class Plant:
         k, fl = self._k, self._fl
         e1 = self._tm1 - u1
         e2 = self._tm2 - u2
-        tm1_0, tm2_0 = self._tm1, self._tm2
+        # exact lag solution T(s) = u + (T0 − u)·exp(−s/lag); no lag: T = u from t0+ on
+        tm1_0 = self._tm1 if self._d1_full > 0.0 else u1
+        tm2_0 = self._tm2 if self._d2_full > 0.0 else u2
         tm1_h, tm2_h = u1 + e1 * self._d1_half, u2 + e2 * self._d2_half
         tm1_f, tm2_f = u1 + e1 * self._d1_full, u2 + e2 * self._d2_full
         H0 = self._hull_now
