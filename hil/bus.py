@@ -17,7 +17,10 @@ import can
 from hil.config import check_keys, load_yaml, resolve
 from hil.errors import BusError, ConfigError
 
-PROFILE_KEYS = {"interface", "channel", "bitrate", "options", "host_dsp", "description"}
+PROFILE_KEYS = {
+    "interface", "channel", "bitrate", "options", "host_dsp", "echoes_own", "description"
+}
+ECHO_MEMORY = 64
 HOST_DSP = ("inline", "process")
 
 HINTS = {
@@ -40,6 +43,9 @@ class BusProfile:
     # how `hil loop` hosts the software DSP on this bus: in the plant's own thread
     # (in-process buses) or as a `hil dsp` child process (buses that cross processes)
     host_dsp: str = "process"
+    # the interface hands a node its own frames back (python-can's udp_multicast does:
+    # it has no receive_own_messages=False); they are dropped before the codec sees them
+    echoes_own: bool = False
 
     def describe(self) -> str:
         return f"{self.name} ({self.interface}:{self.channel})"
@@ -78,13 +84,14 @@ def load_bus_profile(name_or_path: str) -> BusProfile:
         options=dict(options),
         path=path,
         host_dsp=host_dsp,
+        echoes_own=bool(data.get("echoes_own", False)),
     )
 
 
 def open_bus(profile: BusProfile, channel: str | None = None) -> can.BusABC:
     """Open the bus of ``profile`` (optionally on another channel); failure is one line."""
     try:
-        return can.Bus(
+        bus = can.Bus(
             interface=profile.interface, channel=channel or profile.channel, **profile.options
         )
     except (can.CanError, OSError, ImportError, ValueError, TypeError) as exc:
@@ -93,3 +100,44 @@ def open_bus(profile: BusProfile, channel: str | None = None) -> can.BusABC:
         raise BusError(
             f"cannot open bus {profile.describe()}: {reason}" + (f"; {hint}" if hint else "")
         ) from None
+    return EchoSuppressingBus(bus) if profile.echoes_own else bus
+
+
+class EchoSuppressingBus(can.BusABC):
+    """Drops received frames identical to one this node sent among its last 64.
+
+    The E2E alive counter and CRC make every cyclic frame differ from the 15 before it,
+    so an identical frame within that window is our own echo, not a peer's frame.
+    """
+
+    def __init__(self, inner: can.BusABC) -> None:
+        self._inner = inner
+        self._recent: dict[tuple[int, bytes], int] = {}
+        self._order: list[tuple[int, bytes]] = []
+        self.echoes_dropped = 0
+        super().__init__(channel=getattr(inner, "channel_info", "echo-suppressed"))
+        self.channel_info = getattr(inner, "channel_info", "")
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self._inner.send(msg, timeout)
+        key = (msg.arbitration_id, bytes(msg.data))
+        self._recent[key] = self._recent.get(key, 0) + 1
+        self._order.append(key)
+        if len(self._order) > ECHO_MEMORY:
+            old = self._order.pop(0)
+            n = self._recent[old] - 1
+            if n:
+                self._recent[old] = n
+            else:
+                del self._recent[old]
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        msg = self._inner.recv(timeout)
+        if msg is not None and (msg.arbitration_id, bytes(msg.data)) in self._recent:
+            self.echoes_dropped += 1
+            return None, False
+        return msg, False
+
+    def shutdown(self) -> None:
+        super().shutdown()
+        self._inner.shutdown()

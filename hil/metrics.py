@@ -79,7 +79,7 @@ def axis_metrics(
         "max_abs_error_rad": _finite_max_abs(err[t_s >= (step_time_s or 0.0)]),
         "diverged": not finite,
     }
-    if step_time_s is not None and step_rad is not None and finite:
+    if step_time_s is not None and step_rad is not None and finite and np.any(t_s >= step_time_s):
         out["settling_time_s"] = settling_time_s(t_s, theta_rad, step_rad, step_rad, step_time_s)
         out["overshoot"] = overshoot(theta_rad[t_s >= step_time_s], step_rad, step_rad)
     return out

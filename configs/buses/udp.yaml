@@ -7,3 +7,5 @@ options:
   port: 43113
   hop_limit: 1
   fd: false
+# udp_multicast delivers a node's own frames back to it; drop them before the codec
+echoes_own: true
