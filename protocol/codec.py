@@ -248,6 +248,10 @@ _BY_NAME: dict[str, _Entry] = {
     for b in BINDINGS
 }
 _BY_ID: dict[int, _Entry] = {e.layout.frame_id: e for e in _BY_NAME.values()}
+#: arbitration id -> (length, generated decoder): decode's hot path, two lookups fewer.
+_FAST_BY_ID: dict[int, tuple[int, Callable[[bytes | bytearray], tuple[Any, int]]]] = {
+    frame_id: (e.layout.length, e.decode) for frame_id, e in _BY_ID.items()
+}
 _STATUS_BY_NODE: dict[int, _Entry] = {
     b.constants["node"]: _BY_NAME[b.message] for b in BINDINGS if b.frame_cls is Status
 }
@@ -331,13 +335,14 @@ def decode(msg: can.Message) -> Frame:
     try:
         if msg.is_remote_frame or msg.is_error_frame or msg.is_extended_id or msg.is_fd:
             raise _frame_type_error(msg)
-        entry = _BY_ID.get(msg.arbitration_id)
-        if entry is None:
+        fast = _FAST_BY_ID.get(msg.arbitration_id)
+        if fast is None:
             raise UnknownIdError(f"unknown arbitration id {msg.arbitration_id!r}")
+        length, decode_payload = fast
         data = msg.data
-        if msg.dlc != entry.layout.length or len(data) != entry.layout.length:
-            raise _dlc_error(msg, entry)
-        return entry.decode(data)[0]  # type: ignore[no-any-return]
+        if msg.dlc != length or len(data) != length:
+            raise _dlc_error(msg, _BY_ID[msg.arbitration_id])
+        return decode_payload(data)[0]  # type: ignore[no-any-return]
     except ProtocolError:
         raise
     except Exception as exc:  # never let anything else escape the codec
