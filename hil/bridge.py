@@ -98,8 +98,12 @@ def run_plant(
     status_line: Callable[[PlantSide], None] | None = None,
     labels: dict[str, Any] | None = None,
     traffic_name: str = "traffic.log",
+    on_tick: Callable[[int], None] | None = None,
 ) -> dict[str, Any]:
-    """Run the plant side until the scenario ends or a fatal fault; returns the summary."""
+    """Run the plant side until the scenario ends or a fatal fault; returns the summary.
+
+    ``on_tick(k)`` is called after every step (tests and tools inject frames with it).
+    """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     clock = clock or MonotonicClock()
@@ -113,7 +117,8 @@ def run_plant(
     try:
         if faults.on_bus:
             wrapped = FaultyBus(bus, faults, tick=lambda: side.k if side else 0)
-        side = PlantSide(wrapped, preset, scenario, recorder, clock, seed=seed, idle=idle)
+        side = PlantSide(wrapped, preset, scenario, recorder, clock, seed=seed, idle=idle,
+                         on_tick=on_tick)
 
         def request_stop(name: str) -> None:
             assert side is not None
