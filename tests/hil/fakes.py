@@ -95,7 +95,7 @@ def run_fake_loop(
     try:
         summary = bridge.run_plant(p, sc, plant_bus, out, mode=mode, clock=clock, faults=faults,
                                    idle=idle, spin_s=0.0002, labels={"controller": controller},
-                                   on_tick=on_tick)
+                                   on_tick=on_tick, seed=spec.seed)
     finally:
         plant_bus.shutdown()
         dsp_bus.shutdown()
