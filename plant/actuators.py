@@ -39,6 +39,18 @@ def torque_arm(xp: Any, q2: Any, a_m: Any, b_m: Any, phi0_rad: Any) -> tuple[Any
     return r, (ab * cp - r * r) / length
 
 
+def torque_arm_sc(xp: Any, sin_q2: Any, cos_q2: Any, a_m: Any, b_m: Any, sin_phi0: Any,
+                  cos_phi0: Any) -> tuple[Any, Any]:
+    """:func:`torque_arm` from sin q2, cos q2 and sin φ0, cos φ0 (angle addition): the hot
+    path has sin q2, cos q2 already and saves two transcendental calls."""
+    sp = sin_phi0 * cos_q2 + cos_phi0 * sin_q2
+    cp = cos_phi0 * cos_q2 - sin_phi0 * sin_q2
+    ab = a_m * b_m
+    length = xp.sqrt(a_m * a_m + b_m * b_m - 2.0 * ab * cp)
+    r = ab * sp / length
+    return r, (ab * cp - r * r) / length
+
+
 def cylinder_length(xp: Any, q2: Any, a_m: Any, b_m: Any, phi0_rad: Any) -> Any:
     """Cylinder length L(q2), m."""
     return xp.sqrt(a_m * a_m + b_m * b_m - 2.0 * a_m * b_m * xp.cos(phi0_rad + q2))

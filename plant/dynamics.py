@@ -16,7 +16,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from plant.actuators import dead_zone, torque_arm
+from plant.actuators import dead_zone, torque_arm, torque_arm_sc
 from plant.params import PlantParams
 
 
@@ -48,6 +48,8 @@ class Coefficients(NamedTuple):
     la: Any  # linkage a, m
     lb: Any  # linkage b, m
     phi0: Any  # linkage φ0, rad
+    sphi0: Any  # sin φ0
+    cphi0: Any  # cos φ0
     ks: Any  # backlash stiffness, N·m/rad
     alpha: Any  # backlash half gap, rad
     cs: Any  # backlash damping, N·m·s/rad
@@ -92,7 +94,7 @@ def coefficients(p: PlantParams) -> Coefficients:
         td2=p.disturbance.tau_el_nm,
         jr1=az.reflected_inertia_kg_m2,
         k1=az.gear_ratio * az.efficiency,
-        k2=k2, jm2=jm2, la=la, lb=lb, phi0=phi0,
+        k2=k2, jm2=jm2, la=la, lb=lb, phi0=phi0, sphi0=math.sin(phi0), cphi0=math.cos(phi0),
         ks=bl.stiffness_nm_rad, alpha=bl.half_gap_rad, cs=bl.damping_nm_s_rad,
     )
 
@@ -137,11 +139,13 @@ def derivative(xp: Any, k: Coefficients, fl: Flags,
     cor2 = 0.5 * dm * p1 * p1  # (C p)2 = −½·∂M11/∂q2·p1²
     # Eq. 1 G2 = ½m2gR2·cos q2, here on the inertial elevation and in the hull's accelerating
     # frame, minus what the equilibrator supplies.
-    grav2 = k.grav_mass * (k.g + a_z) * xp.cos(q2 + th) - k.eq_spring * cos2
+    # cos(q2 + θ) by angle addition (θ is one hull sample: cheap even for a batch)
+    cos_inertial = cos2 * xp.cos(th) - sin2 * xp.sin(th)
+    grav2 = k.grav_mass * (k.g + a_z) * cos_inertial - k.eq_spring * cos2
     fr1 = stribeck(xp, w1, k.fv1, k.fc1, k.fsc1, k.ivs1, k.ive1)
     fr2 = stribeck(xp, w2, k.fv2, k.fc2, k.fsc2, k.ivs2, k.ive2)
     if fl.linkage:
-        r, dr = torque_arm(xp, q2, k.la, k.lb, k.phi0)
+        r, dr = torque_arm_sc(xp, sin2, cos2, k.la, k.lb, k.sphi0, k.cphi0)
         tau2 = k.k2 * r * tm2
         jr2 = k.jm2 * r * r  # Jm·(2π·r/lead)²: the rotor turns at (2π/lead)·r(q2)·q̇2
         half_djr2 = k.jm2 * r * dr  # ½·dJr2/dq2
@@ -161,6 +165,57 @@ def derivative(xp: Any, k: Coefficients, fl: Flags,
         a1 = (k.k1 * tm1 - m11 * psi_dd - cor1 - fr1 - k.td1) / (m11 + k.jr1)
         am = 0.0 * a1
     return a1, a2, am
+
+
+def rk4_step(xp: Any, k: Coefficients, fl: Flags, h: float,
+             q1: Any, q2: Any, w1: Any, w2: Any, qm: Any, wm: Any,
+             tm0: tuple[Any, Any], tmh: tuple[Any, Any], tmf: tuple[Any, Any],
+             H0: tuple[Any, ...], Hh: tuple[Any, ...], Hf: tuple[Any, ...],
+             ) -> tuple[Any, Any, Any, Any, Any, Any]:
+    """One classical RK4 step of :func:`derivative`: new (q1, q2, w1, w2, qm, wm).
+
+    ``tm0/tmh/tmf`` are the motor torques and ``H0/Hh/Hf`` the hull samples
+    (ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z) at t, t + h/2 and t + h. Shared by :class:`plant.Plant`
+    (floats, ``math``) and :class:`plant.batch.BatchPlant` (arrays, ``numpy``).
+    """
+    hh = 0.5 * h
+    f = derivative
+    a1, a2, am = f(xp, k, fl, q2, w1, w2, wm, qm - q1, tm0[0], tm0[1],
+                   H0[1], H0[2], H0[3], H0[4], H0[5], H0[6])
+    v1b, v2b, vmb = w1 + hh * a1, w2 + hh * a2, wm + hh * am
+    b1, b2, bm = f(xp, k, fl, q2 + hh * w2, v1b, v2b, vmb, qm - q1 + hh * (wm - w1),
+                   tmh[0], tmh[1], Hh[1], Hh[2], Hh[3], Hh[4], Hh[5], Hh[6])
+    v1c, v2c, vmc = w1 + hh * b1, w2 + hh * b2, wm + hh * bm
+    c1, c2, cm = f(xp, k, fl, q2 + hh * v2b, v1c, v2c, vmc, qm - q1 + hh * (vmb - v1b),
+                   tmh[0], tmh[1], Hh[1], Hh[2], Hh[3], Hh[4], Hh[5], Hh[6])
+    v1d, v2d, vmd = w1 + h * c1, w2 + h * c2, wm + h * cm
+    d1, d2, dm = f(xp, k, fl, q2 + h * v2c, v1d, v2d, vmd, qm - q1 + h * (vmc - v1c),
+                   tmf[0], tmf[1], Hf[1], Hf[2], Hf[3], Hf[4], Hf[5], Hf[6])
+    h6 = h / 6.0
+    q1n = q1 + h6 * (w1 + 2.0 * (v1b + v1c) + v1d)
+    q2n = q2 + h6 * (w2 + 2.0 * (v2b + v2c) + v2d)
+    w1n = w1 + h6 * (a1 + 2.0 * (b1 + c1) + d1)
+    w2n = w2 + h6 * (a2 + 2.0 * (b2 + c2) + d2)
+    if fl.backlash:
+        qmn = qm + h6 * (wm + 2.0 * (vmb + vmc) + vmd)
+        wmn = wm + h6 * (am + 2.0 * (bm + cm) + dm)
+        return q1n, q2n, w1n, w2n, qmn, wmn
+    return q1n, q2n, w1n, w2n, q1n, w1n  # rigid drive: the motor side is the turret
+
+
+def applied_torques(xp: Any, k: Coefficients, fl: Flags, q1: Any, q2: Any, w1: Any,
+                    qm: Any, wm: Any, tm1: Any, tm2: Any) -> tuple[Any, Any]:
+    """Joint torques the actuators apply at this state, N·m: azimuth N·η·T (or the backlash
+    shaft torque), elevation 2π·η_s/lead·r(q2)·T (or η_s·T for the ideal drive)."""
+    if fl.backlash:
+        dz = dead_zone(qm - q1, k.alpha)
+        tau1 = k.ks * dz + k.cs * (wm - w1) * (dz != 0.0)
+    else:
+        tau1 = k.k1 * tm1
+    if fl.linkage:
+        r, _ = torque_arm(xp, q2, k.la, k.lb, k.phi0)
+        return tau1, k.k2 * r * tm2
+    return tau1, k.k2 * tm2
 
 
 # --------------------------------------------------------------------------------------------

@@ -11,8 +11,8 @@ import math
 import random
 from dataclasses import dataclass
 
-from plant.actuators import az_motor_demand, dead_zone, el_motor_demand, lag_decay, torque_arm
-from plant.dynamics import coefficients, derivative, flags
+from plant.actuators import az_motor_demand, el_motor_demand, lag_decay
+from plant.dynamics import applied_torques, coefficients, flags, rk4_step
 from plant.excitation import HullMotion
 from plant.params import PlantParams
 
@@ -59,6 +59,46 @@ class PlantTruth:
     motor_az_rad: float  # joint-referred azimuth motor angle (= q_az_rad without backlash)
 
 
+class HullSampler:
+    """Hull inputs (ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z) at any time: linear interpolation between the
+    samples of a :class:`HullMotion`, ends held; all zeros without one. Plain floats."""
+
+    _ZERO = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    def __init__(self, excitation: HullMotion | None) -> None:
+        self.excitation = excitation
+        if excitation is None:
+            return
+        if len(excitation.t_s) < 2:
+            raise ValueError("excitation needs at least two samples")
+        e = excitation
+        self._cols = (e.yaw_rad.tolist(), e.yaw_rate_rad_s.tolist(), e.yaw_acc_rad_s2.tolist(),
+                      e.pitch_rad.tolist(), e.pitch_rate_rad_s.tolist(),
+                      e.pitch_acc_rad_s2.tolist(), e.accel_z_m_s2.tolist())
+        self._t0 = float(e.t_s[0])
+        self._inv_dt = 1.0 / e.dt_s
+        self._last = len(e.t_s) - 1
+
+    def at(self, t_s: float) -> tuple[float, ...]:
+        if self.excitation is None:
+            return self._ZERO
+        x = (t_s - self._t0) * self._inv_dt
+        last = self._last
+        if x <= 0.0:
+            i, f = 0, 0.0
+        elif x >= last:
+            i, f = last - 1, 1.0
+        else:
+            i = int(x)
+            f = x - i
+        c0, c1, c2, c3, c4, c5, c6 = self._cols
+        j = i + 1
+        return (c0[i] + f * (c0[j] - c0[i]), c1[i] + f * (c1[j] - c1[i]),
+                c2[i] + f * (c2[j] - c2[i]), c3[i] + f * (c3[j] - c3[i]),
+                c4[i] + f * (c4[j] - c4[i]), c5[i] + f * (c5[j] - c5[i]),
+                c6[i] + f * (c6[j] - c6[i]))
+
+
 def _quantise(x: float, lsb: float) -> float:
     """Mid-tread quantiser (round to the nearest count); identity for lsb = 0."""
     return math.floor(x / lsb + 0.5) * lsb if lsb > 0 else x
@@ -100,16 +140,7 @@ class Plant:
         self._lsb = (s.az.encoder_lsb_rad, s.el.encoder_lsb_rad)
         self._gyro = (s.az.gyro_bias_rad_s, s.az.gyro_noise_std_rad_s,
                       s.el.gyro_bias_rad_s, s.el.gyro_noise_std_rad_s)
-        if excitation is not None:
-            if len(excitation.t_s) < 2:
-                raise ValueError("excitation needs at least two samples")
-            self._hx = (excitation.yaw_rad.tolist(), excitation.yaw_rate_rad_s.tolist(),
-                        excitation.yaw_acc_rad_s2.tolist(), excitation.pitch_rad.tolist(),
-                        excitation.pitch_rate_rad_s.tolist(),
-                        excitation.pitch_acc_rad_s2.tolist(), excitation.accel_z_m_s2.tolist())
-            self._h_t0 = float(excitation.t_s[0])
-            self._h_inv_dt = 1.0 / excitation.dt_s
-            self._h_last = len(excitation.t_s) - 1
+        self._hull = HullSampler(excitation)
         self.reset()
 
     # ---------------------------------------------------------------------------------------
@@ -131,7 +162,7 @@ class Plant:
         self.saturations_el = 0
         self.end_stop_hits = 0
         self._rng = random.Random(f"{self.params.sensors.seed}:{self.seed}")
-        self._hull_now = self._hull_at(0.0)
+        self._hull_now = self._hull.at(0.0)
         self._draw_noise()
 
     @property
@@ -143,22 +174,6 @@ class Plant:
         b1, s1, b2, s2 = self._gyro
         g = self._rng.gauss
         self._noise = (b1 + (g(0.0, s1) if s1 > 0 else 0.0), b2 + (g(0.0, s2) if s2 > 0 else 0.0))
-
-    def _hull_at(self, t: float) -> tuple[float, ...]:
-        """(ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z) at t, linearly interpolated, ends held."""
-        if self.excitation is None:
-            return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        x = (t - self._h_t0) * self._h_inv_dt
-        last = self._h_last
-        if x <= 0.0:
-            i, f = 0, 0.0
-        elif x >= last:
-            i, f = last - 1, 1.0
-        else:
-            i = int(x)
-            f = x - i
-        hx = self._hx
-        return tuple(h[i] + f * (h[i + 1] - h[i]) for h in hx)
 
     # ---------------------------------------------------------------------------------------
     def step(self, tau_cmd_az_nm: float, tau_cmd_el_nm: float) -> None:
@@ -172,7 +187,6 @@ class Plant:
         self.saturations_el += sat2
 
         h = self.dt_s
-        hh = 0.5 * h
         k, fl = self._k, self._fl
         e1 = self._tm1 - u1
         e2 = self._tm2 - u2
@@ -182,31 +196,12 @@ class Plant:
         tm1_h, tm2_h = u1 + e1 * self._d1_half, u2 + e2 * self._d2_half
         tm1_f, tm2_f = u1 + e1 * self._d1_full, u2 + e2 * self._d2_full
         H0 = self._hull_now
-        Hh = self._hull_at(self.t_s + hh)
-        Hf = self._hull_at(self.t_s + h)
+        Hh = self._hull.at(self.t_s + 0.5 * h)
+        Hf = self._hull.at(self.t_s + h)
 
-        q1, q2, w1, w2, qm, wm = self._q1, self._q2, self._w1, self._w2, self._qm, self._wm
-        f = derivative
-        a1, a2, am = f(math, k, fl, q2, w1, w2, wm, qm - q1, tm1_0, tm2_0,
-                       H0[1], H0[2], H0[3], H0[4], H0[5], H0[6])
-        v1b, v2b, vmb = w1 + hh * a1, w2 + hh * a2, wm + hh * am
-        b1, b2, bm = f(math, k, fl, q2 + hh * w2, v1b, v2b, vmb, qm - q1 + hh * (wm - w1),
-                       tm1_h, tm2_h, Hh[1], Hh[2], Hh[3], Hh[4], Hh[5], Hh[6])
-        v1c, v2c, vmc = w1 + hh * b1, w2 + hh * b2, wm + hh * bm
-        c1, c2, cm = f(math, k, fl, q2 + hh * v2b, v1c, v2c, vmc, qm - q1 + hh * (vmb - v1b),
-                       tm1_h, tm2_h, Hh[1], Hh[2], Hh[3], Hh[4], Hh[5], Hh[6])
-        v1d, v2d, vmd = w1 + h * c1, w2 + h * c2, wm + h * cm
-        d1, d2, dm = f(math, k, fl, q2 + h * v2c, v1d, v2d, vmd, qm - q1 + h * (vmc - v1c),
-                       tm1_f, tm2_f, Hf[1], Hf[2], Hf[3], Hf[4], Hf[5], Hf[6])
-        h6 = h / 6.0
-        q1 = q1 + h6 * (w1 + 2.0 * (v1b + v1c) + v1d)
-        q2 = q2 + h6 * (w2 + 2.0 * (v2b + v2c) + v2d)
-        qm = qm + h6 * (wm + 2.0 * (vmb + vmc) + vmd)
-        w1 = w1 + h6 * (a1 + 2.0 * (b1 + c1) + d1)
-        w2 = w2 + h6 * (a2 + 2.0 * (b2 + c2) + d2)
-        wm = wm + h6 * (am + 2.0 * (bm + cm) + dm)
-        if not fl.backlash:
-            qm, wm = q1, w1
+        q1, q2, w1, w2, qm, wm = rk4_step(
+            math, k, fl, h, self._q1, self._q2, self._w1, self._w2, self._qm, self._wm,
+            (tm1_0, tm2_0), (tm1_h, tm2_h), (tm1_f, tm2_f), H0, Hh, Hf)
 
         # Hard end stops on the relative elevation: clamp, kill the outward velocity.
         stop = False
@@ -244,18 +239,8 @@ class Plant:
 
     def applied_torques(self) -> tuple[float, float]:
         """Joint torques the actuators apply now (after limits and lag), N·m."""
-        k = self._k
-        if self._fl.backlash:
-            dz = dead_zone(self._qm - self._q1, k.alpha)
-            tau1 = k.ks * dz + k.cs * (self._wm - self._w1) * (dz != 0.0)
-        else:
-            tau1 = k.k1 * self._tm1
-        if self._fl.linkage:
-            r, _ = torque_arm(math, self._q2, k.la, k.lb, k.phi0)
-            tau2 = k.k2 * r * self._tm2
-        else:
-            tau2 = k.k2 * self._tm2
-        return tau1, tau2
+        return applied_torques(math, self._k, self._fl, self._q1, self._q2, self._w1, self._qm,
+                               self._wm, self._tm1, self._tm2)
 
     def truth(self) -> PlantTruth:
         H = self._hull_now
