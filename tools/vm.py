@@ -28,7 +28,10 @@ Examples::
 What the guest sees
   * ``/``              the host's root, read-only (9p).  Writes outside the
                        places below fail with EROFS.
-  * ``/tmp``           a fresh tmpfs (empty), also ``/run`` and ``/dev/shm``.
+  * ``/tmp``           a fresh tmpfs, also ``/run`` and ``/dev/shm``.  Host dirs
+                       under /tmp that the command needs -- $VIRTUAL_ENV, PATH and
+                       PYTHONPATH entries, the command's own dir -- are bound into
+                       it read-only, so a venv or checkout under /tmp still works.
   * ``--share DIR``    DIR read-write at the same path (repeatable).  The cwd is
                        shared read-write on its own when it lies under /tmp
                        (it would otherwise be hidden by the tmpfs), e.g. pytest's
@@ -56,7 +59,9 @@ Environment knobs:
                          (default: what the cache has, else what the
                          linux-image-amd64 meta package points to)
   STABILIZER_VM_MEM      guest memory in MiB (default 1536)
-  STABILIZER_VM_CPUS     guest vCPUs (default: min(2, host CPUs))
+  STABILIZER_VM_CPUS     guest vCPUs (default 1: with 2 under multi-threaded TCG a
+                         busy 2-core host ran Python ~3-5x slower, measured)
+  STABILIZER_VM_CPU_MODEL  QEMU -cpu (default max; qemu64 lacks what numpy needs)
   STABILIZER_VM_ACCEL    QEMU accelerator (default tcg; kvm hangs here)
 
 Host packages (Debian/Ubuntu): qemu-system-x86 busybox-static, and for the
@@ -135,10 +140,10 @@ done
 for m in $(cat /etc/vm-modules-optional); do
     insmod "/lib/modules/$m.ko" 2>/dev/null || say "optional module $m not loaded"
 done
-mkdir -p /mnt/results /newroot
+mkdir -p /mnt/results /mnt/hosttmp /newroot
 mount -t 9p -o __NINEP__ results /mnt/results || die "cannot mount the results share"
 [ -r /mnt/results/vm.conf ] || die "no vm.conf in the results share"
-# defines RESULTS (host path), SHARES ("tag=path ..."), VCANS, ROOT_OPTS
+# defines RESULTS (host path), SHARES ("tag=path ..."), TMPBINDS ("path ..."), VCANS, ROOT_OPTS
 . /mnt/results/vm.conf
 mount -t 9p -o "__NINEP__,ro${ROOT_OPTS}" hostroot /newroot || die "cannot mount the host root"
 mount -t proc proc /newroot/proc || die "mount proc"
@@ -147,7 +152,13 @@ mount -t devtmpfs devtmpfs /newroot/dev || die "mount devtmpfs"
 mkdir -p /newroot/dev/pts /newroot/dev/shm
 mount -t devpts devpts /newroot/dev/pts
 mount -t tmpfs -o mode=1777 tmpfs /newroot/dev/shm
+mount -o bind /newroot/tmp /mnt/hosttmp || die "bind the host's /tmp"
 mount -t tmpfs -o mode=1777 tmpfs /newroot/tmp || die "mount /tmp"
+# host paths under /tmp the command needs (venv, PATH/PYTHONPATH entries): read-only
+for p in $TMPBINDS; do
+    mkdir -p "/newroot$p" && mount -o bind "/mnt/hosttmp${p#/tmp}" "/newroot$p" \
+        || die "cannot bind $p from the host's /tmp"
+done
 mount -t tmpfs -o mode=0755 tmpfs /newroot/run || say "no tmpfs on /run"
 mkdir -p "/newroot$RESULTS" && mount -o bind /mnt/results "/newroot$RESULTS" \
     || die "cannot bind the results share to $RESULTS"
@@ -693,6 +704,8 @@ def run_in_vm(
         if any(c in s for c in " \t\n'\"\\$`,="):
             raise VMError(f"share path {s!r} has characters the guest init cannot handle")
     share_paths = sorted(dict.fromkeys(share_paths), key=len)
+    genv = _guest_env(env)
+    tmp_binds = _tmp_binds(cmd, genv, share_paths, tmp_root)
 
     root_user = os.geteuid() == 0
     rw_model = "passthrough" if root_user else "none"
@@ -700,12 +713,12 @@ def run_in_vm(
     results_path = os.path.realpath(results)
     try:
         os.chmod(results, 0o755)
-        genv = _guest_env(env)
         genv["STABILIZER_VM_RESULTS"] = results_path
         (results / "cmd.sh").write_text(command_script(list(cmd), cwd, genv))
         conf = [
             f"RESULTS={shlex.quote(results_path)}",
             "SHARES=" + shlex.quote(" ".join(f"share{i}={p}" for i, p in enumerate(share_paths))),
+            "TMPBINDS=" + shlex.quote(" ".join(tmp_binds)),
             "VCANS=" + shlex.quote(" ".join(vcans)),
             # the host root is not written during the run: let the guest cache it
             "ROOT_OPTS=,cache=loose",
@@ -713,12 +726,13 @@ def run_in_vm(
         (results / "vm.conf").write_text("\n".join(conf) + "\n")
 
         mem = memory_mib or int(os.environ.get("STABILIZER_VM_MEM", "1536"))
-        ncpu = cpus or int(os.environ.get("STABILIZER_VM_CPUS", str(min(2, os.cpu_count() or 1))))
+        ncpu = cpus or int(os.environ.get("STABILIZER_VM_CPUS", "1"))
         accel = os.environ.get("STABILIZER_VM_ACCEL", "tcg")
+        cpu_model = os.environ.get("STABILIZER_VM_CPU_MODEL", "max")
         if accel == "tcg" and ncpu > 1:
             accel = "tcg,thread=multi"
         argv = [
-            qemu, "-accel", accel, "-cpu", "max", "-m", str(mem), "-smp", str(ncpu),
+            qemu, "-accel", accel, "-cpu", cpu_model, "-m", str(mem), "-smp", str(ncpu),
             "-nographic", "-nodefaults", "-no-user-config", "-no-reboot",
             "-serial", "stdio",
             "-kernel", str(prep.vmlinuz), "-initrd", str(prep.initramfs),
@@ -794,6 +808,40 @@ def run_in_vm(
         return CompletedRun(rc, stdout, stderr, console, boot_s, total)
     finally:
         shutil.rmtree(results, ignore_errors=True)
+
+
+def _under(path: str, root: str) -> bool:
+    return path == root or path.startswith(root.rstrip("/") + "/")
+
+
+def _tmp_binds(
+    cmd: Sequence[str], env: Mapping[str, str], shares: Sequence[str], tmp_root: str
+) -> list[str]:
+    """Host dirs under /tmp the command needs, to bind read-only over the guest's tmpfs.
+
+    The guest's /tmp is a fresh tmpfs, which would hide e.g. a venv or a checkout
+    under the host's /tmp: the venv, PATH and PYTHONPATH entries and the command's
+    own directory are carried through (read-only) when they lie there.
+    """
+    candidates = [env.get("VIRTUAL_ENV", "")]
+    candidates += env.get("PATH", "").split(":") + env.get("PYTHONPATH", "").split(":")
+    if os.path.isabs(cmd[0]):
+        candidates.append(os.path.dirname(cmd[0]))
+    out: list[str] = []
+    for c in candidates:
+        if not c or not os.path.isabs(c):
+            continue
+        real = os.path.realpath(c)
+        if not _under(real, tmp_root) or real == tmp_root or not os.path.isdir(real):
+            continue
+        if any(_under(real, s) for s in shares) or any(_under(real, b) for b in out):
+            continue
+        if any(ch in real for ch in " \t\n'\"\\$`,="):
+            continue
+        out = [b for b in out if not _under(b, real)] + [real]
+    if tmp_root != "/tmp":
+        return []  # /tmp is a symlink on this host: nothing sensible to bind
+    return sorted(out, key=len)
 
 
 def _read_text(path: Path) -> str:
