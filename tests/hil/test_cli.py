@@ -1,0 +1,131 @@
+"""The command line: the README's main job, one-line errors, SIGINT, the run directory."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from hil.signals import COLUMNS, read_signals
+
+HIL = [sys.executable, "-m", "hil"]
+
+
+def hil(*args, timeout=300):
+    return subprocess.run([*HIL, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_sim_writes_summary_and_signals(tmp_path):
+    out = tmp_path / "run"
+    proc = hil("sim", "--preset", "bench", "--scenario", "step", "--controller", "pid",
+               "--duration-s", "3", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    for axis in ("az", "el"):
+        for key in ("settling_time_s", "peak_torque_nm", "overshoot", "mean_abs_error_rad"):
+            assert key in summary["metrics"][axis]
+    sig = read_signals(out / "signals.csv")
+    assert tuple(sig) == COLUMNS and len(sig["t_s"]) == 3000
+
+
+def test_loop_default_run_is_the_paper_step_test_with_smc_rbf(tmp_path):
+    """`hil loop` with no options but --out: realtime, virtual bus, step, SMC-RBF, 10 s."""
+    out = tmp_path / "loop"
+    proc = hil("loop", "--out", str(out), "--quiet", timeout=120)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "step" and summary["controller"] == "smc_rbf"
+    assert summary["mode"] == "realtime" and summary["bus"].startswith("virtual")
+    assert summary["ended"] == "completed"
+    # realtime on a shared machine may trip the watchdog: then it says so and exits 1
+    if summary["loop"]["first_fault"] is None:
+        assert proc.returncode == 0
+    else:
+        assert proc.returncode == 1 and summary["loop"]["first_fault"] in ("watchdog",)
+    assert summary["loop"]["ticks"] == 10_000
+    assert len(read_signals(out / "signals.csv")["tick"]) == 10_000
+    assert "settling" in proc.stdout and str(out) in proc.stdout
+
+
+def test_sigint_mid_run_leaves_a_complete_recording(tmp_path):
+    out = tmp_path / "int"
+    proc = subprocess.Popen([*HIL, "loop", "--duration-s", "30", "--out", str(out), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # wait until the loop is running (rows are being written), then interrupt it
+    deadline = time.monotonic() + 60
+    signals_csv = out / "signals.csv"
+    while time.monotonic() < deadline:
+        if signals_csv.exists() and signals_csv.stat().st_size > 50_000:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["ended"] == "interrupted"
+    ticks = summary["loop"]["ticks"]
+    assert 0 < ticks < 30_000
+    sig = read_signals(signals_csv)
+    assert len(sig["tick"]) == ticks and sig["tick"][-1] == ticks - 1  # flushed to the last tick
+    assert summary["loop"]["frames_logged"] == len((out / "traffic.log").read_text().splitlines())
+    kinds = [json.loads(x)["kind"] for x in (out / "events.jsonl").read_text().splitlines()]
+    assert "safe_state" in kinds
+
+
+@pytest.mark.parametrize(
+    "content, expected",
+    [
+        ("controllers: {smc_rbf: {Lambda: [8, 8]\n", "not valid YAML"),
+        ("plant_base: bench\ncontrolers: {}\n", "unknown key controlers"),
+        ("controllers:\n  pid: {Kp: [-1, 5]}\n", "Kp"),
+        ("bridge: {watchdog_ms: -3}\n", "bridge.watchdog_ms must be > 0, got -3"),
+        ("plant:\n  actuator:\n    az:\n      gear_ratio: -3\n", "gear_ratio"),
+        ("- just\n- a list\n", "top level must be a mapping"),
+    ],
+)
+def test_broken_preset_is_one_line_naming_file_and_key_exit_2(tmp_path, content, expected):
+    bad = tmp_path / "broken.yaml"
+    bad.write_text(content)
+    proc = hil("sim", "--preset", str(bad), "--duration-s", "0.1", "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr
+    assert str(bad) in lines[0] and expected in lines[0], lines[0]
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["--preset", "nope"], "no such preset"),
+        (["--scenario", "replay"], "needs --excitation"),
+        (["--scenario", "replay", "--excitation", "/nonexistent.csv"], "/nonexistent.csv"),
+        (["--scenario", "road", "--road-class", "Z"], "--road-class"),
+    ],
+)
+def test_bad_options_are_one_line_exit_2(tmp_path, args, expected):
+    proc = hil("sim", *args, "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and expected in proc.stderr
+
+
+def test_unavailable_bus_is_one_line_with_a_hint_exit_3(tmp_path):
+    bus = tmp_path / "vcan9.yaml"
+    bus.write_text("interface: socketcan\nchannel: vcan9\n")
+    proc = hil("run", "--bus", str(bus), "--out", str(tmp_path / "o"), timeout=60)
+    assert proc.returncode == 3, proc.stderr
+    line = proc.stderr.strip()
+    assert len(line.splitlines()) == 1 and "vcan9" in line and "ip link" in line
+
+
+def test_help_answers_the_questions(tmp_path):
+    proc = hil("--help")
+    assert proc.returncode == 0
+    for word in ("loop", "run", "dsp", "sim", "examples"):
+        assert word in proc.stdout
+    proc = hil("loop", "--help")
+    for opt in ("--preset", "--scenario", "--controller", "--rate-hz", "--duration-s", "--mode",
+                "--out", "--bus", "--faults"):
+        assert opt in proc.stdout
