@@ -129,3 +129,16 @@ def test_help_answers_the_questions(tmp_path):
     for opt in ("--preset", "--scenario", "--controller", "--rate-hz", "--duration-s", "--mode",
                 "--out", "--bus", "--faults"):
         assert opt in proc.stdout
+
+
+def test_report_turns_a_run_directory_into_plots_and_markdown(tmp_path):
+    out = tmp_path / "run"
+    assert hil("sim", "--duration-s", "3", "--out", str(out)).returncode == 0
+    proc = hil("report", str(out))
+    assert proc.returncode == 0, proc.stderr
+    for name in ("angles.png", "errors.png", "torques.png", "report.md"):
+        assert (out / name).stat().st_size > 0
+    summary = json.loads((out / "summary.json").read_text())
+    settling = summary["metrics"]["el"]["settling_time_s"]
+    assert f"{settling:.4g}" in (out / "report.md").read_text()
+    assert hil("report", str(tmp_path / "missing")).returncode == 2
