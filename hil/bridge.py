@@ -177,6 +177,7 @@ def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, re
             "commands_on_time": st.commands_on_time,
             "commands_late": st.commands_late,
             "commands_missing": st.commands_missing,
+            "commands_ahead": st.commands_ahead,
             "fraction_on_time": st.commands_on_time / st.ticks if st.ticks else None,
             "rejected": dict(st.rejected),
             "send_errors": st.send_errors,

@@ -53,7 +53,7 @@ class LoopStats:
     commands_on_time: int = 0
     commands_late: int = 0  # the command answering tick k had not arrived at k+1
     commands_missing: int = 0  # the command answering tick k never arrived
-    commands_saturated: int = 0
+    commands_ahead: int = 0  # tick_echo beyond the plant's tick (replayed traffic)
     send_errors: int = 0
     recv_errors: int = 0
     rejected: Counter = field(default_factory=Counter)
@@ -163,9 +163,10 @@ class PlantSide:
             return
         if isinstance(frame, protocol.TorqueCommand):
             if frame.tick_echo > self.k:
-                self._reject("tick_echo_future", f"command answers tick {frame.tick_echo} "
-                             f"but the plant is at tick {self.k}", now_s)
-                return
+                # not an answer to anything sent yet: a replayed session (canplayer) or a
+                # DSP counting on its own. Applied like any command (its age is negative
+                # in signals.csv) and counted; lock-step never takes it as the answer.
+                self.stats.commands_ahead += 1
             self.supervisor.on_valid_command(now_s, int(frame.mode))
             self.dsp_seen = True
             if self.cmd is None or frame.tick_echo >= self.cmd.tick_echo:
@@ -242,6 +243,9 @@ class PlantSide:
             self.stats.commands_late += 1
         applied = self.supervisor.torque(tau, mode)
         truth = self.plant.truth()
+        # the actuator saturates a demand beyond its limit (counted by the plant); the
+        # status frame carries the flag while it lasts
+        self.saturation_flag = truth.saturated_az or truth.saturated_el
         qd = self._ref(k * self.dt_s)[0]
         self.rec.row(compose.signal_row(
             k, self.dt_s, truth, self._meas, (qd[0], qd[1]), applied, age,
