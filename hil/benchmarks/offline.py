@@ -9,9 +9,11 @@ Two figures:
    zero-order-hold torque commands, (a) by our fixed-step RK4 (:class:`plant.Plant`) and
    (b) by ``scipy.integrate.solve_ivp`` (RK45) on the same ODE, the same motor-torque
    inputs (the current-loop lag solved exactly inside each tick, as the Plant does) and
-   restarted at every tick boundary (the input's slope jumps there). Both are scored
-   against a reference solve_ivp(DOP853, rtol=1e-12) run; scipy's rtol is the loosest of
-   a ladder whose max angle error is <= RK4's own (matched accuracy). The ratio is
+   restarted at every tick boundary (the input's slope jumps there), and also as one call
+   over the run stepping across those kinks (the variant that lets scipy take long
+   steps). Both are scored against a reference solve_ivp(DOP853, rtol=1e-12) run;
+   scipy's rtol is the loosest of a ladder whose max angle error is <= RK4's own
+   (matched accuracy). The ratio is
    scipy time / our time for the same ticks (> 1: ours is faster). The controller is not
    in this comparison: it is the plant integration only.
 """
@@ -25,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-RTOL_LADDER = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
+RTOL_LADDER = (1e-3, 1e-4, 1e-6, 1e-8, 1e-9, 1e-10, 1e-11)
 
 
 def closed_loop(duration_s: float = 10.0, repeats: int = 5, controller: str = "smc_rbf",
@@ -111,8 +113,10 @@ def _rk4_replay(params: Any, dt_s: float, tau: np.ndarray) -> tuple[np.ndarray, 
 
 
 def _ivp_replay(params: Any, dt_s: float, replay: _Replay, n: int, method: str, rtol: float,
-                atol: float) -> tuple[np.ndarray, float, int]:
-    """solve_ivp restarted at each tick: (angles after each tick, wall s, f evaluations)."""
+                atol: float, per_tick: bool = True) -> tuple[np.ndarray, float, int]:
+    """solve_ivp restarted at each tick (or one call over the run, ``per_tick=False``, the
+    solver stepping across the ticks' input kinks): (angles after each tick, wall s, f
+    evaluations)."""
     from scipy.integrate import solve_ivp
 
     from plant.dynamics import coefficients, derivative, flags
@@ -120,11 +124,10 @@ def _ivp_replay(params: Any, dt_s: float, replay: _Replay, n: int, method: str, 
     k, fl = coefficients(params), flags(params)
     backlash = fl.backlash
 
-    def make_fun(i: int):  # noqa: ANN202 - closure over the tick's inputs
-        t_i = i * dt_s
-
+    def make_fun(i: int | None):  # noqa: ANN202 - closure over the tick's inputs
         def fun(t: float, y: np.ndarray) -> list[float]:
-            tm1, tm2 = replay.tm(i, t - t_i)
+            j = i if i is not None else min(max(int(t / dt_s), 0), n - 1)
+            tm1, tm2 = replay.tm(j, t - j * dt_s)
             if backlash:
                 q1, q2, w1, w2, qm, wm = y
                 a1, a2, am = derivative(math, k, fl, q2, w1, w2, wm, qm - q1, tm1, tm2,
@@ -142,6 +145,12 @@ def _ivp_replay(params: Any, dt_s: float, replay: _Replay, n: int, method: str, 
     out[0] = (0.0, 0.0)
     nfev = 0
     t0 = time.perf_counter()
+    if not per_tick:
+        t_eval = np.arange(n + 1) * dt_s
+        sol = solve_ivp(make_fun(None), (0.0, n * dt_s), y, method=method, rtol=rtol, atol=atol,
+                        t_eval=t_eval)
+        wall = time.perf_counter() - t0
+        return sol.y[:2].T.copy(), wall, int(sol.nfev)
     for i in range(n):
         sol = solve_ivp(make_fun(i), (i * dt_s, (i + 1) * dt_s), y, method=method, rtol=rtol,
                         atol=atol)
@@ -164,21 +173,10 @@ def vs_scipy(preset: Any, signals: dict[str, np.ndarray], repeats: int = 3,
     ours_wall = statistics.median(walls)
     ref, ref_wall, _ = _ivp_replay(params, dt_s, replay, n, "DOP853", 1e-12, 1e-14)
     rk4_err = float(np.max(np.abs(ours - ref)))
-    chosen = None
-    tried = []
-    for rtol in ladder:
-        sol, wall, nfev = _ivp_replay(params, dt_s, replay, n, "RK45", rtol, rtol * 1e-3)
-        err = float(np.max(np.abs(sol - ref)))
-        tried.append({"rtol": rtol, "max_angle_error_rad": err, "wall_s": wall, "nfev": nfev})
-        if err <= rk4_err:
-            chosen = tried[-1]
-            break
-    matched = chosen is not None
-    chosen = chosen or tried[-1]
-    scipy_walls = [chosen["wall_s"]] + [
-        _ivp_replay(params, dt_s, replay, n, "RK45", chosen["rtol"], chosen["rtol"] * 1e-3)[1]
-        for _ in range(repeats - 1)]
-    scipy_wall = statistics.median(scipy_walls)
+    variants = {
+        name: _matched(params, dt_s, replay, n, ref, rk4_err, ladder, repeats, per_tick)
+        for name, per_tick in (("per_tick_restart", True), ("one_call", False))
+    }
     return {
         "what": "plant trajectory of the offline step run recomputed from its recorded ZOH "
                 f"torque commands ({n} ticks of {dt_s * 1e3:g} ms): our RK4 (plant.Plant.step) "
@@ -189,15 +187,40 @@ def vs_scipy(preset: Any, signals: dict[str, np.ndarray], repeats: int = 3,
         "ticks": n,
         "reference": {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14, "wall_s": ref_wall},
         "rk4_max_angle_error_rad": rk4_err,
-        "scipy_max_angle_error_rad": chosen["max_angle_error_rad"],
-        "scipy_rtol": chosen["rtol"],
-        "scipy_atol": chosen["rtol"] * 1e-3,
-        "scipy_nfev": chosen["nfev"],
+        "ours_wall_s": ours_wall,
+        "ours_us_per_tick": 1e6 * ours_wall / n,
+        "scipy": {name: {**v, "us_per_tick": 1e6 * v["wall_s"] / n,
+                         "speed_ratio_ours_over_scipy": v["wall_s"] / ours_wall}
+                  for name, v in variants.items()},
+    }
+
+
+def _matched(params: Any, dt_s: float, replay: _Replay, n: int, ref: np.ndarray,
+             rk4_err: float, ladder: tuple[float, ...], repeats: int,
+             per_tick: bool) -> dict[str, Any]:
+    """The loosest RK45 rtol of ``ladder`` whose max angle error is <= RK4's, timed."""
+    tried = []
+    chosen = None
+    for rtol in ladder:
+        sol, wall, nfev = _ivp_replay(params, dt_s, replay, n, "RK45", rtol, rtol * 1e-3,
+                                      per_tick)
+        err = float(np.max(np.abs(sol - ref)))
+        tried.append({"rtol": rtol, "max_angle_error_rad": err, "wall_s": wall, "nfev": nfev})
+        if err <= rk4_err:
+            chosen = tried[-1]
+            break
+    matched = chosen is not None
+    chosen = chosen or tried[-1]
+    walls = [chosen["wall_s"]] + [
+        _ivp_replay(params, dt_s, replay, n, "RK45", chosen["rtol"], chosen["rtol"] * 1e-3,
+                    per_tick)[1] for _ in range(repeats - 1)]
+    return {
+        "method": "RK45",
+        "rtol": chosen["rtol"],
+        "atol": chosen["rtol"] * 1e-3,
+        "max_angle_error_rad": chosen["max_angle_error_rad"],
+        "nfev": chosen["nfev"],
         "accuracy_matched": matched,
         "rtol_ladder": tried,
-        "ours_wall_s": ours_wall,
-        "scipy_wall_s": scipy_wall,
-        "ours_us_per_tick": 1e6 * ours_wall / n,
-        "scipy_us_per_tick": 1e6 * scipy_wall / n,
-        "speed_ratio_ours_over_scipy": scipy_wall / ours_wall,
+        "wall_s": statistics.median(walls),
     }
