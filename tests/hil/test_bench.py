@@ -1,0 +1,127 @@
+"""hil bench at its smallest sizes: structure and correctness facts only, never timing.
+
+The machine is shared; timing figures belong to the benchmark's output. What is checked
+here: every section is present, the bus-load arithmetic against a hand-computed frame,
+no crash in the fuzz, nothing lost from any recording, every broken configuration gives
+exit code 2 and one line.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hil import bench
+from hil.benchmarks import badconfig, busload, markdown
+
+
+def test_frame_bits_by_hand():
+    # DLC 8: SOF..CRC 34 + 64 = 98 stuffable bits -> floor(97/4) = 24 stuff bits;
+    # 47 fixed bits (incl. 3-bit interframe space) + 64 data + 24 = 135
+    assert busload.frame_bits(8) == 135
+    # DLC 0: 47 + 0 + floor(33/4) = 55
+    assert busload.frame_bits(0) == 55
+    with pytest.raises(ValueError):
+        busload.frame_bits(9)
+
+
+def test_bus_load_from_a_hand_written_log(tmp_path):
+    log = tmp_path / "traffic.log"
+    lines = []
+    for k in range(10):  # 10 ticks: angles, rates, command; one status
+        lines += [f"(1.{k:03d}) vcan0 200#{'00' * 8} T", f"(1.{k:03d}) vcan0 201#{'00' * 8} T",
+                  f"(1.{k:03d}) vcan0 100#{'11' * 8} R"]
+    lines.append("(1.010) vcan0 300#0000000000000000 T")
+    log.write_text("\n".join(lines) + "\n")
+    r = busload.bus_load(log, duration_s=0.01, ticks=10, rate_hz=1000.0)
+    assert r["frames_total"] == 31
+    assert r["frames_by_id"] == {"0x200": 10, "0x201": 10, "0x100": 10, "0x300": 1}
+    assert r["bits_per_tick"] == 3 * 135
+    assert r["periodic_bits_per_s"] == pytest.approx(135 / 0.01)
+    assert r["load_percent"] == pytest.approx(100 * 31 * 135 / 0.01 / 1e6)
+    assert r["max_loop_rate_hz"] == pytest.approx((1e6 - 13_500) / 405)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    result = bench.run_sections(out, bench.TINY, bench.SECTIONS, log=lambda _: None)
+    return out, result
+
+
+def test_bench_json_has_every_section_and_no_errors(tiny_run):
+    out, result = tiny_run
+    on_disk = json.loads((out / "bench.json").read_text())
+    for name in bench.SECTIONS:
+        assert name in on_disk, name
+        assert "error" not in on_disk[name], on_disk[name].get("traceback")
+    assert {"offline", "batch", "codec", "realtime", "lockstep"} <= set(on_disk)
+    assert set(on_disk["reliability"]) >= {"fault_matrix", "fuzz", "soak", "bad_config"}
+    assert len(on_disk["realtime"]["runs"]) == 4 and len(on_disk["realtime"]["bus_load"]) == 2
+    assert on_disk["machine"]["cores"] and on_disk["machine"]["git_commit"]
+    text = markdown.render(on_disk, quick=True)
+    for heading in ("Offline closed loop", "Batch", "Codec", "Realtime loop", "bus load",
+                    "Lock-step", "Fault matrix", "fuzz", "Soak", "Bad configuration"):
+        assert heading in text, heading
+
+
+def test_bus_load_section_counts_three_frames_per_tick(tiny_run):
+    _, result = tiny_run
+    for load in result["realtime"]["bus_load"]:
+        per_tick = sum(load["frames_by_id"].get(i, 0) for i in ("0x100", "0x200", "0x201"))
+        # angles + rates every tick (plus the one before tick 0), one command per answered tick
+        assert abs(per_tick - 3 * load["ticks"]) <= 3
+        assert load["bits_per_tick"] == pytest.approx(per_tick * 135 / load["ticks"])
+
+
+def test_offline_comparison_is_scored_against_the_reference(tiny_run):
+    _, result = tiny_run
+    v = result["offline"]["vs_scipy"]
+    assert v["rk4_max_angle_error_rad"] < 1e-6
+    for variant in v["scipy"].values():
+        assert variant["max_angle_error_rad"] >= 0.0 and variant["rtol"] > 0
+
+
+def test_batch_agrees_with_one_by_one(tiny_run):
+    _, result = tiny_run
+    # same physics, different gyro-noise generators: close, not equal
+    assert result["batch"]["road_runs"]["max_final_q_az_difference_rad"] < 1e-3
+
+
+def test_fuzz_never_crashes_and_nothing_is_lost(tiny_run):
+    _, result = tiny_run
+    fz = result["reliability"]["fuzz"]
+    assert fz["crashes"] == 0 and fz["ended"] != "crashed"
+    assert fz["frames_injected"] == bench.TINY.fuzz_frames
+    assert fz["plant_rejected_total"] > 0
+    assert fz["recording"]["rows_lost"] == 0 and fz["recording"]["frames_lost"] == 0
+
+
+def test_fault_matrix_records_everything_and_the_watchdog_verdicts_hold(tiny_run):
+    _, result = tiny_run
+    cases = result["reliability"]["fault_matrix"]["cases"]
+    assert len(cases) == 9
+    for c in cases:
+        assert c["recording"]["rows_lost"] == 0 and c["recording"]["frames_lost"] == 0, c
+        assert c["within_limits"], c
+        assert c["watchdog"]["verdict_ok"], c["watchdog"]
+    by_case = {c["case"].split(" at ")[0]: c for c in cases}
+    assert not by_case["none"]["watchdog"]["tripped"]
+    assert by_case["DSP stall"]["watchdog"]["tripped"]
+    assert by_case["DSP death"]["watchdog"]["tripped"]
+
+
+def test_soak_recording_is_complete(tiny_run):
+    _, result = tiny_run
+    rec = result["reliability"]["soak"]["recording"]
+    assert rec["rows_lost"] == 0 and rec["frames_lost"] == 0
+
+
+def test_every_broken_config_gives_exit_2_and_one_line(tiny_run):
+    _, result = tiny_run
+    cases = result["reliability"]["bad_config"]["cases"]
+    assert len(cases) == len(badconfig.CASES)
+    for c in cases:
+        assert c["exit_code"] == 2 and c["stderr_lines"] == 1, c
+        assert c["no_traceback"] and c["names_file"] and c["names_key"], c
