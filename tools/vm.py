@@ -68,6 +68,10 @@ Host packages (Debian/Ubuntu): qemu-system-x86 busybox-static, and for the
 can-utils tests can-utils.  The kernel comes from the Debian archive through
 ``apt-get download`` (run ``apt-get update`` first on a fresh machine).
 
+No VM needed where the host has vcan itself (a normal Linux box after
+``modprobe vcan``): ``run --host`` / ``check --host`` or STABILIZER_VM_MODE=host
+run the same command directly, with the same PATH/PYTHONPATH handling.
+
 Exit codes of ``run``: the command's own; 124 on timeout (QEMU killed);
 125 when the VM cannot be set up or the guest died before reporting a code.
 """
@@ -810,6 +814,110 @@ def run_in_vm(
         shutil.rmtree(results, ignore_errors=True)
 
 
+def host_can_available(vcans: Sequence[str] = ("vcan0",)) -> tuple[bool, str]:
+    """Can the command run on this host directly (AF_CAN works, the vcans are up)?"""
+    import socket
+
+    if not hasattr(socket, "AF_CAN"):
+        return False, "this Python has no socket.AF_CAN (not Linux?): use the VM"
+    for v in vcans:
+        try:
+            with socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
+                s.bind((v,))
+        except OSError as e:
+            if e.errno == 97:  # EAFNOSUPPORT
+                return False, "no CAN in this kernel (AF_CAN: errno 97): use the VM (tools/vm.py)"
+            return False, (
+                f"{v} not usable ({e.strerror}): modprobe vcan; "
+                f"ip link add dev {v} type vcan; ip link set up {v}"
+            )
+        try:
+            flags = int(Path(f"/sys/class/net/{v}/flags").read_text(), 16)
+        except OSError:
+            flags = 1
+        if not flags & 1:  # IFF_UP
+            return False, f"{v} is down: ip link set up {v}"
+    return True, f"host SocketCAN ready: {', '.join(vcans)} up on kernel {os.uname().release}"
+
+
+def run_on_host(
+    cmd: Sequence[str],
+    cwd: str | os.PathLike | None = None,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
+    env: Mapping[str, str] | None = None,
+    *,
+    stream_stdout: Callable[[str], None] | None = None,
+    stream_stderr: Callable[[str], None] | None = None,
+    **_vm_only: object,
+) -> CompletedRun:
+    """run_in_vm's twin for a host that has vcan itself: same env/cwd/result, no VM.
+
+    VM-only arguments (shares, vcans, console, memory, cpus) are accepted and ignored.
+    """
+    if not cmd:
+        raise ValueError("empty command")
+    cwd = os.path.abspath(os.fspath(cwd) if cwd is not None else os.getcwd())
+    full_env = dict(os.environ)
+    guest = _guest_env(env)
+    guest.pop("HOME", None)
+    guest.pop("STABILIZER_IN_VM", None)
+    full_env.update(guest)
+    if env and "HOME" in env:
+        full_env["HOME"] = env["HOME"]
+    with tempfile.TemporaryDirectory(prefix="stabilizer-host-run-") as tmp:
+        out_p, err_p = Path(tmp) / "stdout", Path(tmp) / "stderr"
+        t0 = time.monotonic()
+        with open(out_p, "wb") as out_f, open(err_p, "wb") as err_f:
+            proc = subprocess.Popen(
+                list(cmd), cwd=cwd, env=full_env, stdin=subprocess.DEVNULL,
+                stdout=out_f, stderr=err_f, start_new_session=True,
+            )  # fmt: skip
+        tails = [_Tail(out_p, stream_stdout), _Tail(err_p, stream_stderr)]
+        timed_out = False
+        while True:
+            try:
+                proc.wait(timeout=0.1)
+                break
+            except subprocess.TimeoutExpired:
+                pass
+            for t in tails:
+                t.poll()
+            if time.monotonic() - t0 > timeout_s:
+                timed_out = True
+                os.killpg(proc.pid, 9)
+                proc.wait()
+                break
+        for t in tails:
+            t.poll()
+        stdout, stderr = _read_text(out_p), _read_text(err_p)
+        if timed_out:
+            raise VMTimeout(
+                f"timeout: the command did not finish within {timeout_s:g} s (host mode); killed",
+                "", stdout, stderr,
+            )  # fmt: skip
+        rc = proc.returncode if proc.returncode >= 0 else 128 - proc.returncode
+        return CompletedRun(rc, stdout, stderr, "", 0.0, time.monotonic() - t0)
+
+
+def can_mode() -> str:
+    """'vm' (default) or 'host', from $STABILIZER_VM_MODE."""
+    mode = os.environ.get("STABILIZER_VM_MODE", "vm") or "vm"
+    if mode not in ("vm", "host"):
+        raise VMError(f"STABILIZER_VM_MODE={mode!r}: use vm or host")
+    return mode
+
+
+def can_available() -> tuple[bool, str]:
+    """vm_available(), or host_can_available() with STABILIZER_VM_MODE=host."""
+    return host_can_available() if can_mode() == "host" else vm_available()
+
+
+def run_can(cmd: Sequence[str], *args, **kwargs) -> CompletedRun:
+    """run_in_vm(), or run_on_host() with STABILIZER_VM_MODE=host. Same arguments."""
+    fn = run_on_host if can_mode() == "host" else run_in_vm
+    return fn(cmd, *args, **kwargs)
+
+
 def _under(path: str, root: str) -> bool:
     return path == root or path.startswith(root.rstrip("/") + "/")
 
@@ -873,7 +981,12 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="{check,prepare,run}")
-    sub.add_parser("check", help="one line: can the VM run here, and what is missing")
+    c = sub.add_parser("check", help="one line: can the VM run here, and what is missing")
+    c.add_argument(
+        "--host",
+        action="store_true",
+        help="check instead whether this host has SocketCAN + vcan0 itself",
+    )
     p = sub.add_parser(
         "prepare",
         help="fetch the kernel and build the initramfs into the cache (idempotent)",
@@ -926,11 +1039,17 @@ def main(argv: list[str] | None = None) -> int:
         help="vcan interface to create (repeatable; default vcan0)",
     )
     r.add_argument("--console", action="store_true", help="also show the guest's boot console")
+    r.add_argument(
+        "--host",
+        action="store_true",
+        help="no VM: run CMD on this host, which has vcan0 itself (same env and cwd "
+        "handling); also STABILIZER_VM_MODE=host",
+    )
     r.add_argument("cmd", nargs=argparse.REMAINDER, help="-- CMD ARG ...")
     args = ap.parse_args(argv)
 
     if args.command == "check":
-        ok, why = vm_available()
+        ok, why = host_can_available() if args.host else vm_available()
         print(why)
         return 0 if ok else 1
     try:
@@ -954,18 +1073,22 @@ def main(argv: list[str] | None = None) -> int:
             sys.stderr.write(s)
             sys.stderr.flush()
 
-        res = run_in_vm(
+        runner = run_on_host if args.host or can_mode() == "host" else run_in_vm
+        res = runner(
             cmd, cwd=args.cwd, timeout_s=args.timeout, env=_parse_env(args.env),
             shares=args.share, vcans=args.vcan or ["vcan0"],
             stream_stdout=out, stream_stderr=err,
             stream_console=err if args.console else None,
         )  # fmt: skip
-        boot = f"{res.boot_s:.1f} s" if res.boot_s is not None else "?"
-        _log(f"exit {res.returncode} (boot {boot}, total {res.total_s:.1f} s)")
+        if not res.console:
+            _log(f"exit {res.returncode} (on the host, {res.total_s:.1f} s)")
+        else:
+            boot = f"{res.boot_s:.1f} s" if res.boot_s is not None else "?"
+            _log(f"exit {res.returncode} (boot {boot}, total {res.total_s:.1f} s)")
         return res.returncode
     except VMTimeout as e:
         tail = "\n".join(e.console.splitlines()[-10:])
-        print(f"vm.py: {e}\n--- console tail ---\n{tail}", file=sys.stderr)
+        print(f"vm.py: {e}" + (f"\n--- console tail ---\n{tail}" if tail else ""), file=sys.stderr)
         return EXIT_TIMEOUT
     except VMError as e:
         print(f"vm.py: {e}", file=sys.stderr)

@@ -4,9 +4,13 @@ Tests marked ``@pytest.mark.vm`` in this directory are skipped with the one-line
 reason from ``vm_available()`` where the VM cannot run, unless
 ``STABILIZER_REQUIRE_VM=1`` (CI sets it): then they fail with that reason.
 
+``STABILIZER_VM_MODE=host`` runs the same commands directly on a host that has
+vcan0 up itself (no QEMU); the skip reason is then host_can_available()'s.
+
 Fixtures:
   vm_tool   the tools/vm.py module (run_in_vm, CompletedRun, VMError, ...)
-  vm_run    run_in_vm with the project's defaults: cwd = repo root, the venv's
+  vm_mode   "vm" or "host"
+  vm_run    run_in_vm (or run_on_host) with the project's defaults: cwd = repo root, the venv's
             bin first on PATH, PYTHONPATH = repo root, no .pyc writing.
             ``vm_run(["python", "-c", "..."], timeout_s=120, shares=[tmp_path])``
 Each call boots a VM (~10 s under TCG): put several checks into one guest
@@ -57,7 +61,10 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
     if item.get_closest_marker("vm") is None:
         return
     if _availability is None:
-        _availability = vm.vm_available()
+        try:
+            _availability = vm.can_available()
+        except vm.VMError as e:
+            _availability = (False, str(e))
     ok, why = _availability
     if not ok:
         skip_or_fail(why)
@@ -69,8 +76,15 @@ def vm_tool():
 
 
 @pytest.fixture(scope="session")
-def vm_prepared():
+def vm_mode() -> str:
+    return vm.can_mode()
+
+
+@pytest.fixture(scope="session")
+def vm_prepared(vm_mode):
     """Kernel + initramfs in the cache (downloads once); skip/fail if that fails."""
+    if vm_mode == "host":
+        return None
     try:
         return vm.prepare(quiet=True)
     except vm.VMError as e:
@@ -96,7 +110,7 @@ def vm_run(vm_prepared):
         full_env = default_guest_env()
         if env:
             full_env.update(env)
-        return vm.run_in_vm(
+        return vm.run_can(
             list(map(str, cmd)), cwd=str(cwd), timeout_s=timeout_s, env=full_env, **kwargs
         )
 

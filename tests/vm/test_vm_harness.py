@@ -9,6 +9,7 @@ build on the same fixtures (conftest.py).
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -57,10 +58,10 @@ def test_exit_code_and_streams_come_back(guest):
     assert guest_checks.STDOUT_MARK in run.stdout
     assert guest_checks.STDERR_MARK in run.stderr
     assert guest_checks.STDERR_MARK not in run.stdout
-    assert run.boot_s is not None and run.boot_s < run.total_s
+    assert run.boot_s is not None and run.boot_s <= run.total_s
 
 
-def test_guest_sees_host_view_env_and_cwd(guest):
+def test_guest_sees_host_view_env_and_cwd(guest, vm_mode):
     env = _check(guest, "environment")
     assert env["cwd"] == str(REPO)
     assert env["executable"] == sys.executable  # the venv's python, over the 9p root
@@ -68,7 +69,8 @@ def test_guest_sees_host_view_env_and_cwd(guest):
     assert env["path"].split(":")[0] == str(Path(sys.executable).parent)
     assert env["pythonpath"] == str(REPO)
     assert env["token"] == TOKEN
-    assert env["in_vm"] == "1"
+    # host mode passes the host's own value through (set when run inside the VM)
+    assert env["in_vm"] == ("1" if vm_mode == "vm" else os.environ.get("STABILIZER_IN_VM"))
 
 
 def test_af_can_works_in_guest(guest):

@@ -95,3 +95,27 @@ def test_static_elf_detection():
     assert not vm._is_static_elf(__file__)
     bb = vm.static_busybox()
     assert bb is None or vm._is_static_elf(bb)
+
+
+def test_run_on_host_env_cwd_streams_exit_code(tmp_path):
+    seen = []
+    r = vm.run_on_host(
+        ["sh", "-c", 'echo "$X|$(pwd)"; echo err >&2; exit 5'],
+        cwd=tmp_path,
+        timeout_s=30,
+        env={"X": "a b"},
+        stream_stdout=seen.append,
+        shares=["ignored"],
+    )
+    assert (r.returncode, r.stdout, r.stderr) == (5, f"a b|{tmp_path}\n", "err\n")
+    assert "".join(seen) == r.stdout
+
+
+def test_run_on_host_timeout_kills():
+    with pytest.raises(vm.VMTimeout):
+        vm.run_on_host(["sh", "-c", "sleep 30"], timeout_s=0.5)
+
+
+def test_host_can_available_is_one_line():
+    ok, why = vm.host_can_available()
+    assert isinstance(ok, bool) and why and "\n" not in why
