@@ -34,7 +34,8 @@ def render(r: dict[str, Any], quick: bool = False) -> str:
     lines.append("Produced by `hil bench" + (" --quick" if quick else "")
                  + " --write-benchmarks-md` (hil/bench.py, hil/benchmarks/); raw figures in "
                  "the run's bench.json. Timings are medians over repeats; comparisons are "
-                 "ratios measured in the same run.")
+                 "ratios measured in the same run. The full run, one command: "
+                 "`hil bench --write-benchmarks-md` (~25 min, best on a quiet machine).")
     lines.append("")
     if quick or busy:
         lines += [f"**Provisional**: {'a --quick smoke run; ' if quick else ''}"
