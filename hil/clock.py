@@ -60,14 +60,16 @@ def wait_until(
     deadline_s: float,
     poll: Callable[[float], None],
     spin_s: float,
+    stop: Callable[[], bool] | None = None,
 ) -> None:
     """Return at ``deadline_s``, calling ``poll(timeout_s)`` meanwhile.
 
     While more than ``spin_s`` remains, ``poll`` may block up to ``remaining - spin_s``
     (a blocking bus receive is the sleep, so a frame is taken the moment it arrives);
-    in the last ``spin_s`` it is called with timeout 0 in a busy loop.
+    in the last ``spin_s`` it is called with timeout 0 in a busy loop. Returns early once
+    ``stop()`` is true (a fatal error seen while polling).
     """
-    while True:
+    while stop is None or not stop():
         remaining = deadline_s - clock.now()
         if remaining <= 0.0:
             return

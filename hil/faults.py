@@ -140,6 +140,15 @@ class FaultyBus(can.BusABC):
                 _hold(self._rx_held, self._tick(), out)  # the duplicate, due at once
         return first, False
 
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        """One attempt: a frame the link dropped returns None instead of waiting again.
+
+        ``BusABC.recv`` would retry until ``timeout`` on the wall clock, hiding the drop
+        from a loop that waits on its own (possibly fake) clock; the loop polls again.
+        """
+        msg, _ = self._recv_internal(timeout)
+        return msg
+
     def shutdown(self) -> None:
         super().shutdown()
         self._inner.shutdown()

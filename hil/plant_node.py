@@ -147,8 +147,10 @@ class PlantSide:
                 self._on_msg(msg, realtime)
                 msg = self.bus.recv(0.0)
         except (can.CanError, OSError, ValueError) as exc:
+            # a bus that fails to receive is gone: one event, safe state, end of the run
             self.stats.recv_errors += 1
-            self._event("recv_error", f"{type(exc).__name__}: {exc}")
+            if self.stats.recv_errors == 1:
+                self._event("recv_error", f"{type(exc).__name__}: {exc}")
             self.supervisor.trip(self.k * self.dt_s, "bus_error", f"receive failed: {exc}")
             self.stop_reason = self.stop_reason or "bus_error"
 
@@ -290,7 +292,9 @@ class PlantSide:
             if self.stop_reason:
                 break
             deadline += period
-            wait_until(clock, deadline, poll, spin_s)
+            wait_until(clock, deadline, poll, spin_s, stop=lambda: bool(self.stop_reason))
+            if self.stop_reason:
+                break
             start = clock.now()
             late_us = (start - deadline) * 1e6
             self.stats.tick_late_us.add(late_us)

@@ -66,6 +66,8 @@ def run_fake_loop(
     duration_s: float = 1.0,
     inject: Any = None,
     preset_changes: dict[str, Any] | None = None,
+    wrap_plant_bus: Any = None,
+    patch_dsp: Any = None,
 ) -> tuple[dict[str, Any], Any]:
     """Plant + inline software DSP on a virtual bus, in fake time. Returns (summary, dsp).
 
@@ -82,7 +84,11 @@ def run_fake_loop(
     rogue = can.Bus(interface="virtual", channel=channel) if inject else None
     faults = faults or FaultSpec()
     dsp = bridge.make_dsp(dsp_bus, p, sc, controller, clock, faults, reenable_after_ms)
+    if patch_dsp is not None:
+        patch_dsp(dsp)
     plant_bus = FakeTimeBus(plant_inner, clock)
+    if wrap_plant_bus is not None:
+        plant_bus = wrap_plant_bus(plant_bus)
 
     def idle() -> None:
         dsp.service(0.0)
@@ -102,3 +108,27 @@ def run_fake_loop(
         if rogue is not None:
             rogue.shutdown()
     return summary, dsp
+
+
+class DyingBus(can.BusABC):
+    """A bus that works until ``fail_after`` sends, then raises like a bus that went away."""
+
+    def __init__(self, inner: can.BusABC, fail_after: int) -> None:
+        self._inner = inner
+        self._left = fail_after
+        super().__init__(channel="dying")
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if self._left <= 0:
+            raise can.CanOperationError("Network is down [Error Code 100]")
+        self._left -= 1
+        self._inner.send(msg, timeout)
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        if self._left <= 0:
+            raise can.CanOperationError("Network is down [Error Code 100]")
+        return self._inner.recv(timeout), False
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        msg, _ = self._recv_internal(timeout)
+        return msg

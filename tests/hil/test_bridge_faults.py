@@ -84,6 +84,9 @@ def test_every_fault_injection_kind_is_survived_and_recorded(tmp_path, spec_text
     assert np.all((sig["tau_cmd_az_nm"] >= lo) & (sig["tau_cmd_az_nm"] <= hi))
     assert np.all(np.degrees(sig["q_el_rad"]) <= 20.0 + 1e-6)
     assert np.all(np.degrees(sig["q_el_rad"]) >= -9.0 - 1e-6)
+    if injected_key in ("dropped", "duplicated", "corrupted"):
+        # 5 % of frames: far from 5 lost commands in a row (watchdog) or 10 bad in a row
+        assert loop["first_fault"] is None, loop["first_fault"]
     if injected_key == "corrupted":
         assert loop["rejected"].get("bad_crc", 0) > 0
     if injected_key == "duplicated":
@@ -188,3 +191,36 @@ def test_lockstep_times_out_on_a_dead_dsp_as_a_fault(tmp_path):
     assert summary["ended"] == "lockstep_timeout" and summary["exit_code"] == 1
     sig = read_signals(tmp_path / "signals.csv")
     assert len(sig["tick"]) == summary["loop"]["ticks"] == 300
+
+
+def test_a_bus_that_goes_away_ends_the_run_safe_with_a_complete_recording(tmp_path):
+    from tests.hil.fakes import DyingBus
+
+    summary, _ = run_fake_loop(tmp_path, duration_s=1.0,
+                               wrap_plant_bus=lambda bus: DyingBus(bus, fail_after=600))
+    assert summary["ended"] == "bus_error" and summary["exit_code"] == 1
+    assert "bus_error" in summary["loop"]["faults_active_at_end"]
+    ticks = summary["loop"]["ticks"]
+    assert 0 < ticks < 1000
+    sig = read_signals(tmp_path / "signals.csv")
+    assert len(sig["tick"]) == ticks
+    assert any(e["kind"] == "safe_state" for e in events(tmp_path))
+
+
+def test_a_controller_that_dies_puts_the_plant_safe(tmp_path):
+    def patch(dsp):
+        update = dsp.controller.update
+
+        def dying(t_s, meas):
+            if t_s >= 0.3:
+                raise FloatingPointError("overflow in the network weights")
+            return update(t_s, meas)
+
+        dsp.controller.update = dying
+
+    summary, dsp = run_fake_loop(tmp_path, duration_s=0.6, patch_dsp=patch)
+    assert dsp.state == protocol.State.FAULT and "overflow" in dsp.error
+    assert summary["loop"]["first_fault"] in ("dsp_fault", "watchdog")
+    sig = read_signals(tmp_path / "signals.csv")
+    assert np.all(sig["tau_cmd_az_nm"][sig["t_s"] > 0.31] == 0.0)
+    assert len(sig["tick"]) == 600
