@@ -19,6 +19,9 @@ def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
                         "vcan0 / can0 = SocketCAN)")
     g.add_argument("--rate-hz", type=float, default=None,
                    help="loop rate (default: the preset's, 1000)")
+    g.add_argument("--watchdog-ms", type=float, default=None,
+                   help="safe state after this long without a valid command (default: the "
+                        "preset's bridge.watchdog_ms, 5 ms); must cover at least 2 ticks")
     g.add_argument("--faults", default=None, metavar="SPEC",
                    help="fault injection, e.g. drop=0.01 or "
                         "drop=0.001,delay=0.01,delay_ticks=1-5,duplicate=0.001,corrupt=0.001,"
@@ -53,6 +56,18 @@ def _preset(args: argparse.Namespace) -> Any:
         if not 1.0 <= args.rate_hz <= 20_000.0:
             raise ConfigError(f"--rate-hz must be in [1, 20000], got {args.rate_hz:g}")
         preset = dataclasses.replace(preset, rate_hz=float(args.rate_hz))
+    if getattr(args, "watchdog_ms", None) is not None:
+        if not args.watchdog_ms > 0:
+            raise ConfigError(f"--watchdog-ms must be > 0, got {args.watchdog_ms:g}")
+        preset = dataclasses.replace(
+            preset, bridge=dataclasses.replace(preset.bridge, watchdog_ms=args.watchdog_ms))
+    period_ms = 1e3 / preset.rate_hz
+    if preset.bridge.watchdog_ms < 2 * period_ms:
+        raise ConfigError(
+            f"{preset.path}: bridge.watchdog_ms = {preset.bridge.watchdog_ms:g} ms is less than "
+            f"2 ticks at {preset.rate_hz:g} Hz ({2 * period_ms:g} ms): it would trip between "
+            f"commands; give --watchdog-ms"
+        )
     return preset
 
 
@@ -92,6 +107,7 @@ def _dsp_argv(args: argparse.Namespace, faults_text: str | None) -> list[str]:
             "--controller", args.controller, "--idle-timeout-s", "30"]
     for opt, value in (("--excitation", args.excitation), ("--duration-s", args.duration_s),
                        ("--rate-hz", args.rate_hz), ("--faults", faults_text),
+                       ("--watchdog-ms", args.watchdog_ms),
                        ("--reenable-after-ms", args.reenable_after_ms)):
         if value is not None:
             argv += [opt, str(value)]
