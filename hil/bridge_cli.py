@@ -107,7 +107,7 @@ def _dsp_argv(args: argparse.Namespace, faults_text: str | None) -> list[str]:
             "--controller", args.controller, "--idle-timeout-s", "30"]
     for opt, value in (("--excitation", args.excitation), ("--duration-s", args.duration_s),
                        ("--rate-hz", args.rate_hz), ("--faults", faults_text),
-                       ("--watchdog-ms", args.watchdog_ms),
+                       ("--watchdog-ms", getattr(args, "watchdog_ms", None)),
                        ("--reenable-after-ms", args.reenable_after_ms)):
         if value is not None:
             argv += [opt, str(value)]

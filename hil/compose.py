@@ -25,29 +25,45 @@ def make_plant(preset: Preset, scenario: Scenario, seed: int = 0) -> Any:
     return Plant(preset.plant, dt_s=preset.dt_s, excitation=scenario.excitation, seed=seed)
 
 
-def nominal_model(params: Any) -> tuple[Any, Any]:
-    """The controller's model: M(q) of Eq. 1 plus the reflected rotor inertia N^2*Jm.
+class NominalMass:
+    """The controller's M(q) of Eq. 1 plus the reflected rotor inertia N^2*Jm.
 
     The reflected inertia is part of what the motor must accelerate; a model-based
     controller that left it out would under-drive the bench axes. For the paper-literal
     plant (ideal actuators) it is zero and the model is exactly the paper's M(q).
+    Called with q it returns the (2, 2) array; ``floats`` gives the four entries without
+    building arrays (the per-tick path of the controllers).
     """
-    from plant import actuators, dynamics
 
-    k = dynamics.coefficients(params)
-    # elevation: the rotor turns at (2*pi/lead)*r(q2)*dq2, so it weighs Jm*(2*pi*r/lead)^2;
-    # the model takes r at q2 = 0 (it varies by a few % over the travel)
-    if params.actuator.el.linkage is not None:
-        r0 = actuators.torque_arm(math, 0.0, k.la, k.lb, k.phi0)[0]
-        jr_el = k.jm2 * r0 * r0
-    else:
-        jr_el = k.jm2
-    jr = np.diag([k.jr1, jr_el])
+    def __init__(self, params: Any) -> None:
+        from plant import actuators, dynamics
 
-    def mass(q: Any) -> np.ndarray:
-        return dynamics.mass_matrix(q, params) + jr
+        self._params = params
+        k = dynamics.coefficients(params)
+        # elevation: the rotor turns at (2*pi/lead)*r(q2)*dq2, so it weighs Jm*(2*pi*r/lead)^2;
+        # the model takes r at q2 = 0 (it varies by a few % over the travel)
+        if params.actuator.el.linkage is not None:
+            r0 = actuators.torque_arm(math, 0.0, k.la, k.lb, k.phi0)[0]
+            self.jr_el = k.jm2 * r0 * r0
+        else:
+            self.jr_el = k.jm2
+        self.jr_az = k.jr1
+        self._m11_0, self._b, self._c = k.m11_0, k.b, k.c
 
-    return mass, None
+    def __call__(self, q: Any) -> np.ndarray:
+        from plant import dynamics
+
+        return dynamics.mass_matrix(q, self._params) + np.diag([self.jr_az, self.jr_el])
+
+    def floats(self, q_az_rad: float, q_el_rad: float) -> tuple[float, float, float, float]:
+        c2 = math.cos(q_el_rad)
+        m11 = self._m11_0 + self._b * c2 + self._c * c2 * c2  # Eq. 1 M11
+        return (m11 + self.jr_az, 0.0, 0.0, self._c + self.jr_el)  # M12 = M21 = 0 (Eq. 1)
+
+
+def nominal_model(params: Any) -> tuple[Any, Any]:
+    """(mass-matrix model, gravity model or None) for the controllers."""
+    return NominalMass(params), None
 
 
 def make_controller(preset: Preset, scenario: Scenario, name: str) -> Any:

@@ -8,7 +8,6 @@ it is stepped with the command of that tick).
 from __future__ import annotations
 
 import csv
-import io
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -54,6 +53,7 @@ class SignalWriter:
         self._file = open(self.path, "w", encoding="utf-8", newline="")  # noqa: SIM115
         self._file.write(",".join(COLUMNS) + "\n")
         self._pending: list[Sequence[float]] = []
+        self._fmt = ",".join(["%.17g"] * len(COLUMNS)) + "\n"
         self.rows_written = 0
 
     def append(self, row: Sequence[float]) -> None:
@@ -65,11 +65,9 @@ class SignalWriter:
             return
         n = len(self._pending) if max_rows is None else min(max_rows, len(self._pending))
         chunk, self._pending = self._pending[:n], self._pending[n:]
-        buf = io.StringIO()
-        for row in chunk:
-            buf.write(",".join([repr(float(v)) for v in row]))
-            buf.write("\n")
-        self._file.write(buf.getvalue())
+        # %.17g round-trips every double exactly (and formats numpy scalars as numbers)
+        fmt = self._fmt
+        self._file.write("".join([fmt % tuple(row) for row in chunk]))
         self.rows_written += n
 
     @property

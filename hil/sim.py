@@ -13,12 +13,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hil import compose, wire
 from hil.config import Preset
 from hil.jsonio import write_json
 from hil.metrics import run_metrics
 from hil.scenarios import Scenario
-from hil.signals import SignalWriter, read_signals
+from hil.signals import COLUMNS, SignalWriter
 
 
 @dataclass
@@ -39,7 +41,9 @@ def run_offline(
 ) -> SimResult:
     """Run the closed loop for ``scenario.duration_s`` and write the run directory.
 
-    Returns the summary (as written to ``summary.json``) and the signal columns.
+    Returns the summary (as written to ``summary.json``) and the signal columns; with
+    ``out_dir`` None nothing is written (``loop_time_s`` is the closed loop alone,
+    ``wall_time_s`` includes writing the run directory).
     """
     dt_s = preset.dt_s
     plant = compose.make_plant(preset, scenario, seed=seed)
@@ -48,41 +52,35 @@ def run_offline(
     n_ticks = int(round(scenario.duration_s / dt_s))
     ref_fn = scenario.reference.reference
 
-    tmp_dir = None
-    if out_dir is None:
-        import tempfile
-
-        tmp_dir = tempfile.TemporaryDirectory(prefix="hil-sim-")
-        run_dir = Path(tmp_dir.name)
-    else:
-        run_dir = Path(out_dir)
-        run_dir.mkdir(parents=True, exist_ok=True)
-    writer = SignalWriter(run_dir / "signals.csv")
+    rows: list[tuple[float, ...]] = []
     wall0 = time.perf_counter()
     clipped = 0
-    try:
-        for k in range(n_ticks):
-            t_s = k * dt_s
-            meas = plant.measure()
-            if quantize_wire:
-                meas = wire.through_wire(meas)
-            tau = controller.update(t_s, meas)
-            if quantize_wire:
-                tau, was_clipped = wire.command_through_wire(tau)
-                clipped += was_clipped
-            truth = plant.truth()
-            qd = ref_fn(t_s)[0]
-            writer.append(
-                compose.signal_row(k, dt_s, truth, meas, (qd[0], qd[1]), tau, 0, False)
-            )
-            plant.step(tau[0], tau[1])
-            if writer.pending >= 2000:
-                writer.flush()
-    finally:
+    for k in range(n_ticks):
+        t_s = k * dt_s
+        meas = plant.measure()
+        if quantize_wire:
+            meas = wire.through_wire(meas)
+        tau = controller.update(t_s, meas)
+        if quantize_wire:
+            tau, was_clipped = wire.command_through_wire(tau)
+            clipped += was_clipped
+        qd = ref_fn(t_s)[0]
+        rows.append(compose.signal_row(k, dt_s, plant.truth(), meas, (qd[0], qd[1]), tau, 0,
+                                       False))
+        plant.step(tau[0], tau[1])
+    loop_s = time.perf_counter() - wall0
+
+    data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    signals = {name: data[:, i] for i, name in enumerate(COLUMNS)}
+    run_dir = None
+    if out_dir is not None:
+        run_dir = Path(out_dir)
+        run_dir.mkdir(parents=True, exist_ok=True)
+        writer = SignalWriter(run_dir / "signals.csv")
+        for row in rows:
+            writer.append(row)
         writer.close()
     wall_s = time.perf_counter() - wall0
-
-    signals = read_signals(run_dir / "signals.csv")
     summary: dict[str, Any] = {
         "mode": "offline",
         "preset": preset.name,
@@ -97,13 +95,13 @@ def run_offline(
         "metrics": run_metrics(signals, scenario),
         "plant": compose.plant_counters(plant),
         "commands_clipped_to_wire_range": clipped,
+        "loop_time_s": loop_s,
         "wall_time_s": wall_s,
         "ended": "completed",
     }
-    write_json(run_dir / "summary.json", summary)
-    if tmp_dir is not None:
-        tmp_dir.cleanup()
-    return SimResult(summary, signals, None if tmp_dir is not None else run_dir)
+    if run_dir is not None:
+        write_json(run_dir / "summary.json", summary)
+    return SimResult(summary, signals, run_dir)
 
 
 

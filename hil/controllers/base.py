@@ -234,7 +234,14 @@ class NominalModel:
 
 def mass_matrix_floats(fn: MassMatrixFn, q_az_rad: float, q_el_rad: float
                        ) -> tuple[float, float, float, float]:
-    """``(M11, M12, M21, M22)`` as floats from a mass-matrix callable."""
+    """``(M11, M12, M21, M22)`` as floats from a mass-matrix callable.
+
+    A callable with a ``floats(q_az_rad, q_el_rad)`` method (hil.compose's model does)
+    is asked for the floats directly: no array is built on the per-tick path.
+    """
+    fast = getattr(fn, "floats", None)
+    if fast is not None:
+        return fast(q_az_rad, q_el_rad)
     m = fn(np.array((q_az_rad, q_el_rad)))
     (m11, m12), (m21, m22) = m.tolist() if hasattr(m, "tolist") else m
     return float(m11), float(m12), float(m21), float(m22)
