@@ -1,20 +1,26 @@
-"""Loop timing statistics in bounded memory: a 1 us histogram per quantity.
+"""Loop timing statistics in bounded memory: histograms of microseconds.
 
-A 10-minute soak at 2 kHz is 1.2 million ticks; a histogram keeps the percentiles exact
-to 1 us whatever the length of the run (the per-tick values are in signals.csv anyway).
+A 10-minute soak at 2 kHz is 1.2 million ticks; histograms keep the percentiles whatever
+the length of the run (the per-tick values are in signals.csv anyway): 1 us bins up to
+100 ms, then 1 ms bins up to 100 s, then one overflow bin (reported as the maximum).
 """
 
 from __future__ import annotations
 
 import math
 
+FINE_MAX_US = 100_000  # 1 us bins below this
+COARSE_BIN_US = 1_000
+COARSE_MAX_US = 100_000_000  # 1 ms bins below this
+
 
 class Histogram:
-    """Counts of integer microseconds in [0, max_us]; larger values go to the last bin."""
+    """Counts of values in microseconds; percentiles exact to the bin width."""
 
-    def __init__(self, max_us: int = 100_000) -> None:
-        self._bins = [0] * (max_us + 1)
-        self._max_us = max_us
+    def __init__(self) -> None:
+        self._fine = [0] * FINE_MAX_US
+        self._coarse = [0] * ((COARSE_MAX_US - FINE_MAX_US) // COARSE_BIN_US)
+        self._overflow = 0
         self.count = 0
         self.max_value = -math.inf
         self.min_value = math.inf
@@ -27,19 +33,27 @@ class Histogram:
             self.max_value = value_us
         if value_us < self.min_value:
             self.min_value = value_us
-        i = int(value_us) if value_us > 0 else 0
-        self._bins[i if i < self._max_us else self._max_us] += 1
+        if value_us < FINE_MAX_US:
+            self._fine[int(value_us) if value_us > 0 else 0] += 1
+        elif value_us < COARSE_MAX_US:
+            self._coarse[int(value_us - FINE_MAX_US) // COARSE_BIN_US] += 1
+        else:
+            self._overflow += 1
 
     def percentile(self, p: float) -> float | None:
-        """Smallest bin edge below which ``p`` % of the values lie (None when empty)."""
+        """Upper edge of the bin holding the p-th percentile (capped at the maximum)."""
         if self.count == 0:
             return None
-        target = math.ceil(self.count * p / 100.0)
+        target = max(1, math.ceil(self.count * p / 100.0 - 1e-9))  # the nearest-rank sample
         seen = 0
-        for i, n in enumerate(self._bins):
+        for i, n in enumerate(self._fine):
             seen += n
-            if seen >= target and n:
-                return float(min(i + 1, self.max_value)) if i < self._max_us else self.max_value
+            if n and seen >= target:
+                return float(min(i + 1, self.max_value))
+        for i, n in enumerate(self._coarse):
+            seen += n
+            if n and seen >= target:
+                return float(min(FINE_MAX_US + (i + 1) * COARSE_BIN_US, self.max_value))
         return self.max_value
 
     def summary(self) -> dict[str, float | int | None]:
