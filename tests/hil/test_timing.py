@@ -1,6 +1,9 @@
-"""Percentiles of the loop's timing histograms against numpy on the same values."""
+"""Percentiles of the loop's timing histograms against the sorted values themselves."""
 
 from __future__ import annotations
+
+import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -15,8 +18,10 @@ def test_percentiles_match_numpy_to_the_bin_width(scale_us):
     h = Histogram()
     for v in values:
         h.add(float(v))
+    ordered = np.sort(values)
     for p in (50, 99, 99.9):
-        exact = float(np.percentile(values, p, method="inverted_cdf"))
+        # nearest rank, in exact arithmetic (numpy's float n*p rounds 19980 up to 19981)
+        exact = float(ordered[math.ceil(Fraction(len(values)) * Fraction(str(p)) / 100) - 1])
         width = 1.0 if exact < 100_000 else 1_000.0
         assert exact <= h.percentile(p) <= exact + width
     assert h.summary()["max"] == pytest.approx(values.max())
