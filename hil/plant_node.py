@@ -20,6 +20,7 @@ The loop only touches the bus through ``can.BusABC`` (send / recv), the clock th
 
 from __future__ import annotations
 
+import gc
 import math
 from collections import Counter
 from collections.abc import Callable
@@ -272,27 +273,48 @@ class PlantSide:
                      status_line: Callable[[PlantSide], None] | None = None) -> None:
         period = self.dt_s
         clock = self.clock
+        # Everything allocated so far (modules, numpy, the plant) goes to the permanent
+        # generation: the cyclic GC then scans only what the loop allocates, instead of a
+        # full-heap pass of several ms at a random tick.
+        gc.collect()
+        gc.freeze()
         self._t0 = clock.now()
         self.send_measurement()
         deadline = self._t0
         next_status_line = self._t0 + 1.0
+        # the recording is written one item per poll while at least this much is left
+        flush_margin_s = max(0.2 * period, 150e-6)
 
         def poll(timeout_s: float) -> None:
             # Write the recording in the slack after this tick's command has arrived (or
             # when too much has piled up), never while the DSP may still be answering.
             pending = self.rec.pending
-            if pending and (deadline - clock.now() > 0.3 * period) and (
+            if pending and (deadline - clock.now() > flush_margin_s) and (
                 (self.cmd is not None and self.cmd.tick_echo == self.k) or pending > 4000
             ):
-                self.rec.flush(8)
+                self.rec.flush(1)
                 return
             self.poll(timeout_s, True)
 
+        def stop() -> bool:
+            return bool(self.stop_reason)
+
+        try:
+            self._realtime_ticks(n_ticks, period, poll, stop, spin_s, status_line,
+                                 next_status_line, deadline)
+        finally:
+            gc.unfreeze()
+
+    def _realtime_ticks(self, n_ticks: int, period: float, poll: Callable[[float], None],
+                        stop: Callable[[], bool], spin_s: float,
+                        status_line: Callable[[PlantSide], None] | None,
+                        next_status_line: float, deadline: float) -> None:
+        clock = self.clock
         for _ in range(n_ticks):
             if self.stop_reason:
                 break
             deadline += period
-            wait_until(clock, deadline, poll, spin_s, stop=lambda: bool(self.stop_reason))
+            wait_until(clock, deadline, poll, spin_s, stop=stop)
             if self.stop_reason:
                 break
             start = clock.now()
