@@ -6,7 +6,6 @@
 - :mod:`codec`: µs per encode/decode, ours vs cantools (wraps tools/bench_codec.py).
 - :mod:`realtime`: realtime and lock-step runs through ``hil.bridge.run_loop``.
 - :mod:`busload`: CAN bit times with worst-case stuffing, load from a run's traffic.log.
-- :mod:`faketime`: a bus that advances a fake clock (the reliability campaign's time base).
 - :mod:`reliability`: fault matrix, fuzzed frames, soak.
 - :mod:`badconfig`: broken configuration files through the command line.
 - :mod:`markdown`: bench.json -> the markdown table (and BENCHMARKS.md).

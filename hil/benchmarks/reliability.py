@@ -1,6 +1,6 @@
 """The reliability campaign: fault matrix, fuzzed frames, soak.
 
-Fault matrix and fuzz run in fake time (:mod:`hil.benchmarks.faketime`): real frames, real
+Fault matrix and fuzz run in fake time (:mod:`hil.faketime`): real frames, real
 codec, real plant and DSP, a clock that only moves when the loop waits; deterministic.
 The soak runs in real time (its point is the wall clock and the memory).
 
@@ -30,8 +30,8 @@ from typing import Any
 import can
 import numpy as np
 
-from hil.benchmarks.faketime import run_fake
 from hil.benchmarks.machine import rss_kib
+from hil.faketime import run_fake
 
 
 def _preset_and_scenario(duration_s: float) -> tuple[Any, Any]:
