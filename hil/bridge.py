@@ -127,7 +127,7 @@ def run_plant(
         with stop_on_signals(request_stop):
             if not wait_for_dsp(side, wait_dsp_s):
                 side.stop_reason = "no_dsp"
-                side._event("no_dsp", f"no DSP heard on the bus within {wait_dsp_s:g} s")
+                side.event("no_dsp", f"no DSP heard on the bus within {wait_dsp_s:g} s")
             elif mode == "realtime":
                 side.run_realtime(n_ticks, spin_s, status_line)
             else:
@@ -139,7 +139,7 @@ def run_plant(
     except Exception as exc:  # noqa: BLE001 - every way out must leave a complete record
         ended, error = "crashed", f"{type(exc).__name__}: {exc}"
         if side is not None:
-            side._event("crash", error)
+            side.event("crash", error)
     finally:
         if side is not None:
             with contextlib.suppress(Exception):

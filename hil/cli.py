@@ -174,17 +174,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    """Sub-commands living in their own modules (bridge, report, reproduce, bench)."""
-    registers = []
-    for module_name in ("hil.bridge_cli", "hil.report", "hil.reproduce", "hil.bench"):
-        try:
-            module = __import__(module_name, fromlist=["register"])
-        except ModuleNotFoundError as exc:
-            if exc.name == module_name:
-                continue
-            raise
-        registers.append(module.register)
-    return registers
+    """Sub-commands living in their own modules (imported here, not at start-up cost)."""
+    from hil import bench, bridge_cli, report, reproduce
+
+    return [bridge_cli.register, report.register, reproduce.register, bench.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -98,7 +98,7 @@ class PlantSide:
         self.supervisor = Supervisor(
             watchdog_s=preset.bridge.watchdog_ms / 1e3,
             max_bad_in_row=preset.bridge.max_bad_frames_in_row,
-            on_event=self._event,
+            on_event=self.event,
             start_s=0.0,
             reenable_mode=int(protocol.Mode.REENABLE_REQUEST),
             enable_mode=int(protocol.Mode.ENABLE),
@@ -114,7 +114,7 @@ class PlantSide:
         self.saturation_flag = False
 
     # -- events and frames ---------------------------------------------------------------
-    def _event(self, kind: str, detail: str) -> None:
+    def event(self, kind: str, detail: str) -> None:
         self.rec.event(self.k * self.dt_s, self.k, kind, detail)
 
     def _now_s(self, realtime: bool) -> float:
@@ -129,7 +129,7 @@ class PlantSide:
             self.stats.send_errors += 1
             self._send_errors_in_row += 1
             if self._send_errors_in_row == 1 or self._send_errors_in_row % 100 == 0:
-                self._event("send_error", f"{type(exc).__name__}: {exc}")
+                self.event("send_error", f"{type(exc).__name__}: {exc}")
             if self._send_errors_in_row >= MAX_SEND_ERRORS_IN_ROW:
                 self.supervisor.trip(self.k * self.dt_s, "bus_error",
                                      f"{self._send_errors_in_row} send errors in a row: {exc}")
@@ -151,7 +151,7 @@ class PlantSide:
             # a bus that fails to receive is gone: one event, safe state, end of the run
             self.stats.recv_errors += 1
             if self.stats.recv_errors == 1:
-                self._event("recv_error", f"{type(exc).__name__}: {exc}")
+                self.event("recv_error", f"{type(exc).__name__}: {exc}")
             self.supervisor.trip(self.k * self.dt_s, "bus_error", f"receive failed: {exc}")
             self.stop_reason = self.stop_reason or "bus_error"
 
@@ -194,7 +194,7 @@ class PlantSide:
         n = self.stats.rejected[reason] + 1
         self.stats.rejected[reason] = n
         if n <= LOG_FIRST or n % LOG_EVERY == 0:
-            self._event("rejected", f"{reason} (#{n}): {detail}")
+            self.event("rejected", f"{reason} (#{n}): {detail}")
         self.supervisor.on_bad_frame(now_s, reason)
 
     # -- one tick -------------------------------------------------------------------------
