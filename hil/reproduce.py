@@ -35,6 +35,7 @@ PAPER_PEAK_REDUCTION = {"az": -0.086, "el": -0.443}  # SMC-RBF vs PID, (rbf - pi
 # How close counts as "reproduced" (beyond the direction of the difference)
 SETTLING_TOL = 0.25  # relative, on each of the two settling times
 REDUCTION_TOL = 0.10  # absolute, on the peak-torque reduction (10 percentage points)
+TIE = 0.005  # peak torques within 0.5 % of each other are a tie (both at the same limit)
 
 
 def road_label(road_class: str, speed_kmh: float) -> str:
@@ -55,6 +56,7 @@ class Runs:
 
     metrics: dict[tuple[str, str, str], dict[str, Any]] = field(default_factory=dict)
     plant: dict[tuple[str, str, str], dict[str, int]] = field(default_factory=dict)
+    mu_start: dict[tuple[str, str, str], dict[str, float | None]] = field(default_factory=dict)
     step_signals: dict[tuple[str, str], dict[str, Any]] = field(default_factory=dict)
     dt_s: dict[str, float] = field(default_factory=dict)
     seed: int = 0
@@ -87,10 +89,37 @@ def run_all(presets: tuple[str, ...] = PRESETS, seed: int = 0,
                 key = (pname, spec.label, c)
                 runs.metrics[key] = res.summary["metrics"]
                 runs.plant[key] = res.summary["plant"]
+                runs.mu_start[key] = mu_start_referenced(res.signals, scenario.window_s)
                 if spec.name == "step":
                     runs.step_signals[(pname, c)] = res.signals
     runs.wall_s = time.perf_counter() - t0
     return runs
+
+
+def mu_start_referenced(signals: dict[str, Any], window_s: tuple[float, float]
+                        ) -> dict[str, float | None]:
+    """Eq. 17 with the error taken against the inertial angle at t = 0.
+
+    The controllers' inertial estimate starts from the encoders (relative angle 0) and cannot
+    see the hull's attitude at t = 0, so the official metric (hil.metrics) carries that
+    attitude as a constant error no controller can remove; on the roads it dominates the
+    elevation mu_theta. Here the error is ref - (theta - (theta(0) - q(0))): what the
+    stabilizer can act on. For the step (still hull) both are equal.
+    """
+    import numpy as np
+
+    from hil.metrics import mean_abs_error_rad
+
+    out: dict[str, float | None] = {}
+    t = signals["t_s"]
+    for ax in ("az", "el"):
+        th = signals[f"theta_{ax}_rad"]
+        if not np.all(np.isfinite(th)):
+            out[ax] = None
+            continue
+        hull0 = th[0] - signals[f"q_{ax}_rad"][0]
+        out[ax] = mean_abs_error_rad(t, signals[f"ref_{ax}_rad"] - (th - hull0), window_s)
+    return out
 
 
 # ------------------------------------------------------------------------------- claims
@@ -159,14 +188,15 @@ def check_claims(runs: Runs, presets: tuple[str, ...] = PRESETS) -> list[Claim]:
         out.append(Claim(
             f"{tag}1", p, "SMC-RBF settles the step faster than PID",
             "1.45 s vs 1.98 s (26.8 % faster)",
-            f"{_fmt_s(tr)} vs {_fmt_s(tp)}" + (f" ({100 * impr:.1f} % faster)"
-                                               if impr is not None else ""),
+            f"{_fmt_s(tr)} vs {_fmt_s(tp)}" + (
+                "" if impr is None else f" ({100 * impr:.1f} % faster)" if impr >= 0
+                else f" ({-100 * impr:.1f} % slower)"),
             verdict, why))
         # -- peak torque (Sec. 4.1)
         for i, ax in enumerate(("az", "el")):
             red = peak_reduction(runs, p, ax)
             paper_red = PAPER_PEAK_REDUCTION[ax]
-            lower = red is not None and red < 0
+            lower = red is not None and red < -TIE
             close = red is not None and abs(red - paper_red) <= REDUCTION_TOL
             verdict = "holds" if lower and close else ("direction only" if lower
                                                        else "does not hold")
@@ -183,12 +213,12 @@ def check_claims(runs: Runs, presets: tuple[str, ...] = PRESETS) -> list[Claim]:
             wins = []
             parts = []
             for ax in ("az", "el"):
-                r = runs.m(p, lab, "smc_rbf", ax)["mean_abs_error_rad"]
-                q = runs.m(p, lab, "pid", ax)["mean_abs_error_rad"]
+                r = runs.mu_start[(p, lab, "smc_rbf")][ax]
+                q = runs.mu_start[(p, lab, "pid")][ax]
                 wins.append(r is not None and (q is None or r < q))
                 parts.append(f"{ax} {_mrad(r)} vs {_mrad(q)}")
             verdict = ("holds" if all(wins) else "partly" if any(wins) else "does not hold")
-            why = "" if verdict == "holds" else _why_road(p)
+            why = "" if verdict == "holds" else _why_road(runs, p, lab)
             out.append(Claim(
                 f"{tag}{4 + j}", p, f"SMC-RBF stabilises better than PID on {short_case(lab)}"
                 " (μθ)", "better (Fig. 6 only, no printed numbers)",
@@ -213,7 +243,7 @@ def _knm(x: float | None) -> str:
 
 
 def _mean_mu(runs: Runs, preset: str, c: str) -> float | None:
-    vals = [runs.m(preset, road_label(cl, v), c, ax)["mean_abs_error_rad"]
+    vals = [runs.mu_start[(preset, road_label(cl, v), c)][ax]
             for cl, v in ROAD_CASES for ax in ("az", "el")]
     return None if any(v is None for v in vals) else sum(vals) / len(vals)
 
@@ -258,10 +288,11 @@ def _why_settling(runs: Runs, p: str, tr: float | None, tp: float | None) -> str
     m = mass([0.0, 0.0])
     lim = (pr.controllers["pid"].get("tau_max_nm") or [math.inf, math.inf])
     tmin = [2 * math.sqrt(st * m[i][i] / lim[i]) for i, st in enumerate((0.2, 0.1))]
-    return (f"All three share the actuators' joint limits; the minimum-time (bang-bang) move "
-            f"is {tmin[0]:.2f} s az / {tmin[1]:.2f} s el, so every tuned controller settles "
-            f"near that floor and the difference is what the tuning reaches, not a property "
-            f"of the law.")
+    return (f"All three share the actuators' joint limits; a bang-bang move at the limit "
+            f"torque (nominal inertia, friction ignored) takes ≈ {tmin[0]:.2f} s az / "
+            f"{tmin[1]:.2f} s el, so every tuned controller settles near that figure and the "
+            f"difference is what the tuning traded against μθ and chatter, not a property of "
+            f"the law.")
 
 
 def _why_peak(p: str, ax: str, a: float | None, b: float | None) -> str:
@@ -277,12 +308,21 @@ def _why_peak(p: str, ax: str, a: float | None, b: float | None) -> str:
             "paper's reductions compare gains tuned on unrelated scales.")
 
 
-def _why_road(p: str) -> str:
+def _why_road(runs: Runs, p: str, lab: str) -> str:
     if p == "paper-literal":
         return ("The printed PID's gains are ~700× too small for the plant; it barely "
                 "resists the hull motion, while the SMC's M-scaled gains do.")
-    return ("Stabilisation is set by the rate-loop stiffness (gyro feedback × gain) that every "
-            "tuned controller has; the network's inputs [e, q] do not carry the hull rate.")
+    rel = []
+    for ax in ("az", "el"):
+        r = runs.mu_start[(p, lab, "smc_rbf")][ax]
+        q = runs.mu_start[(p, lab, "pid")][ax]
+        if r is not None and q:
+            rel.append(f"{ax} {100 * (r - q) / q:+.0f} %")
+    return (f"SMC-RBF vs PID: {', '.join(rel)}. Tuned under the same cost and limits, both "
+            f"stabilise to a fraction of a mrad; the residual is set by the rate-loop "
+            f"stiffness (gyro feedback × gain) that both have and by the torque-chatter "
+            f"penalty, not by the control law; the network's inputs [e, q] do not carry the "
+            f"hull rate.")
 
 
 def _why_network(p: str) -> str:
@@ -296,6 +336,15 @@ def _why_network(p: str) -> str:
          f"Ŵᵀσ is in effect one adaptive bias per axis, not a function approximator.")
     if p == "paper-literal":
         s += " With Γ = 100 the learning rate 1/Γ leaves Ŵ at N·m next to MN·m terms: inert."
+    else:
+        from hil.config import load_preset
+
+        g = load_preset(p).controllers.get("smc_rbf", {}).get("Gamma")
+        if g is not None:
+            ga = _pair(g)
+            s += (f" The tuner gave it Γ = {ga[0]:.3g} / {ga[1]:.3g} (az / el): the network "
+                  f"learns, but a bias per axis is what an integral term or the boundary "
+                  f"layer already provide, and it adds 5 dimensions to the same search budget.")
     return s
 
 
@@ -336,11 +385,13 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
          "- presets: `paper-literal` (the paper's plant and gains as printed), `bench` "
          f"(physically consistent platform; gains {_bench_provenance()}, see docs/tuning.md)",
          "- settling: 2 % band, both axes (the paper gives one number); peak torque: applied "
-         "joint torque in the step; μθ: Eq. 17 over 6–10 s, inertial angle error, mrad",
+         "joint torque in the step; μθ: Eq. 17 over 6–10 s, inertial angle error against "
+         "the angle at t = 0, mrad",
          "- verdicts: *holds* = direction and printed number reproduced (settling within "
          f"±{100 * SETTLING_TOL:.0f} % of each time, torque reduction within "
          f"±{100 * REDUCTION_TOL:.0f} points); *direction only* = the sign agrees, the size "
-         "does not; *partly* = one axis of two.", "",
+         f"does not; *partly* = one axis of two. Peak torques within ±{100 * TIE:g} % are a "
+         "tie (no reduction).", "",
          "## The paper's claims beside ours", "",
          "| id | preset | claim | paper | ours | verdict |",
          "|---|---|---|---|---|---|"]
@@ -348,7 +399,11 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
         L.append(f"| {c.cid} | {c.preset} | {c.claim} | {c.paper} | {c.ours} | {c.verdict} |")
     L += ["", "## Every run", "",
           "Step: settling / overshoot / peak applied torque per axis. Roads: μθ (mrad), "
-          "az / el. The paper prints no μθ numbers (only Fig. 6).", "",
+          "az / el, against the inertial angle at t = 0, and in brackets the official "
+          "`hil sim` metric against 0 rad, which also counts the hull's attitude at t = 0: "
+          "the controllers' inertial estimate starts from the encoders and cannot see it, so "
+          "that part is a constant no controller removes (see the findings). The claims use "
+          "the first. The paper prints no μθ numbers (only Fig. 6).", "",
           "| preset | controller | step settling az / el | overshoot az / el | "
           "peak torque az / el (kN·m) | " + " | ".join(
               f"μθ {short_case(road_label(c, v))}" for c, v in ROAD_CASES) + " |",
@@ -366,11 +421,14 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
                    f"{_knm(az['peak_torque_nm'])} / {_knm(el['peak_torque_nm'])}"]
             for cl, v in ROAD_CASES:
                 lab = road_label(cl, v)
-                row.append(f"{_mrad(runs.m(p, lab, c, 'az')['mean_abs_error_rad'])} / "
-                           f"{_mrad(runs.m(p, lab, c, 'el')['mean_abs_error_rad'])}")
+                ms = runs.mu_start[(p, lab, c)]
+                row.append(f"{_mrad(ms['az'])} / {_mrad(ms['el'])} "
+                           f"({_mrad(runs.m(p, lab, c, 'az')['mean_abs_error_rad'])} / "
+                           f"{_mrad(runs.m(p, lab, c, 'el')['mean_abs_error_rad'])})")
             L.append("| " + " | ".join(row) + " |")
     L += ["", "## Where the paper's claims do not hold in our plant", ""]
     L += findings(claims)
+    L += ["", offset_note(runs)]
     if figures:
         L += ["", "## Figures", ""]
         for title, rel in figures.items():
@@ -381,6 +439,28 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
 
 def _ov(m: dict[str, Any]) -> str:
     return "n/a" if m["overshoot"] is None else f"{100 * m['overshoot']:.0f} %"
+
+
+def offset_note(runs: Runs) -> str:
+    """A generated sentence on the part of the official mu_theta no controller can remove."""
+    worst = (0.0, "", "", "")
+    for (p, lab, c), ms in runs.mu_start.items():
+        if not lab.startswith("road"):
+            continue
+        for ax in ("az", "el"):
+            off = runs.m(p, lab, c, ax)["mean_abs_error_rad"]
+            if off is None or ms[ax] is None:
+                continue
+            if off - ms[ax] > worst[0]:
+                worst = (off - ms[ax], p, f"{LABEL[c]} {short_case(lab)}", ax)
+    if not worst[1]:
+        return "The official μθ and the start-referenced μθ agree on every road run."
+    return (f"- The official `hil sim` μθ (against 0 rad) exceeds the start-referenced one by up "
+            f"to {1e3 * worst[0]:.3g} mrad ({worst[1]}, {worst[2]}, {worst[3]}): the hull's "
+            f"attitude at t = 0, which the inertial estimate (encoder + ∫gyro, "
+            f"hil/controllers/base.py) cannot observe. A real stabilizer would take it from "
+            f"an inclinometer/INS at start-up; until the estimator or the road scenario "
+            f"handles it, compare controllers on the start-referenced μθ.")
 
 
 def findings(claims: list[Claim]) -> list[str]:
@@ -445,7 +525,10 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
             axs[2].set_ylabel("applied torque (kN·m)")
             axs[2].set_xlabel("t (s)")
             lim = 0.5 if i == 0 else 0.3
-            axs[0].set_ylim(-0.05, lim)
+            lows = [float(np.nanmin(runs.step_signals[(p, c)][f"theta_{ax}_rad"]))
+                    for c in CONTROLLERS if (p, c) in runs.step_signals]
+            low = max(-0.3, min([-0.05, *lows]) * 1.1)  # show a falling gun, within reason
+            axs[0].set_ylim(low, lim)
             axs[1].set_ylim(-lim / 2, lim)
             axs[0].legend(loc="lower right", fontsize=8)
             name = "azimuth" if ax == "az" else "elevation"
@@ -462,7 +545,7 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
         x = np.arange(len(cases))
         for k, ax in enumerate(("az", "el")):
             for j, c in enumerate(CONTROLLERS):
-                vals = [runs.m(p, lab, c, ax)["mean_abs_error_rad"] for lab in cases]
+                vals = [runs.mu_start[(p, lab, c)][ax] for lab in cases]
                 vals = [np.nan if v is None else 1e3 * v for v in vals]
                 axs[k].bar(x + (j - 1) * 0.27, vals, 0.27, color=colours[c], label=LABEL[c])
             axs[k].set_xticks(x, [short_case(lab) for lab in cases])
