@@ -290,7 +290,7 @@ class PlantSide:
             # when too much has piled up), never while the DSP may still be answering.
             pending = self.rec.pending
             if pending and (deadline - clock.now() > flush_margin_s) and (
-                (self.cmd is not None and self.cmd.tick_echo == self.k) or pending > 4000
+                (self.cmd is not None and self.cmd.tick_echo == self.k) or pending > 1000
             ):
                 self.rec.flush(1)
                 return
@@ -324,6 +324,10 @@ class PlantSide:
             self.supervisor.check(start - self._t0)
             self.advance(late_us)
             self.send_measurement()
+            if self.rec.pending > 4000:
+                # no slack for many ticks (a loop that is behind): write anyway, the
+                # recording must stream to disk and memory stay bounded
+                self.rec.flush(400)
             end = clock.now()
             self.stats.work_us.add((end - start) * 1e6)
             if end > deadline + period:

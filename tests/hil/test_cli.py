@@ -52,22 +52,23 @@ def test_loop_default_run_is_the_paper_step_test_with_smc_rbf(tmp_path):
 
 def test_sigint_mid_run_leaves_a_complete_recording(tmp_path):
     out = tmp_path / "int"
-    proc = subprocess.Popen([*HIL, "loop", "--duration-s", "30", "--out", str(out), "--quiet"],
+    proc = subprocess.Popen([*HIL, "loop", "--duration-s", "120", "--out", str(out), "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # wait until the loop is running (rows are being written), then interrupt it
+    # wait until the loop is running (rows reach the disk), then interrupt it
     deadline = time.monotonic() + 60
     signals_csv = out / "signals.csv"
     while time.monotonic() < deadline:
         if signals_csv.exists() and signals_csv.stat().st_size > 50_000:
             break
         time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["ended"] == "interrupted"
     ticks = summary["loop"]["ticks"]
-    assert 0 < ticks < 30_000
+    assert 0 < ticks < 120_000
     sig = read_signals(signals_csv)
     assert len(sig["tick"]) == ticks and sig["tick"][-1] == ticks - 1  # flushed to the last tick
     assert summary["loop"]["frames_logged"] == len((out / "traffic.log").read_text().splitlines())
@@ -139,6 +140,6 @@ def test_report_turns_a_run_directory_into_plots_and_markdown(tmp_path):
     for name in ("angles.png", "errors.png", "torques.png", "report.md"):
         assert (out / name).stat().st_size > 0
     summary = json.loads((out / "summary.json").read_text())
-    settling = summary["metrics"]["el"]["settling_time_s"]
-    assert f"{settling:.4g}" in (out / "report.md").read_text()
+    peak_knm = summary["metrics"]["el"]["peak_torque_nm"] * 1e-3
+    assert f"{peak_knm:.4g}" in (out / "report.md").read_text()
     assert hil("report", str(tmp_path / "missing")).returncode == 2
