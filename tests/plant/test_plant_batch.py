@@ -10,18 +10,26 @@ from numpy.testing import assert_allclose
 from plant_helpers import sine_pitch
 
 from plant import BENCH, PAPER, Plant, params_from_dict
-from plant.batch import BatchPlant, spread_params
+from plant.batch import BatchPlant, HullMotionBatch, road_hull_motions, spread_params
+from plant.road import hull_motion
 
 
+@pytest.mark.parametrize("per_plant", [False, True], ids=["shared-hull", "own-hull"])
 @pytest.mark.parametrize("base", [BENCH, PAPER, params_from_dict(
     {"actuator": {"az": {"backlash": {"enabled": True}}}})], ids=["bench", "paper", "backlash"])
-def test_batch_equals_scalar_plants(base):
+def test_batch_equals_scalar_plants(base, per_plant):
     n, dt = 6, 1e-3
     plist = spread_params(base, n, rel=0.3, seed=11)
     assert len({p.body.m2_kg for p in plist}) == n
-    hull = sine_pitch(0.02, 1.1, 1.0, dt, yaw_amp_rad=0.01, accel_z_amp=1.5)
-    batch = BatchPlant(plist, dt_s=dt, excitation=hull)
-    plants = [Plant(p, dt_s=dt, excitation=hull) for p in plist]
+    if per_plant:  # each member on its own hull motion (one shorter: held beyond its end)
+        hulls = [sine_pitch(0.02 * (1 + 0.3 * j), 0.7 + 0.2 * j, 0.45 if j == 2 else 1.0, dt,
+                            yaw_amp_rad=0.01 * (j - 2), accel_z_amp=1.5 - 0.4 * j)
+                 for j in range(n)]
+        batch = BatchPlant(plist, dt_s=dt, excitation=hulls)
+    else:
+        hulls = [sine_pitch(0.02, 1.1, 1.0, dt, yaw_amp_rad=0.01, accel_z_amp=1.5)] * n
+        batch = BatchPlant(plist, dt_s=dt, excitation=hulls[0])
+    plants = [Plant(p, dt_s=dt, excitation=hl) for p, hl in zip(plist, hulls, strict=True)]
     rng = np.random.default_rng(0)
     for i in range(600):
         # commands large enough to saturate sometimes and to reach the end stops
@@ -33,8 +41,9 @@ def test_batch_equals_scalar_plants(base):
     bt = batch.truth()
     for j, p in enumerate(plants):
         tr = p.truth()
-        for name in ("q_az_rad", "q_el_rad", "dq_az_rad_s", "dq_el_rad_s", "theta_el_rad",
-                     "omega_az_rad_s", "tau_az_nm", "tau_el_nm", "motor_az_rad"):
+        for name in ("q_az_rad", "q_el_rad", "dq_az_rad_s", "dq_el_rad_s", "theta_az_rad",
+                     "theta_el_rad", "omega_az_rad_s", "omega_el_rad_s", "tau_az_nm",
+                     "tau_el_nm", "motor_az_rad"):
             assert_allclose(getattr(bt, name)[j], getattr(tr, name), rtol=1e-9, atol=1e-9,
                             err_msg=name)
         assert bt.saturated_az[j] == tr.saturated_az and bt.at_end_stop[j] == tr.at_end_stop
@@ -59,3 +68,52 @@ def test_batch_gyro_statistics():
     m = batch.measure()
     assert_allclose(m.omega_az_rad_s.mean(), 3e-4, atol=4e-3 / math.sqrt(5000))
     assert_allclose(m.omega_az_rad_s.std(), 1e-3, rtol=0.05)
+
+
+def test_batch_hull_at_odd_stage_times_matches_scalar():
+    """Hull sampled coarser than the plant step (interpolation inside samples), per plant."""
+    n, dt = 4, 1e-3
+    plist = spread_params(BENCH, n, rel=0.3, seed=3)
+    hulls = [sine_pitch(0.03, 1.0 + 0.5 * j, 0.5, 7e-3, accel_z_amp=1.0) for j in range(n)]
+    batch = BatchPlant(plist, dt_s=dt, excitation=HullMotionBatch.from_motions(hulls))
+    plants = [Plant(p, dt_s=dt, excitation=hl) for p, hl in zip(plist, hulls, strict=True)]
+    for _ in range(300):
+        batch.step(1e3, -2e3)
+        for p in plants:
+            p.step(1e3, -2e3)
+    bt = batch.truth()
+    for j, p in enumerate(plants):
+        tr = p.truth()
+        assert_allclose(bt.q_el_rad[j], tr.q_el_rad, rtol=1e-9, atol=1e-12)
+        assert_allclose(bt.theta_el_rad[j], tr.theta_el_rad, rtol=1e-9, atol=1e-12)
+    assert_allclose(batch.theta_el_rad, bt.theta_el_rad, rtol=0, atol=0)
+
+
+def test_hull_motion_batch_checks():
+    a = sine_pitch(0.02, 1.0, 1.0, 1e-3)
+    b = sine_pitch(0.02, 1.0, 1.0, 2e-3)
+    with pytest.raises(ValueError, match="time grid"):
+        HullMotionBatch.from_motions([a, b])
+    with pytest.raises(ValueError, match="2 hull motions for 3 plants"):
+        BatchPlant(BENCH, n=3, excitation=[a, a])
+    hb = HullMotionBatch.from_motions([a, a.scaled(2.0)])
+    assert hb.pitch_rad.shape == (2, a.t_s.size)
+    assert_allclose(hb.motion(1).pitch_rad, 2.0 * a.pitch_rad)
+
+
+@pytest.mark.parametrize("speed", [30.0, 0.0])
+def test_road_hull_motions_equal_hull_motion_per_seed(speed):
+    seeds = [0, 7, 123]
+    hb = road_hull_motions("D", speed, 0.5, 1e-3, seeds)
+    assert hb.n == 3
+    for i, seed in enumerate(seeds):
+        ref = hull_motion("D", speed, 0.5, 1e-3, seed)
+        got = hb.motion(i)
+        assert_allclose(got.t_s, ref.t_s)
+        for name in ("yaw_rad", "yaw_rate_rad_s", "yaw_acc_rad_s2", "pitch_rad",
+                     "pitch_rate_rad_s", "pitch_acc_rad_s2", "accel_z_m_s2"):
+            r = getattr(ref, name)
+            assert_allclose(getattr(got, name), r, rtol=0, atol=1e-9 * max(1.0, np.abs(r).max()),
+                            err_msg=name)
+    if speed:
+        assert np.abs(hb.pitch_rad[0] - hb.pitch_rad[1]).max() > 1e-4  # the roads differ
