@@ -1,18 +1,19 @@
 """Many road runs at once: one vectorised state array (plant.batch.BatchPlant).
 
-Each run is a :class:`RunSpec` (seed, parameter factors); an *executor* is any callable
-``executor(specs, settings) -> list[RunResult]``. :func:`local_executor` steps them all as
-one BatchPlant in this process; the seam is the function signature, so a Dask or Ray
-executor would split ``specs`` into chunks, call :func:`local_executor` on each chunk on a
-worker and concatenate the results (nothing here imports either).
+Each run is a :class:`RunSpec` (road seed, parameter set); an *executor* is any callable
+``executor(specs, settings, timings=None) -> list[RunResult]``. :func:`local_executor`
+generates the runs' roads (:func:`plant.batch.road_hull_motions`, one per road seed) and
+steps them all as one BatchPlant with per-plant excitation in this process. The seam is the
+function signature and the settings are small (road class, speed, duration; no arrays), so
+a Dask or Ray executor would split ``specs`` into chunks, call :func:`local_executor` on
+each chunk on a worker (each worker generating its own roads) and concatenate the results
+(nothing here imports either).
 
 The closed loop is a vectorised PD holding zero relative angle (numpy, in this module):
 no software controller of hil.controllers runs on arrays, and the figure is about the
-plant. The one-by-one reference steps :class:`plant.Plant` with the same PD on floats, on a
-subset of the specs, and is scaled to the whole set (said in the output).
-
-Known limit of BatchPlant (plant/batch.py): all plants of a batch share one hull motion,
-so "different seeds" change the gyro noise and the parameter draw, not the road.
+plant. The one-by-one reference steps :class:`plant.Plant` with the same PD on floats, each
+run on its own plant.road.hull_motion, on a subset of the specs, and is scaled to the whole
+set (said in the output). Road generation is timed apart from the loops.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ KD = (6.0e4, 4.0e4)  # N·m·s/rad
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One road run: its seed and the parameter set (already spread)."""
+    """One road run: its road seed and the parameter set (already spread)."""
 
     seed: int
     params: Any  # plant.params.PlantParams
@@ -41,7 +42,13 @@ class RunSpec:
 class BatchSettings:
     dt_s: float
     n_ticks: int
-    excitation: Any  # plant.excitation.HullMotion shared by the batch
+    road_class: str = "E"
+    speed_kmh: float = 30.0
+    hull_duration_s: float | None = None  # default: the run plus two ticks
+
+    def hull_s(self) -> float:
+        d = self.hull_duration_s
+        return (self.n_ticks + 2) * self.dt_s if d is None else d
 
 
 @dataclass(frozen=True)
@@ -51,33 +58,49 @@ class RunResult:
     final_q_az_rad: float
 
 
-Executor = Callable[[Sequence[RunSpec], BatchSettings], list[RunResult]]
+Executor = Callable[..., list[RunResult]]  # (specs, settings, timings=None)
 
 
-def local_executor(specs: Sequence[RunSpec], settings: BatchSettings) -> list[RunResult]:
-    """All ``specs`` as one BatchPlant in this process."""
-    from plant.batch import BatchPlant
+def local_executor(specs: Sequence[RunSpec], settings: BatchSettings,
+                   timings: dict[str, float] | None = None) -> list[RunResult]:
+    """All ``specs`` as one BatchPlant in this process, each on its own road (seed)."""
+    from plant.batch import BatchPlant, road_hull_motions
 
-    plant = BatchPlant([s.params for s in specs], dt_s=settings.dt_s,
-                       excitation=settings.excitation, seed=specs[0].seed if specs else 0)
+    t0 = time.perf_counter()
+    hulls = road_hull_motions(settings.road_class, settings.speed_kmh, settings.hull_s(),
+                              settings.dt_s, [s.seed for s in specs])
+    t1 = time.perf_counter()
+    plant = BatchPlant([s.params for s in specs], dt_s=settings.dt_s, excitation=hulls,
+                       seed=specs[0].seed if specs else 0)
+    t2 = time.perf_counter()
     worst = np.zeros(plant.n)
+    kp0, kp1, kd0, kd1 = -KP[0], -KP[1], -KD[0], -KD[1]
     for _ in range(settings.n_ticks):
         m = plant.measure()
-        tau_az = -KP[0] * m.q_az_rad - KD[0] * m.omega_az_rad_s
-        tau_el = -KP[1] * m.q_el_rad - KD[1] * m.omega_el_rad_s
-        plant.step(tau_az, tau_el)
-        np.maximum(worst, np.abs(plant.truth().theta_el_rad), out=worst)
+        plant.step(kp0 * m.q_az_rad + kd0 * m.omega_az_rad_s,
+                   kp1 * m.q_el_rad + kd1 * m.omega_el_rad_s)
+        np.maximum(worst, np.abs(plant.theta_el_rad), out=worst)
+    t3 = time.perf_counter()
+    if timings is not None:
+        timings.update(roads_s=t1 - t0, setup_s=t2 - t1, loop_s=t3 - t2)
     q_az = plant.truth().q_az_rad
     return [RunResult(s.seed, float(worst[i]), float(q_az[i])) for i, s in enumerate(specs)]
 
 
-def one_by_one(specs: Sequence[RunSpec], settings: BatchSettings) -> list[RunResult]:
-    """The reference: each spec as its own scalar plant.Plant, same PD on floats."""
+def one_by_one(specs: Sequence[RunSpec], settings: BatchSettings,
+               timings: dict[str, float] | None = None) -> list[RunResult]:
+    """The reference: each spec as its own scalar plant.Plant on its own road, same PD."""
     from plant import Plant
+    from plant.road import hull_motion
 
     out = []
+    roads = loop = 0.0
     for s in specs:
-        plant = Plant(s.params, dt_s=settings.dt_s, excitation=settings.excitation, seed=s.seed)
+        t0 = time.perf_counter()
+        hull = hull_motion(settings.road_class, settings.speed_kmh, settings.hull_s(),
+                           settings.dt_s, s.seed)
+        t1 = time.perf_counter()
+        plant = Plant(s.params, dt_s=settings.dt_s, excitation=hull, seed=s.seed)
         worst = 0.0
         for _ in range(settings.n_ticks):
             m = plant.measure()
@@ -85,6 +108,10 @@ def one_by_one(specs: Sequence[RunSpec], settings: BatchSettings) -> list[RunRes
                        -KP[1] * m.q_el_rad - KD[1] * m.omega_el_rad_s)
             worst = max(worst, abs(plant.truth().theta_el_rad))
         out.append(RunResult(s.seed, worst, plant.truth().q_az_rad))
+        roads += t1 - t0
+        loop += time.perf_counter() - t1
+    if timings is not None:
+        timings.update(roads_s=roads, loop_s=loop)
     return out
 
 
@@ -99,47 +126,56 @@ def make_specs(n_runs: int, rel: float = 0.3, seed: int = 0) -> list[RunSpec]:
 def measure_batch(n_runs: int = 1000, duration_s: float = 1.0, subset: int = 10,
                   repeats: int = 3, road_class: str = "E", speed_kmh: float = 30.0,
                   executor: Executor = local_executor) -> dict[str, Any]:
-    """Plant-steps/s of ``n_runs`` road runs as one batch vs one by one (scaled)."""
-    from plant.road import hull_motion
-
+    """Plant-steps/s of ``n_runs`` road runs (each its own road seed and parameter draw)
+    as one batch vs one by one (a subset, scaled). Road generation is timed separately and
+    is not in the plant-steps/s figures."""
     dt_s = 1e-3
     n_ticks = int(round(duration_s / dt_s))
     specs = make_specs(n_runs)
-    hull = hull_motion(road_class, speed_kmh, duration_s + 2 * dt_s, dt_s, 1)
-    settings = BatchSettings(dt_s, n_ticks, hull)
-    walls = []
+    settings = BatchSettings(dt_s, n_ticks, road_class, speed_kmh)
+    runs = []
     for _ in range(repeats):
+        tm: dict[str, float] = {}
         t0 = time.perf_counter()
-        results = executor(specs, settings)
-        walls.append(time.perf_counter() - t0)
-    wall = statistics.median(walls)
+        results = executor(specs, settings, timings=tm)
+        tm.setdefault("total_s", time.perf_counter() - t0)
+        runs.append(tm)
+    wall = statistics.median(r["loop_s"] for r in runs)
+    roads = statistics.median(r["roads_s"] for r in runs)
     sub = specs[:subset]
-    sub_walls = []
+    sub_runs = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        ref = one_by_one(sub, settings)
-        sub_walls.append(time.perf_counter() - t0)
-    sub_wall = statistics.median(sub_walls)
+        tm = {}
+        ref = one_by_one(sub, settings, timings=tm)
+        sub_runs.append(tm)
+    sub_wall = statistics.median(r["loop_s"] for r in sub_runs)
+    sub_roads = statistics.median(r["roads_s"] for r in sub_runs)
     steps = n_runs * n_ticks
     batch_rate = steps / wall
     single_rate = len(sub) * n_ticks / sub_wall
     diff = max(abs(a.final_q_az_rad - b.final_q_az_rad)
                for a, b in zip(results[:len(ref)], ref, strict=True))
     return {
-        "what": f"{n_runs} runs, road {road_class} {speed_kmh:g} km/h (one shared hull motion), "
-                f"bench plant with masses, friction and rotor inertias each x U[0.7, 1.3], "
+        "what": f"{n_runs} runs, each on its own ISO 8608 road {road_class} at "
+                f"{speed_kmh:g} km/h (road seed = run seed, per-plant excitation), bench "
+                f"plant with masses, friction and rotor inertias each x U[0.7, 1.3], "
                 f"{duration_s:g} s at 1 kHz ({n_ticks} ticks), vectorised PD hold-zero loop; "
-                f"BatchPlant (measure+PD+step+truth per tick) vs plant.Plant one by one on "
-                f"the first {len(sub)} runs scaled to {n_runs}; median of {repeats}",
+                f"BatchPlant (measure+PD+step+max|theta_el| per tick) vs plant.Plant one by "
+                f"one (measure+PD+step+truth per tick) on the first {len(sub)} runs scaled to "
+                f"{n_runs}; road generation timed apart (batched road_hull_motions vs "
+                f"hull_motion per run); medians of {repeats}",
         "runs": n_runs,
         "ticks_per_run": n_ticks,
         "repeats": repeats,
         "executor": getattr(executor, "__name__", str(executor)),
+        "per_plant_excitation": True,
         "batch_wall_s": wall,
         "batch_plant_steps_per_s": batch_rate,
+        "batch_roads_s": roads,
         "one_by_one_subset": len(sub),
         "one_by_one_wall_s_subset": sub_wall,
         "one_by_one_wall_s_scaled": sub_wall * n_runs / len(sub),
+        "one_by_one_roads_s_scaled": sub_roads * n_runs / len(sub),
         "one_by_one_plant_steps_per_s": single_rate,
         "speed_ratio_batch_over_one_by_one": batch_rate / single_rate,
         "target_plant_steps_per_s": 1e6,

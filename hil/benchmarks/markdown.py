@@ -113,11 +113,12 @@ def _batch(s: dict[str, Any]) -> list[str]:
                                                for x in sc.get("sizes", [])])
     out += ["Executor seam: hil.benchmarks.batch.Executor = (specs, settings) -> results; "
             "local_executor runs one BatchPlant; a Dask/Ray executor would map chunks of "
-            "specs to local_executor on workers. BatchPlant shares one hull motion over the "
-            "batch: the seeds vary the noise and the parameter draw, not the road.", ""]
+            "specs to local_executor on workers. Each run drives on its own road (per-plant "
+            f"excitation); generating the {b['runs']} roads took "
+            f"{_f(b.get('batch_roads_s'), '.2f', ' s')} batched (not in plant-steps/s).", ""]
     if not b["target_met"]:
-        out += ["Missed at this batch size: numpy's per-call overhead (~40 array operations "
-                "per RK4 stage) dominates at N = 1000; the bare step passes 1e6 only at "
+        out += ["Missed at this batch size: numpy's per-call overhead (~60 array operations "
+                "per RK4 stage on 1000-element arrays) dominates; the bare step is faster at "
                 "larger N (table above).", ""]
     return out
 
