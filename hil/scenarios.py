@@ -8,6 +8,11 @@
 
 The metric window of Eq. 17 is 6-10 s in the paper for the road tests; we use the same
 window for the step test (the paper does not say which it used there).
+
+"Hold 0 inertial angle" holds the direction the gun had at t = 0: the hull attitude is
+rebased to zero at t = 0 (HullMotion.rebased). Without it the hull's initial attitude
+(up to ~20 mrad on road E) would count as error, though the controllers' angle estimate,
+started from the encoders, cannot see it (a real stabilizer is switched on and holds).
 """
 
 from __future__ import annotations
@@ -98,13 +103,17 @@ def build(spec: ScenarioSpec, dt_s: float) -> Scenario:
         from plant.road import hull_motion
 
         duration = spec.duration_s or 10.0
-        hull = hull_motion(spec.road_class, spec.speed_kmh, duration + 2 * dt_s, dt_s, spec.seed)
+        hull = hull_motion(
+            spec.road_class, spec.speed_kmh, duration + 2 * dt_s, dt_s, spec.seed
+        ).rebased()
         return Scenario(spec, duration, HoldReference(), hull, _window(duration), None, None)
     # replay
     from plant.excitation import ExcitationError, load_hull_motion_csv
 
     try:
-        hull = load_hull_motion_csv(spec.excitation_path, dt_s, scale=spec.excitation_scale)
+        hull = load_hull_motion_csv(
+            spec.excitation_path, dt_s, scale=spec.excitation_scale
+        ).rebased()
     except ExcitationError as exc:
         raise ConfigError(str(exc)) from None
     except OSError as exc:

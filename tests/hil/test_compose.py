@@ -42,3 +42,17 @@ def test_bench_model_adds_the_reflected_rotor_inertia():
                                                      - 2 * lk.a_m * lk.b_m * math.cos(phi))
     ratio = 2 * math.pi * r0 / el.lead_m
     assert model.jr_el == pytest.approx(el.rotor_inertia_kg_m2 * ratio**2)
+
+
+def test_road_scenario_holds_the_initial_direction():
+    """The hull attitude starts at zero; its rates are the road model's, untouched."""
+    from hil import scenarios
+    from plant.road import hull_motion
+
+    spec = scenarios.ScenarioSpec(name="road", road_class="E", speed_kmh=30, seed=4)
+    sc = scenarios.build(spec, 1e-3)
+    raw = hull_motion("E", 30, sc.duration_s + 2e-3, 1e-3, 4)
+    assert abs(raw.pitch_rad[0]) > 1e-4  # the guard: the raw road does start tilted
+    assert sc.excitation.pitch_rad[0] == 0.0 and sc.excitation.yaw_rad[0] == 0.0
+    np.testing.assert_array_equal(sc.excitation.pitch_rate_rad_s, raw.pitch_rate_rad_s)
+    np.testing.assert_allclose(sc.excitation.pitch_rad - raw.pitch_rad, -raw.pitch_rad[0])
