@@ -319,8 +319,9 @@ class BatchPlant:
         self._lag2 = True if np.all(lag2 > 0) else False if not np.any(lag2 > 0) else lag2 > 0
         self._el_min = _uniform(arr(lambda p: p.travel.el_min_rad))
         self._el_max = _uniform(arr(lambda p: p.travel.el_max_rad))
-        self._lsb = (arr(lambda p: p.sensors.az.encoder_lsb_rad),
-                     arr(lambda p: p.sensors.el.encoder_lsb_rad))
+        self._lsb = tuple(None if not np.any(a > 0) else _uniform(a) if np.all(a > 0) else a
+                          for a in (arr(lambda p: p.sensors.az.encoder_lsb_rad),
+                                    arr(lambda p: p.sensors.el.encoder_lsb_rad)))
         self._gyro = (_uniform(arr(lambda p: p.sensors.az.gyro_bias_rad_s)),
                       _uniform(arr(lambda p: p.sensors.az.gyro_noise_std_rad_s)),
                       _uniform(arr(lambda p: p.sensors.el.gyro_bias_rad_s)),
@@ -637,17 +638,24 @@ class BatchPlant:
             e = self._b.noise
             self._noise = (b1 + s1 * e[0], b2 + s2 * e[1])
 
-        def quant(x: np.ndarray, lsb: np.ndarray) -> np.ndarray:
-            if np.all(lsb > 0):
-                return np.floor(x / lsb + 0.5) * lsb
-            if not np.any(lsb > 0):
-                return x
-            safe = np.where(lsb > 0, lsb, 1.0)
-            return np.where(lsb > 0, np.floor(x / safe + 0.5) * safe, x)
-
-        return BatchMeasurement(self.tick, self.t_s, quant(self._q1, self._lsb[0]),
-                                quant(self._q2, self._lsb[1]), self._w1 + H[1] + self._noise[0],
+        return BatchMeasurement(self.tick, self.t_s, self._quant(self._q1, self._lsb[0]),
+                                self._quant(self._q2, self._lsb[1]),
+                                self._w1 + H[1] + self._noise[0],
                                 self._w2 + H[4] + self._noise[1])
+
+    @staticmethod
+    def _quant(x: np.ndarray, lsb: float | np.ndarray | None) -> np.ndarray:
+        """Mid-tread quantiser; lsb None: ideal encoders, array: mixed (0 = ideal)."""
+        if lsb is None:
+            return x
+        if isinstance(lsb, float):
+            y = np.divide(x, lsb)
+            y += 0.5
+            np.floor(y, out=y)
+            y *= lsb
+            return y
+        safe = np.where(lsb > 0, lsb, 1.0)
+        return np.where(lsb > 0, np.floor(x / safe + 0.5) * safe, x)
 
     def applied_torques(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint torques the actuators apply now, N·m (as Plant.applied_torques)."""
