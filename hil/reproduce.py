@@ -56,7 +56,6 @@ class Runs:
 
     metrics: dict[tuple[str, str, str], dict[str, Any]] = field(default_factory=dict)
     plant: dict[tuple[str, str, str], dict[str, int]] = field(default_factory=dict)
-    mu_start: dict[tuple[str, str, str], dict[str, float | None]] = field(default_factory=dict)
     step_signals: dict[tuple[str, str], dict[str, Any]] = field(default_factory=dict)
     dt_s: dict[str, float] = field(default_factory=dict)
     seed: int = 0
@@ -64,6 +63,10 @@ class Runs:
 
     def m(self, preset: str, scenario: str, controller: str, axis: str) -> dict[str, Any]:
         return self.metrics[(preset, scenario, controller)][axis]
+
+    def mu(self, preset: str, scenario: str, controller: str, axis: str) -> float | None:
+        """Eq. 17's mu_theta of one run and axis, rad (hil.metrics)."""
+        return self.m(preset, scenario, controller, axis)["mean_abs_error_rad"]
 
 
 def run_all(presets: tuple[str, ...] = PRESETS, seed: int = 0,
@@ -89,37 +92,10 @@ def run_all(presets: tuple[str, ...] = PRESETS, seed: int = 0,
                 key = (pname, spec.label, c)
                 runs.metrics[key] = res.summary["metrics"]
                 runs.plant[key] = res.summary["plant"]
-                runs.mu_start[key] = mu_start_referenced(res.signals, scenario.window_s)
                 if spec.name == "step":
                     runs.step_signals[(pname, c)] = res.signals
     runs.wall_s = time.perf_counter() - t0
     return runs
-
-
-def mu_start_referenced(signals: dict[str, Any], window_s: tuple[float, float]
-                        ) -> dict[str, float | None]:
-    """Eq. 17 with the error taken against the inertial angle at t = 0.
-
-    The controllers' inertial estimate starts from the encoders (relative angle 0) and cannot
-    see the hull's attitude at t = 0, so the official metric (hil.metrics) carries that
-    attitude as a constant error no controller can remove; on the roads it dominates the
-    elevation mu_theta. Here the error is ref - (theta - (theta(0) - q(0))): what the
-    stabilizer can act on. For the step (still hull) both are equal.
-    """
-    import numpy as np
-
-    from hil.metrics import mean_abs_error_rad
-
-    out: dict[str, float | None] = {}
-    t = signals["t_s"]
-    for ax in ("az", "el"):
-        th = signals[f"theta_{ax}_rad"]
-        if not np.all(np.isfinite(th)):
-            out[ax] = None
-            continue
-        hull0 = th[0] - signals[f"q_{ax}_rad"][0]
-        out[ax] = mean_abs_error_rad(t, signals[f"ref_{ax}_rad"] - (th - hull0), window_s)
-    return out
 
 
 # ------------------------------------------------------------------------------- claims
@@ -213,8 +189,8 @@ def check_claims(runs: Runs, presets: tuple[str, ...] = PRESETS) -> list[Claim]:
             wins = []
             parts = []
             for ax in ("az", "el"):
-                r = runs.mu_start[(p, lab, "smc_rbf")][ax]
-                q = runs.mu_start[(p, lab, "pid")][ax]
+                r = runs.mu(p, lab, "smc_rbf", ax)
+                q = runs.mu(p, lab, "pid", ax)
                 wins.append(r is not None and (q is None or r < q))
                 parts.append(f"{ax} {_mrad(r)} vs {_mrad(q)}")
             verdict = ("holds" if all(wins) else "partly" if any(wins) else "does not hold")
@@ -243,7 +219,7 @@ def _knm(x: float | None) -> str:
 
 
 def _mean_mu(runs: Runs, preset: str, c: str) -> float | None:
-    vals = [runs.mu_start[(preset, road_label(cl, v), c)][ax]
+    vals = [runs.mu(preset, road_label(cl, v), c, ax)
             for cl, v in ROAD_CASES for ax in ("az", "el")]
     return None if any(v is None for v in vals) else sum(vals) / len(vals)
 
@@ -314,8 +290,8 @@ def _why_road(runs: Runs, p: str, lab: str) -> str:
                 "resists the hull motion, while the SMC's M-scaled gains do.")
     rel = []
     for ax in ("az", "el"):
-        r = runs.mu_start[(p, lab, "smc_rbf")][ax]
-        q = runs.mu_start[(p, lab, "pid")][ax]
+        r = runs.mu(p, lab, "smc_rbf", ax)
+        q = runs.mu(p, lab, "pid", ax)
         if r is not None and q:
             rel.append(f"{ax} {100 * (r - q) / q:+.0f} %")
     return (f"SMC-RBF vs PID: {', '.join(rel)}. Tuned under the same cost and limits, both "
@@ -385,8 +361,8 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
          "- presets: `paper-literal` (the paper's plant and gains as printed), `bench` "
          f"(physically consistent platform; gains {_bench_provenance()}, see docs/tuning.md)",
          "- settling: 2 % band, both axes (the paper gives one number); peak torque: applied "
-         "joint torque in the step; μθ: Eq. 17 over 6–10 s, inertial angle error against "
-         "the angle at t = 0, mrad",
+         "joint torque in the step; μθ: Eq. 17 over 6–10 s, inertial angle error, mrad (the "
+         "road scenarios hold the gun's direction at t = 0: hil/scenarios.py)",
          "- verdicts: *holds* = direction and printed number reproduced (settling within "
          f"±{100 * SETTLING_TOL:.0f} % of each time, torque reduction within "
          f"±{100 * REDUCTION_TOL:.0f} points); *direction only* = the sign agrees, the size "
@@ -399,11 +375,8 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
         L.append(f"| {c.cid} | {c.preset} | {c.claim} | {c.paper} | {c.ours} | {c.verdict} |")
     L += ["", "## Every run", "",
           "Step: settling / overshoot / peak applied torque per axis. Roads: μθ (mrad), "
-          "az / el, against the inertial angle at t = 0, and in brackets the official "
-          "`hil sim` metric against 0 rad, which also counts the hull's attitude at t = 0: "
-          "the controllers' inertial estimate starts from the encoders and cannot see it, so "
-          "that part is a constant no controller removes (see the findings). The claims use "
-          "the first. The paper prints no μθ numbers (only Fig. 6).", "",
+          "az / el (as `hil sim` reports it). The paper prints no μθ numbers (only Fig. 6).",
+          "",
           "| preset | controller | step settling az / el | overshoot az / el | "
           "peak torque az / el (kN·m) | " + " | ".join(
               f"μθ {short_case(road_label(c, v))}" for c, v in ROAD_CASES) + " |",
@@ -421,14 +394,10 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
                    f"{_knm(az['peak_torque_nm'])} / {_knm(el['peak_torque_nm'])}"]
             for cl, v in ROAD_CASES:
                 lab = road_label(cl, v)
-                ms = runs.mu_start[(p, lab, c)]
-                row.append(f"{_mrad(ms['az'])} / {_mrad(ms['el'])} "
-                           f"({_mrad(runs.m(p, lab, c, 'az')['mean_abs_error_rad'])} / "
-                           f"{_mrad(runs.m(p, lab, c, 'el')['mean_abs_error_rad'])})")
+                row.append(f"{_mrad(runs.mu(p, lab, c, 'az'))} / {_mrad(runs.mu(p, lab, c, 'el'))}")
             L.append("| " + " | ".join(row) + " |")
     L += ["", "## Where the paper's claims do not hold in our plant", ""]
     L += findings(claims)
-    L += ["", offset_note(runs)]
     if figures:
         L += ["", "## Figures", ""]
         for title, rel in figures.items():
@@ -439,28 +408,6 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
 
 def _ov(m: dict[str, Any]) -> str:
     return "n/a" if m["overshoot"] is None else f"{100 * m['overshoot']:.0f} %"
-
-
-def offset_note(runs: Runs) -> str:
-    """A generated sentence on the part of the official mu_theta no controller can remove."""
-    worst = (0.0, "", "", "")
-    for (p, lab, c), ms in runs.mu_start.items():
-        if not lab.startswith("road"):
-            continue
-        for ax in ("az", "el"):
-            off = runs.m(p, lab, c, ax)["mean_abs_error_rad"]
-            if off is None or ms[ax] is None:
-                continue
-            if off - ms[ax] > worst[0]:
-                worst = (off - ms[ax], p, f"{LABEL[c]} {short_case(lab)}", ax)
-    if not worst[1]:
-        return "The official μθ and the start-referenced μθ agree on every road run."
-    return (f"- The official `hil sim` μθ (against 0 rad) exceeds the start-referenced one by up "
-            f"to {1e3 * worst[0]:.3g} mrad ({worst[1]}, {worst[2]}, {worst[3]}): the hull's "
-            f"attitude at t = 0, which the inertial estimate (encoder + ∫gyro, "
-            f"hil/controllers/base.py) cannot observe. A real stabilizer would take it from "
-            f"an inclinometer/INS at start-up; until the estimator or the road scenario "
-            f"handles it, compare controllers on the start-referenced μθ.")
 
 
 def findings(claims: list[Claim]) -> list[str]:
@@ -545,7 +492,7 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
         x = np.arange(len(cases))
         for k, ax in enumerate(("az", "el")):
             for j, c in enumerate(CONTROLLERS):
-                vals = [runs.mu_start[(p, lab, c)][ax] for lab in cases]
+                vals = [runs.mu(p, lab, c, ax) for lab in cases]
                 vals = [np.nan if v is None else 1e3 * v for v in vals]
                 axs[k].bar(x + (j - 1) * 0.27, vals, 0.27, color=colours[c], label=LABEL[c])
             axs[k].set_xticks(x, [short_case(lab) for lab in cases])

@@ -137,18 +137,15 @@ def simulate(preset: Any, spec: Any, controller: str, seed: int = 0,
     e_l: list[tuple[float, float]] = []
     u_l: list[tuple[float, float]] = []
     completed = True
-    # The controller's inertial estimate starts from the encoders (relative angle 0), so it
-    # cannot see the hull's attitude at t = 0: score the error against the inertial angle
-    # at the start (for the step the hull is still and this changes nothing).
-    tr0 = plant.truth()
-    th0 = (tr0.theta_az_rad - tr0.q_az_rad, tr0.theta_el_rad - tr0.q_el_rad)
+    # the road scenarios start with the hull level (hil/scenarios.py rebases its attitude),
+    # so the inertial angle error is the one hil.metrics scores
     for k in range(n):
         t = k * dt
         tau = ctrl.update(t, plant.measure())
         tr = plant.truth()
         qd = sample(t)
-        e1 = qd[0] - (tr.theta_az_rad - th0[0])
-        e2 = qd[1] - (tr.theta_el_rad - th0[1])
+        e1 = qd[0] - tr.theta_az_rad
+        e2 = qd[1] - tr.theta_el_rad
         t_l.append(t)
         e_l.append((e1, e2))
         u_l.append((tau[0], tau[1]))
