@@ -3,8 +3,9 @@ description: >
   A physically consistent platform (plant.params.BENCH: reducer and ball-screw drives with
   motor torque limits, spring equilibrator with 5 % residual unbalance, Stribeck friction,
   1.5 ms current-loop lag, 20-bit encoders, FOG-class gyros; every number sourced or marked
-  as an estimate in plant/params.py and docs/plant.md). Gains: provisional, to be replaced
-  by tools/tune.py.
+  as an estimate in plant/params.py and docs/plant.md). Gains: tuned for all three
+  controllers by tools/tune.py with one cost, one budget and the same torque limits
+  (docs/tuning.md).
 plant_base: bench
 plant: {}
 rate_hz: 1000
