@@ -226,6 +226,7 @@ def run_loop(
     seed: int = 0,
     status_line: Callable[[PlantSide], None] | None = None,
     dsp_argv: list[str] | None = None,
+    traffic_name: str = "traffic.log",
 ) -> dict[str, Any]:
     """Plant and software DSP on one bus profile (hil loop)."""
     faults = faults or FaultSpec()
@@ -246,7 +247,8 @@ def run_loop(
 
             summary = run_plant(preset, scenario, plant_bus, out_dir, mode=mode, clock=clock,
                                 faults=faults, idle=idle, spin_s=spin_s, seed=seed,
-                                status_line=status_line, labels=labels)
+                                status_line=status_line, labels=labels,
+                                traffic_name=traffic_name)
             summary["dsp"] = {"answered": dsp.answered, "rejected": dict(dsp.rejected),
                               "clipped": dsp.clipped, "error": dsp.error, "killed": dsp.dead}
         finally:
@@ -262,7 +264,7 @@ def run_loop(
     try:
         summary = run_plant(preset, scenario, plant_bus, out_dir, mode=mode, clock=clock,
                             faults=faults, spin_s=spin_s, seed=seed, status_line=status_line,
-                            labels=labels)
+                            labels=labels, traffic_name=traffic_name)
     finally:
         plant_bus.shutdown()
         try:

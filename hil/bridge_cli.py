@@ -23,7 +23,7 @@ def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
                    help="safe state after this long without a valid command (default: the "
                         "preset's bridge.watchdog_ms, 5 ms); must cover at least 2 ticks")
     g.add_argument("--faults", default=None, metavar="SPEC",
-                   help="fault injection, e.g. drop=0.01 or "
+                   help="fault injection (or a YAML file of the same keys), e.g. drop=0.01 or "
                         "drop=0.001,delay=0.01,delay_ticks=1-5,duplicate=0.001,corrupt=0.001,"
                         "seed=7,dsp_stall_at_s=4,dsp_kill_at_s=8 (see hil/faults.py)")
 
@@ -39,6 +39,10 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--wait-dsp-s", type=float, default=10.0,
                    help="how long to wait for the DSP to be heard before tick 0 (default: 10)")
     g.add_argument("--quiet", action="store_true", help="no live status line")
+    g.add_argument("--traffic", default="traffic.log", metavar="NAME",
+                   help="file name of the frame recording in the run directory; python-can "
+                        "picks the format by suffix: .log (candump -L, default), .asc, .blf, "
+                        ".csv, .mf4 (with python-can's mf4 extra)")
 
 
 def add_dsp_options(p: argparse.ArgumentParser) -> None:
@@ -122,6 +126,7 @@ def cmd_loop(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else default_out("loop", scenario.spec.label)
     summary = bridge.run_loop(
         preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
+        traffic_name=args.traffic,
         reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
         status_line=_status_line(not args.quiet), dsp_argv=_dsp_argv(args, args.faults),
     )
@@ -143,6 +148,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         summary = bridge.run_plant(
             preset, scenario, bus, out, mode=args.mode, faults=faults,
             wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
+            traffic_name=args.traffic,
             status_line=_status_line(not args.quiet),
             labels={"controller": "external DSP", "bus": profile.describe(),
                     "faults": faults.as_dict()},

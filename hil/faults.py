@@ -66,9 +66,12 @@ class FaultSpec:
 
 
 def parse_faults(text: str | None) -> FaultSpec:
-    """``key=value,key=value`` (see module docstring) -> FaultSpec; one-line errors."""
+    """``key=value,key=value`` (see module docstring), or a YAML file of the same keys
+    (``faults.yaml``: ``drop: 0.01`` ...) -> FaultSpec; one-line errors."""
     if not text:
         return FaultSpec()
+    if text.endswith((".yaml", ".yml")):
+        return _faults_from_yaml(text)
     kwargs: dict[str, Any] = {}
     known = {f.name: f for f in fields(FaultSpec)}
     for item in text.split(","):
@@ -92,6 +95,27 @@ def parse_faults(text: str | None) -> FaultSpec:
         except ValueError:
             raise ConfigError(f"--faults: {key} needs a number, got {value!r}") from None
     return FaultSpec(**kwargs)
+
+
+def _faults_from_yaml(path_text: str) -> FaultSpec:
+    from pathlib import Path
+
+    from hil.config import check_keys, load_yaml
+
+    path = Path(path_text)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such fault file")
+    data = load_yaml(path)
+    check_keys(data, {f.name for f in fields(FaultSpec)}, "", path)
+    if "delay_ticks" in data:
+        ticks = data["delay_ticks"]
+        data["delay_ticks"] = tuple(ticks) if isinstance(ticks, list) else (ticks, ticks)
+    try:
+        return FaultSpec(**data)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {str(exc).removeprefix('--faults ')}") from None
 
 
 class FaultyBus(can.BusABC):

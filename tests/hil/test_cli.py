@@ -143,3 +143,22 @@ def test_report_turns_a_run_directory_into_plots_and_markdown(tmp_path):
     peak_knm = summary["metrics"]["el"]["peak_torque_nm"] * 1e-3
     assert f"{peak_knm:.4g}" in (out / "report.md").read_text()
     assert hil("report", str(tmp_path / "missing")).returncode == 2
+
+
+def test_traffic_format_by_suffix_and_faults_from_yaml(tmp_path):
+    import can
+
+    faults = tmp_path / "faults.yaml"
+    faults.write_text("duplicate: 0.05\nseed: 2\n")
+    out = tmp_path / "asc"
+    proc = hil("loop", "--mode", "lockstep", "--duration-s", "0.5", "--faults", str(faults),
+               "--traffic", "traffic.asc", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["faults"]["duplicate"] == 0.05 and summary["loop"]["injected"]["duplicated"] > 0
+    with can.LogReader(str(out / "traffic.asc")) as reader:
+        n = sum(1 for _ in reader)
+    assert n == summary["loop"]["frames_logged"] > 0
+    faults.write_text("dorp: 0.1\n")
+    bad = hil("loop", "--faults", str(faults), "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and "unknown key dorp" in bad.stderr
