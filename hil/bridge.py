@@ -190,6 +190,7 @@ def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, re
             "rows_logged": recorder.signals.rows_written,
             "events_logged": recorder.events_logged,
             "wall_time_s": wall_s,
+            "loop_time_s": st.loop_s,
             "cpu_percent": 100.0 * cpu_s / wall_s if wall_s > 0 else None,
         }
         if isinstance(bus, FaultyBus):

@@ -55,6 +55,7 @@ class LoopStats:
     commands_late: int = 0  # the command answering tick k had not arrived at k+1
     commands_missing: int = 0  # the command answering tick k never arrived
     commands_ahead: int = 0  # tick_echo beyond the plant's tick (replayed traffic)
+    loop_s: float = 0.0  # wall time from tick 0 to the end of the last tick
     send_errors: int = 0
     recv_errors: int = 0
     rejected: Counter = field(default_factory=Counter)
@@ -304,6 +305,7 @@ class PlantSide:
                                  next_status_line, deadline)
         finally:
             gc.unfreeze()
+            self.stats.loop_s = clock.now() - self._t0
 
     def _realtime_ticks(self, n_ticks: int, period: float, poll: Callable[[float], None],
                         stop: Callable[[], bool], spin_s: float,
@@ -360,6 +362,7 @@ class PlantSide:
             self.send_measurement()
             if self.rec.pending >= 512:
                 self.rec.flush()
+        self.stats.loop_s = self.clock.now() - self._t0
 
     def finish(self) -> None:
         """Leave the actuators safe and tell the DSP the run is over (state idle)."""
