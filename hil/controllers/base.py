@@ -232,6 +232,14 @@ class NominalModel:
             raise TypeError("model.gravity must be callable or None")
 
 
+def clip_pair(v1: float, v2: float, lim: tuple[float, float]) -> tuple[float, float, bool]:
+    """Clip each torque to +/- its limit; True when either was clipped."""
+    l1, l2 = lim
+    c1 = math.copysign(l1, v1) if (v1 > l1 or v1 < -l1) else v1
+    c2 = math.copysign(l2, v2) if (v2 > l2 or v2 < -l2) else v2
+    return c1, c2, (c1 != v1 or c2 != v2)
+
+
 def mass_matrix_floats(fn: MassMatrixFn, q_az_rad: float, q_el_rad: float
                        ) -> tuple[float, float, float, float]:
     """``(M11, M12, M21, M22)`` as floats from a mass-matrix callable.

@@ -37,6 +37,7 @@ from .base import (
     NominalModel,
     Reference,
     as_reference,
+    clip_pair,
     gravity_floats,
 )
 from .gains import PidGains
@@ -153,14 +154,7 @@ class PidController(Controller):
         th2 = est.theta_el_rad
         v1 = self._axis(0, dt, qd1 - th1, th1, om1, g1)
         v2 = self._axis(1, dt, qd2 - th2, th2, om2, g2)
-        l1, l2 = self._lim
-        clipped = False
-        if v1 > l1 or v1 < -l1:
-            v1 = math.copysign(l1, v1)
-            clipped = True
-        if v2 > l2 or v2 < -l2:
-            v2 = math.copysign(l2, v2)
-            clipped = True
+        v1, v2, clipped = clip_pair(v1, v2, self._lim)
         if clipped:
             self.saturation_count += 1
         return v1, v2

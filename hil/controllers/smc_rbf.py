@@ -46,6 +46,7 @@ from .base import (
     NominalModel,
     Reference,
     as_reference,
+    clip_pair,
     gravity_floats,
     mass_matrix_floats,
 )
@@ -249,16 +250,8 @@ class SmcRbfController(Controller):
             g1, g2 = gravity_floats(self._grav, q1, q2)
             tau1 += g1
             tau2 += g2
-        lim = self._lim
-        if lim is not None:
-            l1, l2 = lim
-            clipped = False
-            if tau1 > l1 or tau1 < -l1:
-                tau1 = math.copysign(l1, tau1)
-                clipped = True
-            if tau2 > l2 or tau2 < -l2:
-                tau2 = math.copysign(l2, tau2)
-                clipped = True
+        if self._lim is not None:
+            tau1, tau2, clipped = clip_pair(tau1, tau2, self._lim)
             if clipped:
                 self.saturation_count += 1
         return tau1, tau2
