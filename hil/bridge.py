@@ -99,6 +99,7 @@ def run_plant(
     labels: dict[str, Any] | None = None,
     traffic_name: str = "traffic.log",
     on_tick: Callable[[int], None] | None = None,
+    traffic_channel: str = "can0",
 ) -> dict[str, Any]:
     """Run the plant side until the scenario ends or a fatal fault; returns the summary.
 
@@ -108,7 +109,7 @@ def run_plant(
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     clock = clock or MonotonicClock()
     faults = faults or FaultSpec()
-    recorder = Recorder(out_dir, traffic_name)
+    recorder = Recorder(out_dir, traffic_name, channel=traffic_channel)
     side: PlantSide | None = None
     wrapped = bus
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -249,7 +250,7 @@ def run_loop(
             summary = run_plant(preset, scenario, plant_bus, out_dir, mode=mode, clock=clock,
                                 faults=faults, idle=idle, spin_s=spin_s, seed=seed,
                                 status_line=status_line, labels=labels,
-                                traffic_name=traffic_name)
+                                traffic_name=traffic_name, traffic_channel=profile.channel)
             summary["dsp"] = {"answered": dsp.answered, "rejected": dict(dsp.rejected),
                               "clipped": dsp.clipped, "error": dsp.error, "killed": dsp.dead}
         finally:
@@ -265,7 +266,8 @@ def run_loop(
     try:
         summary = run_plant(preset, scenario, plant_bus, out_dir, mode=mode, clock=clock,
                             faults=faults, spin_s=spin_s, seed=seed, status_line=status_line,
-                            labels=labels, traffic_name=traffic_name)
+                            labels=labels, traffic_name=traffic_name,
+                            traffic_channel=profile.channel)
     finally:
         plant_bus.shutdown()
         try:

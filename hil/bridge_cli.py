@@ -148,7 +148,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         summary = bridge.run_plant(
             preset, scenario, bus, out, mode=args.mode, faults=faults,
             wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
-            traffic_name=args.traffic,
+            traffic_name=args.traffic, traffic_channel=profile.channel,
             status_line=_status_line(not args.quiet),
             labels={"controller": "external DSP", "bus": profile.describe(),
                     "faults": faults.as_dict()},

@@ -125,7 +125,7 @@ def print_summary(summary: dict, out: Path) -> None:
         f"controller={summary['controller']} ended={summary['ended']}"
     )
     for axis in ("az", "el"):
-        m = summary["metrics"][axis]
+        m = (summary.get("metrics") or {}).get(axis) or {}
         print(
             f"  {axis}: settling {fmt(m['settling_time_s'], ' s')}, overshoot "
             f"{fmt(m['overshoot'], ' %', 100)}, peak torque {fmt(m['peak_torque_nm'], ' N*m')}, "

@@ -89,7 +89,7 @@ def signal_row(
     meas: Any,
     ref: tuple[float, float],
     tau_cmd: tuple[float, float],
-    cmd_age_ticks: int,
+    cmd_age_ticks: float,
     safe: bool,
     tick_late_us: float = 0.0,
     rtt_us: float = math.nan,

@@ -238,7 +238,7 @@ class PlantSide:
         k = self.k
         cmd = self.cmd
         if cmd is None:
-            tau, mode, age = (0.0, 0.0), int(protocol.Mode.DISABLED), -1
+            tau, mode, age = (0.0, 0.0), int(protocol.Mode.DISABLED), math.nan  # none yet
         else:
             tau, mode, age = (cmd.tau_az_nm, cmd.tau_el_nm), int(cmd.mode), k - cmd.tick_echo
         if cmd is not None and cmd.tick_echo == k:

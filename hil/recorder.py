@@ -26,7 +26,8 @@ from hil.signals import SignalWriter
 class Recorder:
     """Streams the recording of one run to ``run_dir``."""
 
-    def __init__(self, run_dir: Path, traffic_name: str = "traffic.log") -> None:
+    def __init__(self, run_dir: Path, traffic_name: str = "traffic.log",
+                 channel: str = "can0") -> None:
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.signals = SignalWriter(self.run_dir / "signals.csv")
@@ -40,11 +41,15 @@ class Recorder:
         # candump's log format wants wall-clock timestamps; the loop works on a
         # monotonic clock, so frames without a timestamp get wall time at hand-over.
         self._wall = time.time
+        # every frame is logged on one channel name (candump's and canplayer's interface
+        # names are at most 15 characters; a virtual bus's private channel is longer)
+        self.channel = channel[:15]
 
     def frame(self, msg: can.Message) -> None:
         """Keep a frame for the traffic log (stamped now if it has no timestamp)."""
         if not msg.timestamp:
             msg.timestamp = self._wall()
+        msg.channel = self.channel
         self._frames.append(msg)
 
     def row(self, row: Any) -> None:

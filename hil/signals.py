@@ -32,7 +32,8 @@ COLUMNS: tuple[str, ...] = (
     "tau_cmd_el_nm",
     "tau_applied_az_nm",  # joint torque the actuator delivered (after limits and lag)
     "tau_applied_el_nm",
-    "cmd_age_ticks",  # tick - tick_echo of the command in use (0 = fresh; -1 = none yet)
+    "cmd_age_ticks",  # tick - tick_echo of the command in use (0 = fresh, < 0 = a command
+    # ahead of the plant, e.g. replayed traffic; NaN = no command yet)
     "safe_state",  # 1 while the plant is in safe state (zero torque)
     "tick_late_us",  # tick start minus its deadline (realtime mode), 0 offline
     "rtt_us",  # measurement sent -> answering command received, NaN if none this tick

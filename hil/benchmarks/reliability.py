@@ -104,9 +104,9 @@ def watchdog_check(preset: Any, sig: dict[str, np.ndarray], summary: dict[str, A
     dt_s = preset.dt_s
     wd_ticks = preset.bridge.watchdog_ms / 1e3 / dt_s
     safe = np.asarray(sig["safe_state"]) > 0
-    age = np.asarray(sig["cmd_age_ticks"]).astype(int)
-    # -1 = no command yet: the gap then runs from the start of the run
-    age = np.where(age < 0, np.asarray(sig["tick"]).astype(int) + 1, age)
+    age_f = np.asarray(sig["cmd_age_ticks"], dtype=float)
+    # NaN = no command yet: the gap then runs from the start of the run
+    age = np.where(np.isfinite(age_f), age_f, np.asarray(sig["tick"]) + 1).astype(int)
     ks = int(np.argmax(safe)) if safe.any() else None
     before = age[:ks] if ks is not None else age
     gap = int(before.max()) if len(before) else 0

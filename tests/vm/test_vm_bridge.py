@@ -353,22 +353,21 @@ def test_canplayer_replay_drives_the_plant(guest, record_property):
         if name == "DSP_TorqueCmd"
     }
     tick = sig["tick"].astype(int)
-    age = sig["cmd_age_ticks"].astype(int)
+    age_f = sig["cmd_age_ticks"]  # NaN: no command yet
+    age = np.where(np.isfinite(age_f), age_f, 0).astype(int)
     safe = [e for e in events(d) if e["kind"] == "safe_state"]
     # no watchdog trip while the replay ran (the run is shorter than the recording)
     assert s["loop"]["safe_state_entries"] == 0 and not safe, (
         f"the plant went safe during the replay: {safe}; loop {s['loop']}"
     )
-    # cmd_age_ticks is tick - tick_echo, and -1 both for "no command yet" and for a command
-    # one tick ahead (replayed traffic can lead the plant): after the first row with another
-    # age a command is always held; before it, a row holds nothing (0 N*m) or the replayed
-    # command of tick k + 1
-    first = int(np.argmax(age != -1))
-    assert age[first] != -1, "no replayed command reached the plant"
+    # cmd_age_ticks is tick - tick_echo (negative when replayed traffic leads the plant),
+    # NaN before the first command: from the first command on, one is always held
+    held_any = np.isfinite(age_f)
+    first = int(np.argmax(held_any))
+    assert held_any[first], "no replayed command reached the plant"
+    assert np.all(held_any[first:]), "a tick after the first command held none"
     for k in range(first):
-        held = (sig["tau_cmd_az_nm"][k], sig["tau_cmd_el_nm"][k])
-        nxt = replayed.get(k + 1)
-        assert held == (0.0, 0.0) or (nxt and held == (nxt["tau_az_nm"], nxt["tau_el_nm"])), k
+        assert (sig["tau_cmd_az_nm"][k], sig["tau_cmd_el_nm"][k]) == (0.0, 0.0), k
     used = np.arange(len(age)) >= first
     assert used.sum() > 0.9 * len(age), f"only {used.sum()} of {len(age)} ticks had a command"
     echo = tick[used] - age[used]
@@ -420,7 +419,8 @@ def test_dsp_killed_mid_run_plant_goes_safe_within_the_watchdog(guest, record_pr
     assert len(safe) == 1 and safe[0]["detail"].startswith("watchdog"), safe
     k_safe = safe[0]["tick"]
     tick = sig["tick"].astype(int)
-    age = sig["cmd_age_ticks"].astype(int)
+    age_f = sig["cmd_age_ticks"]  # NaN: no command yet
+    age = np.where(np.isfinite(age_f), age_f, -1).astype(int)
     echo = np.where(age >= 0, tick - age, -1)
     last_echo = int(echo.max())
     r = int(np.argmax(echo == last_echo))  # the first tick holding the last command
