@@ -272,51 +272,53 @@ class PlantSide:
     # -- the two loops --------------------------------------------------------------------
     def run_realtime(self, n_ticks: int, spin_s: float,
                      status_line: Callable[[PlantSide], None] | None = None) -> None:
-        period = self.dt_s
-        clock = self.clock
-        # Everything allocated so far (modules, numpy, the plant) goes to the permanent
-        # generation: the cyclic GC then scans only what the loop allocates, instead of a
-        # full-heap pass of several ms at a random tick.
+        # The cyclic GC stops the loop for 1-5 ms (gen 0/1) to 50 ms (gen 2) at random
+        # ticks (measured here). What the loop allocates per tick (frames, rows, floats) is
+        # acyclic and freed by reference counting, so the collector is off for the run:
+        # everything allocated so far is collected once and frozen, and collection resumes
+        # after the last tick. The soak benchmark watches RSS for growth.
+        gc_was_enabled = gc.isenabled()
         gc.collect()
         gc.freeze()
-        self._t0 = clock.now()
-        self.send_measurement()
-        deadline = self._t0
-        next_status_line = self._t0 + 1.0
-        # the recording is written one item per poll while at least this much is left
-        flush_margin_s = max(0.2 * period, 150e-6)
-
-        def poll(timeout_s: float) -> None:
-            # Write the recording in the slack after this tick's command has arrived (or
-            # when too much has piled up), never while the DSP may still be answering.
-            pending = self.rec.pending
-            if pending and (deadline - clock.now() > flush_margin_s) and (
-                (self.cmd is not None and self.cmd.tick_echo == self.k) or pending > 1000
-            ):
-                self.rec.flush(1)
-                return
-            self.poll(timeout_s, True)
-
-        def stop() -> bool:
-            return bool(self.stop_reason)
-
+        gc.disable()
+        self._t0 = self.clock.now()
         try:
-            self._realtime_ticks(n_ticks, period, poll, stop, spin_s, status_line,
-                                 next_status_line, deadline)
+            self._realtime_ticks(n_ticks, spin_s, status_line)
         finally:
+            self.stats.loop_s = self.clock.now() - self._t0
             gc.unfreeze()
-            self.stats.loop_s = clock.now() - self._t0
+            if gc_was_enabled:
+                gc.enable()
 
-    def _realtime_ticks(self, n_ticks: int, period: float, poll: Callable[[float], None],
-                        stop: Callable[[], bool], spin_s: float,
-                        status_line: Callable[[PlantSide], None] | None,
-                        next_status_line: float, deadline: float) -> None:
+    def _slack_poll(self, timeout_s: float) -> None:
+        """The wait between ticks: write the recording once this tick's command is in
+        (or when too much has piled up), one item per call while slack remains; otherwise
+        take frames (and let an inline DSP answer)."""
+        rec = self.rec
+        if rec.pending and (self._deadline - self.clock.now() > self._flush_margin_s) and (
+            (self.cmd is not None and self.cmd.tick_echo == self.k) or rec.pending > 1000
+        ):
+            rec.flush(1)
+            return
+        self.poll(timeout_s, True)
+
+    def _stop_requested(self) -> bool:
+        return bool(self.stop_reason)
+
+    def _realtime_ticks(self, n_ticks: int, spin_s: float,
+                        status_line: Callable[[PlantSide], None] | None) -> None:
         clock = self.clock
+        period = self.dt_s
+        self._flush_margin_s = max(0.2 * period, 150e-6)
+        self.send_measurement()
+        self._deadline = self._t0
+        next_status_line = self._t0 + 1.0
         for _ in range(n_ticks):
             if self.stop_reason:
                 break
-            deadline += period
-            wait_until(clock, deadline, poll, spin_s, stop=stop)
+            self._deadline += period  # absolute deadlines: next += period
+            deadline = self._deadline
+            wait_until(clock, deadline, self._slack_poll, spin_s, stop=self._stop_requested)
             if self.stop_reason:
                 break
             start = clock.now()

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +34,7 @@ class Recorder:
         self.signals = SignalWriter(self.run_dir / "signals.csv")
         self.traffic_path = self.run_dir / traffic_name
         self._traffic = can.Logger(str(self.traffic_path))
-        self._frames: list[can.Message] = []
+        self._frames: deque[can.Message] = deque()
         self._events = open(self.run_dir / "events.jsonl", "w", encoding="utf-8")  # noqa: SIM115
         self.frames_logged = 0
         self.events_logged = 0
@@ -67,12 +68,13 @@ class Recorder:
         return len(self._frames) + self.signals.pending
 
     def flush(self, max_items: int | None = None) -> None:
-        """Write up to ``max_items`` frames and rows that are waiting."""
-        frames = self._frames if max_items is None else self._frames[:max_items]
-        for msg in frames:
-            self._traffic.on_message_received(msg)
-        self.frames_logged += len(frames)
-        self._frames = [] if max_items is None else self._frames[max_items:]
+        """Write up to ``max_items`` frames and rows that are waiting (O(items))."""
+        frames = self._frames
+        n = len(frames) if max_items is None else min(max_items, len(frames))
+        write = self._traffic.on_message_received
+        for _ in range(n):
+            write(frames.popleft())
+        self.frames_logged += n
         self.signals.flush(max_items)
 
     def close(self) -> None:

@@ -8,6 +8,7 @@ it is stepped with the command of that tick).
 from __future__ import annotations
 
 import csv
+from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -53,7 +54,7 @@ class SignalWriter:
         self.path = Path(path)
         self._file = open(self.path, "w", encoding="utf-8", newline="")  # noqa: SIM115
         self._file.write(",".join(COLUMNS) + "\n")
-        self._pending: list[Sequence[float]] = []
+        self._pending: deque[Sequence[float]] = deque()
         self._fmt = ",".join(["%.17g"] * len(COLUMNS)) + "\n"
         self.rows_written = 0
 
@@ -62,13 +63,13 @@ class SignalWriter:
 
     def flush(self, max_rows: int | None = None) -> None:
         """Write up to ``max_rows`` pending rows (all by default)."""
-        if not self._pending:
+        pending = self._pending
+        if not pending:
             return
-        n = len(self._pending) if max_rows is None else min(max_rows, len(self._pending))
-        chunk, self._pending = self._pending[:n], self._pending[n:]
+        n = len(pending) if max_rows is None else min(max_rows, len(pending))
         # %.17g round-trips every double exactly (and formats numpy scalars as numbers)
         fmt = self._fmt
-        self._file.write("".join([fmt % tuple(row) for row in chunk]))
+        self._file.write("".join([fmt % tuple(pending.popleft()) for _ in range(n)]))
         self.rows_written += n
 
     @property
