@@ -118,9 +118,16 @@ class PlantSide:
     def event(self, kind: str, detail: str) -> None:
         self.rec.event(self.k * self.dt_s, self.k, kind, detail)
 
-    def _now_s(self, realtime: bool) -> float:
-        """Time for the watchdog: the clock in realtime, plant time in lock-step."""
-        return self.clock.now() - self._t0 if realtime else self.k * self.dt_s
+    def _now_s(self) -> float:
+        """Time for the watchdog: plant time, k * dt_s, in both modes.
+
+        In realtime the ticks follow the wall clock, so a DSP that stops answering trips
+        the watchdog after watchdog_ms as measured on the wall; but a stall of this process
+        (measured here: the host deschedules it for 5-20 ms a few times a minute) freezes
+        the plant too and must not count as the DSP's silence: the commands are waiting
+        in the queue when it resumes.
+        """
+        return self.k * self.dt_s
 
     def send(self, frame: Any) -> None:
         msg = protocol.encode(frame)
@@ -139,14 +146,14 @@ class PlantSide:
         self._send_errors_in_row = 0
         self.rec.frame(msg)
 
-    def poll(self, timeout_s: float, realtime: bool) -> None:
+    def poll(self, timeout_s: float) -> None:
         """Take every frame waiting (blocking up to ``timeout_s`` for the first)."""
         if self.idle is not None:
             self.idle()
         try:
             msg = self.bus.recv(timeout_s)
             while msg is not None:
-                self._on_msg(msg, realtime)
+                self._on_msg(msg)
                 msg = self.bus.recv(0.0)
         except (can.CanError, OSError, ValueError) as exc:
             # a bus that fails to receive is gone: one event, safe state, end of the run
@@ -156,10 +163,10 @@ class PlantSide:
             self.supervisor.trip(self.k * self.dt_s, "bus_error", f"receive failed: {exc}")
             self.stop_reason = self.stop_reason or "bus_error"
 
-    def _on_msg(self, msg: can.Message, realtime: bool) -> None:
+    def _on_msg(self, msg: can.Message) -> None:
         rx_s = self.clock.now()
         self.rec.frame(msg)
-        now_s = self._now_s(realtime)
+        now_s = self._now_s()
         try:
             frame = self.receiver.accept(msg)
         except protocol.ProtocolError as exc:
@@ -300,7 +307,7 @@ class PlantSide:
         ):
             rec.flush(1)
             return
-        self.poll(timeout_s, True)
+        self.poll(timeout_s)
 
     def _stop_requested(self) -> bool:
         return bool(self.stop_reason)
@@ -324,8 +331,8 @@ class PlantSide:
             start = clock.now()
             late_us = (start - deadline) * 1e6
             self.stats.tick_late_us.add(late_us)
-            self.poll(0.0, True)
-            self.supervisor.check(start - self._t0)
+            self.poll(0.0)
+            self.supervisor.check(self._now_s())
             self.advance(late_us)
             self.send_measurement()
             if self.rec.pending > 4000:
@@ -356,7 +363,7 @@ class PlantSide:
                                          f"{timeout_s * 1e3:g} ms")
                     self.stop_reason = "lockstep_timeout"
                     break
-                self.poll(min(remaining, 0.05), False)
+                self.poll(min(remaining, 0.05))
             if self.stop_reason:
                 break
             self.supervisor.check(k * self.dt_s)
@@ -388,7 +395,7 @@ def wait_for_dsp(side: PlantSide, timeout_s: float) -> bool:
         if now >= next_hb:
             side.send_status(protocol.State.IDLE)
             next_hb = now + side.preset.bridge.status_period_ms / 1e3
-        side.poll(min(0.01, max(0.0, end - now)), False)
+        side.poll(min(0.01, max(0.0, end - now)))
     # frames heard while waiting (the DSP's heartbeats) must not count as rejections
     side.supervisor.bad_in_row = 0
     return True
