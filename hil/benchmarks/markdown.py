@@ -29,7 +29,9 @@ def render(r: dict[str, Any], quick: bool = False) -> str:
     m = r.get("machine", {})
     la0, la1 = m.get("load_average_at_start"), m.get("load_average_at_end")
     cores = m.get("cores") or 1
-    busy = any(la and la[0] > 0.5 * cores for la in (la0, la1))
+    # the load before the run is other processes; at the end it includes this run's own
+    # busy-waiting loop (one core), so only the start says whether the machine was shared
+    busy = bool(la0 and la0[0] > 0.5 * cores)
     lines = ["# Benchmarks", ""]
     lines.append("Produced by `hil bench" + (" --quick" if quick else "")
                  + " --write-benchmarks-md` (hil/bench.py, hil/benchmarks/); raw figures in "
