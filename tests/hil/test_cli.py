@@ -40,11 +40,10 @@ def test_loop_default_run_is_the_paper_step_test_with_smc_rbf(tmp_path):
     assert summary["scenario"] == "step" and summary["controller"] == "smc_rbf"
     assert summary["mode"] == "realtime" and summary["bus"].startswith("virtual")
     assert summary["ended"] == "completed"
-    # realtime on a shared machine may trip the watchdog: then it says so and exits 1
-    if summary["loop"]["first_fault"] is None:
-        assert proc.returncode == 0
-    else:
-        assert proc.returncode == 1 and summary["loop"]["first_fault"] in ("watchdog",)
+    # the inline DSP answers every tick within the plant's own ticks, and the watchdog
+    # counts plant time: however late the machine runs the loop, nothing trips
+    assert summary["loop"]["first_fault"] is None, summary["loop"]
+    assert proc.returncode == 0, proc.stderr
     assert summary["loop"]["ticks"] == 10_000
     assert len(read_signals(out / "signals.csv")["tick"]) == 10_000
     assert "settling" in proc.stdout and str(out) in proc.stdout
