@@ -553,18 +553,13 @@ class BatchPlant:
         hh = 0.5 * h
         self._accel(Y0, T1[0], T2[0], self._P_now, K)
         np.copyto(acc, K)
-        np.multiply(K, hh, out=Ys)
-        Ys += Y0
-        self._geometry(Ys[1])
-        self._accel(Ys, T1[1], T2[1], Ph, K)
-        acc += K
-        acc += K
-        np.multiply(K, hh, out=Ys)
-        Ys += Y0
-        self._geometry(Ys[1])
-        self._accel(Ys, T1[1], T2[1], Ph, K)
-        acc += K
-        acc += K
+        for _ in range(2):  # stages 2 and 3, at the half step, weight 2 each
+            np.multiply(K, hh, out=Ys)
+            Ys += Y0
+            self._geometry(Ys[1])
+            self._accel(Ys, T1[1], T2[1], Ph, K)
+            acc += K
+            acc += K
         np.multiply(K, h, out=Ys)
         Ys += Y0
         self._geometry(Ys[1])

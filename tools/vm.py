@@ -769,21 +769,7 @@ def run_in_vm(
         reader = threading.Thread(target=read_console, daemon=True)
         reader.start()
         tails = [_Tail(results / "stdout", stream_stdout), _Tail(results / "stderr", stream_stderr)]
-        deadline = t0 + timeout_s
-        timed_out = False
-        while True:
-            try:
-                proc.wait(timeout=0.1)
-                break
-            except subprocess.TimeoutExpired:
-                pass
-            for t in tails:
-                t.poll()
-            if time.monotonic() > deadline:
-                timed_out = True
-                proc.kill()
-                proc.wait()
-                break
+        timed_out = _wait_streaming(proc, tails, t0 + timeout_s, proc.kill)
         reader.join(timeout=5)
         for t in tails:
             t.poll()
@@ -873,20 +859,8 @@ def run_on_host(
                 stdout=out_f, stderr=err_f, start_new_session=True,
             )  # fmt: skip
         tails = [_Tail(out_p, stream_stdout), _Tail(err_p, stream_stderr)]
-        timed_out = False
-        while True:
-            try:
-                proc.wait(timeout=0.1)
-                break
-            except subprocess.TimeoutExpired:
-                pass
-            for t in tails:
-                t.poll()
-            if time.monotonic() - t0 > timeout_s:
-                timed_out = True
-                os.killpg(proc.pid, 9)
-                proc.wait()
-                break
+        timed_out = _wait_streaming(proc, tails, t0 + timeout_s,
+                                    lambda: os.killpg(proc.pid, 9))
         for t in tails:
             t.poll()
         stdout, stderr = _read_text(out_p), _read_text(err_p)
@@ -897,6 +871,24 @@ def run_on_host(
             )  # fmt: skip
         rc = proc.returncode if proc.returncode >= 0 else 128 - proc.returncode
         return CompletedRun(rc, stdout, stderr, "", 0.0, time.monotonic() - t0)
+
+
+def _wait_streaming(proc: subprocess.Popen, tails: list, deadline: float,
+                    kill: Callable[[], None]) -> bool:
+    """Wait for ``proc`` while streaming its output tails; past ``deadline`` (monotonic)
+    call ``kill`` and reap it. True when it had to be killed."""
+    while True:
+        try:
+            proc.wait(timeout=0.1)
+            return False
+        except subprocess.TimeoutExpired:
+            pass
+        for t in tails:
+            t.poll()
+        if time.monotonic() > deadline:
+            kill()
+            proc.wait()
+            return True
 
 
 def can_mode() -> str:
