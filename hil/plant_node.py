@@ -7,7 +7,10 @@ Each tick k -> k+1 (ros2_control's read -> update -> write, on absolute deadline
 2. take the newest valid torque command (zero-order hold; its age ``k - tick_echo`` is
    known and recorded), let the safety supervisor decide what reaches the actuators;
 3. step the plant over [k, k+1] with it, record row k;
-4. send the measurement frames of tick k+1 (and the status heartbeat when due).
+4. send the measurement frames of tick k+1; the status heartbeat, when due, goes out once
+   the command answering k+1 is in (or at the next deadline if it never comes): nothing is
+   sent between a measurement and its command (a cold code path there cost 40-80 us of
+   round trip every 50th tick, measured here).
 
 A command that answers tick k within the period is therefore applied over [k, k+1] of
 plant time, exactly as in the offline simulation: a realtime run with every command on
@@ -30,7 +33,7 @@ from typing import Any
 import can
 
 import protocol
-from hil import compose, wire
+from hil import compose, osstat, wire
 from hil.clock import Clock, wait_until
 from hil.config import Preset
 from hil.recorder import Recorder
@@ -62,6 +65,7 @@ class LoopStats:
     tick_late_us: Histogram = field(default_factory=Histogram)
     rtt_us: Histogram = field(default_factory=Histogram)
     work_us: Histogram = field(default_factory=Histogram)
+    os: dict = field(default_factory=dict)  # hil.osstat.delta over the realtime ticks
 
 
 class PlantSide:
@@ -106,6 +110,7 @@ class PlantSide:
         )
         self._status_every = max(1, round(preset.bridge.status_period_ms / 1e3 / self.dt_s))
         self._status_counter = 0
+        self._status_due = False
         self._send_errors_in_row = 0
         self.stop_reason: str | None = None  # set by a signal handler or a fatal error
         self.ended = "completed"
@@ -214,6 +219,11 @@ class PlantSide:
         self.send(angles)
         self.send(rates)
         if meas.tick % self._status_every == 0:
+            self._status_due = True  # sent by send_due_status, after the command
+
+    def send_due_status(self) -> None:
+        if self._status_due:
+            self._status_due = False
             self.send_status()
 
     def send_status(self, state: protocol.State | None = None) -> None:
@@ -288,11 +298,13 @@ class PlantSide:
         gc.collect()
         gc.freeze()
         gc.disable()
+        os_before = osstat.sample()
         self._t0 = self.clock.now()
         try:
             self._realtime_ticks(n_ticks, spin_s, status_line)
         finally:
             self.stats.loop_s = self.clock.now() - self._t0
+            self.stats.os = osstat.delta(os_before, osstat.sample())
             gc.unfreeze()
             if gc_was_enabled:
                 gc.enable()
@@ -302,8 +314,12 @@ class PlantSide:
         (or when too much has piled up), one item per call while slack remains; otherwise
         take frames (and let an inline DSP answer)."""
         rec = self.rec
+        answered = self.cmd is not None and self.cmd.tick_echo == self.k
+        if answered and self._status_due:
+            self.send_due_status()
+            return
         if rec.pending and (self._deadline - self.clock.now() > self._flush_margin_s) and (
-            (self.cmd is not None and self.cmd.tick_echo == self.k) or rec.pending > 1000
+            answered or rec.pending > 1000
         ):
             rec.flush(1)
             return
@@ -331,6 +347,7 @@ class PlantSide:
             start = clock.now()
             late_us = (start - deadline) * 1e6
             self.stats.tick_late_us.add(late_us)
+            self.send_due_status()  # the command never came: the heartbeat goes anyway
             self.poll(0.0)
             self.supervisor.check(self._now_s())
             self.advance(late_us)
@@ -366,6 +383,7 @@ class PlantSide:
                 self.poll(min(remaining, 0.05))
             if self.stop_reason:
                 break
+            self.send_due_status()
             self.supervisor.check(k * self.dt_s)
             self.advance(0.0)
             self.send_measurement()
@@ -376,6 +394,7 @@ class PlantSide:
     def finish(self) -> None:
         """Leave the actuators safe and tell the DSP the run is over (state idle)."""
         self.cmd = None
+        self._status_due = False  # the IDLE status below replaces it
         # measurements sent (all but the last, which nobody had to answer) never answered
         self.stats.commands_missing += sum(
             1 for tick in self._sent_s if tick < self.k and tick not in self._answered

@@ -108,3 +108,28 @@ def test_two_processes_over_udp_multicast_in_lockstep(tmp_path):
                   tmp_path / "sim")
     np.testing.assert_allclose(bus["theta_az_rad"], ref["theta_az_rad"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(bus["theta_el_rad"], ref["theta_el_rad"], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["realtime", "lockstep"])
+def test_heartbeats_never_delay_a_command(tmp_path, mode):
+    """protocol/README.md rule 4: the plant's heartbeat due with tick k waits until cmd(k)
+    is in; the DSP's goes right after its cmd(k); none is lost by waiting."""
+    spec = scenarios.ScenarioSpec(name="step", duration_s=1.0)
+    run_fake_loop(tmp_path, scenario=spec, mode=mode)
+    db = protocol.database()
+    with can.LogReader(str(tmp_path / "traffic.log")) as reader:
+        names = [db.get_message_by_frame_id(m.arbitration_id).name for m in reader]
+    last_cmd = max(i for i, n in enumerate(names) if n == "DSP_TorqueCmd")
+    waiting = False  # between PLANT_Rates and the DSP_TorqueCmd answering it
+    for i, name in enumerate(names[:last_cmd + 1]):
+        if name == "PLANT_Rates":
+            waiting = True
+        elif name == "DSP_TorqueCmd":
+            waiting = False
+        elif name == "PLANT_Status":
+            assert not waiting, f"frame {i}: PLANT_Status between a measurement and its command"
+        elif name == "DSP_Status" and i > 0 and names[i - 1] in ("PLANT_Angles", "PLANT_Rates"):
+            raise AssertionError(f"frame {i}: DSP_Status before the command it is due with")
+    # 1 s at 1 kHz, a heartbeat every 50 ticks from each node (ticks 0, 50, ..., 950)
+    assert names.count("DSP_Status") >= 20
+    assert names.count("PLANT_Status") >= 20
