@@ -194,6 +194,8 @@ def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, re
             "loop_time_s": st.loop_s,
             "cpu_percent": 100.0 * cpu_s / wall_s if wall_s > 0 else None,
         }
+        if st.os:
+            loop["os"] = st.os  # what the machine took from the loop (hil.osstat)
         if isinstance(bus, FaultyBus):
             loop["injected"] = dict(bus.injected)
     return {
