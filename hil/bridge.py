@@ -132,7 +132,7 @@ def run_plant(
             elif mode == "realtime":
                 side.run_realtime(n_ticks, spin_s, status_line)
             else:
-                side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_ms / 1e3)
+                side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_ms / 1e3, spin_s)
         if side.stop_reason:
             ended = side.stop_reason
             if ended == "interrupted":
@@ -291,6 +291,7 @@ def run_dsp(
     faults: FaultSpec | None = None,
     reenable_after_ms: float | None = None,
     idle_timeout_s: float | None = None,
+    busy_poll: bool = False,
 ) -> tuple[str, DspSide]:
     """The software DSP as its own process (hil dsp); returns how it ended."""
     bus = open_bus(profile)
@@ -304,7 +305,7 @@ def run_dsp(
         dsp = make_dsp(bus, preset, scenario, controller_name, MonotonicClock(),
                        faults or FaultSpec(), reenable_after_ms, on_kill=kill)
         with stop_on_signals(stop.append):
-            how = dsp.serve(lambda: bool(stop), idle_timeout_s)
+            how = dsp.serve(lambda: bool(stop), idle_timeout_s, busy_poll)
     except can.CanError as exc:
         raise BusError(f"bus {profile.describe()} failed: {exc}") from None
     finally:

@@ -34,8 +34,9 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
                    help="realtime: ticks on absolute deadlines; lockstep: wait for the command "
                         "answering each tick (deterministic, as fast as the loop allows)")
     g.add_argument("--spin-ms", type=float, default=2.0,
-                   help="busy-wait this last part of each period instead of sleeping "
-                        "(sleeps overshoot by up to 5 ms here; default: 2.0)")
+                   help="realtime: busy-wait this last part of each period instead of "
+                        "sleeping (sleeps overshoot by up to 5 ms here); lockstep: poll this "
+                        "long for each command before blocking (default: 2.0)")
     g.add_argument("--wait-dsp-s", type=float, default=10.0,
                    help="how long to wait for the DSP to be heard before tick 0 (default: 10)")
     g.add_argument("--quiet", action="store_true", help="no live status line")
@@ -166,7 +167,8 @@ def cmd_dsp(args: argparse.Namespace) -> int:
     preset, scenario, profile, faults = _common(args)
     how, dsp = bridge.run_dsp(preset, scenario, profile, args.controller, faults=faults,
                               reenable_after_ms=args.reenable_after_ms,
-                              idle_timeout_s=args.idle_timeout_s)
+                              idle_timeout_s=args.idle_timeout_s,
+                              busy_poll=args.busy_poll)
     print(f"dsp: {how}; answered {dsp.answered} ticks, rejected {dict(dsp.rejected)}, "
           f"clipped {dsp.clipped}" + (f", error: {dsp.error}" if dsp.error else ""),
           file=sys.stderr)
@@ -213,4 +215,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_dsp_options(p)
     p.add_argument("--idle-timeout-s", type=float, default=None,
                    help="exit (code 1) after this long without measurements (default: never)")
+    p.add_argument("--busy-poll", action="store_true",
+                   help="while measurements flow, poll the bus without blocking instead of "
+                        "a 10 ms blocking receive: for a machine with a core to spare for "
+                        "it; on a 2-core VM it was worse (docs/socketcan.md; default: off)")
     p.set_defaults(func=cmd_dsp)

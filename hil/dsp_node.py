@@ -31,6 +31,8 @@ from hil import wire
 from hil.clock import Clock
 from hil.faults import FaultSpec
 
+BUSY_POLL_HOLD_S = 0.1  # keep polling this long after the last answered measurement
+
 
 class DspSide:
     """Controller + receiver + sender, one call of :meth:`service` drains the bus."""
@@ -205,9 +207,19 @@ class DspSide:
             self._next_wall_status = now + self.status_period_s
             self._send_status(self.last_tick)
 
-    def serve(self, should_stop: Callable[[], bool], idle_timeout_s: float | None) -> str:
-        """Run as its own process: answer until the plant finishes, a stop or idleness."""
+    def serve(self, should_stop: Callable[[], bool], idle_timeout_s: float | None,
+              busy_poll: bool = False) -> str:
+        """Run as its own process: answer until the plant finishes, a stop or idleness.
+
+        The bus is read with a 10 ms blocking receive. With ``busy_poll`` it is polled
+        without blocking while measurements flow (one came within ``BUSY_POLL_HOLD_S``):
+        the usual cure for a process woken late, but it needs a core of its own. Measured
+        on this 2-core VM (10 s, udp_multicast, plant spinning on the other core), it made
+        things worse: 509 overruns and 570 ms of steal time against 5-11 overruns and
+        0-30 ms blocking, so it is off by default.
+        """
         last_activity = self.clock.now()
+        last_answer_s = -math.inf
         answered = self.answered
         while True:
             if should_stop():
@@ -216,11 +228,12 @@ class DspSide:
                 return "killed"
             if self.plant_finished:
                 return "plant_finished"
-            self.service(0.01)
+            spin = busy_poll and self.clock.now() - last_answer_s < BUSY_POLL_HOLD_S
+            self.service(0.0 if spin else 0.01)
             if self.answered == answered:
                 self.heartbeat()
                 if idle_timeout_s is not None and self.clock.now() - last_activity > idle_timeout_s:
                     return "idle_timeout"
             else:
                 answered = self.answered
-                last_activity = self.clock.now()
+                last_activity = last_answer_s = self.clock.now()

@@ -364,14 +364,19 @@ class PlantSide:
                 next_status_line = end + 1.0
                 status_line(self)
 
-    def run_lockstep(self, n_ticks: int, timeout_s: float) -> None:
+    def run_lockstep(self, n_ticks: int, timeout_s: float, spin_s: float = 0.0) -> None:
+        """Wait for the command answering each tick; poll without blocking for the first
+        ``spin_s`` of each wait (a blocked process is woken late here, see run_realtime),
+        then block in steps of at most 50 ms until ``timeout_s``."""
         self._t0 = self.clock.now()
         self.send_measurement()
         for _ in range(n_ticks):
             if self.stop_reason:
                 break
             k = self.k
-            wait_end = self.clock.now() + timeout_s
+            wait_start = self.clock.now()
+            wait_end = wait_start + timeout_s
+            spin_end = wait_start + spin_s
             while (self.cmd is None or self.cmd.tick_echo != k) and not self.stop_reason:
                 remaining = wait_end - self.clock.now()
                 if remaining <= 0:
@@ -380,7 +385,7 @@ class PlantSide:
                                          f"{timeout_s * 1e3:g} ms")
                     self.stop_reason = "lockstep_timeout"
                     break
-                self.poll(min(remaining, 0.05))
+                self.poll(0.0 if self.clock.now() < spin_end else min(remaining, 0.05))
             if self.stop_reason:
                 break
             self.send_due_status()
