@@ -156,12 +156,30 @@ def _realtime(s: dict[str, Any]) -> list[str]:
                      _f(x["cpu_percent"], ".0f", " %"), x["ended"]])
     out += _table(["bus", "rate", "length", "overruns", "jitter µs p50 / p99 / p99.9 / max",
                    "rtt µs p50 / p99", "commands", "CPU", "ended"], rows)
-    out += ["Why targets are missed (where they are): the loop is one Python thread on a "
-            "shared 2-core machine; any other runnable process preempts it for a scheduler "
-            "slice (ms), which shows as late ticks, and a late tick on absolute deadlines "
-            "makes the following ones late too (counted as overruns, never skipped). On "
-            "udp_multicast the DSP is a second process: each round trip needs the other "
-            "process scheduled.", ""]
+    out += ["What the machine took, per run: the empty loop's figures in the minute before "
+            "(the floor), and during the run the loop thread's run delay (runnable, not "
+            "running), its involuntary switches and the hypervisor's steal time (all CPUs, "
+            "10 ms resolution) from summary.json `loop.os`.", ""]
+    frows = []
+    for x in s["runs"]:
+        fl, os_ = x.get("floor") or {}, x.get("os") or {}
+        fj = fl.get("tick_late_us") or {}
+        frows.append([x["bus"], _f(x["rate_hz"], "g", " Hz"),
+                      f"{fl.get('overruns')} / {_f(fj.get('p99.9'), '.0f')} / "
+                      f"{_f(fj.get('max'), '.0f')}",
+                      f"{x['overruns']} / {_f(x['jitter_us']['p99.9'], '.0f')} / "
+                      f"{_f(x['jitter_us']['max'], '.0f')}",
+                      _f(os_.get("run_delay_ms"), ".1f", " ms"),
+                      os_.get("involuntary_switches"),
+                      _f(os_.get("steal_ms_all_cpus"), ".0f", " ms")])
+    out += _table(["bus", "rate", "floor: overruns / p99.9 / max µs",
+                   "loop: overruns / p99.9 / max µs", "run delay", "involuntary switches",
+                   "steal"], frows)
+    out += ["Reading it: where the floor misses too, no Python loop could have met the "
+            "target in that minute on this machine; a stall of the whole virtual CPU "
+            "(steal) makes every tick after it late until the loop has caught up (counted "
+            "as overruns, never skipped). On udp_multicast the DSP is a second process "
+            "that blocks in its receive and has to be woken for every round trip.", ""]
     out += ["## 5. CAN bus load at 1 Mbit/s", "",
             "From the frames in each virtual-bus run's traffic.log; worst-case stuffed frame "
             "length incl. interframe space 47 + 8·DLC + floor((34 + 8·DLC − 1)/4) bits "

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from hil.benchmarks.busload import bus_load
+from hil.benchmarks.floor import spin_floor
 
 TARGETS = {"overruns": 0, "jitter_p99.9_us": 100.0, "rtt_p99_us": 300.0,
            "fraction_on_time": 0.999}
@@ -63,6 +64,7 @@ def loop_figures(summary: dict[str, Any], out_dir: Path) -> dict[str, Any]:
         "cpu_percent": loop.get("cpu_percent"),
         "wall_time_s": loop.get("wall_time_s"),
         "first_fault": loop.get("first_fault"),
+        "os": loop.get("os") or {},
         "run_dir": str(out_dir),
     }
     met = {
@@ -83,8 +85,10 @@ def realtime_matrix(out_root: Path, duration_s: float, rates: tuple[float, ...] 
     for bus in buses:
         for rate in rates:
             out = out_root / f"realtime-{bus}-{rate:g}hz"
+            # the machine's floor in the minute before: an empty loop on the same deadlines
+            before = spin_floor(duration_s, rate)
             summary = run(out, bus, rate, duration_s)
-            runs.append(loop_figures(summary, out))
+            runs.append({**loop_figures(summary, out), "floor": before})
             if bus == buses[0]:
                 ticks = (summary.get("loop") or {}).get("ticks") or 0
                 loads.append({"run_dir": str(out), **bus_load(
@@ -93,7 +97,9 @@ def realtime_matrix(out_root: Path, duration_s: float, rates: tuple[float, ...] 
         "what": f"hil.bridge.run_loop realtime, step scenario, smc_rbf, bench preset, "
                 f"{duration_s:g} s per run; figures from each run's summary.json loop section "
                 "(tick-start lateness vs the absolute deadline, rtt = measurement sent -> "
-                "answering command received, both on the plant side)",
+                "answering command received, both on the plant side); before each run, "
+                "for as long, the machine's floor (hil/benchmarks/floor.py: the same "
+                "deadlines and busy wait with nothing in the tick but 100 µs of spinning)",
         "targets": TARGETS,
         "runs": runs,
         "bus_load": loads,

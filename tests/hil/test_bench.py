@@ -59,9 +59,12 @@ def test_bench_json_has_every_section_and_no_errors(tiny_run):
     assert {"offline", "batch", "codec", "realtime", "lockstep"} <= set(on_disk)
     assert set(on_disk["reliability"]) >= {"fault_matrix", "fuzz", "soak", "bad_config"}
     assert len(on_disk["realtime"]["runs"]) == 4 and len(on_disk["realtime"]["bus_load"]) == 2
+    for run in on_disk["realtime"]["runs"]:  # each with the machine's floor beside it
+        assert run["floor"]["ticks"] == round(run["floor"]["rate_hz"] * bench.TINY.realtime_s)
+        assert run["floor"]["tick_late_us"]["count"] == run["floor"]["ticks"]
     assert on_disk["machine"]["cores"] and on_disk["machine"]["git_commit"]
     text = markdown.render(on_disk, quick=True)
-    for heading in ("Offline closed loop", "Batch", "Codec", "Realtime loop", "bus load",
+    for heading in ("Offline closed loop", "Batch", "Codec", "Realtime loop", "floor", "bus load",
                     "Lock-step", "Fault matrix", "fuzz", "Soak", "Bad configuration"):
         assert heading in text, heading
 
