@@ -16,11 +16,15 @@ import can
 
 from hil.config import check_keys, load_yaml, resolve
 from hil.errors import BusError, ConfigError
+from hil.vbus import LeanVirtualBus
 
 PROFILE_KEYS = {
     "interface", "channel", "bitrate", "options", "host_dsp", "echoes_own", "description"
 }
 ECHO_MEMORY = 64
+# interfaces opened as a subclass of python-can's own class (hil/vbus.py: same bus, a
+# cheaper copy per frame sent)
+LEAN: dict[str, type[can.BusABC]] = {"virtual": LeanVirtualBus}
 HOST_DSP = ("inline", "process")
 
 HINTS = {
@@ -91,9 +95,14 @@ def load_bus_profile(name_or_path: str) -> BusProfile:
 def open_bus(profile: BusProfile, channel: str | None = None) -> can.BusABC:
     """Open the bus of ``profile`` (optionally on another channel); failure is one line."""
     try:
-        bus = can.Bus(
-            interface=profile.interface, channel=channel or profile.channel, **profile.options
-        )
+        lean = LEAN.get(profile.interface)
+        if lean is not None:
+            bus = lean(channel=channel or profile.channel, **profile.options)
+        else:
+            bus = can.Bus(
+                interface=profile.interface, channel=channel or profile.channel,
+                **profile.options
+            )
     except (can.CanError, OSError, ImportError, ValueError, TypeError) as exc:
         hint = HINTS.get(profile.interface, "check the interface name, channel and driver")
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
