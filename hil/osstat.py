@@ -3,7 +3,8 @@
 A late tick is either the loop's own doing (too much work between deadlines) or the
 machine's: the loop was runnable but another task ran on its core (the kernel counts it
 as run delay, ``/proc/self/schedstat``), it was switched out involuntarily
-(``nonvoluntary_ctxt_switches``), or the virtual CPU itself was not running because the
+(``nonvoluntary_ctxt_switches``), it touched fresh memory (minor page faults), or the
+virtual CPU itself was not running because the
 hypervisor gave the physical core to someone else (steal time, ``/proc/stat``). Sampling
 these before and after a run says which, at the cost of three small file reads.
 
@@ -25,6 +26,7 @@ class OsSample:
     run_delay_ns: int | None  # this thread: time runnable, waiting for a CPU
     involuntary_switches: int | None  # this thread: preempted while it wanted to run
     steal_ticks: int | None  # all CPUs: time the hypervisor ran something else (USER_HZ)
+    minor_faults: int | None = None  # this thread: pages touched for the first time
 
 
 def _read(path: Path) -> str | None:
@@ -53,13 +55,20 @@ def sample() -> OsSample:
         for line in text.splitlines():
             if line.startswith("nonvoluntary_ctxt_switches:"):
                 switches = int(line.split()[1])
+    faults = None
+    text = _read(d / "stat")
+    if text:
+        # after the ")" closing the command name: state is field 3, minflt field 10
+        fields = text.rsplit(")", 1)[-1].split()
+        if len(fields) > 7 and fields[7].isdigit():
+            faults = int(fields[7])
     steal = None
     text = _read(_PROC / "stat")
     if text:
         first = text.split("\n", 1)[0].split()
         if first and first[0] == "cpu" and len(first) > 8:
             steal = int(first[8])
-    return OsSample(run_delay, switches, steal)
+    return OsSample(run_delay, switches, steal, faults)
 
 
 def delta(before: OsSample, after: OsSample) -> dict[str, float | int | None]:
@@ -76,6 +85,7 @@ def delta(before: OsSample, after: OsSample) -> dict[str, float | int | None]:
     return {
         "run_delay_ms": None if run_delay is None else run_delay / 1e6,
         "involuntary_switches": diff(before.involuntary_switches, after.involuntary_switches),
+        "minor_faults": diff(before.minor_faults, after.minor_faults),
         # machine-wide, every core, in the kernel's 1/USER_HZ resolution (10 ms here)
         "steal_ms_all_cpus": None if steal is None else steal * 1e3 / hz,
     }
