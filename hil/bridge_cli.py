@@ -22,6 +22,9 @@ def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
     g.add_argument("--watchdog-ms", type=float, default=None,
                    help="safe state after this long without a valid command (default: the "
                         "preset's bridge.watchdog_ms, 5 ms); must cover at least 2 ticks")
+    g.add_argument("--cpu", type=int, default=None, metavar="N",
+                   help="pin this process to CPU N (default: not pinned; with plant and DSP "
+                        "in two processes, give them different CPUs)")
     g.add_argument("--faults", default=None, metavar="SPEC",
                    help="fault injection (or a YAML file of the same keys), e.g. drop=0.01 or "
                         "drop=0.001,delay=0.01,delay_ticks=1-5,duplicate=0.001,corrupt=0.001,"
@@ -46,8 +49,12 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
                         ".csv, .mf4 (with python-can's mf4 extra)")
 
 
-def add_dsp_options(p: argparse.ArgumentParser) -> None:
+def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
     g = p.add_argument_group("software DSP")
+    if child:
+        g.add_argument("--dsp-cpu", type=int, default=None, metavar="M",
+                       help="on a bus whose DSP runs as a second process (udp): pin that "
+                            "process to CPU M (default: not pinned)")
     g.add_argument("--reenable-after-ms", type=float, default=None,
                    help="after the plant enters safe state, re-enable it after this long "
                         "(default: never: a person decides)")
@@ -85,6 +92,18 @@ def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     scenario = scenarios.build(scenarios.spec_from_args(args), preset.dt_s)
     profile = load_bus_profile(args.bus)
     faults = parse_faults(args.faults)
+    if hasattr(args, "dsp_cpu"):  # hil loop
+        if args.dsp_cpu is not None and profile.host_dsp != "process":
+            raise ConfigError(f"--dsp-cpu: on bus {profile.describe()} the software DSP runs "
+                              "in the plant's own thread (host_dsp: inline); use --cpu")
+        if args.cpu is not None and args.dsp_cpu is None and profile.host_dsp == "process":
+            raise ConfigError(f"--cpu {args.cpu} on bus {profile.describe()} needs --dsp-cpu "
+                              "too: the DSP process would inherit CPU "
+                              f"{args.cpu} and share it with the plant")
+    if args.cpu is not None:
+        from hil.affinity import pin
+
+        pin(args.cpu)
     return preset, scenario, profile, faults
 
 
@@ -111,6 +130,7 @@ def _dsp_argv(args: argparse.Namespace, faults_text: str | None) -> list[str]:
             "--excitation-scale", repr(args.excitation_scale), "--seed", str(args.seed),
             "--controller", args.controller, "--idle-timeout-s", "30"]
     for opt, value in (("--excitation", args.excitation), ("--duration-s", args.duration_s),
+                       ("--cpu", getattr(args, "dsp_cpu", None)),
                        ("--rate-hz", args.rate_hz), ("--faults", faults_text),
                        ("--watchdog-ms", getattr(args, "watchdog_ms", None)),
                        ("--reenable-after-ms", args.reenable_after_ms)):
@@ -193,7 +213,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_run_options(p)
     add_bridge_options(p, "virtual")
     add_plant_options(p)
-    add_dsp_options(p)
+    add_dsp_options(p, child=True)
     p.set_defaults(func=cmd_loop)
 
     p = sub.add_parser(

@@ -137,6 +137,11 @@ def _codec(s: dict[str, Any]) -> list[str]:
     return out
 
 
+def _bus_label(x: dict[str, Any]) -> str:
+    cpus = x.get("cpus")
+    return x["bus"] + (f", plant CPU {cpus[0]}, DSP CPU {cpus[1]}" if cpus else "")
+
+
 def _realtime(s: dict[str, Any]) -> list[str]:
     out = ["## 4. Realtime loop", "", s["what"] + ".", "",
            "Targets (issue 4): 0 overruns, jitter p99.9 <= 100 µs, rtt p99 <= 300 µs, "
@@ -144,7 +149,7 @@ def _realtime(s: dict[str, Any]) -> list[str]:
     rows = []
     for x in s["runs"]:
         j, t, met = x["jitter_us"], x["rtt_us"], x["targets_met"]
-        rows.append([x["bus"], _f(x["rate_hz"], "g", " Hz"), _f(x["duration_s"], "g", " s"),
+        rows.append([_bus_label(x), _f(x["rate_hz"], "g", " Hz"), _f(x["duration_s"], "g", " s"),
                      f"{x['overruns']} ({_met(met['overruns'])})",
                      f"{_f(j['p50'], '.0f')} / {_f(j['p99'], '.0f')} / "
                      f"{_f(j['p99.9'], '.0f')} ({_met(met['jitter_p99.9_us'])}) / "
@@ -164,7 +169,7 @@ def _realtime(s: dict[str, Any]) -> list[str]:
     for x in s["runs"]:
         fl, os_ = x.get("floor") or {}, x.get("os") or {}
         fj = fl.get("tick_late_us") or {}
-        frows.append([x["bus"], _f(x["rate_hz"], "g", " Hz"),
+        frows.append([_bus_label(x), _f(x["rate_hz"], "g", " Hz"),
                       f"{fl.get('overruns')} / {_f(fj.get('p99.9'), '.0f')} / "
                       f"{_f(fj.get('max'), '.0f')}",
                       f"{x['overruns']} / {_f(x['jitter_us']['p99.9'], '.0f')} / "

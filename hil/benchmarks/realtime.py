@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 from pathlib import Path
 from typing import Any
 
+from hil.affinity import allowed_cpus, pin
 from hil.benchmarks.busload import bus_load
 from hil.benchmarks.floor import spin_floor
 
@@ -30,8 +32,12 @@ def _dsp_argv(bus: str, rate_hz: float, duration_s: float) -> list[str]:
 
 
 def run(out_dir: Path, bus: str, rate_hz: float, duration_s: float, mode: str = "realtime",
-        spin_s: float = 0.002) -> dict[str, Any]:
-    """One ``hil loop``-equivalent run; returns its summary."""
+        spin_s: float = 0.002, cpus: tuple[int, int] | None = None) -> dict[str, Any]:
+    """One ``hil loop``-equivalent run; returns its summary.
+
+    ``cpus = (plant, dsp)`` pins this process for the run and the DSP process to its own
+    (``hil loop --cpu P --dsp-cpu D``); the benchmark's own affinity is restored after.
+    """
     from hil import bridge, scenarios
     from hil.bus import load_bus_profile
     from hil.config import load_preset
@@ -40,8 +46,25 @@ def run(out_dir: Path, bus: str, rate_hz: float, duration_s: float, mode: str = 
     scenario = scenarios.build(scenarios.ScenarioSpec(name="step", duration_s=duration_s),
                                preset.dt_s)
     profile = load_bus_profile(bus)
-    return bridge.run_loop(preset, scenario, profile, "smc_rbf", out_dir, mode=mode,
-                           spin_s=spin_s, dsp_argv=_dsp_argv(bus, rate_hz, duration_s))
+    argv = _dsp_argv(bus, rate_hz, duration_s)
+    saved = allowed_cpus()
+    if cpus is not None:
+        argv += ["--cpu", str(cpus[1])]
+        pin(cpus[0])
+    try:
+        summary = bridge.run_loop(preset, scenario, profile, "smc_rbf", out_dir, mode=mode,
+                                  spin_s=spin_s, dsp_argv=argv)
+    finally:
+        if cpus is not None and saved:
+            os.sched_setaffinity(0, saved)
+    summary["cpus"] = list(cpus) if cpus is not None else None
+    return summary
+
+
+def pinned_pair() -> tuple[int, int] | None:
+    """(plant CPU, DSP CPU) for the pinned udp runs: the last and the first allowed."""
+    allowed = sorted(allowed_cpus() or ())
+    return (allowed[-1], allowed[0]) if len(allowed) >= 2 else None
 
 
 def loop_figures(summary: dict[str, Any], out_dir: Path) -> dict[str, Any]:
@@ -64,6 +87,7 @@ def loop_figures(summary: dict[str, Any], out_dir: Path) -> dict[str, Any]:
         "cpu_percent": loop.get("cpu_percent"),
         "wall_time_s": loop.get("wall_time_s"),
         "first_fault": loop.get("first_fault"),
+        "cpus": summary.get("cpus"),
         "os": loop.get("os") or {},
         "run_dir": str(out_dir),
     }
@@ -80,16 +104,24 @@ def loop_figures(summary: dict[str, Any], out_dir: Path) -> dict[str, Any]:
 def realtime_matrix(out_root: Path, duration_s: float, rates: tuple[float, ...] = (1000, 2000),
                     buses: tuple[str, ...] = ("virtual", "udp")) -> dict[str, Any]:
     """Realtime runs for each (bus, rate), and the bus load of each from its traffic.log."""
+    from hil.bus import load_bus_profile
+
     runs: list[dict[str, Any]] = []
     loads: list[dict[str, Any]] = []
-    for bus in buses:
+    pair = pinned_pair()
+    cases = [(bus, None) for bus in buses]
+    if pair is not None:
+        # a DSP in its own process: once unpinned (the default), once on a CPU of its own
+        cases += [(bus, pair) for bus in buses if load_bus_profile(bus).host_dsp == "process"]
+    for bus, cpus in cases:
         for rate in rates:
-            out = out_root / f"realtime-{bus}-{rate:g}hz"
+            pinned = f"-cpu{cpus[0]}-dsp{cpus[1]}" if cpus else ""
+            out = out_root / f"realtime-{bus}{pinned}-{rate:g}hz"
             # the machine's floor in the minute before: an empty loop on the same deadlines
             before = spin_floor(duration_s, rate)
-            summary = run(out, bus, rate, duration_s)
+            summary = run(out, bus, rate, duration_s, cpus=cpus)
             runs.append({**loop_figures(summary, out), "floor": before})
-            if bus == buses[0]:
+            if bus == buses[0] and cpus is None:
                 ticks = (summary.get("loop") or {}).get("ticks") or 0
                 loads.append({"run_dir": str(out), **bus_load(
                     out / "traffic.log", ticks / rate, ticks, rate)})

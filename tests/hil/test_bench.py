@@ -13,7 +13,7 @@ import json
 import pytest
 
 from hil import bench
-from hil.benchmarks import badconfig, busload, markdown
+from hil.benchmarks import badconfig, busload, markdown, realtime
 
 
 def test_frame_bits_by_hand():
@@ -58,7 +58,12 @@ def test_bench_json_has_every_section_and_no_errors(tiny_run):
         assert "error" not in on_disk[name], on_disk[name].get("traceback")
     assert {"offline", "batch", "codec", "realtime", "lockstep"} <= set(on_disk)
     assert set(on_disk["reliability"]) >= {"fault_matrix", "fuzz", "soak", "bad_config"}
-    assert len(on_disk["realtime"]["runs"]) == 4 and len(on_disk["realtime"]["bus_load"]) == 2
+    # virtual and udp at 1 and 2 kHz, and udp again with plant and DSP pinned apart
+    pinned = realtime.pinned_pair() is not None
+    assert len(on_disk["realtime"]["runs"]) == (6 if pinned else 4)
+    assert len(on_disk["realtime"]["bus_load"]) == 2
+    assert [r["cpus"] is not None for r in on_disk["realtime"]["runs"]].count(True) == (
+        2 if pinned else 0)
     for run in on_disk["realtime"]["runs"]:  # each with the machine's floor beside it
         assert run["floor"]["ticks"] == round(run["floor"]["rate_hz"] * bench.TINY.realtime_s)
         assert run["floor"]["tick_late_us"]["count"] == run["floor"]["ticks"]

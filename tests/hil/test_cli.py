@@ -161,3 +161,48 @@ def test_traffic_format_by_suffix_and_faults_from_yaml(tmp_path):
     faults.write_text("dorp: 0.1\n")
     bad = hil("loop", "--faults", str(faults), "--out", str(tmp_path / "x"))
     assert bad.returncode == 2 and "unknown key dorp" in bad.stderr
+
+
+def test_cpu_pinning_errors_are_one_line(tmp_path):
+    """--cpu outside the allowed set, --dsp-cpu on an inline bus, --cpu alone on udp."""
+    import os
+
+    allowed = sorted(os.sched_getaffinity(0))
+    cases = [
+        (["loop", "--cpu", str(max(allowed) + 1)], "not a CPU this process may use"),
+        (["loop", "--dsp-cpu", str(allowed[0])], "runs in the plant's own thread"),
+        (["loop", "--bus", "udp", "--cpu", str(allowed[0])], "needs --dsp-cpu too"),
+    ]
+    for argv, text in cases:
+        proc = subprocess.run([sys.executable, "-m", "hil", *argv, "--duration-s", "0.1",
+                               "--out", str(tmp_path / "x")], capture_output=True, text=True,
+                              timeout=120)
+        assert proc.returncode == 2, (argv, proc.stderr)
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and text in lines[0], (argv, proc.stderr)
+
+
+def test_cpu_pinning_applies_to_this_process(tmp_path):
+    import os
+
+    cpu = sorted(os.sched_getaffinity(0))[-1]
+    code = ("import sys, os; from hil import cli; rc = cli.main(sys.argv[1:]); "
+            "print(sorted(os.sched_getaffinity(0))); sys.exit(rc)")
+    proc = subprocess.run([sys.executable, "-c", code, "loop", "--cpu", str(cpu),
+                           "--mode", "lockstep", "--duration-s", "0.2", "--quiet",
+                           "--out", str(tmp_path / "run")], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == f"[{cpu}]"
+
+
+def test_hil_run_with_no_dsp_on_the_bus_ends_no_dsp_without_a_traceback(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "hil", "run", "--bus", "virtual",
+                           "--wait-dsp-s", "0.3", "--duration-s", "0.1", "--quiet",
+                           "--out", str(tmp_path / "run")], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "ended=no_dsp" in proc.stdout
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["ended"] == "no_dsp" and summary["metrics"] == {"az": None, "el": None}
