@@ -127,9 +127,10 @@ def print_summary(summary: dict, out: Path) -> None:
     for axis in ("az", "el"):
         m = (summary.get("metrics") or {}).get(axis) or {}
         print(
-            f"  {axis}: settling {fmt(m['settling_time_s'], ' s')}, overshoot "
-            f"{fmt(m['overshoot'], ' %', 100)}, peak torque {fmt(m['peak_torque_nm'], ' N*m')}, "
-            f"mu_theta {fmt(m['mean_abs_error_rad'], ' mrad', 1e3)}"
+            f"  {axis}: settling {fmt(m.get('settling_time_s'), ' s')}, overshoot "
+            f"{fmt(m.get('overshoot'), ' %', 100)}, peak torque "
+            f"{fmt(m.get('peak_torque_nm'), ' N*m')}, "
+            f"mu_theta {fmt(m.get('mean_abs_error_rad'), ' mrad', 1e3)}"
         )
     loop = summary.get("loop")
     if loop:
