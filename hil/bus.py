@@ -8,6 +8,7 @@ figures; SocketCAN takes it from ``ip link``). A profile that cannot be opened b
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,7 +22,11 @@ from hil.vbus import LeanVirtualBus
 PROFILE_KEYS = {
     "interface", "channel", "bitrate", "options", "host_dsp", "echoes_own", "description"
 }
-ECHO_MEMORY = 64
+# frames remembered as our own: 4096 is >1 s at 1 kHz (3 frames a tick), so an echo
+# delivered after a long stall of either process is still known (64 was ~10 ms at 2 kHz,
+# and a 29 ms stall let 168 echoes through as `wrong_sender`). A peer's frame can never be
+# taken for an echo: the key holds the CAN ID, and the DSP sends on other IDs than ours.
+ECHO_MEMORY = 4096
 # interfaces opened as a subclass of python-can's own class (hil/vbus.py: same bus, a
 # cheaper copy per frame sent)
 LEAN: dict[str, type[can.BusABC]] = {"virtual": LeanVirtualBus}
@@ -113,16 +118,17 @@ def open_bus(profile: BusProfile, channel: str | None = None) -> can.BusABC:
 
 
 class EchoSuppressingBus(can.BusABC):
-    """Drops received frames identical to one this node sent among its last 64.
+    """Drops received frames identical (ID and data) to one this node sent among its last
+    ``ECHO_MEMORY``: our own frames handed back by the interface, however late.
 
-    The E2E alive counter and CRC make every cyclic frame differ from the 15 before it,
-    so an identical frame within that window is our own echo, not a peer's frame.
+    Every frame this node sends carries its tick or an alive counter and a CRC, so a frame
+    identical to one of ours is our echo; a peer sends on other IDs.
     """
 
     def __init__(self, inner: can.BusABC) -> None:
         self._inner = inner
         self._recent: dict[tuple[int, bytes], int] = {}
-        self._order: list[tuple[int, bytes]] = []
+        self._order: deque[tuple[int, bytes]] = deque()
         self.echoes_dropped = 0
         super().__init__(channel=getattr(inner, "channel_info", "echo-suppressed"))
         self.channel_info = getattr(inner, "channel_info", "")
@@ -133,7 +139,7 @@ class EchoSuppressingBus(can.BusABC):
         self._recent[key] = self._recent.get(key, 0) + 1
         self._order.append(key)
         if len(self._order) > ECHO_MEMORY:
-            old = self._order.pop(0)
+            old = self._order.popleft()
             n = self._recent[old] - 1
             if n:
                 self._recent[old] = n

@@ -91,3 +91,28 @@ def test_the_virtual_profile_opens_it():
         assert isinstance(bus, LeanVirtualBus)
     finally:
         bus.shutdown()
+
+
+def test_echo_suppression_drops_late_echoes_and_keeps_peer_frames():
+    """udp_multicast hands a node its own frames back; after a stall they come late."""
+    from hil.bus import ECHO_MEMORY, EchoSuppressingBus
+
+    inner = LeanVirtualBus(channel="echo", receive_own_messages=True)
+    peer = LeanVirtualBus(channel="echo")
+    node = EchoSuppressingBus(inner)
+    try:
+        n = 3000  # 1 s at 1 kHz: all echoes read only after all were sent (a long stall)
+        assert n < ECHO_MEMORY
+        for k in range(n):
+            node.send(can.Message(arbitration_id=0x200, data=k.to_bytes(8, "little"),
+                                  is_extended_id=False))
+        assert all(node.recv(0.0) is None for _ in range(n))
+        assert node.echoes_dropped == n
+        # a peer's frame gets through, also one with the same bytes on its own ID
+        peer.send(can.Message(arbitration_id=0x100, data=(5).to_bytes(8, "little"),
+                              is_extended_id=False))
+        got = node.recv(0.5)
+        assert got is not None and got.arbitration_id == 0x100
+    finally:
+        node.shutdown()
+        peer.shutdown()
