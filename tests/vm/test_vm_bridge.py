@@ -356,9 +356,17 @@ def test_canplayer_replay_drives_the_plant(guest, record_property):
     age_f = sig["cmd_age_ticks"]  # NaN: no command yet
     age = np.where(np.isfinite(age_f), age_f, 0).astype(int)
     safe = [e for e in events(d) if e["kind"] == "safe_state"]
-    # no watchdog trip while the replay ran (the run is shorter than the recording)
-    assert s["loop"]["safe_state_entries"] == 0 and not safe, (
-        f"the plant went safe during the replay: {safe}; loop {s['loop']}"
+    # no watchdog trip while the replay ran. The run is shorter than the recording, but a
+    # plant starved in the 1-vCPU guest (seen once: 1.8 s of run delay in a 5 s run) falls
+    # so far behind that the replay ends first; a trip after the last replayed command
+    # arrived is then the watchdog doing its job, not a fault of the replay.
+    echo_all = tick - age
+    changes = np.flatnonzero(np.isfinite(age_f[1:]) & (np.diff(echo_all) != 0)) + 1
+    last_new_cmd_tick = int(tick[changes[-1]]) if len(changes) else -1
+    during = [e for e in safe if e["tick"] <= last_new_cmd_tick]
+    assert not during, (
+        f"the plant went safe while replayed commands still came (last new command at tick "
+        f"{last_new_cmd_tick}): {during}; loop {s['loop']}"
     )
     # cmd_age_ticks is tick - tick_echo (negative when replayed traffic leads the plant),
     # NaN before the first command: from the first command on, one is always held
@@ -368,8 +376,10 @@ def test_canplayer_replay_drives_the_plant(guest, record_property):
     assert np.all(held_any[first:]), "a tick after the first command held none"
     for k in range(first):
         assert (sig["tau_cmd_az_nm"][k], sig["tau_cmd_el_nm"][k]) == (0.0, 0.0), k
-    used = np.arange(len(age)) >= first
-    assert used.sum() > 0.9 * len(age), f"only {used.sum()} of {len(age)} ticks had a command"
+    # the ticks before a trip at the replay's end (safe state zeroes the command column)
+    end = min((e["tick"] for e in safe), default=len(age))
+    used = (np.arange(len(age)) >= first) & (tick < end)
+    assert used.sum() > 0.9 * end, f"only {used.sum()} of {end} ticks had a command"
     echo = tick[used] - age[used]
     assert set(echo.tolist()) <= set(replayed), "a tick held a command that was not replayed"
     # in order: the plant always holds the newest command
@@ -398,9 +408,10 @@ def test_canplayer_replay_drives_the_plant(guest, record_property):
     }
     record_property("replay_figures", json.dumps(figures))
     print(f"canplayer replay: {json.dumps(figures)}")
-    assert s["ended"] == "completed" and s["exit_code"] == 0
+    # a trip after the replay ran out is a fault all the same: exit code 1
+    assert s["ended"] == "completed" and s["exit_code"] == (1 if safe else 0), figures
     # most ticks get a fresh command (the plant may fall behind the replay and skip some)
-    assert distinct > 0.75 * s["loop"]["ticks"], figures
+    assert distinct > 0.75 * end, figures
 
 
 # -- 5. the DSP process SIGKILLed mid-run ------------------------------------------------------
