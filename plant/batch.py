@@ -32,7 +32,7 @@ from plant.actuators import dead_zone, lag_decay
 from plant.dynamics import Coefficients, applied_torques, coefficients, flags
 from plant.excitation import HullMotion
 from plant.params import PlantParams
-from plant.plant import HullSampler
+from plant.plant import HullSampler, interp_index
 
 
 @dataclass(frozen=True)
@@ -391,15 +391,7 @@ class BatchPlant:
         exactly as HullSampler does for each plant (per-plant excitation)."""
         if not self._per_plant:
             return self._hull.at(t_s)
-        x = (t_s - self._t0) * self._inv_dt
-        last = self._last
-        if x <= 0.0:
-            i, f = 0, 0.0
-        elif x >= last:
-            i, f = last - 1, 1.0
-        else:
-            i = int(x)
-            f = x - i
+        i, f = interp_index(t_s, self._t0, self._inv_dt, self._last)
         S = self._S
         if f == 0.0:
             return S[i]

@@ -59,6 +59,18 @@ class PlantTruth:
     motor_az_rad: float  # joint-referred azimuth motor angle (= q_az_rad without backlash)
 
 
+def interp_index(t_s: float, t0_s: float, inv_dt: float, last: int) -> tuple[int, float]:
+    """Sample index i and fraction f in [0, 1] for linear interpolation at ``t_s`` between
+    samples i and i+1 of a grid starting at ``t0_s`` with ``last`` + 1 samples; ends held."""
+    x = (t_s - t0_s) * inv_dt
+    if x <= 0.0:
+        return 0, 0.0
+    if x >= last:
+        return last - 1, 1.0
+    i = int(x)
+    return i, x - i
+
+
 class HullSampler:
     """Hull inputs (ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z) at any time: linear interpolation between the
     samples of a :class:`HullMotion`, ends held; all zeros without one. Plain floats."""
@@ -82,15 +94,7 @@ class HullSampler:
     def at(self, t_s: float) -> tuple[float, ...]:
         if self.excitation is None:
             return self._ZERO
-        x = (t_s - self._t0) * self._inv_dt
-        last = self._last
-        if x <= 0.0:
-            i, f = 0, 0.0
-        elif x >= last:
-            i, f = last - 1, 1.0
-        else:
-            i = int(x)
-            f = x - i
+        i, f = interp_index(t_s, self._t0, self._inv_dt, self._last)
         c0, c1, c2, c3, c4, c5, c6 = self._cols
         j = i + 1
         return (c0[i] + f * (c0[j] - c0[i]), c1[i] + f * (c1[j] - c1[i]),

@@ -59,6 +59,12 @@ def hil(*args: str) -> list[str]:
     return [sys.executable, "-m", "hil", *args]
 
 
+def plant_run(work: Path, *args: str) -> Proc:
+    """`hil run` on vcan0 into work/run, waiting for its DSP as long as a start may take."""
+    return Proc("run", hil("run", "--bus", CAN, *args, "--out", str(work / "run"), "--quiet",
+                           "--wait-dsp-s", str(START_TIMEOUT_S)), work)
+
+
 class Proc:
     """A child process with stdout/stderr in files of ``work``."""
 
@@ -212,22 +218,7 @@ def two_process_run(
         ),
         work,
     )
-    run = Proc(
-        "run",
-        hil(
-            "run",
-            "--bus",
-            CAN,
-            *sc,
-            "--out",
-            str(work / "run"),
-            "--quiet",
-            "--wait-dsp-s",
-            str(START_TIMEOUT_S),
-            *plant_extra,
-        ),
-        work,
-    )
+    run = plant_run(work, *sc, *plant_extra)
     info: dict = {}
     try:
         if during is not None:
@@ -321,25 +312,8 @@ def check_replay(work: Path, dest: Path, inputs: Path) -> dict:
     log = inputs / "dsp_commands.log"
     channel = log.read_text().split(None, 2)[1]
     cd = Candump(work / "candump.log", work)
-    run = Proc(
-        "run",
-        hil(
-            "run",
-            "--bus",
-            CAN,
-            "--mode",
-            "realtime",
-            *LOW_RATE,
-            *SPIN,
-            *scenario_args(str(inputs / "bench.yaml"), REPLAY_RUN_S),
-            "--out",
-            str(work / "run"),
-            "--quiet",
-            "--wait-dsp-s",
-            str(START_TIMEOUT_S),
-        ),
-        work,
-    )
+    run = plant_run(work, "--mode", "realtime", *LOW_RATE, *SPIN,
+                    *scenario_args(str(inputs / "bench.yaml"), REPLAY_RUN_S))
     player = None
     info: dict = {"log_channel": channel}
     try:
