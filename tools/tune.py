@@ -122,13 +122,14 @@ class Run:
 
 def simulate(preset: Any, spec: Any, controller: str, seed: int = 0,
              diverge_error_rad: float = 1.0) -> Run:
-    """The closed loop of hil.sim.run_offline (same plant, controller and tick order) kept
+    """The closed loop of hil.run.sim.run_offline (same plant, controller and tick order) kept
     in memory, stopped early when the error passes ``diverge_error_rad`` or goes NaN."""
-    from hil import compose, scenarios
+    from hil.config import scenarios
+    from hil.run import factory
 
     scenario = scenarios.build(spec, preset.dt_s)
-    plant = compose.make_plant(preset, scenario, seed=seed)
-    ctrl = compose.make_controller(preset, scenario, controller)
+    plant = factory.make_plant(preset, scenario, seed=seed)
+    ctrl = factory.make_controller(preset, scenario, controller)
     ctrl.reset()
     dt = preset.dt_s
     n = int(round(scenario.duration_s / dt))
@@ -137,8 +138,8 @@ def simulate(preset: Any, spec: Any, controller: str, seed: int = 0,
     e_l: list[tuple[float, float]] = []
     u_l: list[tuple[float, float]] = []
     completed = True
-    # the road scenarios start with the hull level (hil/scenarios.py rebases its attitude),
-    # so the inertial angle error is the one hil.metrics scores
+    # the road scenarios start with the hull level (hil/config/scenarios.py rebases its attitude),
+    # so the inertial angle error is the one hil.record.metrics scores
     for k in range(n):
         t = k * dt
         tau = ctrl.update(t, plant.measure())
@@ -234,7 +235,7 @@ class Objective:
 
     def preset(self) -> Any:
         if self._preset is None:
-            from hil.config import load_preset
+            from hil.config.preset import load_preset
 
             self._preset = load_preset(self.preset_name)
         return self._preset
@@ -245,7 +246,7 @@ class Objective:
         return d
 
     def evaluate_gains(self, gains: dict[str, Any]) -> dict[str, float]:
-        from hil.scenarios import ScenarioSpec
+        from hil.config.scenarios import ScenarioSpec
 
         base = self.preset()
         preset = dataclasses.replace(base, controllers={**base.controllers,
@@ -365,7 +366,7 @@ def write_bench_yaml(results: list[dict[str, Any]], command: str,
         new = pattern.sub(lambda _m: block, text, count=1)
     else:
         new = text.rstrip("\n") + "\n" + block
-    from hil.config import load_preset
+    from hil.config.preset import load_preset
 
     path.write_text(new, encoding="utf-8")
     load_preset(str(path))  # validate what was written

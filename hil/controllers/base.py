@@ -244,7 +244,7 @@ def mass_matrix_floats(fn: MassMatrixFn, q_az_rad: float, q_el_rad: float
                        ) -> tuple[float, float, float, float]:
     """``(M11, M12, M21, M22)`` as floats from a mass-matrix callable.
 
-    A callable with a ``floats(q_az_rad, q_el_rad)`` method (hil.compose's model does)
+    A callable with a ``floats(q_az_rad, q_el_rad)`` method (hil.run.factory's model does)
     is asked for the floats directly: no array is built on the per-tick path.
     """
     fast = getattr(fn, "floats", None)

@@ -30,7 +30,7 @@ Departures from the paper, each also marked at its line:
   dt_k·Ŵ̇(t_{k−1}), so τ_k uses weights that do not yet depend on the tick-k measurement.
 
 The hot path uses plain floats and ``math``: at 7 nodes × 4 inputs numpy's per-call overhead
-dominates (see ``python -m hil.controllers.benchmark``).
+dominates (see ``python -m hil.bench.controllers``).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Test helpers: the bridge in fake time (hil.faketime) and a bus that goes away."""
+"""Test helpers: the bridge in fake time (hil.testing.faketime) and a bus that goes away."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from typing import Any
 
 import can
 
-from hil import scenarios
-from hil.config import load_preset
-from hil.faketime import run_fake
+from hil.config import scenarios
+from hil.config.preset import load_preset
+from hil.testing.faketime import run_fake
 
 
 def run_fake_loop(
@@ -22,7 +22,7 @@ def run_fake_loop(
     preset_changes: dict[str, Any] | None = None,
     **kwargs: Any,
 ) -> tuple[dict[str, Any], Any]:
-    """hil.faketime.run_fake on a preset by name and a ScenarioSpec (default: a step)."""
+    """hil.testing.faketime.run_fake on a preset by name and a ScenarioSpec (default: a step)."""
     p = load_preset(preset)
     if preset_changes:
         p = dataclasses.replace(p, **preset_changes)

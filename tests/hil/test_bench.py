@@ -12,8 +12,7 @@ import json
 
 import pytest
 
-from hil import bench
-from hil.benchmarks import badconfig, busload, markdown, realtime
+from hil.bench import badconfig, busload, markdown, realtime, suite
 
 
 def test_frame_bits_by_hand():
@@ -46,14 +45,14 @@ def test_bus_load_from_a_hand_written_log(tmp_path):
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
-    result = bench.run_sections(out, bench.TINY, bench.SECTIONS, log=lambda _: None)
+    result = suite.run_sections(out, suite.TINY, suite.SECTIONS, log=lambda _: None)
     return out, result
 
 
 def test_bench_json_has_every_section_and_no_errors(tiny_run):
     out, result = tiny_run
     on_disk = json.loads((out / "bench.json").read_text())
-    for name in bench.SECTIONS:
+    for name in suite.SECTIONS:
         assert name in on_disk, name
         assert "error" not in on_disk[name], on_disk[name].get("traceback")
     assert {"offline", "batch", "codec", "realtime", "lockstep"} <= set(on_disk)
@@ -65,7 +64,7 @@ def test_bench_json_has_every_section_and_no_errors(tiny_run):
     assert [r["cpus"] is not None for r in on_disk["realtime"]["runs"]].count(True) == (
         2 if pinned else 0)
     for run in on_disk["realtime"]["runs"]:  # each with the machine's floor beside it
-        assert run["floor"]["ticks"] == round(run["floor"]["rate_hz"] * bench.TINY.realtime_s)
+        assert run["floor"]["ticks"] == round(run["floor"]["rate_hz"] * suite.TINY.realtime_s)
         assert run["floor"]["tick_late_us"]["count"] == run["floor"]["ticks"]
     assert on_disk["machine"]["cores"] and on_disk["machine"]["git_commit"]
     text = markdown.render(on_disk, quick=True)
@@ -101,7 +100,7 @@ def test_fuzz_never_crashes_and_nothing_is_lost(tiny_run):
     _, result = tiny_run
     fz = result["reliability"]["fuzz"]
     assert fz["crashes"] == 0 and fz["ended"] != "crashed"
-    assert fz["frames_injected"] == bench.TINY.fuzz_frames
+    assert fz["frames_injected"] == suite.TINY.fuzz_frames
     assert fz["plant_rejected_total"] > 0
     assert fz["recording"]["rows_lost"] == 0 and fz["recording"]["frames_lost"] == 0
 

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 import protocol
-from hil import scenarios, sim
-from hil.config import load_preset
-from hil.signals import read_signals
+from hil.config import scenarios
+from hil.config.preset import load_preset
+from hil.record.signals_file import read_signals
+from hil.run import sim
 from tests.hil.fakes import run_fake_loop
 
 CASES = [

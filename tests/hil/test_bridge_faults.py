@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import protocol
-from hil.faults import FaultSpec, parse_faults
-from hil.signals import read_signals
+from hil.config.faults import FaultSpec, parse_faults
+from hil.record.signals_file import read_signals
 from tests.hil.fakes import run_fake_loop
 
 

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from hil.signals import COLUMNS, read_signals
+from hil.record.signals_file import COLUMNS, read_signals
 
 HIL = [sys.executable, "-m", "hil"]
 

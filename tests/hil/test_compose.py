@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hil.compose import NominalMass
+from hil.run.factory import NominalMass
 from plant import BENCH, PAPER
 
 
@@ -46,7 +46,7 @@ def test_bench_model_adds_the_reflected_rotor_inertia():
 
 def test_road_scenario_holds_the_initial_direction():
     """The hull attitude starts at zero; its rates are the road model's, untouched."""
-    from hil import scenarios
+    from hil.config import scenarios
     from plant.road import hull_motion
 
     spec = scenarios.ScenarioSpec(name="road", road_class="E", speed_kmh=30, seed=4)

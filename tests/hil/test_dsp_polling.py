@@ -6,9 +6,9 @@ import can
 import pytest
 
 import protocol
-from hil import wire
-from hil.clock import FakeClock
-from hil.dsp_node import BUSY_POLL_HOLD_S, DspSide
+from hil.loop import wire
+from hil.loop.clock import FakeClock
+from hil.loop.dsp_side import BUSY_POLL_HOLD_S, DspSide
 
 
 class ScriptedBus(can.BusABC):
@@ -53,12 +53,13 @@ def _measurement_pair() -> list[can.Message]:
 
 @pytest.mark.parametrize("busy_poll", [False, True])
 def test_receive_blocks_unless_busy_polling_while_measurements_flow(busy_poll):
-    from hil import compose, scenarios
-    from hil.config import load_preset
+    from hil.config import scenarios
+    from hil.config.preset import load_preset
+    from hil.run import factory
 
     preset = load_preset("bench")
     scenario = scenarios.build(scenarios.ScenarioSpec(name="step", duration_s=1.0), preset.dt_s)
-    controller = compose.make_controller(preset, scenario, "pid")
+    controller = factory.make_controller(preset, scenario, "pid")
     clock = FakeClock()
     bus = ScriptedBus(clock, _measurement_pair())
     dsp = DspSide(bus, controller, preset.dt_s, clock)

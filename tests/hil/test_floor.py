@@ -1,8 +1,8 @@
-"""hil.benchmarks.floor: the empty realtime loop, on a fake clock (no wall-clock timing)."""
+"""hil.bench.floor: the empty realtime loop, on a fake clock (no wall-clock timing)."""
 
 from __future__ import annotations
 
-from hil.benchmarks.floor import spin_floor
+from hil.bench.floor import spin_floor
 
 
 class SteppingClock:

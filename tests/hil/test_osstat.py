@@ -1,4 +1,4 @@
-"""hil.osstat: the machine's share of a run (run delay, involuntary switches, steal)."""
+"""hil.loop.osstat: the machine's share of a run (run delay, involuntary switches, steal)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from hil import osstat
+from hil.loop import osstat
 
 
 def test_delta_converts_units():

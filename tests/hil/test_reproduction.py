@@ -19,8 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hil import scenarios, sim
-from hil.config import load_preset
+from hil.config import scenarios
+from hil.config.preset import load_preset
+from hil.run import sim
 
 REPO = Path(__file__).resolve().parents[2]
 REPORT = REPO / "docs" / "REPRODUCTION.md"

@@ -8,7 +8,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from hil.timing import Histogram
+from hil.loop.timing import Histogram
 
 
 @pytest.mark.parametrize("scale_us", [5.0, 300.0, 40_000.0, 3_000_000.0])

@@ -1,4 +1,4 @@
-"""hil.vbus.LeanVirtualBus: python-can's virtual bus with a field-by-field copy per frame.
+"""hil.bus.lean_virtual.LeanVirtualBus: python-can's virtual bus, a field-by-field copy per frame.
 
 What a receiver gets must be what python-can's own VirtualBus would have given it."""
 
@@ -10,8 +10,9 @@ import can
 import pytest
 from can.interfaces.virtual import VirtualBus
 
-from hil.bus import load_bus_profile, open_bus
-from hil.vbus import LeanVirtualBus
+from hil.bus.lean_virtual import LeanVirtualBus
+from hil.bus.open import open_bus
+from hil.config.bus_profile import load_bus_profile
 
 FIELDS = ("arbitration_id", "is_extended_id", "is_remote_frame", "is_error_frame", "channel",
           "dlc", "data", "is_fd", "is_rx", "bitrate_switch", "error_state_indicator",
@@ -95,7 +96,7 @@ def test_the_virtual_profile_opens_it():
 
 def test_echo_suppression_drops_late_echoes_and_keeps_peer_frames():
     """udp_multicast hands a node its own frames back; after a stall they come late."""
-    from hil.bus import ECHO_MEMORY, EchoSuppressingBus
+    from hil.bus.echo import ECHO_MEMORY, EchoSuppressingBus
 
     inner = LeanVirtualBus(channel="echo", receive_own_messages=True)
     peer = LeanVirtualBus(channel="echo")

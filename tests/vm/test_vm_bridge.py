@@ -25,7 +25,7 @@ import pytest
 import yaml
 
 import protocol
-from hil.signals import read_signals
+from hil.record.signals_file import read_signals
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]

@@ -1,0 +1,162 @@
+"""Realtime and lock-step runs of plant + software DSP through ``hil.run.bridge.run_loop``.
+
+Each figure comes from the run's own summary.json ``loop`` section (the plant side's
+counters and 1 µs histograms), not from anything measured here. udp_multicast runs the
+DSP as a ``hil dsp`` child process, as ``hil loop --bus udp`` does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+from pathlib import Path
+from typing import Any
+
+from hil.bench.busload import bus_load
+from hil.bench.floor import spin_floor
+from hil.loop.affinity import allowed_cpus, pin
+
+TARGETS = {"overruns": 0, "jitter_p99.9_us": 100.0, "rtt_p99_us": 300.0,
+           "fraction_on_time": 0.999}
+
+
+def _dsp_argv(bus: str, rate_hz: float, duration_s: float) -> list[str]:
+    from hil.cli.bridge import _dsp_argv as mirror
+
+    ns = argparse.Namespace(bus=bus, preset="bench", scenario="step", road_class="D",
+                            speed_kmh=20.0, excitation_scale=1.0, seed=0, controller="smc_rbf",
+                            excitation=None, duration_s=duration_s, rate_hz=rate_hz,
+                            reenable_after_ms=None)
+    return mirror(ns, None)
+
+
+def run(out_dir: Path, bus: str, rate_hz: float, duration_s: float, mode: str = "realtime",
+        spin_s: float = 0.002, cpus: tuple[int, int] | None = None) -> dict[str, Any]:
+    """One ``hil loop``-equivalent run; returns its summary.
+
+    ``cpus = (plant, dsp)`` pins this process for the run and the DSP process to its own
+    (``hil loop --cpu P --dsp-cpu D``); the benchmark's own affinity is restored after.
+    """
+    from hil.config import scenarios
+    from hil.config.bus_profile import load_bus_profile
+    from hil.config.preset import load_preset
+    from hil.run import bridge
+
+    preset = dataclasses.replace(load_preset("bench"), rate_hz=float(rate_hz))
+    scenario = scenarios.build(scenarios.ScenarioSpec(name="step", duration_s=duration_s),
+                               preset.dt_s)
+    profile = load_bus_profile(bus)
+    argv = _dsp_argv(bus, rate_hz, duration_s)
+    saved = allowed_cpus()
+    if cpus is not None:
+        argv += ["--cpu", str(cpus[1])]
+        pin(cpus[0])
+    try:
+        summary = bridge.run_loop(preset, scenario, profile, "smc_rbf", out_dir, mode=mode,
+                                  spin_s=spin_s, dsp_argv=argv)
+    finally:
+        if cpus is not None and saved:
+            os.sched_setaffinity(0, saved)
+    summary["cpus"] = list(cpus) if cpus is not None else None
+    return summary
+
+
+def pinned_pair() -> tuple[int, int] | None:
+    """(plant CPU, DSP CPU) for the pinned udp runs: the last and the first allowed."""
+    allowed = sorted(allowed_cpus() or ())
+    return (allowed[-1], allowed[0]) if len(allowed) >= 2 else None
+
+
+def loop_figures(summary: dict[str, Any], out_dir: Path) -> dict[str, Any]:
+    loop = summary.get("loop") or {}
+    late = loop.get("tick_late_us") or {}
+    rtt = loop.get("rtt_us") or {}
+    fig = {
+        "bus": summary.get("bus"),
+        "dsp_host": summary.get("dsp_host"),
+        "rate_hz": summary.get("rate_hz"),
+        "duration_s": summary.get("duration_s"),
+        "ended": summary.get("ended"),
+        "ticks": loop.get("ticks"),
+        "overruns": loop.get("overruns"),
+        "jitter_us": {k: late.get(k) for k in ("p50", "p99", "p99.9", "max")},
+        "rtt_us": {k: rtt.get(k) for k in ("p50", "p99")},
+        "commands_late": loop.get("commands_late"),
+        "commands_missing": loop.get("commands_missing"),
+        "fraction_on_time": loop.get("fraction_on_time"),
+        "cpu_percent": loop.get("cpu_percent"),
+        "wall_time_s": loop.get("wall_time_s"),
+        "first_fault": loop.get("first_fault"),
+        "cpus": summary.get("cpus"),
+        "os": loop.get("os") or {},
+        "run_dir": str(out_dir),
+    }
+    met = {
+        "overruns": fig["overruns"] == 0,
+        "jitter_p99.9_us": late.get("p99.9") is not None and late["p99.9"] <= 100.0,
+        "rtt_p99_us": rtt.get("p99") is not None and rtt["p99"] <= 300.0,
+        "fraction_on_time": (fig["fraction_on_time"] or 0.0) >= 0.999,
+    }
+    fig["targets_met"] = met
+    return fig
+
+
+def realtime_matrix(out_root: Path, duration_s: float, rates: tuple[float, ...] = (1000, 2000),
+                    buses: tuple[str, ...] = ("virtual", "udp")) -> dict[str, Any]:
+    """Realtime runs for each (bus, rate), and the bus load of each from its traffic.log."""
+    from hil.config.bus_profile import load_bus_profile
+
+    runs: list[dict[str, Any]] = []
+    loads: list[dict[str, Any]] = []
+    pair = pinned_pair()
+    cases = [(bus, None) for bus in buses]
+    if pair is not None:
+        # a DSP in its own process: once unpinned (the default), once on a CPU of its own
+        cases += [(bus, pair) for bus in buses if load_bus_profile(bus).host_dsp == "process"]
+    for bus, cpus in cases:
+        for rate in rates:
+            pinned = f"-cpu{cpus[0]}-dsp{cpus[1]}" if cpus else ""
+            out = out_root / f"realtime-{bus}{pinned}-{rate:g}hz"
+            # the machine's floor in the minute before: an empty loop on the same deadlines
+            before = spin_floor(duration_s, rate)
+            summary = run(out, bus, rate, duration_s, cpus=cpus)
+            runs.append({**loop_figures(summary, out), "floor": before})
+            if bus == buses[0] and cpus is None:
+                ticks = (summary.get("loop") or {}).get("ticks") or 0
+                loads.append({"run_dir": str(out), **bus_load(
+                    out / "traffic.log", ticks / rate, ticks, rate)})
+    return {
+        "what": f"hil.run.bridge.run_loop realtime, step scenario, smc_rbf, bench preset, "
+                f"{duration_s:g} s per run; figures from each run's summary.json loop section "
+                "(tick-start lateness vs the absolute deadline, rtt = measurement sent -> "
+                "answering command received, both on the plant side); before each run, "
+                "for as long, the machine's floor (hil/bench/floor.py: the same "
+                "deadlines and busy wait with nothing in the tick but 100 µs of spinning)",
+        "targets": TARGETS,
+        "runs": runs,
+        "bus_load": loads,
+    }
+
+
+def lockstep(out_root: Path, duration_s: float,
+             buses: tuple[str, ...] = ("virtual", "udp")) -> dict[str, Any]:
+    runs = []
+    for bus in buses:
+        out = out_root / f"lockstep-{bus}"
+        summary = run(out, bus, 1000.0, duration_s, mode="lockstep")
+        loop = summary.get("loop") or {}
+        wall = loop.get("loop_time_s") or loop.get("wall_time_s") or 0.0
+        ticks = loop.get("ticks") or 0
+        runs.append({"bus": summary.get("bus"), "ticks": ticks, "wall_time_s": wall,
+                     "ticks_per_s": ticks / wall if wall else None, "ended": summary.get("ended"),
+                     "target_wall_s_per_10000_ticks": 3.0,
+                     "target_met": bool(wall) and wall * 10000 / max(ticks, 1) <= 3.0,
+                     "run_dir": str(out)})
+    return {
+        "what": f"hil.run.bridge.run_loop lockstep, step scenario, smc_rbf, 1 kHz plant time, "
+                f"{duration_s:g} s of plant time; wall time from tick 0 to the last tick "
+                "(summary.json loop_time_s: the DSP's start-up excluded); target: 10 s of "
+                "1 kHz in <= 3 s",
+        "runs": runs,
+    }

@@ -1,0 +1,185 @@
+"""``hil bench``: performance and reliability figures of this machine, in one run.
+
+    hil bench                    full run (~25 min): writes runs/bench-<time>/bench.json + .md
+    hil bench --quick            smoke run (~3 min; CI runs pieces of it in a test)
+    hil bench --write-benchmarks-md   also writes the repository's BENCHMARKS.md
+    hil bench --reliability      only the reliability campaign
+    hil bench --only offline,codec    chosen sections
+
+Sections (hil/bench/, one module each): offline closed loop and the solve_ivp
+comparison, batch (BatchPlant), codec, realtime loop (1 and 2 kHz, virtual and
+udp_multicast) with the CAN bus load from its frames, lock-step throughput, and the
+reliability campaign (fault matrix, fuzz, soak, bad configuration). Timings are medians
+over repeats; comparisons are ratios measured in the same run. Nothing here is a test: the
+machine is shared, timing figures belong to this output only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hil.record.jsonio import write_json
+
+SECTIONS = ("offline", "batch", "codec", "realtime", "lockstep", "reliability")
+REPO = Path(__file__).resolve().parents[2]
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """How long / how many, per section (full and --quick)."""
+
+    offline_duration_s: float
+    offline_repeats: int
+    scipy_duration_s: float
+    scipy_repeats: int
+    batch_runs: int
+    batch_duration_s: float
+    batch_subset: int
+    batch_repeats: int
+    codec_repeats: int
+    codec_number: int
+    realtime_s: float
+    lockstep_s: float
+    fault_s: float
+    fuzz_frames: int
+    soak_s: float
+
+
+FULL = Sizes(10.0, 5, 10.0, 3, 1000, 2.0, 20, 3, 7, 20_000, 60.0, 10.0, 10.0, 100_000, 600.0)
+QUICK = Sizes(3.0, 3, 1.0, 1, 1000, 0.2, 5, 1, 3, 5_000, 10.0, 2.0, 2.0, 10_000, 60.0)
+# the smallest sizes that still exercise every code path (tests/hil/test_bench.py)
+TINY = Sizes(0.3, 1, 0.05, 1, 50, 0.02, 2, 1, 1, 200, 0.3, 0.2, 0.5, 900, 0.5)
+
+
+def run_sections(out: Path, sizes: Sizes, sections: tuple[str, ...],
+                 log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run the chosen sections; a section that fails records its error, the rest go on."""
+    from hil.bench import machine
+
+    out.mkdir(parents=True, exist_ok=True)
+    result: dict[str, Any] = {"machine": machine.machine_info(), "sizes": sizes.__dict__,
+                              "sections": list(sections)}
+    t_start = time.perf_counter()
+    for name in sections:
+        log(f"hil bench: {name} ...")
+        t0 = time.perf_counter()
+        try:
+            result[name] = _SECTION[name](out, sizes)
+        except Exception as exc:  # noqa: BLE001 - one broken section must not lose the rest
+            result[name] = {"error": f"{type(exc).__name__}: {exc}",
+                            "traceback": traceback.format_exc()}
+            log(f"hil bench: {name} failed: {type(exc).__name__}: {exc}")
+        result[name]["section_wall_s"] = time.perf_counter() - t0
+        write_json(out / "bench.json", result)  # partial results survive an interruption
+    result["machine"]["load_average_at_end"] = machine.load_average()
+    result["total_wall_s"] = time.perf_counter() - t_start
+    write_json(out / "bench.json", result)
+    return result
+
+
+def _offline(out: Path, s: Sizes) -> dict[str, Any]:
+    from hil.bench import offline
+
+    loop, _ = offline.closed_loop(s.offline_duration_s, s.offline_repeats)
+    _, (preset, signals) = offline.closed_loop(s.scipy_duration_s, 1)
+    return {"closed_loop": loop, "vs_scipy": offline.vs_scipy(preset, signals, s.scipy_repeats)}
+
+
+def _batch(out: Path, s: Sizes) -> dict[str, Any]:
+    from hil.bench import batch
+
+    sizes = (s.batch_runs, 10 * s.batch_runs)
+    return {"road_runs": batch.measure_batch(s.batch_runs, s.batch_duration_s, s.batch_subset,
+                                             s.batch_repeats),
+            "bare_step_scaling": {
+                "what": "BatchPlant.step alone (fixed torques, no controller, no measure), "
+                        "plant-steps/s by batch size", "sizes": batch.batch_scaling(
+                            sizes, max(10, int(200 * s.batch_duration_s)))}}
+
+
+def _codec(out: Path, s: Sizes) -> dict[str, Any]:
+    from hil.bench import codec
+
+    return codec.measure(s.codec_repeats, s.codec_number)
+
+
+def _realtime(out: Path, s: Sizes) -> dict[str, Any]:
+    from hil.bench import realtime
+
+    return realtime.realtime_matrix(out, s.realtime_s)
+
+
+def _lockstep(out: Path, s: Sizes) -> dict[str, Any]:
+    from hil.bench import realtime
+
+    return realtime.lockstep(out, s.lockstep_s)
+
+
+def _reliability(out: Path, s: Sizes) -> dict[str, Any]:
+    from hil.bench import badconfig, reliability
+
+    return {"fault_matrix": reliability.fault_matrix(out, s.fault_s),
+            "fuzz": reliability.fuzz(out, s.fuzz_frames),
+            "soak": reliability.soak(out, s.soak_s),
+            "bad_config": badconfig.campaign()}
+
+
+_SECTION: dict[str, Callable[[Path, Sizes], dict[str, Any]]] = {
+    "offline": _offline, "batch": _batch, "codec": _codec, "realtime": _realtime,
+    "lockstep": _lockstep, "reliability": _reliability,
+}
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from hil.bench import markdown
+    from hil.errors import ConfigError
+
+    if args.only:
+        sections = tuple(x.strip() for x in args.only.split(",") if x.strip())
+        unknown = [x for x in sections if x not in SECTIONS]
+        if unknown:
+            raise ConfigError(f"--only: unknown section {unknown[0]!r} "
+                              f"(known: {', '.join(SECTIONS)})")
+    elif args.reliability:
+        sections = ("reliability",)
+    else:
+        sections = SECTIONS
+    sizes = QUICK if args.quick else FULL
+    out = Path(args.out) if args.out else Path("runs") / f"bench-{time.strftime('%Y%m%d-%H%M%S')}"
+    out.mkdir(parents=True, exist_ok=True)
+    result = run_sections(out, sizes, sections)
+    text = markdown.render(result, quick=args.quick)
+    (out / "bench.md").write_text(text, encoding="utf-8")
+    print(text)
+    if args.write_benchmarks_md:
+        (REPO / "BENCHMARKS.md").write_text(text, encoding="utf-8")
+        print(f"written: {REPO / 'BENCHMARKS.md'}")
+    print(f"written: {out}/bench.json, {out}/bench.md")
+    failed = [n for n in sections if "error" in result.get(n, {})]
+    return 1 if failed else 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "bench", help="performance and reliability figures of this machine (bench.json + .md)",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="sections: " + ", ".join(SECTIONS))
+    p.add_argument("--quick", action="store_true",
+                   help="short smoke run: 10 s realtime runs, 1 min soak, 10 000 fuzzed frames")
+    p.add_argument("--reliability", action="store_true",
+                   help="only the reliability campaign (it is part of the full run)")
+    p.add_argument("--only", metavar="LIST", default=None,
+                   help=f"comma-separated sections to run (of {', '.join(SECTIONS)})")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="where to write bench.json, bench.md and the runs' directories "
+                        "(default: runs/bench-<time>)")
+    p.add_argument("--write-benchmarks-md", action="store_true",
+                   help="also write the repository's BENCHMARKS.md from this run")
+    p.set_defaults(func=cmd_bench)

@@ -1,0 +1,242 @@
+"""Command-line roles of the bridge: ``hil loop``, ``hil run``, ``hil dsp``."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+from typing import Any
+
+from hil.errors import ConfigError
+
+
+def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
+    g = p.add_argument_group("bridge")
+    g.add_argument("--bus", default=default_bus,
+                   help=f"bus profile in configs/buses/ or a YAML path (default: {default_bus}; "
+                        "virtual = in-process, udp = udp_multicast across processes, "
+                        "vcan0 / can0 = SocketCAN)")
+    g.add_argument("--rate-hz", type=float, default=None,
+                   help="loop rate (default: the preset's, 1000)")
+    g.add_argument("--watchdog-ms", type=float, default=None,
+                   help="safe state after this long without a valid command (default: the "
+                        "preset's bridge.watchdog_ms, 5 ms); must cover at least 2 ticks")
+    g.add_argument("--cpu", type=int, default=None, metavar="N",
+                   help="pin this process to CPU N (default: not pinned; with plant and DSP "
+                        "in two processes, give them different CPUs)")
+    g.add_argument("--faults", default=None, metavar="SPEC",
+                   help="fault injection (or a YAML file of the same keys), e.g. drop=0.01 or "
+                        "drop=0.001,delay=0.01,delay_ticks=1-5,duplicate=0.001,corrupt=0.001,"
+                        "seed=7,dsp_stall_at_s=4,dsp_kill_at_s=8 (see hil/bus/faults.py)")
+
+
+def add_plant_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("plant loop")
+    g.add_argument("--mode", choices=("realtime", "lockstep"), default="realtime",
+                   help="realtime: ticks on absolute deadlines; lockstep: wait for the command "
+                        "answering each tick (deterministic, as fast as the loop allows)")
+    g.add_argument("--spin-ms", type=float, default=2.0,
+                   help="realtime: busy-wait this last part of each period instead of "
+                        "sleeping (sleeps overshoot by up to 5 ms here); lockstep: poll this "
+                        "long for each command before blocking (default: 2.0)")
+    g.add_argument("--wait-dsp-s", type=float, default=10.0,
+                   help="how long to wait for the DSP to be heard before tick 0 (default: 10)")
+    g.add_argument("--quiet", action="store_true", help="no live status line")
+    g.add_argument("--traffic", default="traffic.log", metavar="NAME",
+                   help="file name of the frame recording in the run directory; python-can "
+                        "picks the format by suffix: .log (candump -L, default), .asc, .blf, "
+                        ".csv, .mf4 (with python-can's mf4 extra)")
+
+
+def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
+    g = p.add_argument_group("software DSP")
+    if child:
+        g.add_argument("--dsp-cpu", type=int, default=None, metavar="M",
+                       help="on a bus whose DSP runs as a second process (udp): pin that "
+                            "process to CPU M (default: not pinned)")
+    g.add_argument("--reenable-after-ms", type=float, default=None,
+                   help="after the plant enters safe state, re-enable it after this long "
+                        "(default: never: a person decides)")
+
+
+def _preset(args: argparse.Namespace) -> Any:
+    from hil.config.preset import load_preset
+
+    preset = load_preset(args.preset)
+    if args.rate_hz is not None:
+        if not 1.0 <= args.rate_hz <= 20_000.0:
+            raise ConfigError(f"--rate-hz must be in [1, 20000], got {args.rate_hz:g}")
+        preset = dataclasses.replace(preset, rate_hz=float(args.rate_hz))
+    if getattr(args, "watchdog_ms", None) is not None:
+        if not args.watchdog_ms > 0:
+            raise ConfigError(f"--watchdog-ms must be > 0, got {args.watchdog_ms:g}")
+        preset = dataclasses.replace(
+            preset, bridge=dataclasses.replace(preset.bridge, watchdog_ms=args.watchdog_ms))
+    period_ms = 1e3 / preset.rate_hz
+    if preset.bridge.watchdog_ms < 2 * period_ms:
+        raise ConfigError(
+            f"{preset.path}: bridge.watchdog_ms = {preset.bridge.watchdog_ms:g} ms is less than "
+            f"2 ticks at {preset.rate_hz:g} Hz ({2 * period_ms:g} ms): it would trip between "
+            f"commands; give --watchdog-ms"
+        )
+    return preset
+
+
+def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
+    from hil.config import scenarios
+    from hil.config.bus_profile import load_bus_profile
+    from hil.config.faults import parse_faults
+
+    preset = _preset(args)
+    scenario = scenarios.build(scenarios.spec_from_args(args), preset.dt_s)
+    profile = load_bus_profile(args.bus)
+    faults = parse_faults(args.faults)
+    if hasattr(args, "dsp_cpu"):  # hil loop
+        if args.dsp_cpu is not None and profile.host_dsp != "process":
+            raise ConfigError(f"--dsp-cpu: on bus {profile.describe()} the software DSP runs "
+                              "in the plant's own thread (host_dsp: inline); use --cpu")
+        if args.cpu is not None and args.dsp_cpu is None and profile.host_dsp == "process":
+            raise ConfigError(f"--cpu {args.cpu} on bus {profile.describe()} needs --dsp-cpu "
+                              "too: the DSP process would inherit CPU "
+                              f"{args.cpu} and share it with the plant")
+    if args.cpu is not None:
+        from hil.loop.affinity import pin
+
+        pin(args.cpu)
+    return preset, scenario, profile, faults
+
+
+def _status_line(enabled: bool) -> Any:
+    if not enabled or not sys.stderr.isatty():
+        return None
+
+    def show(side: Any) -> None:
+        st = side.stats
+        rtt = st.rtt_us.percentile(99)
+        err = side.plant.truth()
+        print(f"\r tick {side.k:>8}  overruns {st.overruns:>4}  late cmds {st.commands_late:>5}  "
+              f"rtt p99 {rtt if rtt is not None else float('nan'):7.0f} us  "
+              f"theta az {err.theta_az_rad * 1e3:+8.3f} el {err.theta_el_rad * 1e3:+8.3f} mrad  "
+              f"{'SAFE' if side.supervisor.safe else 'run '}", end="", file=sys.stderr, flush=True)
+
+    return show
+
+
+def _dsp_argv(args: argparse.Namespace, faults_text: str | None) -> list[str]:
+    """The `hil dsp` command line that mirrors this `hil loop` (for the child process)."""
+    argv = ["--bus", args.bus, "--preset", args.preset, "--scenario", args.scenario,
+            "--road-class", args.road_class, "--speed-kmh", repr(args.speed_kmh),
+            "--excitation-scale", repr(args.excitation_scale), "--seed", str(args.seed),
+            "--controller", args.controller, "--idle-timeout-s", "30"]
+    for opt, value in (("--excitation", args.excitation), ("--duration-s", args.duration_s),
+                       ("--cpu", getattr(args, "dsp_cpu", None)),
+                       ("--rate-hz", args.rate_hz), ("--faults", faults_text),
+                       ("--watchdog-ms", getattr(args, "watchdog_ms", None)),
+                       ("--reenable-after-ms", args.reenable_after_ms)):
+        if value is not None:
+            argv += [opt, str(value)]
+    return argv
+
+
+def cmd_loop(args: argparse.Namespace) -> int:
+    from hil.cli.main import default_out, print_summary
+    from hil.run import bridge
+
+    preset, scenario, profile, faults = _common(args)
+    out = Path(args.out) if args.out else default_out("loop", scenario.spec.label)
+    summary = bridge.run_loop(
+        preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
+        traffic_name=args.traffic,
+        reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
+        status_line=_status_line(not args.quiet), dsp_argv=_dsp_argv(args, args.faults),
+    )
+    _end_status_line(args)
+    print_summary(summary, out)
+    return int(summary["exit_code"])
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from hil.bus.open import open_bus
+    from hil.cli.main import default_out, print_summary
+    from hil.run import bridge
+
+    args.controller = "dsp"
+    preset, scenario, profile, faults = _common(args)
+    out = Path(args.out) if args.out else default_out("run", scenario.spec.label)
+    bus = open_bus(profile)
+    try:
+        summary = bridge.run_plant(
+            preset, scenario, bus, out, mode=args.mode, faults=faults,
+            wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
+            traffic_name=args.traffic, traffic_channel=profile.channel,
+            status_line=_status_line(not args.quiet),
+            labels={"controller": "external DSP", "bus": profile.describe(),
+                    "faults": faults.as_dict()},
+        )
+    finally:
+        bus.shutdown()
+    _end_status_line(args)
+    print_summary(summary, out)
+    return int(summary["exit_code"])
+
+
+def cmd_dsp(args: argparse.Namespace) -> int:
+    from hil.run import bridge
+
+    preset, scenario, profile, faults = _common(args)
+    how, dsp = bridge.run_dsp(preset, scenario, profile, args.controller, faults=faults,
+                              reenable_after_ms=args.reenable_after_ms,
+                              idle_timeout_s=args.idle_timeout_s,
+                              busy_poll=args.busy_poll)
+    print(f"dsp: {how}; answered {dsp.answered} ticks, rejected {dict(dsp.rejected)}, "
+          f"clipped {dsp.clipped}" + (f", error: {dsp.error}" if dsp.error else ""),
+          file=sys.stderr)
+    if how == "interrupted":
+        return 130
+    return 1 if dsp.error or how == "idle_timeout" else 0
+
+
+def _end_status_line(args: argparse.Namespace) -> None:
+    if not args.quiet and sys.stderr.isatty():
+        print(file=sys.stderr)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from hil.cli.main import add_run_options
+
+    p = sub.add_parser(
+        "loop", help="plant + software DSP over a bus (default: in-process virtual bus)",
+        description="The vcan loopback: the plant and the software controller exchange CAN "
+                    "frames over one bus. With no options: the paper's step test with SMC-RBF "
+                    "on the in-process virtual bus (no vcan, no hardware needed).")
+    add_run_options(p)
+    add_bridge_options(p, "virtual")
+    add_plant_options(p)
+    add_dsp_options(p, child=True)
+    p.set_defaults(func=cmd_loop)
+
+    p = sub.add_parser(
+        "run", help="the plant side only, against the bench DSP (e.g. --bus can0)",
+        description="Run the plant model in real time against the DSP on the bus: it sends "
+                    "PLANT_Angles/PLANT_Rates every tick and applies DSP_TorqueCmd.")
+    add_run_options(p, controller=False)
+    add_bridge_options(p, "can0")
+    add_plant_options(p)
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "dsp", help="the software controller only, speaking the DSP's side of the protocol",
+        description="Stand in for the bench DSP: answer each measurement pair with a torque "
+                    "command, send the DSP heartbeat. Runs until the plant says it is done, "
+                    "SIGINT/SIGTERM, or --idle-timeout-s without measurements.")
+    add_run_options(p)
+    add_bridge_options(p, "udp")
+    add_dsp_options(p)
+    p.add_argument("--idle-timeout-s", type=float, default=None,
+                   help="exit (code 1) after this long without measurements (default: never)")
+    p.add_argument("--busy-poll", action="store_true",
+                   help="while measurements flow, poll the bus without blocking instead of "
+                        "a 10 ms blocking receive: for a machine with a core to spare for "
+                        "it; on a 2-core VM it was worse (docs/socketcan.md; default: off)")
+    p.set_defaults(func=cmd_dsp)

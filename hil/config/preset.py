@@ -1,0 +1,148 @@
+"""Typed presets from YAML, validated once at start-up.
+
+A preset names a plant (a base from :mod:`plant.params` plus overrides), the gains of each
+software controller and the bridge's safety settings. Every error names the file, the
+dotted key and what was expected, e.g.::
+
+    configs/presets/bench.yaml: bridge.watchdog_ms must be > 0, got -3
+
+Files are looked up by name in ``configs/`` (``HIL_CONFIG_DIR`` overrides it) or taken as a
+path when the argument contains a ``/`` or ends in ``.yaml``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from hil.config.files import check_keys, load_yaml, resolve
+from hil.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class BridgeSettings:
+    """Safety and timing settings of the plant side of the bridge.
+
+    Attributes
+    ----------
+    watchdog_ms : no valid command for this long puts the plant in safe state.
+    max_bad_frames_in_row : this many rejected frames in a row trip the watchdog.
+    lockstep_timeout_ms : in lock-step mode, waiting longer than this for the command
+        answering the current tick is a fault.
+    status_period_ms : period of the status/heartbeat frames (protocol cycle time).
+    max_delta_counter : largest alive-counter jump accepted on the commands (E2E
+        Profile 2's MaxDeltaCounter): 3 accepts up to two lost frames in between.
+    """
+
+    watchdog_ms: float = 5.0
+    max_bad_frames_in_row: int = 10
+    lockstep_timeout_ms: float = 2000.0
+    status_period_ms: float = 50.0
+    max_delta_counter: int = 3
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"bridge.{f.name} must be a number, got {value!r}")
+            if not value > 0:
+                raise ValueError(f"bridge.{f.name} must be > 0, got {value}")
+        for name in ("max_bad_frames_in_row", "max_delta_counter"):
+            if not isinstance(getattr(self, name), int):
+                raise ValueError(f"bridge.{name} must be an integer, got {getattr(self, name)}")
+        if self.max_delta_counter > 14:
+            raise ValueError(
+                f"bridge.max_delta_counter must be <= 14, got {self.max_delta_counter}"
+            )
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A validated preset: the plant parameters, controller gains and bridge settings."""
+
+    name: str
+    path: Path
+    description: str
+    plant: Any  # plant.params.PlantParams
+    controllers: dict[str, dict[str, Any]] = field(default_factory=dict)
+    bridge: BridgeSettings = field(default_factory=BridgeSettings)
+    rate_hz: float = 1000.0
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+PRESET_KEYS = {"preset", "description", "plant_base", "plant", "controllers", "bridge", "rate_hz"}
+CONTROLLER_NAMES = ("smc_rbf", "smc", "pid")
+
+
+def load_preset(name_or_path: str) -> Preset:
+    """Load and validate a preset (``bench``, ``paper-literal`` or a path)."""
+    from plant import params as plant_params
+
+    path = resolve("presets", name_or_path)
+    data = load_yaml(path)
+    check_keys(data, PRESET_KEYS, "", path)
+
+    base_name = data.get("plant_base", "bench")
+    bases = {"bench": plant_params.BENCH, "paper": plant_params.PAPER}
+    if base_name not in bases:
+        raise ConfigError(f"{path}: plant_base must be one of bench, paper; got {base_name!r}")
+    plant_over = data.get("plant") or {}
+    if not isinstance(plant_over, dict):
+        raise ConfigError(f"{path}: plant must be a mapping, got {type(plant_over).__name__}")
+    try:
+        plant = plant_params.params_from_dict(plant_over, base=bases[base_name])
+    except (ValueError, TypeError, KeyError) as exc:
+        raise ConfigError(f"{path}: plant.{_strip_quotes(exc)}") from None
+
+    controllers = data.get("controllers") or {}
+    if not isinstance(controllers, dict):
+        raise ConfigError(f"{path}: controllers must be a mapping")
+    check_keys(controllers, set(CONTROLLER_NAMES), "controllers", path)
+    for name, gains in controllers.items():
+        if not isinstance(gains, dict):
+            raise ConfigError(f"{path}: controllers.{name} must be a mapping of gains")
+        _validate_gains(name, gains, path)
+
+    bridge_data = data.get("bridge") or {}
+    if not isinstance(bridge_data, dict):
+        raise ConfigError(f"{path}: bridge must be a mapping")
+    check_keys(bridge_data, {f.name for f in fields(BridgeSettings)}, "bridge", path)
+    try:
+        bridge = BridgeSettings(**bridge_data)
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+    rate_hz = data.get("rate_hz", 1000.0)
+    if isinstance(rate_hz, bool) or not isinstance(rate_hz, (int, float)) or rate_hz <= 0:
+        raise ConfigError(f"{path}: rate_hz must be a number > 0, got {rate_hz!r}")
+
+    return Preset(
+        name=str(data.get("preset", path.stem)),
+        path=path,
+        description=str(data.get("description", "")),
+        plant=plant,
+        controllers={k: dict(v) for k, v in controllers.items()},
+        bridge=bridge,
+        rate_hz=float(rate_hz),
+    )
+
+
+def _validate_gains(name: str, gains: dict[str, Any], path: Path) -> None:
+    """Build the gain dataclass once so a bad gain fails at load, not mid-run."""
+    from hil.controllers import gains_from_dict
+
+    try:
+        gains_from_dict(name, gains)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{path}: {_strip_quotes(exc)}") from None
+
+
+def _strip_quotes(exc: BaseException) -> str:
+    text = str(exc)
+    if len(text) >= 2 and text[0] == text[-1] == "'":
+        text = text[1:-1]
+    return text

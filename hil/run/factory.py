@@ -1,0 +1,132 @@
+"""Builds the pieces of a run from a preset and a scenario: plant, controller, signal rows.
+
+The offline simulator and both sides of the bridge build through here, so a run over the
+bus and an offline run start from identical objects.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from hil.config.preset import Preset
+from hil.config.scenarios import Scenario
+from hil.errors import ConfigError
+
+CONTROLLERS = ("smc_rbf", "smc", "pid")
+
+
+def make_plant(preset: Preset, scenario: Scenario, seed: int = 0) -> Any:
+    """The plant of ``preset`` driven by the scenario's hull excitation."""
+    from plant import Plant
+
+    return Plant(preset.plant, dt_s=preset.dt_s, excitation=scenario.excitation, seed=seed)
+
+
+class NominalMass:
+    """The controller's M(q) of Eq. 1 plus the reflected rotor inertia N^2*Jm.
+
+    The reflected inertia is part of what the motor must accelerate; a model-based
+    controller that left it out would under-drive the bench axes. For the paper-literal
+    plant (ideal actuators) it is zero and the model is exactly the paper's M(q).
+    Called with q it returns the (2, 2) array; ``floats`` gives the four entries without
+    building arrays (the per-tick path of the controllers).
+    """
+
+    def __init__(self, params: Any) -> None:
+        from plant import actuators, dynamics
+
+        self._params = params
+        k = dynamics.coefficients(params)
+        # elevation: the rotor turns at (2*pi/lead)*r(q2)*dq2, so it weighs Jm*(2*pi*r/lead)^2;
+        # the model takes r at q2 = 0 (it varies by a few % over the travel)
+        if params.actuator.el.linkage is not None:
+            r0 = actuators.torque_arm(math, 0.0, k.la, k.lb, k.phi0)[0]
+            self.jr_el = k.jm2 * r0 * r0
+        else:
+            self.jr_el = k.jm2
+        self.jr_az = k.jr1
+        self._m11_0, self._b, self._c = k.m11_0, k.b, k.c
+
+    def __call__(self, q: Any) -> np.ndarray:
+        from plant import dynamics
+
+        return dynamics.mass_matrix(q, self._params) + np.diag([self.jr_az, self.jr_el])
+
+    def floats(self, q_az_rad: float, q_el_rad: float) -> tuple[float, float, float, float]:
+        c2 = math.cos(q_el_rad)
+        m11 = self._m11_0 + self._b * c2 + self._c * c2 * c2  # Eq. 1 M11
+        return (m11 + self.jr_az, 0.0, 0.0, self._c + self.jr_el)  # M12 = M21 = 0 (Eq. 1)
+
+
+def nominal_model(params: Any) -> tuple[Any, Any]:
+    """(mass-matrix model, gravity model or None) for the controllers."""
+    return NominalMass(params), None
+
+
+def make_controller(preset: Preset, scenario: Scenario, name: str) -> Any:
+    """The software controller ``name`` with the preset's gains for this scenario."""
+    from hil import controllers
+
+    if name not in CONTROLLERS:
+        raise ConfigError(f"--controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    gains = preset.controllers.get(name, {})
+    mass, gravity = nominal_model(preset.plant)
+    try:
+        return controllers.make_controller(
+            name, gains, scenario.reference, mass, preset.dt_s, gravity=gravity
+        )
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{preset.path}: {exc}") from None
+
+
+def signal_row(
+    tick: int,
+    dt_s: float,
+    truth: Any,
+    meas: Any,
+    ref: tuple[float, float],
+    tau_cmd: tuple[float, float],
+    cmd_age_ticks: float,
+    safe: bool,
+    tick_late_us: float = 0.0,
+    rtt_us: float = math.nan,
+) -> tuple[float, ...]:
+    """One row of signals.csv (columns in hil.record.signals_file.COLUMNS)."""
+    th_az = truth.theta_az_rad
+    th_el = truth.theta_el_rad
+    return (
+        tick * dt_s,
+        tick,
+        ref[0],
+        ref[1],
+        truth.q_az_rad,
+        truth.q_el_rad,
+        th_az,
+        th_el,
+        ref[0] - th_az,
+        ref[1] - th_el,
+        meas.q_az_rad,
+        meas.q_el_rad,
+        meas.omega_az_rad_s,
+        meas.omega_el_rad_s,
+        tau_cmd[0],
+        tau_cmd[1],
+        truth.tau_az_nm,
+        truth.tau_el_nm,
+        cmd_age_ticks,
+        1 if safe else 0,
+        tick_late_us,
+        rtt_us,
+    )
+
+
+def plant_counters(plant: Any) -> dict[str, int]:
+    """The plant's saturation and end-stop counters, for summary.json."""
+    return {
+        "saturated_ticks_az": plant.saturations_az,
+        "saturated_ticks_el": plant.saturations_el,
+        "end_stop_hits": plant.end_stop_hits,
+    }
