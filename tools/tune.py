@@ -125,36 +125,37 @@ def simulate(preset: Any, spec: Any, controller: str, seed: int = 0,
     """The closed loop of hil.run.sim.run_offline (same plant, controller and tick order) kept
     in memory, stopped early when the error passes ``diverge_error_rad`` or goes NaN."""
     from hil.config import scenarios
+    from hil.loop.closed_loop import ClosedLoop
+    from hil.record.signals_file import INDEX
     from hil.run import factory
+
+    ERR_AZ, ERR_EL = INDEX["err_az_rad"], INDEX["err_el_rad"]
 
     scenario = scenarios.build(spec, preset.dt_s)
     plant = factory.make_plant(preset, scenario, seed=seed)
     ctrl = factory.make_controller(preset, scenario, controller)
     ctrl.reset()
     dt = preset.dt_s
+    loop = ClosedLoop(plant, ctrl, scenario.reference, dt)
     n = int(round(scenario.duration_s / dt))
-    sample = scenario.reference.sample
     t_l: list[float] = []
     e_l: list[tuple[float, float]] = []
     u_l: list[tuple[float, float]] = []
     completed = True
-    # the road scenarios start with the hull level (hil/config/scenarios.py rebases its attitude),
-    # so the inertial angle error is the one hil.record.metrics scores
+    # the road scenarios start with the hull level (hil/config/scenarios.py rebases its
+    # attitude), so the inertial angle error is the one hil.record.metrics scores
     for k in range(n):
-        t = k * dt
-        tau = ctrl.update(t, plant.measure())
-        tr = plant.truth()
-        qd = sample(t)
-        e1 = qd[0] - tr.theta_az_rad
-        e2 = qd[1] - tr.theta_el_rad
-        t_l.append(t)
+        meas, tau = loop.control(k)
+        row = loop.record(k, meas, tau)
+        e1, e2 = row[ERR_AZ], row[ERR_EL]
+        t_l.append(k * dt)
         e_l.append((e1, e2))
         u_l.append((tau[0], tau[1]))
         if not (abs(e1) < diverge_error_rad and abs(e2) < diverge_error_rad) or not (
                 math.isfinite(tau[0]) and math.isfinite(tau[1])):
             completed = False
             break
-        plant.step(tau[0], tau[1])
+        loop.step(tau)
         if plant.end_stop_hits:
             completed = False
             break

@@ -7,7 +7,6 @@ DSP as a ``hil dsp`` child process, as ``hil loop --bus udp`` does.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 from pathlib import Path
@@ -19,16 +18,6 @@ from hil.loop.affinity import allowed_cpus, pin
 
 TARGETS = {"overruns": 0, "jitter_p99.9_us": 100.0, "rtt_p99_us": 300.0,
            "fraction_on_time": 0.999}
-
-
-def _dsp_argv(bus: str, rate_hz: float, duration_s: float) -> list[str]:
-    from hil.cli.bridge import _dsp_argv as mirror
-
-    ns = argparse.Namespace(bus=bus, preset="bench", scenario="step", road_class="D",
-                            speed_kmh=20.0, excitation_scale=1.0, seed=0, controller="smc_rbf",
-                            excitation=None, duration_s=duration_s, rate_hz=rate_hz,
-                            reenable_after_ms=None)
-    return mirror(ns, None)
 
 
 def run(out_dir: Path, bus: str, rate_hz: float, duration_s: float, mode: str = "realtime",
@@ -47,14 +36,13 @@ def run(out_dir: Path, bus: str, rate_hz: float, duration_s: float, mode: str = 
     scenario = scenarios.build(scenarios.ScenarioSpec(name="step", duration_s=duration_s),
                                preset.dt_s)
     profile = load_bus_profile(bus)
-    argv = _dsp_argv(bus, rate_hz, duration_s)
     saved = allowed_cpus()
     if cpus is not None:
-        argv += ["--cpu", str(cpus[1])]
         pin(cpus[0])
     try:
         summary = bridge.run_loop(preset, scenario, profile, "smc_rbf", out_dir, mode=mode,
-                                  spin_s=spin_s, dsp_argv=argv)
+                                  spin_s=spin_s,
+                                  dsp_cpu=cpus[1] if cpus is not None else None)
     finally:
         if cpus is not None and saved:
             os.sched_setaffinity(0, saved)

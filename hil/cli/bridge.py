@@ -123,22 +123,6 @@ def _status_line(enabled: bool) -> Any:
     return show
 
 
-def _dsp_argv(args: argparse.Namespace, faults_text: str | None) -> list[str]:
-    """The `hil dsp` command line that mirrors this `hil loop` (for the child process)."""
-    argv = ["--bus", args.bus, "--preset", args.preset, "--scenario", args.scenario,
-            "--road-class", args.road_class, "--speed-kmh", repr(args.speed_kmh),
-            "--excitation-scale", repr(args.excitation_scale), "--seed", str(args.seed),
-            "--controller", args.controller, "--idle-timeout-s", "30"]
-    for opt, value in (("--excitation", args.excitation), ("--duration-s", args.duration_s),
-                       ("--cpu", getattr(args, "dsp_cpu", None)),
-                       ("--rate-hz", args.rate_hz), ("--faults", faults_text),
-                       ("--watchdog-ms", getattr(args, "watchdog_ms", None)),
-                       ("--reenable-after-ms", args.reenable_after_ms)):
-        if value is not None:
-            argv += [opt, str(value)]
-    return argv
-
-
 def cmd_loop(args: argparse.Namespace) -> int:
     from hil.cli.main import default_out, print_summary
     from hil.run import bridge
@@ -149,7 +133,7 @@ def cmd_loop(args: argparse.Namespace) -> int:
         preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
         traffic_name=args.traffic,
         reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
-        status_line=_status_line(not args.quiet), dsp_argv=_dsp_argv(args, args.faults),
+        status_line=_status_line(not args.quiet), dsp_cpu=args.dsp_cpu,
     )
     _end_status_line(args)
     print_summary(summary, out)
@@ -189,12 +173,9 @@ def cmd_dsp(args: argparse.Namespace) -> int:
                               reenable_after_ms=args.reenable_after_ms,
                               idle_timeout_s=args.idle_timeout_s,
                               busy_poll=args.busy_poll)
-    print(f"dsp: {how}; answered {dsp.answered} ticks, rejected {dict(dsp.rejected)}, "
-          f"clipped {dsp.clipped}" + (f", error: {dsp.error}" if dsp.error else ""),
-          file=sys.stderr)
-    if how == "interrupted":
-        return 130
-    return 1 if dsp.error or how == "idle_timeout" else 0
+    line, code = bridge.dsp_outcome(how, dsp)
+    print(line, file=sys.stderr)
+    return code
 
 
 def _end_status_line(args: argparse.Namespace) -> None:

@@ -18,6 +18,7 @@ from typing import Any
 
 from hil.config.files import check_keys, load_yaml, resolve
 from hil.errors import ConfigError
+from plant.params import PlantParams
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,20 @@ class BridgeSettings:
                 f"bridge.max_delta_counter must be <= 14, got {self.max_delta_counter}"
             )
 
+    # the YAML keys are in milliseconds (what a bench engineer writes); the loop works in
+    # seconds, converted here and nowhere else
+    @property
+    def watchdog_s(self) -> float:
+        return self.watchdog_ms / 1e3
+
+    @property
+    def lockstep_timeout_s(self) -> float:
+        return self.lockstep_timeout_ms / 1e3
+
+    @property
+    def status_period_s(self) -> float:
+        return self.status_period_ms / 1e3
+
 
 @dataclass(frozen=True)
 class Preset:
@@ -64,7 +79,7 @@ class Preset:
     name: str
     path: Path
     description: str
-    plant: Any  # plant.params.PlantParams
+    plant: PlantParams
     controllers: dict[str, dict[str, Any]] = field(default_factory=dict)
     bridge: BridgeSettings = field(default_factory=BridgeSettings)
     rate_hz: float = 1000.0

@@ -8,9 +8,9 @@ through the same codec as the bench DSP is specified to (protocol/README.md):
   per command sent;
 - a rejected frame is dropped and counted, never answered; a tick with a frame missing is
   not answered (the plant holds the last command and its watchdog watches);
-- DSP_Status every ``status_period_ms`` (of plant ticks while running, of wall time while
+- DSP_Status every ``status_period_s`` (of plant ticks while running, of wall time while
   waiting): IDLE before the first measurement, RUNNING, FAULT once the controller failed;
-- when the plant reports SAFE_STOP, it re-enables only if told to (``reenable_after_ms``):
+- when the plant reports SAFE_STOP, it re-enables only if told to (``reenable_after_s``):
   then it resets the controller, sends one REENABLE_REQUEST and ENABLE after it.
 
 Fault injection: ``stall`` (stop answering for a while, at a given plant time) and ``kill``
@@ -45,8 +45,8 @@ class DspSide:
         clock: Clock,
         *,
         faults: FaultSpec | None = None,
-        status_period_ms: float = 50.0,
-        reenable_after_ms: float | None = None,
+        status_period_s: float = 0.05,
+        reenable_after_s: float | None = None,
         max_delta_counter: int = 3,
         on_kill: Callable[[], None] | None = None,
     ) -> None:
@@ -55,11 +55,11 @@ class DspSide:
         self.dt_s = dt_s
         self.clock = clock
         self.faults = faults or FaultSpec()
-        self.reenable_after_ms = reenable_after_ms
+        self.reenable_after_s = reenable_after_s
         self.on_kill = on_kill
         self.receiver = protocol.Receiver(max_delta_counter=max_delta_counter)
-        self._status_every = max(1, round(status_period_ms / 1e3 / dt_s))
-        self.status_period_s = status_period_ms / 1e3
+        self._status_every = max(1, round(status_period_s / dt_s))
+        self.status_period_s = status_period_s
         self._angles: dict[int, protocol.MeasurementAngles] = {}
         self._rates: dict[int, protocol.MeasurementRates] = {}
         self.counter = 0
@@ -132,9 +132,9 @@ class DspSide:
         if self._safe_since_tick is None:
             self._safe_since_tick = frame.tick
         if (
-            self.reenable_after_ms is not None
+            self.reenable_after_s is not None
             and self._reenable_step == 0
-            and (frame.tick - self._safe_since_tick) * self.dt_s * 1e3 >= self.reenable_after_ms
+            and (frame.tick - self._safe_since_tick) * self.dt_s >= self.reenable_after_s
         ):
             self._reenable_step = 1
             self.controller.reset()

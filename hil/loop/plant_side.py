@@ -33,14 +33,15 @@ from typing import Any
 import can
 
 import protocol
-from hil.config.preset import Preset
-from hil.config.scenarios import Scenario
+from hil.config.preset import BridgeSettings
+from hil.controllers import MeasurementLike, Reference
 from hil.loop import osstat, wire
 from hil.loop.clock import Clock, wait_until
+from hil.loop.closed_loop import PlantTick
 from hil.loop.safety import Supervisor
 from hil.loop.timing import Histogram
 from hil.record.recorder import Recorder
-from hil.run import factory
+from plant import Plant
 
 # Rejections are all counted; the first few of each reason are also logged one by one,
 # then one in every LOG_EVERY (a fuzzing run must not fill the disk with events).
@@ -75,25 +76,25 @@ class PlantSide:
     def __init__(
         self,
         bus: can.BusABC,
-        preset: Preset,
-        scenario: Scenario,
+        plant: Plant,
+        reference: Reference,
+        bridge: BridgeSettings,
         recorder: Recorder,
         clock: Clock,
         *,
-        seed: int = 0,
         idle: Callable[[], None] | None = None,
         on_tick: Callable[[int], None] | None = None,
     ) -> None:
         self.bus = bus
-        self.preset = preset
-        self.scenario = scenario
+        self.bridge = bridge
         self.rec = recorder
         self.clock = clock
         self.idle = idle
         self.on_tick = on_tick
-        self.dt_s = preset.dt_s
-        self.plant = factory.make_plant(preset, scenario, seed=seed)
-        self.receiver = protocol.Receiver(max_delta_counter=preset.bridge.max_delta_counter)
+        self.dt_s = plant.dt_s
+        self.plant = plant
+        self._tick = PlantTick(plant, reference, plant.dt_s)
+        self.receiver = protocol.Receiver(max_delta_counter=bridge.max_delta_counter)
         self.stats = LoopStats()
         self.k = 0
         self.cmd: protocol.TorqueCommand | None = None
@@ -102,22 +103,21 @@ class PlantSide:
         self._answered: set[int] = set()
         self._rtt_this_tick = math.nan
         self.supervisor = Supervisor(
-            watchdog_s=preset.bridge.watchdog_ms / 1e3,
-            max_bad_in_row=preset.bridge.max_bad_frames_in_row,
+            watchdog_s=bridge.watchdog_s,
+            max_bad_in_row=bridge.max_bad_frames_in_row,
             on_event=self.event,
             start_s=0.0,
             reenable_mode=int(protocol.Mode.REENABLE_REQUEST),
             enable_mode=int(protocol.Mode.ENABLE),
         )
-        self._status_every = max(1, round(preset.bridge.status_period_ms / 1e3 / self.dt_s))
+        self._status_every = max(1, round(bridge.status_period_s / self.dt_s))
         self._status_counter = 0
         self._status_due = False
         self._send_errors_in_row = 0
         self.stop_reason: str | None = None  # set by a signal handler or a fatal error
         self.ended = "completed"
         self.dsp_seen = False
-        self._ref = scenario.reference.reference
-        self._meas: Any = None
+        self._meas: MeasurementLike | None = None
         self.saturation_flag = False
 
     # -- events and frames ---------------------------------------------------------------
@@ -268,12 +268,12 @@ class PlantSide:
         # the actuator saturates a demand beyond its limit (counted by the plant); the
         # status frame carries the flag while it lasts
         self.saturation_flag = truth.saturated_az or truth.saturated_el
-        qd = self._ref(k * self.dt_s)[0]
-        self.rec.row(factory.signal_row(
-            k, self.dt_s, truth, self._meas, (qd[0], qd[1]), applied, age,
-            self.supervisor.safe, tick_late_us, self._rtt_this_tick,
+        assert self._meas is not None  # send_measurement ran before the first tick
+        self.rec.row(self._tick.record(
+            k, self._meas, applied, truth=truth, cmd_age_ticks=age, safe=self.supervisor.safe,
+            tick_late_us=tick_late_us, rtt_us=self._rtt_this_tick,
         ))
-        self.plant.step(applied[0], applied[1])
+        self._tick.step(applied)
         self._rtt_this_tick = math.nan
         self.k = k + 1
         self.stats.ticks += 1
@@ -419,7 +419,7 @@ def wait_for_dsp(side: PlantSide, timeout_s: float) -> bool:
             return False
         if now >= next_hb:
             side.send_status(protocol.State.IDLE)
-            next_hb = now + side.preset.bridge.status_period_ms / 1e3
+            next_hb = now + side.bridge.status_period_s
         side.poll(min(0.01, max(0.0, end - now)))
     # frames heard while waiting (the DSP's heartbeats) must not count as rejections
     side.supervisor.bad_in_row = 0

@@ -8,11 +8,15 @@ it is stepped with the command of that tick).
 from __future__ import annotations
 
 import csv
+import math
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+
+from hil.controllers import MeasurementLike
+from plant import PlantTruth
 
 COLUMNS: tuple[str, ...] = (
     "t_s",
@@ -40,6 +44,47 @@ COLUMNS: tuple[str, ...] = (
     "rtt_us",  # measurement sent -> answering command received, NaN if none this tick
 )
 INDEX = {name: i for i, name in enumerate(COLUMNS)}
+
+
+def signal_row(
+    tick: int,
+    dt_s: float,
+    truth: PlantTruth,
+    meas: MeasurementLike,
+    ref: tuple[float, float],
+    tau_cmd: tuple[float, float],
+    cmd_age_ticks: float,
+    safe: bool,
+    tick_late_us: float = 0.0,
+    rtt_us: float = math.nan,
+) -> tuple[float, ...]:
+    """One row of signals.csv (columns in COLUMNS)."""
+    th_az = truth.theta_az_rad
+    th_el = truth.theta_el_rad
+    return (
+        tick * dt_s,
+        tick,
+        ref[0],
+        ref[1],
+        truth.q_az_rad,
+        truth.q_el_rad,
+        th_az,
+        th_el,
+        ref[0] - th_az,
+        ref[1] - th_el,
+        meas.q_az_rad,
+        meas.q_el_rad,
+        meas.omega_az_rad_s,
+        meas.omega_el_rad_s,
+        tau_cmd[0],
+        tau_cmd[1],
+        truth.tau_az_nm,
+        truth.tau_el_nm,
+        cmd_age_ticks,
+        1 if safe else 0,
+        tick_late_us,
+        rtt_us,
+    )
 
 
 class SignalWriter:

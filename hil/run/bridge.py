@@ -41,7 +41,8 @@ from hil.record.jsonio import write_json
 from hil.record.metrics import run_metrics
 from hil.record.recorder import Recorder
 from hil.record.signals_file import read_signals
-from hil.run import factory
+from hil.run import dsp_child, factory
+from hil.run.summary import loop_section, plant_counters, run_summary
 
 MODES = ("realtime", "lockstep")
 EXIT_OK, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 130
@@ -79,8 +80,8 @@ def make_dsp(bus: can.BusABC, preset: Preset, scenario: Scenario, controller_nam
     controller = factory.make_controller(preset, scenario, controller_name)
     controller.reset()
     return DspSide(bus, controller, preset.dt_s, clock, faults=faults,
-                   status_period_ms=preset.bridge.status_period_ms,
-                   reenable_after_ms=reenable_after_ms,
+                   status_period_s=preset.bridge.status_period_s,
+                   reenable_after_s=None if reenable_after_ms is None else reenable_after_ms / 1e3,
                    max_delta_counter=preset.bridge.max_delta_counter, on_kill=on_kill)
 
 
@@ -120,8 +121,9 @@ def run_plant(
     try:
         if faults.on_bus:
             wrapped = FaultyBus(bus, faults, tick=lambda: side.k if side else 0)
-        side = PlantSide(wrapped, preset, scenario, recorder, clock, seed=seed, idle=idle,
-                         on_tick=on_tick)
+        plant = factory.make_plant(preset, scenario, seed=seed)
+        side = PlantSide(wrapped, plant, scenario.reference, preset.bridge, recorder, clock,
+                         idle=idle, on_tick=on_tick)
 
         def request_stop(name: str) -> None:
             assert side is not None
@@ -134,7 +136,7 @@ def run_plant(
             elif mode == "realtime":
                 side.run_realtime(n_ticks, spin_s, status_line)
             else:
-                side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_ms / 1e3, spin_s)
+                side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_s, spin_s)
         if side.stop_reason:
             ended = side.stop_reason
             if ended == "interrupted":
@@ -163,59 +165,51 @@ def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, re
                   mode: str, ended: str, error: str | None, wall_s: float, cpu_s: float,
                   n_ticks: int, bus: can.BusABC, labels: dict[str, Any]) -> dict[str, Any]:
     signals = read_signals(recorder.run_dir / "signals.csv")
-    faults = sorted(side.supervisor.faults) if side else []
     had_fault = bool(side and side.supervisor.first_fault)
     exit_code = EXIT_INTERRUPTED if ended == "interrupted" else (
         EXIT_OK if ended == "completed" and not had_fault else EXIT_FAULT)
-    st = side.stats if side else None
-    loop: dict[str, Any] = {}
-    if st is not None and side is not None:
-        loop = {
-            "ticks": st.ticks,
-            "ticks_planned": n_ticks,
-            "overruns": st.overruns,
-            "tick_late_us": st.tick_late_us.summary(),
-            "tick_work_us": st.work_us.summary(),
-            "rtt_us": st.rtt_us.summary(),
-            "commands_on_time": st.commands_on_time,
-            "commands_late": st.commands_late,
-            "commands_missing": st.commands_missing,
-            "commands_ahead": st.commands_ahead,
-            "fraction_on_time": st.commands_on_time / st.ticks if st.ticks else None,
-            "rejected": dict(st.rejected),
-            "send_errors": st.send_errors,
-            "recv_errors": st.recv_errors,
-            "safe_state_entries": side.supervisor.safe_entries,
-            "reenables": side.supervisor.reenables,
-            "first_fault": side.supervisor.first_fault,
-            "faults_active_at_end": faults,
-            "frames_logged": recorder.frames_logged,
-            "rows_logged": recorder.signals.rows_written,
-            "events_logged": recorder.events_logged,
-            "wall_time_s": wall_s,
-            "loop_time_s": st.loop_s,
-            "cpu_percent": 100.0 * cpu_s / wall_s if wall_s > 0 else None,
-        }
-        if st.os:
-            loop["os"] = st.os  # what the machine took from the loop (hil.loop.osstat)
-        if isinstance(bus, FaultyBus):
-            loop["injected"] = dict(bus.injected)
-    return {
-        "mode": mode,
-        **labels,
-        "preset": preset.name,
-        "scenario": scenario.spec.label,
-        "rate_hz": preset.rate_hz,
-        "duration_s": scenario.duration_s,
-        "window_s": list(scenario.window_s),
-        "metrics": run_metrics(signals, scenario) if len(signals.get("t_s", [])) else {
-            "az": None, "el": None},
-        "plant": factory.plant_counters(side.plant) if side else {},
-        "loop": loop,
-        "ended": ended,
-        "error": error,
-        "exit_code": exit_code,
-    }
+    loop = loop_section(side, recorder, n_ticks, bus, wall_s, cpu_s) if side else {}
+    metrics = run_metrics(signals, scenario) if len(signals.get("t_s", [])) else {
+        "az": None, "el": None}
+    return run_summary(preset, scenario, mode=mode, labels=labels, metrics=metrics,
+                       plant=plant_counters(side.plant) if side else {}, ended=ended,
+                       loop=loop, error=error, exit_code=exit_code)
+
+
+def run_with_inline_dsp(
+    preset: Preset,
+    scenario: Scenario,
+    plant_bus: can.BusABC,
+    dsp_bus: can.BusABC,
+    controller_name: str,
+    out_dir: Path,
+    *,
+    clock: Clock,
+    faults: FaultSpec,
+    reenable_after_ms: float | None = None,
+    patch_dsp: Callable[[DspSide], None] | None = None,
+    **plant_options: Any,
+) -> tuple[dict[str, Any], DspSide]:
+    """Plant side and software DSP in one thread: the DSP answers in the plant's ``idle``.
+
+    No thread switch, so Python's GIL and its 5 ms switch interval never sit in the loop.
+    ``plant_options`` go to :func:`run_plant`; ``patch_dsp`` may alter the DSP first (tests).
+    Returns the summary (with its ``dsp`` section, as written to summary.json) and the DSP.
+    """
+    dsp = make_dsp(dsp_bus, preset, scenario, controller_name, clock, faults, reenable_after_ms)
+    if patch_dsp is not None:
+        patch_dsp(dsp)
+
+    def idle() -> None:
+        dsp.service(0.0)
+        dsp.heartbeat()
+
+    summary = run_plant(preset, scenario, plant_bus, out_dir, clock=clock, faults=faults,
+                        idle=idle, **plant_options)
+    summary["dsp"] = {"answered": dsp.answered, "rejected": dict(dsp.rejected),
+                      "clipped": dsp.clipped, "error": dsp.error, "killed": dsp.dead}
+    write_json(Path(out_dir) / "summary.json", summary)
+    return summary, dsp
 
 
 def run_loop(
@@ -231,47 +225,41 @@ def run_loop(
     spin_s: float = 0.002,
     seed: int = 0,
     status_line: Callable[[PlantSide], None] | None = None,
-    dsp_argv: list[str] | None = None,
+    dsp_cpu: int | None = None,
     traffic_name: str = "traffic.log",
 ) -> dict[str, Any]:
-    """Plant and software DSP on one bus profile (hil loop)."""
+    """Plant and software DSP on one bus profile (hil loop).
+
+    ``host_dsp: inline`` profiles run the DSP in the plant's thread; the others start it
+    as a child process (:mod:`hil.run.dsp_child`, pinned to ``dsp_cpu`` if given).
+    """
     faults = faults or FaultSpec()
     clock = MonotonicClock()
     labels = {"controller": controller_name, "bus": profile.describe(),
               "dsp_host": profile.host_dsp, "faults": faults.as_dict()}
+    plant_options: dict[str, Any] = {
+        "mode": mode, "spin_s": spin_s, "seed": seed, "status_line": status_line,
+        "labels": labels, "traffic_name": traffic_name, "traffic_channel": profile.channel}
     if profile.host_dsp == "inline":
         channel = f"{profile.channel}-{os.getpid()}-{time.monotonic_ns()}"  # private to this run
         plant_bus = open_bus(profile, channel)
         dsp_bus = open_bus(profile, channel)
         try:
-            dsp = make_dsp(dsp_bus, preset, scenario, controller_name, clock, faults,
-                           reenable_after_ms)
-
-            def idle() -> None:
-                dsp.service(0.0)
-                dsp.heartbeat()
-
-            summary = run_plant(preset, scenario, plant_bus, out_dir, mode=mode, clock=clock,
-                                faults=faults, idle=idle, spin_s=spin_s, seed=seed,
-                                status_line=status_line, labels=labels,
-                                traffic_name=traffic_name, traffic_channel=profile.channel)
-            summary["dsp"] = {"answered": dsp.answered, "rejected": dict(dsp.rejected),
-                              "clipped": dsp.clipped, "error": dsp.error, "killed": dsp.dead}
+            summary, _ = run_with_inline_dsp(
+                preset, scenario, plant_bus, dsp_bus, controller_name, out_dir, clock=clock,
+                faults=faults, reenable_after_ms=reenable_after_ms, **plant_options)
         finally:
             plant_bus.shutdown()
             dsp_bus.shutdown()
-        write_json(Path(out_dir) / "summary.json", summary)
         return summary
 
     # the DSP in its own process, on the same bus
     plant_bus = open_bus(profile)
-    child = subprocess.Popen([sys.executable, "-m", "hil", "dsp", *(dsp_argv or [])],
-                             stdin=subprocess.DEVNULL)
+    child = dsp_child.spawn(dsp_child.DspChildConfig.of(
+        preset, scenario, profile, controller_name, faults, reenable_after_ms, dsp_cpu), out_dir)
     try:
-        summary = run_plant(preset, scenario, plant_bus, out_dir, mode=mode, clock=clock,
-                            faults=faults, spin_s=spin_s, seed=seed, status_line=status_line,
-                            labels=labels, traffic_name=traffic_name,
-                            traffic_channel=profile.channel)
+        summary = run_plant(preset, scenario, plant_bus, out_dir, clock=clock, faults=faults,
+                            **plant_options)
     finally:
         plant_bus.shutdown()
         try:
@@ -313,3 +301,12 @@ def run_dsp(
     finally:
         bus.shutdown()
     return how, dsp
+
+
+def dsp_outcome(how: str, dsp: DspSide) -> tuple[str, int]:
+    """The one line a software DSP prints when it ends, and its exit code."""
+    line = (f"dsp: {how}; answered {dsp.answered} ticks, rejected {dict(dsp.rejected)}, "
+            f"clipped {dsp.clipped}" + (f", error: {dsp.error}" if dsp.error else ""))
+    if how == "interrupted":
+        return line, EXIT_INTERRUPTED
+    return line, EXIT_FAULT if dsp.error or how == "idle_timeout" else EXIT_OK

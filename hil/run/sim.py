@@ -1,6 +1,7 @@
 """Offline closed loop: plant and software controller, no bus, as fast as Python goes.
 
-Per tick k (t = k*dt_s): measure -> controller.update(t, measurement) -> plant.step.
+Per tick k (t = k*dt_s): measure -> controller.update(t, measurement) -> plant.step, the
+one tick of hil.loop.closed_loop.
 With ``quantize_wire`` the measurement and the command pass through exactly the rounding
 the CAN frames apply (protocol.quantize), so the result equals a lock-step run over a bus
 (tests/hil/test_lockstep_equivalence.py proves it).
@@ -17,11 +18,12 @@ import numpy as np
 
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
-from hil.loop import wire
+from hil.loop.closed_loop import ClosedLoop
 from hil.record.jsonio import write_json
 from hil.record.metrics import run_metrics
 from hil.record.signals_file import COLUMNS, SignalWriter
 from hil.run import factory
+from hil.run.summary import plant_counters, run_summary
 
 
 @dataclass
@@ -50,25 +52,13 @@ def run_offline(
     plant = factory.make_plant(preset, scenario, seed=seed)
     controller = factory.make_controller(preset, scenario, controller_name)
     controller.reset()
+    loop = ClosedLoop(plant, controller, scenario.reference, dt_s, quantize_wire=quantize_wire)
     n_ticks = int(round(scenario.duration_s / dt_s))
-    ref_fn = scenario.reference.reference
 
     rows: list[tuple[float, ...]] = []
     wall0 = time.perf_counter()
-    clipped = 0
     for k in range(n_ticks):
-        t_s = k * dt_s
-        meas = plant.measure()
-        if quantize_wire:
-            meas = wire.through_wire(meas)
-        tau = controller.update(t_s, meas)
-        if quantize_wire:
-            tau, was_clipped = wire.command_through_wire(tau)
-            clipped += was_clipped
-        qd = ref_fn(t_s)[0]
-        rows.append(factory.signal_row(k, dt_s, plant.truth(), meas, (qd[0], qd[1]), tau, 0,
-                                       False))
-        plant.step(tau[0], tau[1])
+        rows.append(loop.tick(k))
     loop_s = time.perf_counter() - wall0
 
     data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
@@ -82,27 +72,12 @@ def run_offline(
             writer.append(row)
         writer.close()
     wall_s = time.perf_counter() - wall0
-    summary: dict[str, Any] = {
-        "mode": "offline",
-        "preset": preset.name,
-        "scenario": scenario.spec.label,
-        "controller": controller_name,
-        "rate_hz": preset.rate_hz,
-        "duration_s": scenario.duration_s,
-        "ticks": n_ticks,
-        "quantize_wire": quantize_wire,
-        "seed": seed,
-        "window_s": list(scenario.window_s),
-        "metrics": run_metrics(signals, scenario),
-        "plant": factory.plant_counters(plant),
-        "commands_clipped_to_wire_range": clipped,
-        "loop_time_s": loop_s,
-        "wall_time_s": wall_s,
-        "ended": "completed",
-    }
+    summary = run_summary(
+        preset, scenario, mode="offline", labels={"controller": controller_name},
+        metrics=run_metrics(signals, scenario), plant=plant_counters(plant),
+        ended="completed", ticks=n_ticks, quantize_wire=quantize_wire, seed=seed,
+        commands_clipped_to_wire_range=loop.clipped, loop_time_s=loop_s, wall_time_s=wall_s,
+    )
     if run_dir is not None:
         write_json(run_dir / "summary.json", summary)
     return SimResult(summary, signals, run_dir)
-
-
-

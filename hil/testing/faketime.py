@@ -69,26 +69,19 @@ def run_fake(
     dsp_bus = can.Bus(interface="virtual", channel=channel)
     rogue = can.Bus(interface="virtual", channel=channel) if inject else None
     faults = faults or FaultSpec()
-    dsp = bridge.make_dsp(dsp_bus, preset, scenario, controller, clock, faults,
-                          reenable_after_ms)
-    if patch_dsp is not None:
-        patch_dsp(dsp)
     plant_bus: can.BusABC = FakeTimeBus(plant_inner, clock)
     if wrap_plant_bus is not None:
         plant_bus = wrap_plant_bus(plant_bus)
-
-    def idle() -> None:
-        dsp.service(0.0)
-        dsp.heartbeat()
 
     def on_tick(k: int) -> None:
         if inject is not None and rogue is not None:
             inject(k, rogue)
 
     try:
-        summary = bridge.run_plant(
-            preset, scenario, plant_bus, out_dir, mode=mode, clock=clock, faults=faults,
-            idle=idle, spin_s=0.0002, seed=seed, on_tick=on_tick,
+        summary, dsp = bridge.run_with_inline_dsp(
+            preset, scenario, plant_bus, dsp_bus, controller, out_dir, clock=clock,
+            faults=faults, reenable_after_ms=reenable_after_ms, patch_dsp=patch_dsp,
+            mode=mode, spin_s=0.0002, seed=seed, on_tick=on_tick,
             labels={"controller": controller, "time": "fake", **(labels or {})},
         )
     finally:

@@ -1,0 +1,111 @@
+"""The software DSP as a child process of ``hil loop``, started from a serialised config.
+
+With the DSP in its own process (buses that cross processes: udp_multicast, SocketCAN),
+``hil loop`` writes what the DSP needs to know — the preset file and the overrides in
+force, the scenario, the controller, the bus profile, the faults — to ``dsp_child.json``
+in the run directory and starts ``python -m hil.run.dsp_child FILE``. The child rebuilds
+exactly the same objects through :mod:`hil.config`; nothing goes through the command line,
+so the composition layer never depends on the CLI.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hil.config.bus_profile import BusProfile, load_bus_profile
+from hil.config.faults import FaultSpec
+from hil.config.preset import BridgeSettings, Preset, load_preset
+from hil.config.scenarios import Scenario, ScenarioSpec, build
+from hil.errors import HilError
+
+CHILD_IDLE_TIMEOUT_S = 30.0  # a child whose plant never starts does not linger
+
+
+@dataclass(frozen=True)
+class DspChildConfig:
+    """Everything the child DSP rebuilds its run from (JSON-serialisable)."""
+
+    preset_path: str
+    rate_hz: float
+    bridge: dict[str, Any]
+    scenario: dict[str, Any]
+    controller: str
+    bus: str
+    faults: dict[str, Any]
+    reenable_after_ms: float | None = None
+    cpu: int | None = None
+    idle_timeout_s: float = CHILD_IDLE_TIMEOUT_S
+
+    @classmethod
+    def of(cls, preset: Preset, scenario: Scenario, profile: BusProfile, controller: str,
+           faults: FaultSpec, reenable_after_ms: float | None,
+           cpu: int | None) -> DspChildConfig:
+        return cls(
+            preset_path=str(preset.path), rate_hz=preset.rate_hz,
+            bridge=dataclasses.asdict(preset.bridge),
+            scenario=dataclasses.asdict(scenario.spec), controller=controller,
+            bus=str(profile.path or profile.name), faults=faults.as_dict(),
+            reenable_after_ms=reenable_after_ms, cpu=cpu,
+        )
+
+    def write(self, path: Path) -> Path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(dataclasses.asdict(self), indent=1), encoding="utf-8")
+        return path
+
+    @classmethod
+    def read(cls, path: Path) -> DspChildConfig:
+        return cls(**json.loads(Path(path).read_text(encoding="utf-8")))
+
+    def rebuild(self) -> tuple[Preset, Scenario, BusProfile, FaultSpec]:
+        """The preset (with the parent's overrides), scenario, bus and faults of the run."""
+        preset = dataclasses.replace(load_preset(self.preset_path), rate_hz=self.rate_hz,
+                                     bridge=BridgeSettings(**self.bridge))
+        scenario = build(ScenarioSpec(**self.scenario), preset.dt_s)
+        faults = dict(self.faults)
+        faults["delay_ticks"] = tuple(faults["delay_ticks"])
+        return preset, scenario, load_bus_profile(self.bus), FaultSpec(**faults)
+
+
+def spawn(config: DspChildConfig, out_dir: Path) -> subprocess.Popen[bytes]:
+    """Start the child DSP on ``config`` (written to ``out_dir/dsp_child.json``)."""
+    path = config.write(Path(out_dir) / "dsp_child.json")
+    return subprocess.Popen([sys.executable, "-m", "hil.run.dsp_child", str(path)],
+                            stdin=subprocess.DEVNULL)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from hil.loop.affinity import pin
+    from hil.run.bridge import dsp_outcome, run_dsp
+
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print("usage: python -m hil.run.dsp_child DSP_CHILD.json", file=sys.stderr)
+        return 2
+    try:
+        cfg = DspChildConfig.read(Path(args[0]))
+        preset, scenario, profile, faults = cfg.rebuild()
+        if cfg.cpu is not None:
+            pin(cfg.cpu, "--dsp-cpu")
+        how, dsp = run_dsp(preset, scenario, profile, cfg.controller, faults=faults,
+                           reenable_after_ms=cfg.reenable_after_ms,
+                           idle_timeout_s=cfg.idle_timeout_s)
+    except HilError as exc:
+        print(f"hil dsp (child): error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except (OSError, ValueError, TypeError, KeyError) as exc:
+        print(f"hil dsp (child): error: {args[0]}: {exc}", file=sys.stderr)
+        return 2
+    line, code = dsp_outcome(how, dsp)
+    print(line, file=sys.stderr)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
