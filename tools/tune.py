@@ -31,9 +31,11 @@ from typing import Any
 
 import numpy as np
 
+from hil.controllers.registry import NAMES
+
 REPO = Path(__file__).resolve().parent.parent
 BENCH_YAML = REPO / "configs" / "presets" / "bench.yaml"
-CONTROLLERS = ("smc_rbf", "smc", "pid")
+CONTROLLERS = NAMES  # hil/controllers/registry.py
 
 # ------------------------------------------------------------------------ the search space
 # (gain, axis index or None for a scalar, log10 low, log10 high). Units: Lambda, gamma 1/s;

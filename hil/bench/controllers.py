@@ -1,29 +1,26 @@
 """Per-tick cost of the controllers: ``python -m hil.bench.controllers``.
 
 A benchmark, not a test (wall-clock figures vary by machine). It times ``update()`` of each
-controller with the paper's mass matrix written as a numpy function (what
-``plant.dynamics.mass_matrix`` is expected to cost), and compares the float/``math`` RBF
-layer + weight update used in smc_rbf.py with the same arithmetic in numpy.
+controller with the paper's mass matrix from ``plant.dynamics.mass_matrix`` (numpy), and
+compares the float/``math`` RBF layer + weight update used in smc_rbf.py with the same
+arithmetic in numpy.
 """
 
 from __future__ import annotations
 
-import math
 import timeit
 from typing import NamedTuple
 
 import numpy as np
 
-from . import PAPER_GAINS, NominalModel, StepReference, make_controller
-from .smc_rbf import rbf_layer
-
-_M1, _M2, _R1, _R2 = 5200.0, 2088.15, 1.05, 5.12
+from hil.controllers import NAMES, PAPER_GAINS, NominalModel, StepReference, make_controller
+from hil.controllers.smc_rbf import rbf_layer
+from plant import dynamics
+from plant.params import PAPER
 
 
 def _paper_mass_matrix(q: np.ndarray) -> np.ndarray:
-    c2 = math.cos(q[1])
-    m11 = 0.5 * _M1 * _R1**2 + _M2 * _R1**2 + _M2 * _R1 * _R2 * c2 + _M2 * _R2**2 * c2**2 / 3
-    return np.array([[m11, 0.0], [0.0, _M2 * _R2**2 / 3]])
+    return dynamics.mass_matrix(q, PAPER)
 
 
 class _Meas(NamedTuple):
@@ -86,7 +83,7 @@ def main() -> None:
     paper = NominalModel(_paper_mass_matrix)
     m0 = _paper_mass_matrix(np.zeros(2))
     const = NominalModel(lambda q: m0)
-    for name in ("smc_rbf", "smc", "pid"):
+    for name in NAMES:
         print(f"{name:8s} update: {time_update_us(name, paper):6.2f} µs (paper M(q) in numpy), "
               f"{time_update_us(name, const):6.2f} µs (constant M)")
     f, n = compare_rbf_us()

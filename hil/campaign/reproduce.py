@@ -22,10 +22,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hil.controllers import registry
+
 REPO = Path(__file__).resolve().parents[2]
 PRESETS = ("paper-literal", "bench")
-CONTROLLERS = ("smc_rbf", "smc", "pid")
-LABEL = {"smc_rbf": "SMC-RBF", "smc": "SMC", "pid": "PID"}
+CONTROLLERS = registry.NAMES
+LABEL = {name: registry.REGISTRY[name].label for name in CONTROLLERS}
 ROAD_CASES = (("D", 20.0), ("D", 30.0), ("E", 20.0), ("E", 30.0))
 
 # The paper's printed numbers (Sec. 4.1)

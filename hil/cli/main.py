@@ -12,6 +12,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from hil.controllers import registry as controllers
 from hil.errors import HilError
 
 EPILOG = """\
@@ -80,7 +81,7 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True) -> N
         g.add_argument(
             "--controller",
             default="smc_rbf",
-            choices=("smc_rbf", "smc", "pid"),
+            choices=controllers.NAMES,
             help="software controller (default: smc_rbf)",
         )
     p.add_argument(

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from hil.config.files import check_keys, load_yaml, resolve
+from hil.controllers import registry as controller_registry
 from hil.errors import ConfigError
 from plant.params import PlantParams
 
@@ -90,7 +91,6 @@ class Preset:
 
 
 PRESET_KEYS = {"preset", "description", "plant_base", "plant", "controllers", "bridge", "rate_hz"}
-CONTROLLER_NAMES = ("smc_rbf", "smc", "pid")
 
 
 def load_preset(name_or_path: str) -> Preset:
@@ -116,7 +116,7 @@ def load_preset(name_or_path: str) -> Preset:
     controllers = data.get("controllers") or {}
     if not isinstance(controllers, dict):
         raise ConfigError(f"{path}: controllers must be a mapping")
-    check_keys(controllers, set(CONTROLLER_NAMES), "controllers", path)
+    check_keys(controllers, set(controller_registry.NAMES), "controllers", path)
     for name, gains in controllers.items():
         if not isinstance(gains, dict):
             raise ConfigError(f"{path}: controllers.{name} must be a mapping of gains")
@@ -148,10 +148,8 @@ def load_preset(name_or_path: str) -> Preset:
 
 def _validate_gains(name: str, gains: dict[str, Any], path: Path) -> None:
     """Build the gain dataclass once so a bad gain fails at load, not mid-run."""
-    from hil.controllers import gains_from_dict
-
     try:
-        gains_from_dict(name, gains)
+        controller_registry.gains_from_dict(name, gains)
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"{path}: {_strip_quotes(exc)}") from None
 

@@ -17,8 +17,9 @@ from .base import (
     Reference,
     StepReference,
 )
-from .gains import PidGains, SmcGains, SmcRbfGains, gains_from_dict
+from .gains import PidGains, SmcGains, SmcRbfGains
 from .pid import PidController
+from .registry import NAMES, REGISTRY, entry, gains_from_dict
 from .smc_rbf import PlainSmcController, SmcRbfController
 
 __all__ = [
@@ -38,10 +39,12 @@ __all__ = [
     "PAPER_GAINS",
     "CONTROLLER_NAMES",
     "gains_from_dict",
+    "REGISTRY",
+    "NAMES",
     "make_controller",
 ]
 
-CONTROLLER_NAMES = ("smc_rbf", "smc", "pid")
+CONTROLLER_NAMES = NAMES  # the registry's (hil/controllers/registry.py)
 
 #: The gains exactly as printed in the paper (Sec. 3.2), with its typos read as documented in
 #: smc_rbf.py: sgn switching, no β, no weight bounding, no torque limit, no gravity model.
@@ -93,24 +96,13 @@ def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | 
             model = NominalModel(mass_matrix=model.mass_matrix, gravity=gravity)
         else:
             raise ValueError("controllers: gravity given twice (model.gravity and gravity=)")
-    if name not in CONTROLLER_NAMES:
-        raise ValueError(f"controllers.name must be one of {', '.join(CONTROLLER_NAMES)}, "
-                         f"got {name!r}")
+    e = entry(name)
     if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float)) or not dt_s > 0:
         raise ValueError(f"controllers.dt_s must be > 0, got {dt_s!r}")
-    if gains is None or isinstance(gains, Mapping):
-        g = gains_from_dict(name, gains)
-    else:
-        g = gains
-    want = {"smc_rbf": SmcRbfGains, "smc": SmcGains, "pid": PidGains}[name]
-    if not isinstance(g, want) or (name == "smc" and isinstance(g, SmcRbfGains)):
-        raise TypeError(f"controllers.{name} needs {want.__name__}, got {type(g).__name__}")
-    if name == "pid":
-        assert isinstance(g, PidGains)
-        return PidController(g, reference, model, dt_s)
-    if model is None or model.mass_matrix is _no_mass_matrix:
+    g = gains_from_dict(name, gains) if gains is None or isinstance(gains, Mapping) else gains
+    # plain SMC is the ablation: it must not be handed a network's gains by mistake
+    if not isinstance(g, e.gains) or (name == "smc" and isinstance(g, SmcRbfGains)):
+        raise TypeError(f"controllers.{name} needs {e.gains.__name__}, got {type(g).__name__}")
+    if e.needs_mass_matrix and (model is None or model.mass_matrix is _no_mass_matrix):
         raise ValueError(f"controllers.{name} needs a model with mass_matrix, got None")
-    assert isinstance(g, SmcGains)
-    if name == "smc_rbf":
-        return SmcRbfController(g, reference, model, dt_s, use_rbf=True)
-    return PlainSmcController(g, reference, model, dt_s)
+    return e.build(g, reference, model, dt_s)

@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar
 
-__all__ = ["SmcGains", "SmcRbfGains", "PidGains", "gains_from_dict"]
+__all__ = ["SmcGains", "SmcRbfGains", "PidGains"]
 
 Pair = tuple[float, float]
 _G = TypeVar("_G", bound="_Gains")
@@ -238,16 +238,3 @@ class PidGains(_Gains):
         self._set_pair("tracking_time_s", optional=True)
         self._set_pair("tau_max_nm", optional=True)
         _flag(self._k("gravity_ff"), self.gravity_ff)
-
-
-_BY_NAME: dict[str, type[_Gains]] = {"smc_rbf": SmcRbfGains, "smc": SmcGains, "pid": PidGains}
-
-
-def gains_from_dict(name: str, d: Mapping[str, Any] | None) -> _Gains:
-    """Validated gains for controller ``name`` ("smc_rbf", "smc", "pid") from a mapping."""
-    try:
-        cls = _BY_NAME[name]
-    except KeyError:
-        raise ValueError(f"controllers.name must be one of {', '.join(_BY_NAME)}, "
-                         f"got {name!r}") from None
-    return cls.from_dict(d)

@@ -15,8 +15,6 @@ from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
 from hil.errors import ConfigError
 
-CONTROLLERS = ("smc_rbf", "smc", "pid")
-
 
 def make_plant(preset: Preset, scenario: Scenario, seed: int = 0) -> Any:
     """The plant of ``preset`` driven by the scenario's hull excitation."""
@@ -70,8 +68,9 @@ def make_controller(preset: Preset, scenario: Scenario, name: str) -> Any:
     """The software controller ``name`` with the preset's gains for this scenario."""
     from hil import controllers
 
-    if name not in CONTROLLERS:
-        raise ConfigError(f"--controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    if name not in controllers.NAMES:
+        raise ConfigError(f"--controller must be one of {', '.join(controllers.NAMES)}, "
+                          f"got {name!r}")
     gains = preset.controllers.get(name, {})
     mass, gravity = nominal_model(preset.plant)
     try:
