@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from hil.controllers import ControllerError
 from hil.controllers.registry import NAMES
 
 REPO = Path(__file__).resolve().parent.parent
@@ -147,7 +148,11 @@ def simulate(preset: Any, spec: Any, controller: str, seed: int = 0,
     # the road scenarios start with the hull level (hil/config/scenarios.py rebases its
     # attitude), so the inertial angle error is the one hil.record.metrics scores
     for k in range(n):
-        meas, tau = loop.control(k)
+        try:
+            meas, tau = loop.control(k)
+        except ControllerError:  # a non-finite torque: diverged
+            completed = False
+            break
         row = loop.record(k, meas, tau)
         e1, e2 = row[ERR_AZ], row[ERR_EL]
         t_l.append(k * dt)

@@ -12,6 +12,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from hil.controllers import ControllerError
 from hil.controllers import registry as controllers
 from hil.errors import HilError
 
@@ -197,6 +198,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HilError as exc:
         print(f"hil: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except ControllerError as exc:  # hil sim: the controller failed (the bridge catches it)
+        print(f"hil: error: controller failed: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("hil: interrupted", file=sys.stderr)
         return 130

@@ -8,6 +8,7 @@ from typing import Any
 
 from .base import (
     Controller,
+    ControllerError,
     GravityFn,
     HoldReference,
     InertialEstimator,
@@ -24,6 +25,7 @@ from .smc_rbf import PlainSmcController, SmcRbfController
 
 __all__ = [
     "Controller",
+    "ControllerError",
     "MeasurementLike",
     "Reference",
     "StepReference",

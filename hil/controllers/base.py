@@ -18,6 +18,7 @@ import numpy as np
 
 __all__ = [
     "Controller",
+    "ControllerError",
     "MeasurementLike",
     "Reference",
     "StepReference",
@@ -40,16 +41,51 @@ class MeasurementLike(Protocol):
     omega_el_rad_s: float
 
 
+class ControllerError(ValueError):
+    """A controller produced a torque that is not a finite number (it has failed)."""
+
+
 class Controller(abc.ABC):
-    """A hosted software controller: measurement in, joint-side torque demand out."""
+    """A hosted software controller: measurement in, joint-side torque demand out.
+
+    Like python-can's ``BusABC.recv`` over ``_recv_internal``: :meth:`update` is concrete
+    and does what every controller needs done to its output (refuse a non-finite torque,
+    clip to ``tau_max_nm``, count the ticks clipped); a controller writes only the hook
+    :meth:`_compute` and :meth:`reset`.
+
+    Attributes
+    ----------
+    tau_max_nm : (float, float) or None
+        Per-axis torque limit, N·m, applied by :meth:`update`; None = no limit.
+    saturation_count : int
+        Ticks in which at least one axis was clipped.
+    """
+
+    tau_max_nm: tuple[float, float] | None = None
+    saturation_count: int = 0
 
     @abc.abstractmethod
     def reset(self) -> None:
         """Forget all state (estimator, integrators, adaptive weights, counters)."""
 
     @abc.abstractmethod
+    def _compute(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
+        """The control law of one tick: the torque demand before the limit."""
+
     def update(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
-        """One control tick at time ``t_s``; returns ``(tau_az_nm, tau_el_nm)``."""
+        """One control tick at time ``t_s``; returns ``(tau_az_nm, tau_el_nm)``.
+
+        Raises :class:`ControllerError` when the law's output is not finite.
+        """
+        tau1, tau2 = self._compute(t_s, meas)
+        if not (math.isfinite(tau1) and math.isfinite(tau2)):
+            raise ControllerError(f"non-finite torque ({tau1!r}, {tau2!r}) at t = {t_s:g} s")
+        lim = self.tau_max_nm
+        if lim is not None:
+            tau1, tau2, clipped = clip_pair(tau1, tau2, lim)
+            if clipped:
+                self.saturation_count += 1
+        return tau1, tau2
 
 
 # --------------------------------------------------------------------------- references

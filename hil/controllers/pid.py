@@ -37,7 +37,6 @@ from .base import (
     NominalModel,
     Reference,
     as_reference,
-    clip_pair,
     gravity_floats,
 )
 from .gains import PidGains
@@ -93,7 +92,8 @@ class PidController(Controller):
         self._tf = gains.derivative_tau_s
         self._aw = gains.anti_windup
         lim = gains.tau_max_nm
-        self._lim = lim if lim is not None else (math.inf, math.inf)
+        self.tau_max_nm = lim  # applied by Controller.update
+        self._lim = lim if lim is not None else (math.inf, math.inf)  # for the anti-windup
         tt = gains.tracking_time_s
         if tt is None:
             tt = tuple(_default_tracking_time_s(gains.Kp[i], gains.Ki[i], gains.Kd[i])
@@ -139,7 +139,7 @@ class PidController(Controller):
         self._i[i] = integ
         return v_pd + integ
 
-    def update(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
+    def _compute(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
         q1 = meas.q_az_rad
         q2 = meas.q_el_rad
         om1 = meas.omega_az_rad_s
@@ -154,7 +154,4 @@ class PidController(Controller):
         th2 = est.theta_el_rad
         v1 = self._axis(0, dt, qd1 - th1, th1, om1, g1)
         v2 = self._axis(1, dt, qd2 - th2, th2, om2, g2)
-        v1, v2, clipped = clip_pair(v1, v2, self._lim)
-        if clipped:
-            self.saturation_count += 1
         return v1, v2

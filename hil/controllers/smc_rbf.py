@@ -46,7 +46,6 @@ from .base import (
     NominalModel,
     Reference,
     as_reference,
-    clip_pair,
     gravity_floats,
     mass_matrix_floats,
 )
@@ -126,7 +125,7 @@ class SmcRbfController(Controller):
         self._r1 = gains.eps_N[0] + gains.tau_dN[0]
         self._r2 = gains.eps_N[1] + gains.tau_dN[1]
         self._robust = self._r1 > 0.0 or self._r2 > 0.0
-        self._lim = gains.tau_max_nm
+        self.tau_max_nm = gains.tau_max_nm  # applied by Controller.update
         if isinstance(gains, SmcRbfGains):
             self._centres = gains.centres
             self._b = gains.b
@@ -202,7 +201,7 @@ class SmcRbfController(Controller):
                 self._w1 = [v * f for v in w1]
                 self._w2 = [v * f for v in w2]
 
-    def update(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
+    def _compute(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
         q1 = meas.q_az_rad
         q2 = meas.q_el_rad
         om1 = meas.omega_az_rad_s
@@ -250,10 +249,6 @@ class SmcRbfController(Controller):
             g1, g2 = gravity_floats(self._grav, q1, q2)
             tau1 += g1
             tau2 += g2
-        if self._lim is not None:
-            tau1, tau2, clipped = clip_pair(tau1, tau2, self._lim)
-            if clipped:
-                self.saturation_count += 1
         return tau1, tau2
 
 

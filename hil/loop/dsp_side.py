@@ -28,6 +28,7 @@ import can
 
 import protocol
 from hil.config.faults import FaultSpec
+from hil.controllers import Controller
 from hil.loop import wire
 from hil.loop.clock import Clock
 
@@ -40,7 +41,7 @@ class DspSide:
     def __init__(
         self,
         bus: can.BusABC,
-        controller: Any,
+        controller: Controller,
         dt_s: float,
         clock: Clock,
         *,
@@ -156,9 +157,7 @@ class DspSide:
         if self.state == protocol.State.FAULT:
             return
         try:
-            tau = self.controller.update(t_s, meas)
-            if not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
-                raise ValueError(f"non-finite torque {tau}")
+            tau = self.controller.update(t_s, meas)  # raises on a non-finite torque
         except Exception as exc:  # noqa: BLE001 - a dying controller must not kill the node
             self.error = f"controller failed at tick {tick}: {type(exc).__name__}: {exc}"
             self.state = protocol.State.FAULT
