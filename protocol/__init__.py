@@ -8,6 +8,7 @@ It knows nothing of physics or loops and never imports ``plant`` or ``hil``.
 
 from .catalogue import database, dbc_path, layouts
 from .codec import decode, encode, generated_source, message_name, quantize
+from .e2e import next_counter
 from .errors import (
     CounterError,
     CounterJumpError,
@@ -49,6 +50,7 @@ from .limits import (
 from .receiver import Receiver
 
 __all__ = [
+    "next_counter",
     "ANGLE_RANGE_RAD",
     "ANGLE_RESOLUTION_RAD",
     "CounterError",

@@ -209,7 +209,9 @@ _SOURCE, _NS = _build()
 
 
 @dataclass(frozen=True)
-class _Entry:
+class CodecEntry:
+    """One message's generated codec: what :class:`protocol.Receiver` works with."""
+
     layout: MessageLayout
     binding: Binding
     decode: Callable[[bytes | bytearray], tuple[Any, int]]
@@ -234,8 +236,8 @@ def _tick_bits(binding: Binding, layout: MessageLayout) -> int:
     )
 
 
-_BY_NAME: dict[str, _Entry] = {
-    b.message: _Entry(
+_BY_NAME: dict[str, CodecEntry] = {
+    b.message: CodecEntry(
         layout=layouts()[b.message],
         binding=b,
         decode=_NS[f"dec_{b.message}"],
@@ -247,17 +249,17 @@ _BY_NAME: dict[str, _Entry] = {
     )
     for b in BINDINGS
 }
-_BY_ID: dict[int, _Entry] = {e.layout.frame_id: e for e in _BY_NAME.values()}
+_BY_ID: dict[int, CodecEntry] = {e.layout.frame_id: e for e in _BY_NAME.values()}
 #: arbitration id -> (length, generated decoder): decode's hot path, two lookups fewer.
 _FAST_BY_ID: dict[int, tuple[int, Callable[[bytes | bytearray], tuple[Any, int]]]] = {
     frame_id: (e.layout.length, e.decode) for frame_id, e in _BY_ID.items()
 }
-_STATUS_BY_NODE: dict[int, _Entry] = {
+_STATUS_BY_NODE: dict[int, CodecEntry] = {
     b.constants["node"]: _BY_NAME[b.message] for b in BINDINGS if b.frame_cls is Status
 }
 
 
-def _status_entry(frame: Status) -> _Entry:
+def _status_entry(frame: Status) -> CodecEntry:
     entry = _STATUS_BY_NODE.get(frame.node) if isinstance(frame.node, int) else None
     if entry is None:
         raise EncodeError(f"Status.node must be a Node, got {frame.node!r}")
@@ -303,7 +305,7 @@ def quantize(frame: Frame) -> Frame:
     return fn(frame)
 
 
-def decode_entry(msg: can.Message) -> tuple[_Entry, Any, int]:
+def decode_entry(msg: can.Message) -> tuple[CodecEntry, Any, int]:
     """(message entry, frame with the wire's tick bits, alive counter): for ``Receiver``."""
     try:
         if msg.is_remote_frame or msg.is_error_frame or msg.is_extended_id or msg.is_fd:
@@ -357,7 +359,7 @@ def _frame_type_error(msg: can.Message) -> FrameTypeError:
     )
 
 
-def _dlc_error(msg: can.Message, entry: _Entry) -> DlcError:
+def _dlc_error(msg: can.Message, entry: CodecEntry) -> DlcError:
     return DlcError(
         f"{entry.layout.name}: dlc {msg.dlc}, {len(msg.data)} data bytes, "
         f"expected {entry.layout.length}"
@@ -379,4 +381,4 @@ def message_name(frame: Frame) -> str:
     raise EncodeError(f"not a protocol frame: {frame!r}")
 
 
-__all__ = ["BINDINGS", "decode", "encode", "generated_source", "message_name", "quantize"]
+__all__ = ["BINDINGS", "CodecEntry", "decode", "decode_entry", "encode", "generated_source", "message_name", "quantize"]

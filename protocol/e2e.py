@@ -62,6 +62,15 @@ def profile2_crc(payload: bytes | bytearray, data_id_list: Sequence[int]) -> int
     return crc8h2f(bytes(payload[1:]) + bytes([data_id]))
 
 
+#: Profile 2's alive counter is 4 bits: it counts 0..15 and wraps.
+COUNTER_MODULO = 16
+
+
+def next_counter(counter: int) -> int:
+    """The alive counter of the next frame a sender puts on the wire (wraps 15 -> 0)."""
+    return (counter + 1) % COUNTER_MODULO
+
+
 def parse_data_id_list(text: str) -> tuple[int, ...]:
     """The DBC attribute ``E2E_DataIDList`` ("0x10,0x11,...") as 16 ints in 0..255."""
     values = tuple(int(item.strip(), 0) for item in text.split(","))
@@ -71,7 +80,9 @@ def parse_data_id_list(text: str) -> tuple[int, ...]:
 
 
 __all__ = [
+    "COUNTER_MODULO",
     "CRC8H2F_CHECK",
+    "next_counter",
     "TABLE",
     "TABLE16",
     "crc8h2f",

@@ -174,7 +174,7 @@ class DspSide:
         frame, clipped = wire.command_frame(tau, tick, int(mode), self.counter)
         self.clipped += clipped
         self._send(frame)
-        self.counter = (self.counter + 1) & 0xF
+        self.counter = protocol.next_counter(self.counter)
         self.answered += 1
         if tick % self._status_every == 0:
             self._send_status(tick)
@@ -195,7 +195,7 @@ class DspSide:
                 counter=self._status_counter,
             )
         )
-        self._status_counter = (self._status_counter + 1) & 0xF
+        self._status_counter = protocol.next_counter(self._status_counter)
 
     def heartbeat(self) -> None:
         """Wall-clock heartbeat while no measurements drive the tick-time one."""

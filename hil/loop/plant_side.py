@@ -233,7 +233,7 @@ class PlantSide:
         self.send(protocol.Status(node=protocol.Node.PLANT, state=state,
                                   fault_flags=self.fault_flags(), tick=self.k,
                                   counter=self._status_counter))
-        self._status_counter = (self._status_counter + 1) & 0xF
+        self._status_counter = protocol.next_counter(self._status_counter)
 
     def fault_flags(self) -> protocol.FaultFlags:
         names = {
