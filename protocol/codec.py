@@ -381,4 +381,5 @@ def message_name(frame: Frame) -> str:
     raise EncodeError(f"not a protocol frame: {frame!r}")
 
 
-__all__ = ["BINDINGS", "CodecEntry", "decode", "decode_entry", "encode", "generated_source", "message_name", "quantize"]
+__all__ = ["BINDINGS", "CodecEntry", "decode", "decode_entry", "encode", "generated_source",
+           "message_name", "quantize"]
