@@ -13,7 +13,6 @@ findings of PAPER-NOTES, chosen by which claim failed on which preset.
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import math
 import subprocess
@@ -523,44 +522,3 @@ def reproduce(out: Path, fig_dir: Path | None, seed: int = 0,
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(render(runs, claims, figures), encoding="utf-8")
     return runs, claims
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", type=Path, default=REPO / "docs" / "REPRODUCTION.md",
-                   help="markdown file to write (default: docs/REPRODUCTION.md)")
-    p.add_argument("--figures", type=Path, default=None, metavar="DIR",
-                   help="folder for the PNG figures (default: figures/ beside --out)")
-    p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.add_argument("--seed", type=int, default=0,
-                   help="seed of the road profiles and gyro noise (default: 0)")
-    p.add_argument("--presets", default=",".join(PRESETS),
-                   help="comma-separated presets (default: paper-literal,bench)")
-
-
-def cmd_reproduce(args: argparse.Namespace) -> int:
-    out = Path(args.out)
-    fig_dir = None if args.no_figures else (args.figures or out.parent / "figures")
-    presets = tuple(x.strip() for x in args.presets.split(",") if x.strip())
-    runs, claims = reproduce(out, fig_dir, seed=args.seed, presets=presets)
-    held = sum(c.verdict == "holds" for c in claims)
-    print(f"reproduce: {len(runs.metrics)} runs in {runs.wall_s:.1f} s; {held} of "
-          f"{len(claims)} checks hold; written {out}" + (f" and {fig_dir}/" if fig_dir else ""))
-    for c in claims:
-        print(f"  {c.cid:>3} {c.preset:<13} {c.verdict:<15} {c.claim}: {c.ours}")
-    return 0
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``hil reproduce`` (hil/cli/main.py calls this when the module exists)."""
-    p = subparsers.add_parser(
-        "reproduce", help="run every experiment of the paper on both presets, write the "
-        "table (docs/REPRODUCTION.md) and figures",
-        description=__doc__.split("\n\n")[0])
-    add_arguments(p)
-    p.set_defaults(func=cmd_reproduce)
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="reproduce_paper", description=__doc__.split("\n\n")[0])
-    add_arguments(p)
-    return cmd_reproduce(p.parse_args(argv))

@@ -124,7 +124,7 @@ def _status_line(enabled: bool) -> Any:
 
 
 def cmd_loop(args: argparse.Namespace) -> int:
-    from hil.cli.main import default_out, print_summary
+    from hil.cli.common import default_out, print_summary
     from hil.run import bridge
 
     preset, scenario, profile, faults = _common(args)
@@ -142,7 +142,7 @@ def cmd_loop(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hil.bus.open import open_bus
-    from hil.cli.main import default_out, print_summary
+    from hil.cli.common import default_out, print_summary
     from hil.run import bridge
 
     args.controller = "dsp"
@@ -184,7 +184,7 @@ def _end_status_line(args: argparse.Namespace) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from hil.cli.main import add_run_options
+    from hil.cli.common import add_run_options
 
     p = sub.add_parser(
         "loop", help="plant + software DSP over a bus (default: in-process virtual bus)",
