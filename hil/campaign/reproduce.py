@@ -17,18 +17,22 @@ import datetime
 import math
 import subprocess
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hil.controllers import registry
+from hil.campaign import reproduce_figures
+from hil.campaign.paper_cases import (
+    CONTROLLERS,
+    LABEL,
+    PRESETS,
+    ROAD_CASES,
+    Runs,
+    road_label,
+    short_case,
+)
 
 REPO = Path(__file__).resolve().parents[2]
-PRESETS = ("paper-literal", "bench")
-CONTROLLERS = registry.NAMES
-LABEL = {name: registry.REGISTRY[name].label for name in CONTROLLERS}
-ROAD_CASES = (("D", 20.0), ("D", 30.0), ("E", 20.0), ("E", 30.0))
-
 # The paper's printed numbers (Sec. 4.1)
 PAPER_SETTLING_S = {"smc_rbf": 1.45, "pid": 1.98}
 PAPER_SETTLING_IMPROVEMENT = 0.268
@@ -37,37 +41,6 @@ PAPER_PEAK_REDUCTION = {"az": -0.086, "el": -0.443}  # SMC-RBF vs PID, (rbf - pi
 SETTLING_TOL = 0.25  # relative, on each of the two settling times
 REDUCTION_TOL = 0.10  # absolute, on the peak-torque reduction (10 percentage points)
 TIE = 0.005  # peak torques within 0.5 % of each other are a tie (both at the same limit)
-
-
-def road_label(road_class: str, speed_kmh: float) -> str:
-    return f"road-{road_class}-{speed_kmh:g}kmh"
-
-
-def short_case(label: str) -> str:
-    """'road-E-30kmh' -> 'E30'."""
-    _, cls, speed = label.split("-")
-    return f"{cls}{speed.removesuffix('kmh')}"
-
-
-# ------------------------------------------------------------------------------- running
-@dataclass
-class Runs:
-    """Summaries of every run, keyed (preset, scenario label, controller), and the step
-    signals (for the figures)."""
-
-    metrics: dict[tuple[str, str, str], dict[str, Any]] = field(default_factory=dict)
-    plant: dict[tuple[str, str, str], dict[str, int]] = field(default_factory=dict)
-    step_signals: dict[tuple[str, str], dict[str, Any]] = field(default_factory=dict)
-    dt_s: dict[str, float] = field(default_factory=dict)
-    seed: int = 0
-    wall_s: float = 0.0
-
-    def m(self, preset: str, scenario: str, controller: str, axis: str) -> dict[str, Any]:
-        return self.metrics[(preset, scenario, controller)][axis]
-
-    def mu(self, preset: str, scenario: str, controller: str, axis: str) -> float | None:
-        """Eq. 17's mu_theta of one run and axis, rad (hil.record.metrics)."""
-        return self.m(preset, scenario, controller, axis)["mean_abs_error_rad"]
 
 
 def run_all(presets: tuple[str, ...] = PRESETS, seed: int = 0,
@@ -434,91 +407,15 @@ def findings(claims: list[Claim]) -> list[str]:
 
 
 # ------------------------------------------------------------------------------- figures
-def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[str, str]:
-    """Figs. 4/5 (angle, error, torque of the step; az and el) and Fig. 6 (μθ bars) per
-    preset, as PNG; returns {title: path relative to ``rel_to``}."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    fig_dir.mkdir(parents=True, exist_ok=True)
-    out: dict[str, str] = {}
-    colours = {"smc_rbf": "tab:red", "smc": "tab:green", "pid": "tab:blue"}
-
-    def rel(path: Path) -> str:
-        if rel_to is None:
-            return str(path)
-        try:
-            return str(path.resolve().relative_to(rel_to.resolve()))
-        except ValueError:
-            return str(path.resolve())
-
-    for p in runs.dt_s:
-        for i, ax in enumerate(("az", "el")):
-            fig, axs = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
-            for c in CONTROLLERS:
-                sig = runs.step_signals.get((p, c))
-                if sig is None:
-                    continue
-                t = sig["t_s"][::5]
-                axs[0].plot(t, sig[f"theta_{ax}_rad"][::5], color=colours[c], label=LABEL[c])
-                axs[1].plot(t, sig[f"err_{ax}_rad"][::5], color=colours[c])
-                axs[2].plot(t, sig[f"tau_applied_{ax}_nm"][::5] / 1e3, color=colours[c])
-            sig0 = runs.step_signals.get((p, CONTROLLERS[0]))
-            if sig0 is not None:
-                axs[0].plot(sig0["t_s"][::5], sig0[f"ref_{ax}_rad"][::5], "k--", lw=0.8,
-                            label="command")
-            axs[0].set_ylabel("inertial angle (rad)")
-            axs[1].set_ylabel("error (rad)")
-            axs[2].set_ylabel("applied torque (kN·m)")
-            axs[2].set_xlabel("t (s)")
-            lim = 0.5 if i == 0 else 0.3
-            lows = [float(np.nanmin(runs.step_signals[(p, c)][f"theta_{ax}_rad"]))
-                    for c in CONTROLLERS if (p, c) in runs.step_signals]
-            low = max(-0.3, min([-0.05, *lows]) * 1.1)  # show a falling gun, within reason
-            axs[0].set_ylim(low, lim)
-            axs[1].set_ylim(-lim / 2, lim)
-            axs[0].legend(loc="lower right", fontsize=8)
-            name = "azimuth" if ax == "az" else "elevation"
-            fig.suptitle(f"{p}: step (Eq. 16), {name} (cf. paper Fig. {4 + i})")
-            for a in axs:
-                a.grid(alpha=0.3)
-            fig.tight_layout()
-            path = fig_dir / f"{p}_step_{ax}.png"
-            fig.savefig(path, dpi=90)
-            plt.close(fig)
-            out[f"{p} step {name}"] = rel(path)
-        fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
-        cases = [road_label(c, v) for c, v in ROAD_CASES]
-        x = np.arange(len(cases))
-        for k, ax in enumerate(("az", "el")):
-            for j, c in enumerate(CONTROLLERS):
-                vals = [runs.mu(p, lab, c, ax) for lab in cases]
-                vals = [np.nan if v is None else 1e3 * v for v in vals]
-                axs[k].bar(x + (j - 1) * 0.27, vals, 0.27, color=colours[c], label=LABEL[c])
-            axs[k].set_xticks(x, [short_case(lab) for lab in cases])
-            axs[k].set_ylabel(f"μθ {ax} (mrad)")
-            axs[k].set_yscale("log")
-            axs[k].grid(alpha=0.3, axis="y")
-        axs[0].legend(fontsize=8)
-        fig.suptitle(f"{p}: μθ (Eq. 17, 6–10 s) per road case (cf. paper Fig. 6)")
-        fig.tight_layout()
-        path = fig_dir / f"{p}_road_mu.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        out[f"{p} road mu_theta"] = rel(path)
-    return out
-
-
 # ------------------------------------------------------------------------------- command
 def reproduce(out: Path, fig_dir: Path | None, seed: int = 0,
               presets: tuple[str, ...] = PRESETS) -> tuple[Runs, list[Claim]]:
     """Run everything, write the markdown to ``out`` and the PNGs to ``fig_dir``."""
     runs = run_all(presets, seed=seed)
     claims = check_claims(runs, presets)
-    figures = make_figures(runs, fig_dir, rel_to=out.parent) if fig_dir is not None else None
+    figures = None
+    if fig_dir is not None:
+        figures = reproduce_figures.make_figures(runs, fig_dir, rel_to=out.parent)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(render(runs, claims, figures), encoding="utf-8")
     return runs, claims

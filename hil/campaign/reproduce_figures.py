@@ -1,0 +1,85 @@
+"""The figures of docs/REPRODUCTION.md, like the paper's Figs. 4-6 (hil reproduce)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hil.campaign.paper_cases import CONTROLLERS, LABEL, ROAD_CASES, Runs, road_label, short_case
+
+
+def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[str, str]:
+    """Figs. 4/5 (angle, error, torque of the step; az and el) and Fig. 6 (μθ bars) per
+    preset, as PNG; returns {title: path relative to ``rel_to``}."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    out: dict[str, str] = {}
+    colours = {"smc_rbf": "tab:red", "smc": "tab:green", "pid": "tab:blue"}
+
+    def rel(path: Path) -> str:
+        if rel_to is None:
+            return str(path)
+        try:
+            return str(path.resolve().relative_to(rel_to.resolve()))
+        except ValueError:
+            return str(path.resolve())
+
+    for p in runs.dt_s:
+        for i, ax in enumerate(("az", "el")):
+            fig, axs = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+            for c in CONTROLLERS:
+                sig = runs.step_signals.get((p, c))
+                if sig is None:
+                    continue
+                t = sig["t_s"][::5]
+                axs[0].plot(t, sig[f"theta_{ax}_rad"][::5], color=colours[c], label=LABEL[c])
+                axs[1].plot(t, sig[f"err_{ax}_rad"][::5], color=colours[c])
+                axs[2].plot(t, sig[f"tau_applied_{ax}_nm"][::5] / 1e3, color=colours[c])
+            sig0 = runs.step_signals.get((p, CONTROLLERS[0]))
+            if sig0 is not None:
+                axs[0].plot(sig0["t_s"][::5], sig0[f"ref_{ax}_rad"][::5], "k--", lw=0.8,
+                            label="command")
+            axs[0].set_ylabel("inertial angle (rad)")
+            axs[1].set_ylabel("error (rad)")
+            axs[2].set_ylabel("applied torque (kN·m)")
+            axs[2].set_xlabel("t (s)")
+            lim = 0.5 if i == 0 else 0.3
+            lows = [float(np.nanmin(runs.step_signals[(p, c)][f"theta_{ax}_rad"]))
+                    for c in CONTROLLERS if (p, c) in runs.step_signals]
+            low = max(-0.3, min([-0.05, *lows]) * 1.1)  # show a falling gun, within reason
+            axs[0].set_ylim(low, lim)
+            axs[1].set_ylim(-lim / 2, lim)
+            axs[0].legend(loc="lower right", fontsize=8)
+            name = "azimuth" if ax == "az" else "elevation"
+            fig.suptitle(f"{p}: step (Eq. 16), {name} (cf. paper Fig. {4 + i})")
+            for a in axs:
+                a.grid(alpha=0.3)
+            fig.tight_layout()
+            path = fig_dir / f"{p}_step_{ax}.png"
+            fig.savefig(path, dpi=90)
+            plt.close(fig)
+            out[f"{p} step {name}"] = rel(path)
+        fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
+        cases = [road_label(c, v) for c, v in ROAD_CASES]
+        x = np.arange(len(cases))
+        for k, ax in enumerate(("az", "el")):
+            for j, c in enumerate(CONTROLLERS):
+                vals = [runs.mu(p, lab, c, ax) for lab in cases]
+                vals = [np.nan if v is None else 1e3 * v for v in vals]
+                axs[k].bar(x + (j - 1) * 0.27, vals, 0.27, color=colours[c], label=LABEL[c])
+            axs[k].set_xticks(x, [short_case(lab) for lab in cases])
+            axs[k].set_ylabel(f"μθ {ax} (mrad)")
+            axs[k].set_yscale("log")
+            axs[k].grid(alpha=0.3, axis="y")
+        axs[0].legend(fontsize=8)
+        fig.suptitle(f"{p}: μθ (Eq. 17, 6–10 s) per road case (cf. paper Fig. 6)")
+        fig.tight_layout()
+        path = fig_dir / f"{p}_road_mu.png"
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        out[f"{p} road mu_theta"] = rel(path)
+    return out
