@@ -35,7 +35,7 @@ HOST_DSP = ("inline", "process")
 HINTS = {
     "socketcan": "is the interface up? for vcan: modprobe vcan; ip link add dev vcan0 type vcan; "
     "ip link set up vcan0 (this kernel may have no CAN at all: use --bus virtual or --bus udp, "
-    "or tools/vm.py)",
+    "or tools/vm)",
     "udp_multicast": "is msgpack installed and is multicast allowed on the loopback?",
     "virtual": "",
 }

@@ -1,4 +1,4 @@
-"""Runs INSIDE the VM (tools/vm.py): the bridge over a real kernel vcan0, in one boot.
+"""Runs INSIDE the VM (tools/vm): the bridge over a real kernel vcan0, in one boot.
 
 Usage: python tests/vm/bridge_checks.py SHARE [CHECK ...]
 

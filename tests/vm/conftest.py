@@ -1,4 +1,4 @@
-"""Fixtures for the tests that run inside the QEMU/vcan VM (tools/vm.py).
+"""Fixtures for the tests that run inside the QEMU/vcan VM (tools/vm).
 
 Tests marked ``@pytest.mark.vm`` in this directory are skipped with the one-line
 reason from ``vm_available()`` where the VM cannot run, unless
@@ -8,7 +8,7 @@ reason from ``vm_available()`` where the VM cannot run, unless
 vcan0 up itself (no QEMU); the skip reason is then host_can_available()'s.
 
 Fixtures:
-  vm_tool   the tools/vm.py module (run_in_vm, CompletedRun, VMError, ...)
+  vm_tool   the tools/vm package (run_in_vm, CompletedRun, VMError, ...)
   vm_mode   "vm" or "host"
   vm_run    run_in_vm (or run_on_host) with the project's defaults: cwd = repo root, the venv's
             bin first on PATH, PYTHONPATH = repo root, no .pyc writing.
@@ -28,14 +28,16 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-VM_PY = REPO / "tools" / "vm.py"
+VM_PKG = REPO / "tools" / "vm"
 
 
 def _load_vm_tool():
     name = "stabilizer_tools_vm"
     if name in sys.modules:
         return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, VM_PY)
+    spec = importlib.util.spec_from_file_location(
+        name, VM_PKG / "__init__.py", submodule_search_locations=[str(VM_PKG)]
+    )
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod  # dataclasses look their module up here
     spec.loader.exec_module(mod)

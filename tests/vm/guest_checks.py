@@ -1,4 +1,4 @@
-"""Runs INSIDE the VM (tools/vm.py): several harness checks in one boot.
+"""Runs INSIDE the VM (tools/vm): several harness checks in one boot.
 
 Usage: python tests/vm/guest_checks.py RESULT.json
 Writes {check: {"ok": bool, "detail": ...}} to RESULT.json, prints markers on

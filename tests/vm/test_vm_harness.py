@@ -1,4 +1,4 @@
-"""The VM harness itself (tools/vm.py): real kernel SocketCAN inside a QEMU guest.
+"""The VM harness itself (tools/vm): real kernel SocketCAN inside a QEMU guest.
 
 One boot runs tests/vm/guest_checks.py, which does every in-guest check and
 writes the results as JSON into a shared tmp dir; the tests below read them.

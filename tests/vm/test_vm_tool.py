@@ -1,13 +1,14 @@
-"""Host-only tests of tools/vm.py's pieces (no VM, no download: run everywhere)."""
+"""Host-only tests of tools/vm's pieces (no VM, no download: run everywhere)."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
 import pytest
 
-vm = sys.modules["stabilizer_tools_vm"]  # loaded from tools/vm.py by conftest.py
+vm = sys.modules["stabilizer_tools_vm"]  # the tools/vm package, loaded by conftest.py
 
 
 def _parse_newc(blob: bytes):
@@ -42,9 +43,9 @@ def test_cpio_round_trip():
 
 def test_modinfo_depends():
     ko = b"\x7fELF....\0license=GPL\0depends=can-dev,virtio\0retpoline=Y\0name=vcan\0"
-    assert vm._modinfo_depends(ko) == ["can_dev", "virtio"]
-    assert vm._modinfo_depends(b"\0depends=\0name=can\0") == []
-    assert vm._modinfo_depends(b"\0name=x\0") == []
+    assert vm.modinfo_depends(ko) == ["can_dev", "virtio"]
+    assert vm.modinfo_depends(b"\0depends=\0name=can\0") == []
+    assert vm.modinfo_depends(b"\0name=x\0") == []
 
 
 def test_resolve_modules_orders_dependencies(tmp_path):
@@ -77,14 +78,15 @@ def test_command_script_env_cwd_and_exit_code(tmp_path):
 
 
 def test_guest_env_has_system_path_and_overrides():
-    env = vm._guest_env({"PATH": "/venv/bin", "X": "1"})
+    env = vm.guest_env({"PATH": "/venv/bin", "X": "1"})
     parts = env["PATH"].split(":")
     assert parts[0] == "/venv/bin" and "/usr/sbin" in parts
     assert env["X"] == "1" and env["STABILIZER_IN_VM"] == "1"
 
 
 def test_check_prints_one_line():
-    r = subprocess.run([sys.executable, str(vm.__file__), "check"], capture_output=True, text=True)
+    tool = os.path.dirname(vm.__file__)  # tools/vm: python runs its __main__.py
+    r = subprocess.run([sys.executable, tool, "check"], capture_output=True, text=True)
     assert r.returncode in (0, 1)
     assert len(r.stdout.strip().splitlines()) == 1
     ok, why = vm.vm_available()
@@ -92,9 +94,9 @@ def test_check_prints_one_line():
 
 
 def test_static_elf_detection():
-    assert not vm._is_static_elf(__file__)
+    assert not vm.is_static_elf(__file__)
     bb = vm.static_busybox()
-    assert bb is None or vm._is_static_elf(bb)
+    assert bb is None or vm.is_static_elf(bb)
 
 
 def test_run_on_host_env_cwd_streams_exit_code(tmp_path):
