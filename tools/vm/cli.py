@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TextIO
 
 from . import __doc__ as TOOL_DOC
 from .cache import cache_root
@@ -11,6 +12,7 @@ from .common import DEFAULT_TIMEOUT_S, EXIT_TIMEOUT, EXIT_VM_ERROR, PROG, VMErro
 from .host import can_mode, host_can_available, run_on_host
 from .prepare import prepare, vm_available
 from .qemu import run_in_vm
+from .streaming import Sink
 
 
 def _parse_env(items: list[str]) -> dict[str, str]:
@@ -21,6 +23,16 @@ def _parse_env(items: list[str]) -> dict[str, str]:
         k, v = item.split("=", 1)
         out[k] = v
     return out
+
+
+def _echo_to(stream: TextIO) -> Sink:
+    """A stream_* callback that writes to `stream` at once."""
+
+    def write(s: str) -> None:
+        stream.write(s)
+        stream.flush()
+
+    return write
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -122,14 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         if not cmd:
             ap.error(f"run needs a command: python {PROG} run -- CMD ...")
 
-        def out(s: str) -> None:
-            sys.stdout.write(s)
-            sys.stdout.flush()
-
-        def err(s: str) -> None:
-            sys.stderr.write(s)
-            sys.stderr.flush()
-
+        out, err = _echo_to(sys.stdout), _echo_to(sys.stderr)
         runner = run_on_host if args.host or can_mode() == "host" else run_in_vm
         res = runner(
             cmd, cwd=args.cwd, timeout_s=args.timeout, env=_parse_env(args.env),

@@ -14,11 +14,25 @@ from collections.abc import Mapping, Sequence
 PASS_ENV = ("PATH", "VIRTUAL_ENV", "PYTHONPATH", "LANG", "LANGUAGE", "LC_ALL", "LC_CTYPE", "TERM")
 #: prepended to PATH in the guest so `ip`, `candump` etc. are found
 SYSTEM_PATH = "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin"
+#: characters the guest's /init (word splitting, ``tag=path`` lists) cannot carry in a path
+INIT_UNSAFE_CHARS = " \t\n'\"\\$`,="
+
+
+def init_safe(path: str) -> bool:
+    """Can the guest's /init handle `path` in its space-separated lists?"""
+    return not any(ch in path for ch in INIT_UNSAFE_CHARS)
 
 
 def under(path: str, root: str) -> bool:
     """Is `path` `root` itself or below it (both absolute, normalised)?"""
     return path == root or path.startswith(root.rstrip("/") + "/")
+
+
+def command_cwd(cmd: Sequence[str], cwd: str | os.PathLike | None) -> str:
+    """The absolute working directory for `cmd` (default: the current one); `cmd` non-empty."""
+    if not cmd:
+        raise ValueError("empty command")
+    return os.path.abspath(os.fspath(cwd) if cwd is not None else os.getcwd())
 
 
 def guest_env(env: Mapping[str, str] | None) -> dict[str, str]:
@@ -72,7 +86,7 @@ def tmp_binds(
             continue
         if any(under(real, s) for s in shares) or any(under(real, b) for b in out):
             continue
-        if any(ch in real for ch in " \t\n'\"\\$`,="):
+        if not init_safe(real):
             continue
         out = [b for b in out if not under(b, real)] + [real]
     if tmp_root != "/tmp":

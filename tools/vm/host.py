@@ -14,10 +14,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from .common import DEFAULT_TIMEOUT_S, PROG, CompletedRun, VMError, VMTimeout
-from .guest import guest_env
+from .guest import command_cwd, guest_env
 from .prepare import vm_available
 from .qemu import run_in_vm
-from .streaming import Sink, Tail, read_text, wait_streaming
+from .streaming import Sink, follow
 
 
 def host_can_available(vcans: Sequence[str] = ("vcan0",)) -> tuple[bool, str]:
@@ -60,9 +60,7 @@ def run_on_host(
 
     VM-only arguments (shares, vcans, console, memory, cpus) are accepted and ignored.
     """
-    if not cmd:
-        raise ValueError("empty command")
-    cwd = os.path.abspath(os.fspath(cwd) if cwd is not None else os.getcwd())
+    cwd = command_cwd(cmd, cwd)
     full_env = dict(os.environ)
     guest = guest_env(env)
     guest.pop("HOME", None)
@@ -78,11 +76,10 @@ def run_on_host(
                 list(cmd), cwd=cwd, env=full_env, stdin=subprocess.DEVNULL,
                 stdout=out_f, stderr=err_f, start_new_session=True,
             )  # fmt: skip
-        tails = [Tail(out_p, stream_stdout), Tail(err_p, stream_stderr)]
-        timed_out = wait_streaming(proc, tails, t0 + timeout_s, lambda: os.killpg(proc.pid, 9))
-        for t in tails:
-            t.poll()
-        stdout, stderr = read_text(out_p), read_text(err_p)
+        timed_out, stdout, stderr = follow(
+            proc, out_p, err_p, stream_stdout, stream_stderr,
+            t0 + timeout_s, lambda: os.killpg(proc.pid, 9),
+        )  # fmt: skip
         if timed_out:
             raise VMTimeout(
                 f"timeout: the command did not finish within {timeout_s:g} s (host mode); killed",

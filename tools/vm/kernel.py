@@ -37,6 +37,25 @@ WANTED_MODULES = (
 #: loaded when present, but the VM works without them
 OPTIONAL_MODULES = ("virtio_rng", "can_isotp")
 
+#: host tools fetch_kernel() needs, with how to get each
+FETCH_TOOLS = (
+    ("apt-get", "the kernel comes from the Debian archive (Debian/Ubuntu host needed)"),
+    ("dpkg-deb", "apt-get install dpkg"),
+)
+
+
+def missing_fetch_tool() -> str | None:
+    """``"TOOL not found: HINT"`` for the first tool of FETCH_TOOLS not on PATH, else None."""
+    for tool, hint in FETCH_TOOLS:
+        if not shutil.which(tool):
+            return f"{tool} not found: {hint}"
+    return None
+
+
+def kernel_cached(kdir: Path) -> bool:
+    """Has fetch_kernel() filled `kdir` (a package's cache directory)?"""
+    return (kdir / "vmlinuz").is_file() and (kdir / "modules.order").is_file()
+
 
 def _apt_resolve_kernel_package() -> str:
     """The versioned kernel package linux-image-amd64 points to, from apt's lists."""
@@ -172,9 +191,9 @@ def resolve_modules(
 
 def fetch_kernel(pkg: str, dest: Path) -> None:
     """apt-get download + dpkg -x `pkg`, keep vmlinuz and the modules in `dest`."""
-    for tool, hint in (("apt-get", "a Debian/Ubuntu host"), ("dpkg-deb", "apt-get install dpkg")):
-        if not shutil.which(tool):
-            raise VMError(f"{tool} not found: needed to fetch the kernel ({hint})")
+    missing = missing_fetch_tool()
+    if missing:
+        raise VMError(f"cannot fetch the kernel: {missing}")
     with tempfile.TemporaryDirectory(prefix="stabilizer-vm-kernel-") as tmp:
         os.chmod(tmp, 0o777)  # apt's sandbox user _apt writes the .deb here
         log(f"downloading {pkg} (~70 MB, once) ...")

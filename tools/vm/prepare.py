@@ -11,7 +11,7 @@ from pathlib import Path
 from .cache import Lock, cache_root, write_atomic
 from .common import VMError, log
 from .initramfs import build_cpio, initramfs_inputs, static_busybox
-from .kernel import fetch_kernel, kernel_package
+from .kernel import fetch_kernel, kernel_cached, kernel_package, missing_fetch_tool
 
 
 def qemu_binary() -> str | None:
@@ -33,7 +33,7 @@ def prepare(quiet: bool = False) -> Prepared:
     root = cache_root()
     kdir = root / pkg
     with Lock(root / ".lock"):
-        if not (kdir / "vmlinuz").is_file() or not (kdir / "modules.order").is_file():
+        if not kernel_cached(kdir):
             fetch_kernel(pkg, kdir)
         initrd = kdir / "initramfs.cpio"
         stamp = kdir / "initramfs.sha256"
@@ -63,21 +63,16 @@ def vm_available() -> tuple[bool, str]:
     except VMError as e:
         return False, str(e)
     kdir = cache_root() / pkg if pkg else None
-    kernel_cached = bool(
-        kdir and (kdir / "vmlinuz").is_file() and (kdir / "modules.order").is_file()
-    )
+    kernel_is_cached = bool(kdir and kernel_cached(kdir))
     initrd_cached = bool(kdir and (kdir / "initramfs.cpio").is_file())
     if not initrd_cached and not static_busybox():
         return False, "no static busybox for the initramfs: apt-get install busybox-static"
-    if kernel_cached:
+    if kernel_is_cached:
         state = "cached" if initrd_cached else "cached, initramfs to build"
         return True, f"VM ready: {qemu}, kernel {pkg} ({state} in {cache_root()})"
-    for tool, hint in (
-        ("apt-get", "the kernel comes from the Debian archive (Debian/Ubuntu host needed)"),
-        ("dpkg-deb", "apt-get install dpkg"),
-    ):
-        if not shutil.which(tool):
-            return False, f"kernel not cached and {tool} not found: {hint}"
+    missing = missing_fetch_tool()
+    if missing:
+        return False, f"kernel not cached and {missing}"
     try:
         pkg = kernel_package(resolve=True)
     except VMError as e:

@@ -21,10 +21,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 from .common import DEFAULT_TIMEOUT_S, CompletedRun, VMError, VMTimeout
-from .guest import command_script, guest_env, tmp_binds
+from .guest import command_cwd, command_script, guest_env, init_safe, tmp_binds, under
 from .initramfs import READY_MARK
 from .prepare import Prepared, prepare, qemu_binary, vm_available
-from .streaming import Sink, Tail, read_text, wait_streaming
+from .streaming import Sink, follow
 
 #: SeaBIOS's terminal escapes on the serial console, dropped from the log
 _ANSI = re.compile(r"\x1b(\[[0-9;?]*[A-Za-z]|[c78])")
@@ -40,14 +40,12 @@ def _share_paths(cwd: str, shares: Iterable[str | os.PathLike], tmp_root: str) -
     """The read-write shares: `shares`, plus the cwd when the guest's tmpfs would hide it."""
     share_paths = [os.path.abspath(os.fspath(s)) for s in shares]
     real_cwd = os.path.realpath(cwd)
-    if (real_cwd == tmp_root or real_cwd.startswith(tmp_root + "/")) and not any(
-        real_cwd == s or real_cwd.startswith(s.rstrip("/") + "/") for s in share_paths
-    ):
+    if under(real_cwd, tmp_root) and not any(under(real_cwd, s) for s in share_paths):
         share_paths.append(real_cwd)
     for s in share_paths:
         if not os.path.isdir(s):
             raise VMError(f"share {s} is not a directory")
-        if any(c in s for c in " \t\n'\"\\$`,="):
+        if not init_safe(s):
             raise VMError(f"share path {s!r} has characters the guest init cannot handle")
     return sorted(dict.fromkeys(share_paths), key=len)
 
@@ -126,15 +124,13 @@ def _boot(
 
     reader = threading.Thread(target=read_console, daemon=True)
     reader.start()
-    tails = [Tail(results / "stdout", stream_stdout), Tail(results / "stderr", stream_stderr)]
-    timed_out = wait_streaming(proc, tails, t0 + timeout_s, proc.kill)
+    timed_out, stdout, stderr = follow(
+        proc, results / "stdout", results / "stderr", stream_stdout, stream_stderr,
+        t0 + timeout_s, proc.kill,
+    )  # fmt: skip
     reader.join(timeout=5)
-    for t in tails:
-        t.poll()
     total = time.monotonic() - t0
     console = "".join(console_chunks)
-    stdout = read_text(results / "stdout")
-    stderr = read_text(results / "stderr")
     boot_s = ready_at[0] - t0 if ready_at else None
     if timed_out:
         booted = f"booted in {boot_s:.1f} s" if boot_s else "the guest never got ready"
@@ -179,9 +175,7 @@ def run_in_vm(
     `shares` are host directories mounted read-write at the same path.
     The stream_* callbacks get output as it arrives (for live progress).
     """
-    if not cmd:
-        raise ValueError("empty command")
-    cwd = os.path.abspath(os.fspath(cwd) if cwd is not None else os.getcwd())
+    cwd = command_cwd(cmd, cwd)
     if not os.path.isdir(cwd):
         raise VMError(f"cwd {cwd} is not a directory")
     ok, why = vm_available()

@@ -14,7 +14,7 @@ from pathlib import Path
 Sink = Callable[[str], None]
 
 
-class Tail:
+class _Tail:
     """Reads what was appended to a file since last time."""
 
     def __init__(self, path: Path, sink: Sink | None):
@@ -34,15 +34,33 @@ class Tail:
             self.sink(data.decode(errors="replace"))
 
 
-def wait_streaming(
-    proc: subprocess.Popen, tails: list, deadline: float, kill: Callable[[], None]
-) -> bool:
-    """Wait for ``proc`` while streaming its output tails; past ``deadline`` (monotonic)
-    call ``kill`` and reap it. True when it had to be killed."""
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_bytes().decode(errors="replace")
+    except FileNotFoundError:
+        return ""
+
+
+def follow(
+    proc: subprocess.Popen,
+    stdout_path: Path,
+    stderr_path: Path,
+    stream_stdout: Sink | None,
+    stream_stderr: Sink | None,
+    deadline: float,
+    kill: Callable[[], None],
+) -> tuple[bool, str, str]:
+    """Wait for ``proc``, passing what it appends to the two files to the stream sinks.
+
+    Past ``deadline`` (monotonic) call ``kill`` and reap it.  Returns (timed_out,
+    stdout, stderr): whether it had to be killed, and the files' whole text.
+    """
+    tails = [_Tail(stdout_path, stream_stdout), _Tail(stderr_path, stream_stderr)]
+    timed_out = False
     while True:
         try:
             proc.wait(timeout=0.1)
-            return False
+            break
         except subprocess.TimeoutExpired:
             pass
         for t in tails:
@@ -50,11 +68,8 @@ def wait_streaming(
         if time.monotonic() > deadline:
             kill()
             proc.wait()
-            return True
-
-
-def read_text(path: Path) -> str:
-    try:
-        return path.read_bytes().decode(errors="replace")
-    except FileNotFoundError:
-        return ""
+            timed_out = True
+            break
+    for t in tails:
+        t.poll()
+    return timed_out, _read_text(stdout_path), _read_text(stderr_path)
