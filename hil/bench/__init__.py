@@ -3,7 +3,7 @@
 - :mod:`machine`: where and when the figures were taken (uname, CPU, versions, git, load).
 - :mod:`offline`: the offline closed loop, ticks/s, and the same trajectory by solve_ivp.
 - :mod:`batch`: many plants as one vectorised state array, behind an executor seam.
-- :mod:`codec`: µs per encode/decode, ours vs cantools (wraps tools/bench_codec.py).
+- :mod:`codec`: µs per encode/decode, ours vs cantools (tools/bench_codec.py runs it alone).
 - :mod:`realtime`: realtime and lock-step runs through ``hil.run.bridge.run_loop``.
 - :mod:`busload`: CAN bit times with worst-case stuffing, load from a run's traffic.log.
 - :mod:`reliability`: fault matrix, fuzzed frames, soak.
