@@ -166,14 +166,14 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_dsp(args: argparse.Namespace) -> int:
-    from hil.run import bridge
+    from hil.run.dsp import dsp_outcome, run_dsp
 
     preset, scenario, profile, faults = _common(args)
-    how, dsp = bridge.run_dsp(preset, scenario, profile, args.controller, faults=faults,
+    how, dsp = run_dsp(preset, scenario, profile, args.controller, faults=faults,
                               reenable_after_ms=args.reenable_after_ms,
                               idle_timeout_s=args.idle_timeout_s,
                               busy_poll=args.busy_poll)
-    line, code = bridge.dsp_outcome(how, dsp)
+    line, code = dsp_outcome(how, dsp)
     print(line, file=sys.stderr)
     return code
 

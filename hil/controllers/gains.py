@@ -20,7 +20,7 @@ from typing import Any, ClassVar, TypeVar
 __all__ = ["SmcGains", "SmcRbfGains", "PidGains"]
 
 Pair = tuple[float, float]
-_G = TypeVar("_G", bound="_Gains")
+_T = TypeVar("_T", bound="Gains")
 
 
 def _number(key: str, v: Any, *, low: float | None, strict: bool, orig: Any) -> float:
@@ -58,7 +58,7 @@ def _flag(key: str, v: Any) -> bool:
 
 
 @dataclass(frozen=True)
-class _Gains:
+class Gains:
     KEY: ClassVar[str] = "controllers"
 
     def _set(self, name: str, value: Any) -> None:
@@ -75,7 +75,7 @@ class _Gains:
         self._set(name, _pair(self._k(name), v, low=low, strict=strict))
 
     @classmethod
-    def from_dict(cls: type[_G], d: Mapping[str, Any] | None, base: _G | None = None) -> _G:
+    def from_dict(cls: type[_T], d: Mapping[str, Any] | None, base: _T | None = None) -> _T:
         """Gains from a (YAML) mapping; missing keys keep ``base`` (default: the defaults)."""
         d = dict(d or {})
         names = [f.name for f in dataclasses.fields(cls)]
@@ -97,7 +97,7 @@ class _Gains:
 
 
 @dataclass(frozen=True)
-class SmcGains(_Gains):
+class SmcGains(Gains):
     """Sliding-mode controller, Eqs. 3, 7, 13, 14 (network part in :class:`SmcRbfGains`).
 
     Attributes
@@ -193,7 +193,7 @@ class SmcRbfGains(SmcGains):
 
 
 @dataclass(frozen=True)
-class PidGains(_Gains):
+class PidGains(Gains):
     """Per-axis PID on the inertial-angle estimate (pid.py). Defaults: the paper's gains.
 
     Attributes

@@ -12,7 +12,7 @@ from types import MappingProxyType
 from typing import Any
 
 from .base import Controller, NominalModel, Reference
-from .gains import PidGains, SmcGains, SmcRbfGains, _Gains
+from .gains import Gains, PidGains, SmcGains, SmcRbfGains
 from .pid import PidController
 from .smc_rbf import PlainSmcController, SmcRbfController
 
@@ -26,7 +26,7 @@ class ControllerEntry:
 
     name: str
     label: str
-    gains: type[_Gains]
+    gains: type[Gains]
     build: Callable[[Any, Reference | object, Any, float], Controller]
     needs_mass_matrix: bool
 
@@ -52,7 +52,7 @@ def entry(name: str) -> ControllerEntry:
                          f"got {name!r}") from None
 
 
-def gains_from_dict(name: str, d: Mapping[str, Any] | None) -> _Gains:
+def gains_from_dict(name: str, d: Mapping[str, Any] | None) -> Gains:
     """Validated gains for controller ``name`` from a mapping (missing keys: defaults)."""
     return entry(name).gains.from_dict(d)
 

@@ -2,7 +2,7 @@
 
 Three roles (hil.cli.bridge):
 - ``run_plant``: the plant side only, against whatever DSP is on the bus;
-- ``run_dsp``: the software DSP only (its own process);
+- ``run_dsp`` (hil/run/dsp.py): the software DSP only (its own process);
 - ``run_loop``: both. Where the bus profile says ``host_dsp: inline`` (python-can's
   in-process virtual bus) the DSP answers in the plant loop's own thread: no thread
   switch, so Python's GIL and its 5 ms switch interval never sit in the loop. Otherwise
@@ -17,11 +17,9 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import subprocess
-import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +31,6 @@ from hil.config.bus_profile import BusProfile
 from hil.config.faults import FaultSpec
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
-from hil.errors import BusError
 from hil.loop.clock import Clock, MonotonicClock
 from hil.loop.dsp_side import DspSide
 from hil.loop.plant_side import PlantSide, wait_for_dsp
@@ -42,47 +39,11 @@ from hil.record.metrics import run_metrics
 from hil.record.recorder import Recorder
 from hil.record.signals_file import read_signals
 from hil.run import dsp_child, factory
+from hil.run.dsp import EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK, make_dsp
+from hil.run.interrupt import stop_on_signals
 from hil.run.summary import loop_section, plant_counters, run_summary
 
 MODES = ("realtime", "lockstep")
-EXIT_OK, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 130
-
-
-@contextlib.contextmanager
-def stop_on_signals(request_stop: Callable[[str], None]) -> Iterator[None]:
-    """SIGINT and SIGTERM ask the loop to stop at the end of the tick (main thread only)."""
-    if sys.platform == "win32" or not _is_main_thread():
-        yield
-        return
-    previous = {}
-
-    def handler(signum: int, _frame: Any) -> None:
-        request_stop(signal.Signals(signum).name)
-
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        previous[sig] = signal.signal(sig, handler)
-    try:
-        yield
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
-
-
-def _is_main_thread() -> bool:
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
-
-
-def make_dsp(bus: can.BusABC, preset: Preset, scenario: Scenario, controller_name: str,
-             clock: Clock, faults: FaultSpec, reenable_after_ms: float | None,
-             on_kill: Callable[[], None] | None = None) -> DspSide:
-    controller = factory.make_controller(preset, scenario, controller_name)
-    controller.reset()
-    return DspSide(bus, controller, preset.dt_s, clock, faults=faults,
-                   status_period_s=preset.bridge.status_period_s,
-                   reenable_after_s=None if reenable_after_ms is None else reenable_after_ms / 1e3,
-                   max_delta_counter=preset.bridge.max_delta_counter, on_kill=on_kill)
 
 
 def run_plant(
@@ -270,43 +231,3 @@ def run_loop(
     summary["dsp"] = {"exit_code": rc}
     write_json(Path(out_dir) / "summary.json", summary)
     return summary
-
-
-def run_dsp(
-    preset: Preset,
-    scenario: Scenario,
-    profile: BusProfile,
-    controller_name: str,
-    *,
-    faults: FaultSpec | None = None,
-    reenable_after_ms: float | None = None,
-    idle_timeout_s: float | None = None,
-    busy_poll: bool = False,
-) -> tuple[str, DspSide]:
-    """The software DSP as its own process (hil dsp); returns how it ended."""
-    bus = open_bus(profile)
-    stop: list[str] = []
-
-    def kill() -> None:
-        # a crash, not a shutdown: no goodbye frame, no cleanup
-        os._exit(137)
-
-    try:
-        dsp = make_dsp(bus, preset, scenario, controller_name, MonotonicClock(),
-                       faults or FaultSpec(), reenable_after_ms, on_kill=kill)
-        with stop_on_signals(stop.append):
-            how = dsp.serve(lambda: bool(stop), idle_timeout_s, busy_poll)
-    except can.CanError as exc:
-        raise BusError(f"bus {profile.describe()} failed: {exc}") from None
-    finally:
-        bus.shutdown()
-    return how, dsp
-
-
-def dsp_outcome(how: str, dsp: DspSide) -> tuple[str, int]:
-    """The one line a software DSP prints when it ends, and its exit code."""
-    line = (f"dsp: {how}; answered {dsp.answered} ticks, rejected {dict(dsp.rejected)}, "
-            f"clipped {dsp.clipped}" + (f", error: {dsp.error}" if dsp.error else ""))
-    if how == "interrupted":
-        return line, EXIT_INTERRUPTED
-    return line, EXIT_FAULT if dsp.error or how == "idle_timeout" else EXIT_OK

@@ -82,7 +82,7 @@ def spawn(config: DspChildConfig, out_dir: Path) -> subprocess.Popen[bytes]:
 
 def main(argv: list[str] | None = None) -> int:
     from hil.loop.affinity import pin
-    from hil.run.bridge import dsp_outcome, run_dsp
+    from hil.run.dsp import dsp_outcome, run_dsp
 
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 1:
