@@ -21,7 +21,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hil.controllers import HoldReference, Reference, StepReference
 from hil.errors import ConfigError
+from plant.excitation import HullMotion
 
 SCENARIOS = ("step", "road", "replay")
 ROAD_CLASSES = tuple("ABCDEFGH")
@@ -70,16 +72,16 @@ class Scenario:
 
     Attributes
     ----------
-    reference : object with ``reference(t_s) -> (qd, dqd, ddqd)`` (inertial, rad).
-    excitation : plant.excitation.HullMotion or None (static hull).
+    reference : the inertial reference (``sample(t_s)``, ``reference(t_s)``), rad.
+    excitation : the hull motion, or None (static hull).
     window_s : (start, end) of Eq. 17's mean-absolute-error window.
     step_time_s, step_rad : the step command (settling and overshoot refer to it), or None.
     """
 
     spec: ScenarioSpec
     duration_s: float
-    reference: Any
-    excitation: Any
+    reference: Reference
+    excitation: HullMotion | None
     window_s: tuple[float, float]
     step_time_s: float | None
     step_rad: tuple[float, float] | None
@@ -91,8 +93,6 @@ STEP_RAD = (0.2, 0.1)  # Eq. 16
 
 def build(spec: ScenarioSpec, dt_s: float) -> Scenario:
     """Build the reference and the hull excitation of ``spec`` at the plant rate."""
-    from hil.controllers import HoldReference, StepReference
-
     if spec.name == "step":
         duration = spec.duration_s or 10.0
         return Scenario(

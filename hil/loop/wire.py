@@ -7,8 +7,16 @@ through these few functions, so the numbers they see are the same to the last bi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import protocol
+from hil.controllers import MeasurementLike
+
+
+class TickedMeasurement(MeasurementLike, Protocol):
+    """A measurement that knows its tick: ``plant.Measurement`` and :class:`WireMeasurement`."""
+
+    tick: int
 
 
 @dataclass(frozen=True)
@@ -23,20 +31,20 @@ class WireMeasurement:
 
 
 def measurement_frames(
-    meas: object,
+    meas: TickedMeasurement,
 ) -> tuple[protocol.MeasurementAngles, protocol.MeasurementRates]:
     """The PLANT_Angles and PLANT_Rates frames of a plant.Measurement."""
-    tick = meas.tick  # type: ignore[attr-defined]
+    tick = meas.tick
     return (
         protocol.MeasurementAngles(
             tick=tick,
-            q_az_rad=protocol.wrap_angle_rad(meas.q_az_rad),  # type: ignore[attr-defined]
-            q_el_rad=protocol.wrap_angle_rad(meas.q_el_rad),  # type: ignore[attr-defined]
+            q_az_rad=protocol.wrap_angle_rad(meas.q_az_rad),
+            q_el_rad=protocol.wrap_angle_rad(meas.q_el_rad),
         ),
         protocol.MeasurementRates(
             tick=tick,
-            omega_az_rad_s=protocol.saturate_rate(meas.omega_az_rad_s)[0],  # type: ignore[attr-defined]
-            omega_el_rad_s=protocol.saturate_rate(meas.omega_el_rad_s)[0],  # type: ignore[attr-defined]
+            omega_az_rad_s=protocol.saturate_rate(meas.omega_az_rad_s)[0],
+            omega_el_rad_s=protocol.saturate_rate(meas.omega_el_rad_s)[0],
         ),
     )
 
@@ -54,7 +62,7 @@ def from_frames(
     )
 
 
-def through_wire(meas: object) -> WireMeasurement:
+def through_wire(meas: TickedMeasurement) -> WireMeasurement:
     """``meas`` rounded exactly as the two frames round it (no bytes, no bus)."""
     angles, rates = measurement_frames(meas)
     return from_frames(protocol.quantize(angles), protocol.quantize(rates))

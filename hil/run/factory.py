@@ -1,4 +1,4 @@
-"""Builds the pieces of a run from a preset and a scenario: plant, controller, signal rows.
+"""Builds the pieces of a run from a preset and a scenario: the plant and the controller.
 
 The offline simulator and both sides of the bridge build through here, so a run over the
 bus and an offline run start from identical objects.
@@ -7,19 +7,19 @@ bus and an offline run start from identical objects.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
+from hil.controllers import Controller, GravityFn
 from hil.errors import ConfigError
+from plant import Plant, actuators, dynamics
+from plant.params import PlantParams
 
 
-def make_plant(preset: Preset, scenario: Scenario, seed: int = 0) -> Any:
+def make_plant(preset: Preset, scenario: Scenario, seed: int = 0) -> Plant:
     """The plant of ``preset`` driven by the scenario's hull excitation."""
-    from plant import Plant
-
     return Plant(preset.plant, dt_s=preset.dt_s, excitation=scenario.excitation, seed=seed)
 
 
@@ -33,9 +33,7 @@ class NominalMass:
     building arrays (the per-tick path of the controllers).
     """
 
-    def __init__(self, params: Any) -> None:
-        from plant import actuators, dynamics
-
+    def __init__(self, params: PlantParams) -> None:
         self._params = params
         k = dynamics.coefficients(params)
         # elevation: the rotor turns at (2*pi/lead)*r(q2)*dq2, so it weighs Jm*(2*pi*r/lead)^2;
@@ -48,9 +46,7 @@ class NominalMass:
         self.jr_az = k.jr1
         self._m11_0, self._b, self._c = k.m11_0, k.b, k.c
 
-    def __call__(self, q: Any) -> np.ndarray:
-        from plant import dynamics
-
+    def __call__(self, q: np.ndarray) -> np.ndarray:
         return dynamics.mass_matrix(q, self._params) + np.diag([self.jr_az, self.jr_el])
 
     def floats(self, q_az_rad: float, q_el_rad: float) -> tuple[float, float, float, float]:
@@ -59,12 +55,12 @@ class NominalMass:
         return (m11 + self.jr_az, 0.0, 0.0, self._c + self.jr_el)  # M12 = M21 = 0 (Eq. 1)
 
 
-def nominal_model(params: Any) -> tuple[Any, Any]:
+def nominal_model(params: PlantParams) -> tuple[NominalMass, GravityFn | None]:
     """(mass-matrix model, gravity model or None) for the controllers."""
     return NominalMass(params), None
 
 
-def make_controller(preset: Preset, scenario: Scenario, name: str) -> Any:
+def make_controller(preset: Preset, scenario: Scenario, name: str) -> Controller:
     """The software controller ``name`` with the preset's gains for this scenario."""
     from hil import controllers
 
