@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from hil.config.files import check_keys, load_yaml, resolve
+from hil.controllers import checks
 from hil.controllers import registry as controller_registry
 from hil.errors import ConfigError
 from plant.params import PlantParams
@@ -45,14 +46,9 @@ class BridgeSettings:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"bridge.{f.name} must be a number, got {value!r}")
-            if not value > 0:
-                raise ValueError(f"bridge.{f.name} must be > 0, got {value}")
+            checks.number(f"bridge.{f.name}", getattr(self, f.name), low=0.0)
         for name in ("max_bad_frames_in_row", "max_delta_counter"):
-            if not isinstance(getattr(self, name), int):
-                raise ValueError(f"bridge.{name} must be an integer, got {getattr(self, name)}")
+            checks.integer(f"bridge.{name}", getattr(self, name))
         if self.max_delta_counter > 14:
             raise ValueError(
                 f"bridge.max_delta_counter must be <= 14, got {self.max_delta_counter}"
@@ -131,9 +127,10 @@ def load_preset(name_or_path: str) -> Preset:
     except ValueError as exc:
         raise ConfigError(f"{path}: {exc}") from None
 
-    rate_hz = data.get("rate_hz", 1000.0)
-    if isinstance(rate_hz, bool) or not isinstance(rate_hz, (int, float)) or rate_hz <= 0:
-        raise ConfigError(f"{path}: rate_hz must be a number > 0, got {rate_hz!r}")
+    try:
+        rate_hz = checks.number("rate_hz", data.get("rate_hz", 1000.0), low=0.0)
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
 
     return Preset(
         name=str(data.get("preset", path.stem)),

@@ -12,49 +12,15 @@ Symbols follow the paper (Eqs. 3, 7, 10, 13–15): ``Lambda`` = Λ, ``gamma`` = 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, TypeVar
 
+from .checks import Pair, choice, flag, number, pair
+
 __all__ = ["SmcGains", "SmcRbfGains", "PidGains"]
 
-Pair = tuple[float, float]
 _T = TypeVar("_T", bound="Gains")
-
-
-def _number(key: str, v: Any, *, low: float | None, strict: bool, orig: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ValueError(f"{key} must be a number, got {orig!r}")
-    x = float(v)
-    if not math.isfinite(x):
-        raise ValueError(f"{key} must be finite, got {orig!r}")
-    if low is not None and (x <= low if strict else x < low):
-        raise ValueError(f"{key} must be {'>' if strict else '>='} {low:g}, got {orig!r}")
-    return x
-
-
-def _pair(key: str, v: Any, *, low: float | None = 0.0, strict: bool = True) -> Pair:
-    """A per-axis value: scalar (broadcast) or a length-2 sequence ``(az, el)``."""
-    if isinstance(v, (list, tuple)):
-        if len(v) != 2:
-            raise ValueError(f"{key} must be a number or a pair (az, el), got {v!r}")
-        return (_number(f"{key}[0]", v[0], low=low, strict=strict, orig=v[0]),
-                _number(f"{key}[1]", v[1], low=low, strict=strict, orig=v[1]))
-    x = _number(key, v, low=low, strict=strict, orig=v)
-    return (x, x)
-
-
-def _choice(key: str, v: Any, choices: tuple[str, ...]) -> str:
-    if not isinstance(v, str) or v not in choices:
-        raise ValueError(f"{key} must be one of {', '.join(choices)}, got {v!r}")
-    return v
-
-
-def _flag(key: str, v: Any) -> bool:
-    if not isinstance(v, bool):
-        raise ValueError(f"{key} must be true or false, got {v!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -72,7 +38,7 @@ class Gains:
         v = getattr(self, name)
         if optional and v is None:
             return
-        self._set(name, _pair(self._k(name), v, low=low, strict=strict))
+        self._set(name, pair(self._k(name), v, low=low, strict=strict))
 
     @classmethod
     def from_dict(cls: type[_T], d: Mapping[str, Any] | None, base: _T | None = None) -> _T:
@@ -136,12 +102,12 @@ class SmcGains(Gains):
         self._set_pair("Lambda")
         self._set_pair("gamma")
         self._set_pair("nu", strict=False)
-        _choice(self._k("switching"), self.switching, ("sgn", "sat", "tanh"))
+        choice(self._k("switching"), self.switching, ("sgn", "sat", "tanh"))
         self._set_pair("phi")
         self._set_pair("eps_N", strict=False)
         self._set_pair("tau_dN", strict=False)
         self._set_pair("tau_max_nm", optional=True)
-        _flag(self._k("gravity_ff"), self.gravity_ff)
+        flag(self._k("gravity_ff"), self.gravity_ff)
 
 
 @dataclass(frozen=True)
@@ -181,14 +147,14 @@ class SmcRbfGains(SmcGains):
         if not isinstance(c, (list, tuple)) or len(c) == 0:
             raise ValueError(f"{self._k('centres')} must be a non-empty list of numbers, "
                              f"got {c!r}")
-        self._set("centres", tuple(_number(f"{self._k('centres')}[{i}]", v, low=None,
+        self._set("centres", tuple(number(f"{self._k('centres')}[{i}]", v, low=None,
                                            strict=False, orig=v) for i, v in enumerate(c)))
-        self._set("b", _number(self._k("b"), self.b, low=0.0, strict=True, orig=self.b))
-        _choice(self._k("weight_bound"), self.weight_bound, ("none", "sigma", "e"))
-        self._set("kappa", _number(self._k("kappa"), self.kappa, low=0.0, strict=False,
+        self._set("b", number(self._k("b"), self.b, low=0.0, strict=True, orig=self.b))
+        choice(self._k("weight_bound"), self.weight_bound, ("none", "sigma", "e"))
+        self._set("kappa", number(self._k("kappa"), self.kappa, low=0.0, strict=False,
                                    orig=self.kappa))
         if self.w_norm_max is not None:
-            self._set("w_norm_max", _number(self._k("w_norm_max"), self.w_norm_max, low=0.0,
+            self._set("w_norm_max", number(self._k("w_norm_max"), self.w_norm_max, low=0.0,
                                             strict=True, orig=self.w_norm_max))
 
 
@@ -229,12 +195,12 @@ class PidGains(Gains):
     def __post_init__(self) -> None:
         for name in ("Kp", "Ki", "Kd"):
             self._set_pair(name, strict=False)
-        _choice(self._k("derivative"), self.derivative, ("gyro", "filtered"))
-        self._set("derivative_tau_s", _number(self._k("derivative_tau_s"),
+        choice(self._k("derivative"), self.derivative, ("gyro", "filtered"))
+        self._set("derivative_tau_s", number(self._k("derivative_tau_s"),
                                               self.derivative_tau_s, low=0.0, strict=True,
                                               orig=self.derivative_tau_s))
-        _choice(self._k("anti_windup"), self.anti_windup,
+        choice(self._k("anti_windup"), self.anti_windup,
                 ("conditional", "back_calculation", "none"))
         self._set_pair("tracking_time_s", optional=True)
         self._set_pair("tau_max_nm", optional=True)
-        _flag(self._k("gravity_ff"), self.gravity_ff)
+        flag(self._k("gravity_ff"), self.gravity_ff)
