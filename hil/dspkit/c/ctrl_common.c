@@ -1,0 +1,70 @@
+/*
+ * ctrl_common.c - what the reference controllers share: the inertial estimate, the
+ * reference, the torque clip. Copies hil/controllers/base.py (InertialEstimator.update,
+ * StepReference/HoldReference.sample, clip_pair); tests/dspkit/test_dspkit_controllers.py
+ * holds them equal.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "dspkit_ctrl.h"
+
+/* Kahan-compensated sum += x (float32 departure, see dspkit_estimator_t). */
+static void kahan_add(float *sum, float *comp, float x)
+{
+    float y = x - *comp;
+    float t = *sum + y;
+    *comp = (t - *sum) - y;
+    *sum = t;
+}
+
+/* InertialEstimator.update: returns the dt used (0 on the first update). */
+float dspkit_estimator_update(dspkit_estimator_t *est, float dt_s, const dspkit_meas_t *m)
+{
+    float dt = 0.0f;
+    if (!est->started) {
+        est->started = 1u;
+        est->theta_rad[0] = m->q_az_rad;    /* theta = q_enc at start */
+        est->theta_rad[1] = m->q_el_rad;
+        est->comp_rad[0] = 0.0f;
+        est->comp_rad[1] = 0.0f;
+    } else {
+        float half;
+        dt = (float)(m->tick - est->tick_prev) * dt_s;
+        half = 0.5f * dt;                   /* trapezoidal rule */
+        kahan_add(&est->theta_rad[0], &est->comp_rad[0],
+                  half * (est->w_prev_rad_s[0] + m->omega_az_rad_s));
+        kahan_add(&est->theta_rad[1], &est->comp_rad[1],
+                  half * (est->w_prev_rad_s[1] + m->omega_el_rad_s));
+    }
+    est->tick_prev = m->tick;
+    est->w_prev_rad_s[0] = m->omega_az_rad_s;
+    est->w_prev_rad_s[1] = m->omega_el_rad_s;
+    return dt;
+}
+
+/* StepReference.sample (t_s >= t_step_s, as a tick) / HoldReference (step_tick 0). */
+void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, float qd_rad[2])
+{
+    const float *qd = (tick >= ref->step_tick) ? ref->qd_after_rad : ref->qd_before_rad;
+    qd_rad[0] = qd[0];
+    qd_rad[1] = qd[1];
+}
+
+/* clip_pair: each torque to +/- its limit; 1 when either was clipped. */
+int dspkit_clip_pair(float *v1, float *v2, const float lim[2])
+{
+    float c1 = *v1;
+    float c2 = *v2;
+    int clipped;
+    if (c1 > lim[0] || c1 < -lim[0]) {
+        c1 = copysignf(lim[0], c1);
+    }
+    if (c2 > lim[1] || c2 < -lim[1]) {
+        c2 = copysignf(lim[1], c2);
+    }
+    clipped = (c1 != *v1) || (c2 != *v2);
+    *v1 = c1;
+    *v2 = c2;
+    return clipped;
+}

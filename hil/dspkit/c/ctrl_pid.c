@@ -1,0 +1,70 @@
+/*
+ * ctrl_pid.c - per-axis PID on the inertial estimate, float32.
+ *
+ * Copies hil/controllers/pid.py (PidController._axis and update): derivative on the
+ * measurement (gyro, or the filtered d(theta)/dt), rectangular integral with the current
+ * error, anti-windup against tau_max_nm (conditional clamping, back-calculation with the
+ * Astrom tracking time, or none). No gravity feed-forward (the presets have no gravity
+ * model; the generator refuses gravity_ff).
+ */
+#include <string.h>
+
+#include "dspkit_ctrl.h"
+
+void dspkit_pid_reset(dspkit_controller_t *c)
+{
+    memset(&c->st.pid, 0, sizeof c->st.pid);
+}
+
+/* PidController._axis for axis i. */
+static float pid_axis(const dspkit_pid_gains_t *g, dspkit_pid_state_t *st, int i, float dt,
+                      float e, float th, float om)
+{
+    float rate;
+    float v_pd;
+    float v_pre;
+    float integ = st->integral_nm[i];
+    float inc = g->Ki[i] * e * dt;
+    float lim = g->tau_max_nm[i];
+    if (g->derivative == DSPKIT_DERIV_FILTERED) {
+        if (dt > 0.0f) {    /* backward-Euler first-order filter of d(theta)/dt */
+            st->dfilt_rad_s[i] = (g->derivative_tau_s * st->dfilt_rad_s[i]
+                                  + (th - st->th_prev_rad[i])) / (g->derivative_tau_s + dt);
+        }
+        st->th_prev_rad[i] = th;
+        rate = st->dfilt_rad_s[i];
+    } else {
+        rate = om;
+    }
+    v_pd = g->Kp[i] * e - g->Kd[i] * rate;  /* D on measurement: no kick */
+    v_pre = v_pd + integ;
+    if (g->anti_windup == DSPKIT_AW_CONDITIONAL) {
+        if (!((v_pre >= lim && e > 0.0f) || (v_pre <= -lim && e < 0.0f))) {
+            integ += inc;
+        }
+    } else if (g->anti_windup == DSPKIT_AW_BACK_CALCULATION) {
+        float v_sat = v_pre > lim ? lim : (v_pre < -lim ? -lim : v_pre);
+        integ += inc + dt * (v_sat - v_pre) / g->tracking_time_s[i];
+    } else {
+        integ += inc;
+    }
+    st->integral_nm[i] = integ;
+    return v_pd + integ;
+}
+
+/* PidController.update (after the estimator, which controller_step has advanced). */
+dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s)
+{
+    const dspkit_pid_gains_t *g = &c->cfg.gains.pid;
+    float qd[2];
+    float th1 = c->est.theta_rad[0];
+    float th2 = c->est.theta_rad[1];
+    dspkit_torque_t tau;
+    dspkit_reference_qd(&c->cfg.ref, m->tick, qd);
+    tau.tau_az_nm = pid_axis(g, &c->st.pid, 0, dt_s, qd[0] - th1, th1, m->omega_az_rad_s);
+    tau.tau_el_nm = pid_axis(g, &c->st.pid, 1, dt_s, qd[1] - th2, th2, m->omega_el_rad_s);
+    if (dspkit_clip_pair(&tau.tau_az_nm, &tau.tau_el_nm, g->tau_max_nm)) {
+        c->saturation_count++;
+    }
+    return tau;
+}

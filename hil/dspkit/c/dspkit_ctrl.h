@@ -1,0 +1,168 @@
+/*
+ * dspkit_ctrl.h - the reference controllers of the DSP kit, float32.
+ *
+ * Hand-written once. C ports of hil/controllers (PID: pid.py, plain SMC and SMC-RBF:
+ * smc_rbf.py) with the same equations, parameters and departures from the paper; each
+ * function says which Python function it copies. tests/dspkit/test_dspkit_controllers.py
+ * holds them equal on recorded measurement sequences.
+ *
+ * The kit calls controller_step() once per valid measurement pair and controller_reset()
+ * before the first step after a re-enable. A DSP team that brings its own controller
+ * replaces ctrl_registry.c (the two functions) and keeps everything else.
+ *
+ * Float32 throughout (a DSP without double-precision hardware); nothing here touches the
+ * wire. Time is the plant tick: dt = (tick - tick_prev) * dt_s, never a float clock.
+ */
+#ifndef DSPKIT_CTRL_H
+#define DSPKIT_CTRL_H
+
+#include <stdint.h>
+
+/* Largest number of RBF nodes a preset may ask for (the generator checks). */
+#define DSPKIT_RBF_MAX_NODES 16u
+
+/* One measurement pair in SI units, as the two plant frames of one tick carry it. */
+typedef struct {
+    uint32_t tick;          /* full plant tick (unwrapped) */
+    float q_az_rad;         /* encoder angles (relative joints) */
+    float q_el_rad;
+    float omega_az_rad_s;   /* gyro rates (inertial) */
+    float omega_el_rad_s;
+} dspkit_meas_t;
+
+/* Joint-side torque demand, N*m. */
+typedef struct {
+    float tau_az_nm;
+    float tau_el_nm;
+} dspkit_torque_t;
+
+/* The inertial reference: qd_before until step_tick, qd_after from it on; dqd = ddqd = 0
+ * (StepReference of Eq. 16, and HoldReference with step_tick = 0). */
+typedef struct {
+    uint32_t step_tick;
+    float qd_before_rad[2];
+    float qd_after_rad[2];
+} dspkit_reference_t;
+
+/* Nominal mass matrix (hil/run/factory.py NominalMass.floats, with the reflected rotor
+ * inertia): M11 = m11_a + m11_b cos(q_el) + m11_c cos^2(q_el), M12 = M21 = 0, M22 const. */
+typedef struct {
+    float m11_a;
+    float m11_b;
+    float m11_c;
+    float m22;
+} dspkit_nominal_t;
+
+/* Which reference controller runs (names in ctrl_registry.c). */
+typedef enum {
+    DSPKIT_CTRL_PID = 0,
+    DSPKIT_CTRL_SMC = 1,
+    DSPKIT_CTRL_SMC_RBF = 2,
+    DSPKIT_N_CONTROLLERS = 3
+} dspkit_ctrl_kind_t;
+
+enum { DSPKIT_DERIV_GYRO = 0, DSPKIT_DERIV_FILTERED = 1 };
+enum { DSPKIT_AW_CONDITIONAL = 0, DSPKIT_AW_BACK_CALCULATION = 1, DSPKIT_AW_NONE = 2 };
+enum { DSPKIT_SW_SGN = 0, DSPKIT_SW_SAT = 1, DSPKIT_SW_TANH = 2 };
+enum { DSPKIT_WB_NONE = 0, DSPKIT_WB_SIGMA = 1, DSPKIT_WB_E = 2 };
+
+/* hil.controllers.gains.PidGains; tau_max_nm = INFINITY for no limit. */
+typedef struct {
+    float Kp[2];
+    float Ki[2];
+    float Kd[2];
+    float derivative_tau_s;
+    float tracking_time_s[2];   /* resolved default (Astrom), INFINITY without integrator */
+    float tau_max_nm[2];
+    uint8_t derivative;         /* DSPKIT_DERIV_* */
+    uint8_t anti_windup;        /* DSPKIT_AW_* */
+} dspkit_pid_gains_t;
+
+/* hil.controllers.gains.SmcGains / SmcRbfGains, with the Python controller's derived
+ * constants (robust = eps_N + tau_dN, inv_Gamma = 1/Gamma, rbf_k = -0.5/b^2) precomputed
+ * in float64 by the generator, as SmcRbfController.__init__ computes them. */
+typedef struct {
+    float Lambda[2];
+    float gamma[2];
+    float nu[2];
+    float phi[2];
+    float robust[2];
+    float tau_max_nm[2];        /* INFINITY: no limit */
+    float centres[DSPKIT_RBF_MAX_NODES];
+    float rbf_k;
+    float inv_Gamma[2];
+    float kappa;                /* 0 when weight_bound is none */
+    float w_norm_max;           /* INFINITY: no clip */
+    uint8_t switching;          /* DSPKIT_SW_* */
+    uint8_t use_rbf;
+    uint8_t weight_bound;       /* DSPKIT_WB_* */
+    uint8_t n_nodes;
+} dspkit_smc_gains_t;
+
+typedef struct {
+    uint8_t kind;               /* dspkit_ctrl_kind_t */
+    float dt_s;                 /* one plant tick, s */
+    dspkit_reference_t ref;
+    dspkit_nominal_t model;
+    union {
+        dspkit_pid_gains_t pid;
+        dspkit_smc_gains_t smc;
+    } gains;
+} dspkit_ctrl_config_t;
+
+/* hil.controllers.base.InertialEstimator: theta = q_enc(first) + trapezoid of the gyro.
+ * Departure (float32 only): the sum is Kahan-compensated, so 10^4..10^6 ticks of 1 ms do
+ * not accumulate float32 rounding (comp holds the lost low part). */
+typedef struct {
+    float theta_rad[2];
+    float comp_rad[2];
+    float w_prev_rad_s[2];
+    uint32_t tick_prev;
+    uint8_t started;
+} dspkit_estimator_t;
+
+typedef struct {
+    float integral_nm[2];
+    float dfilt_rad_s[2];
+    float th_prev_rad[2];
+} dspkit_pid_state_t;
+
+typedef struct {
+    float w1[DSPKIT_RBF_MAX_NODES];     /* column 1 of W_hat (az output) */
+    float w2[DSPKIT_RBF_MAX_NODES];     /* column 2 (el output) */
+    float sig_prev[DSPKIT_RBF_MAX_NODES];
+    float s_prev[2];
+    uint8_t has_prev;
+} dspkit_smc_state_t;
+
+typedef struct {
+    dspkit_ctrl_config_t cfg;
+    dspkit_estimator_t est;
+    union {
+        dspkit_pid_state_t pid;
+        dspkit_smc_state_t smc;
+    } st;
+    uint32_t saturation_count;  /* ticks in which an axis was clipped to tau_max_nm */
+} dspkit_controller_t;
+
+/* The hook: one call per valid measurement pair. */
+dspkit_torque_t controller_step(dspkit_controller_t *ctx, const dspkit_meas_t *meas);
+/* Forget all state (estimator, integrators, weights); the config stays. */
+void controller_reset(dspkit_controller_t *ctx);
+/* DSPKIT_CTRL_* for a hil controller name ("pid", "smc", "smc_rbf"), or -1. */
+int dspkit_controller_kind(const char *name);
+const char *dspkit_controller_name(int kind);
+
+/* Shared pieces (ctrl_common.c). */
+float dspkit_estimator_update(dspkit_estimator_t *est, float dt_s, const dspkit_meas_t *m);
+void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, float qd_rad[2]);
+/* clip_pair of hil/controllers/base.py: returns 1 when either axis was clipped. */
+int dspkit_clip_pair(float *v1, float *v2, const float lim[2]);
+
+/* The controllers (one file each). */
+void dspkit_pid_reset(dspkit_controller_t *c);
+dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
+void dspkit_smc_rbf_reset(dspkit_controller_t *c);
+dspkit_torque_t dspkit_smc_rbf_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
+
+#endif /* DSPKIT_CTRL_H */

@@ -1,0 +1,68 @@
+/*
+ * dspkit_host.h - the kit on a Linux host: configuration from a generated preset, the
+ * software DSP's fault injection (hil.config.faults: dsp_kill_at_s, dsp_stall_*, given
+ * here in plant ticks), and batch entry points for the Python tests and benchmark
+ * (hil/dspkit/native.py loads them through ctypes). Not for the DSP firmware.
+ */
+#ifndef DSPKIT_HOST_H
+#define DSPKIT_HOST_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "dspkit.h"
+#include "dspkit_presets.h"
+
+#define DSPKIT_HOST_KILLED 2    /* dspkit_host_rx: the fault injection killed the DSP */
+
+typedef struct {
+    dspkit_config_t cfg;
+    dspkit_ctx_t kit;
+    uint32_t kill_at_tick;      /* DSPKIT_NEVER: no kill */
+    uint32_t stall_from_tick;   /* no answers for ticks in [from, until) */
+    uint32_t stall_until_tick;
+    uint8_t dead;
+} dspkit_host_t;
+
+/* what dspkit_host_stat reads */
+enum {
+    DSPKIT_STAT_ANSWERED = 0, DSPKIT_STAT_CLIPPED, DSPKIT_STAT_STATE, DSPKIT_STAT_FLAGS,
+    DSPKIT_STAT_PLANT_FINISHED, DSPKIT_STAT_DEAD, DSPKIT_STAT_LAST_TICK,
+    DSPKIT_STAT_SATURATIONS, DSPKIT_STAT_REJECTED = 16   /* + reason */
+};
+
+size_t dspkit_host_size(void);
+/* 0, -1 unknown preset, -2 unknown controller. Then adjust, then dspkit_host_start. */
+int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controller);
+void dspkit_host_timing(dspkit_host_t *h, float dt_s, uint32_t status_every_ticks);
+void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, float before_az,
+                           float before_el, float after_az, float after_el);
+void dspkit_host_reenable(dspkit_host_t *h, uint32_t after_ticks);
+void dspkit_host_faults(dspkit_host_t *h, uint32_t kill_at_tick, uint32_t stall_from_tick,
+                        uint32_t stall_until_tick);
+void dspkit_host_start(dspkit_host_t *h);
+
+/* One received frame; *n_tx frames to send in tx. The dspkit_on_frame result, or
+ * DSPKIT_HOST_KILLED once the fault injection killed the DSP (it stays dead). */
+int dspkit_host_rx(dspkit_host_t *h, const dspkit_frame_t *rx, dspkit_frame_t tx[2],
+                   int *n_tx);
+int dspkit_host_heartbeat(dspkit_host_t *h, uint32_t now_ms, dspkit_frame_t *tx);
+uint32_t dspkit_host_stat(const dspkit_host_t *h, int what);
+
+/* Batches (tests, benchmark). Decode/encode are stateless; fields hold 8 int32 per frame,
+ * the raw signals in DBC order. */
+void dspkit_batch_decode(uint32_t n, const dspkit_frame_t *frames, int32_t *reasons,
+                         int32_t *fields);
+void dspkit_batch_encode(uint32_t n, const int32_t *msg_idx, const int32_t *fields,
+                         uint8_t *data);
+/* frames through the host node: results[i] = dspkit_host_rx's, ticks[i] = the tick
+ * reference after it (-1: none yet); every frame it sends goes to tx (up to max_tx).
+ * Returns the number of frames sent. */
+uint32_t dspkit_batch_rx(dspkit_host_t *h, uint32_t n, const dspkit_frame_t *frames,
+                         int32_t *results, int64_t *ticks, dspkit_frame_t *tx,
+                         uint32_t max_tx);
+/* The controller alone on raw measurement counts (4 per tick: q_az q_el w_az w_el). */
+void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks,
+                             const int32_t *raw, float *tau);
+
+#endif /* DSPKIT_HOST_H */

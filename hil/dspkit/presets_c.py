@@ -1,0 +1,293 @@
+"""Generate the presets header of the kit (dspkit_presets.h / .c) from configs/presets.
+
+Each preset becomes one ``dspkit_preset_t``: its three controllers' gains exactly as
+``hil.controllers.gains_from_dict`` validates them (with the Python controllers' derived
+constants computed here in float64, as their ``__init__`` computes them), its bridge
+settings, its nominal mass matrix and the Eq. 16 step reference at its own rate.
+
+The nominal model is injected (``nominal``: ``hil.run.factory.nominal_model``, called
+with the preset's plant parameters): the kit takes M(q) as ``floats(q_az, q_el)`` gives
+it and fits the form the C controllers evaluate, M11 = a + b cos(q_el) + c cos^2(q_el),
+M12 = M21 = 0, M22 constant, refusing a model of another shape.
+
+The tick arithmetic that turns seconds into plant ticks (``step_tick``, ``ticks_at``)
+lives here once; the Linux host and the ctypes binding both take ticks from it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hil.config.preset import Preset
+from hil.config.scenarios import STEP_RAD, STEP_TIME_S
+from hil.controllers import (
+    CONTROLLER_NAMES,
+    HoldReference,
+    PidGains,
+    SmcGains,
+    SmcRbfGains,
+    StepReference,
+    gains_from_dict,
+    make_controller,
+)
+from hil.errors import ConfigError
+
+from .cgen import banner, c_float, c_floats
+
+#: nominal_model(plant_params) -> (mass model with floats(q_az, q_el), gravity or None)
+NominalFactory = Callable[[Any], tuple[Any, Any]]
+#: The controllers the kit has in C (hil names -> DSPKIT_CTRL_*; ctrl_registry.c).
+C_CONTROLLERS = {"pid": "DSPKIT_CTRL_PID", "smc": "DSPKIT_CTRL_SMC",
+                 "smc_rbf": "DSPKIT_CTRL_SMC_RBF"}
+RBF_MAX_NODES = 16  # dspkit_ctrl.h DSPKIT_RBF_MAX_NODES
+NEVER = 0xFFFFFFFF
+
+
+def ticks_at(t_s: float, dt_s: float) -> int:
+    """The first plant tick k >= 0 with ``k * dt_s >= t_s`` (the software DSP's test)."""
+    k = max(0, math.ceil(t_s / dt_s))
+    while k > 0 and (k - 1) * dt_s >= t_s:
+        k -= 1
+    while k * dt_s < t_s:
+        k += 1
+    return k
+
+
+@dataclass(frozen=True)
+class TickReference:
+    """A reference as the C controllers take it: qd_before until step_tick, then qd_after."""
+
+    step_tick: int
+    qd_before_rad: tuple[float, float]
+    qd_after_rad: tuple[float, float]
+
+
+def tick_reference(reference: object, dt_s: float) -> TickReference:
+    """StepReference / HoldReference in plant ticks; other references are refused."""
+    if isinstance(reference, StepReference):
+        before = (reference.initial_az_rad, reference.initial_el_rad)
+        after = (reference.initial_az_rad + reference.step_az_rad,
+                 reference.initial_el_rad + reference.step_el_rad)
+        return TickReference(ticks_at(reference.t_step_s, dt_s), before, after)
+    if isinstance(reference, HoldReference):
+        hold = (reference.az_rad, reference.el_rad)
+        return TickReference(0, hold, hold)
+    raise ConfigError(f"the C controllers take a step or hold reference, got "
+                      f"{type(reference).__name__}")
+
+
+def status_every_ticks(status_period_ms: float, dt_s: float) -> int:
+    """DspSide's status period in ticks."""
+    return max(1, round(status_period_ms / 1e3 / dt_s))
+
+
+def reenable_after_ticks(reenable_after_ms: float | None, dt_s: float) -> int:
+    """The first safe-stop duration in ticks that re-enables (DspSide's test), or NEVER."""
+    if reenable_after_ms is None:
+        return NEVER
+    k = 0
+    while k * dt_s * 1e3 < reenable_after_ms:
+        k += 1
+    return k
+
+
+@dataclass(frozen=True)
+class NominalFit:
+    """M11 = a + b cos(q_el) + c cos^2(q_el), M22 constant, M12 = M21 = 0."""
+
+    m11_a: float
+    m11_b: float
+    m11_c: float
+    m22: float
+
+
+def fit_nominal(mass: Any) -> NominalFit:
+    """The coefficients of ``mass.floats``, checked to have the form the C evaluates."""
+    qs = (0.0, math.pi / 2, math.pi)
+    rows = [mass.floats(0.0, q) for q in qs]
+    a = np.array([[1.0, math.cos(q), math.cos(q) ** 2] for q in qs])
+    m11_a, m11_b, m11_c = np.linalg.solve(a, np.array([r[0] for r in rows])).tolist()
+    m22 = float(rows[0][3])
+    for q_az, q_el in ((0.3, -0.4), (-2.0, 1.1), (1.0, 0.05)):
+        m11, m12, m21, m22_q = mass.floats(q_az, q_el)
+        c = math.cos(q_el)
+        fit = m11_a + m11_b * c + m11_c * c * c
+        if m12 != 0.0 or m21 != 0.0 or m22_q != m22 or not math.isclose(m11, fit, rel_tol=1e-9):
+            raise ConfigError(
+                "the C controllers model M11 = a + b cos(q_el) + c cos^2(q_el), M12 = M21 = 0, "
+                f"M22 constant; this nominal model gives {(m11, m12, m21, m22_q)} at "
+                f"q = ({q_az}, {q_el})")
+    return NominalFit(m11_a, m11_b, m11_c, m22)
+
+
+def _limit(pair: tuple[float, float] | None) -> tuple[float, float]:
+    return (math.inf, math.inf) if pair is None else pair
+
+
+def _pid_fields(g: PidGains, tracking: tuple[float, float]) -> list[str]:
+    return [
+        f".Kp = {c_floats(g.Kp)}", f".Ki = {c_floats(g.Ki)}", f".Kd = {c_floats(g.Kd)}",
+        f".derivative_tau_s = {c_float(g.derivative_tau_s)}",
+        f".tracking_time_s = {c_floats(tracking)}",
+        f".tau_max_nm = {c_floats(_limit(g.tau_max_nm))}",
+        f".derivative = DSPKIT_DERIV_{g.derivative.upper()}",
+        f".anti_windup = DSPKIT_AW_{g.anti_windup.upper()}",
+    ]
+
+
+def _smc_fields(g: SmcGains, use_rbf: bool) -> list[str]:
+    fields = [
+        f".Lambda = {c_floats(g.Lambda)}", f".gamma = {c_floats(g.gamma)}",
+        f".nu = {c_floats(g.nu)}", f".phi = {c_floats(g.phi)}",
+        # SmcRbfController.__init__: _r = eps_N + tau_dN (the magnitude of Eq. 13's beta)
+        f".robust = {c_floats(e + t for e, t in zip(g.eps_N, g.tau_dN, strict=True))}",
+        f".tau_max_nm = {c_floats(_limit(g.tau_max_nm))}",
+        f".switching = DSPKIT_SW_{g.switching.upper()}",
+        f".use_rbf = {1 if use_rbf else 0}u",
+    ]
+    if isinstance(g, SmcRbfGains) and use_rbf:
+        if len(g.centres) > RBF_MAX_NODES:
+            raise ConfigError(f"{g.KEY}.centres: the C kit takes at most {RBF_MAX_NODES} "
+                              f"nodes, got {len(g.centres)}")
+        kappa = g.kappa if g.weight_bound != "none" else 0.0
+        wmax = math.inf if g.w_norm_max is None else g.w_norm_max
+        fields += [
+            f".centres = {c_floats(g.centres)}",
+            f".rbf_k = {c_float(-0.5 / (g.b * g.b))}",  # rbf_layer's k
+            f".inv_Gamma = {c_floats(1.0 / x for x in g.Gamma)}",
+            f".kappa = {c_float(kappa)}", f".w_norm_max = {c_float(wmax)}",
+            f".weight_bound = DSPKIT_WB_{g.weight_bound.upper()}",
+            f".n_nodes = {len(g.centres)}u",
+        ]
+    else:
+        fields += [".w_norm_max = INFINITY"]
+    return fields
+
+
+def _struct(fields: list[str], indent: str) -> str:
+    inner = f",\n{indent}    ".join(fields)
+    return f"{{\n{indent}    {inner}\n{indent}}}"
+
+
+def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
+    """The C initializer of one dspkit_preset_t."""
+    mass, gravity = nominal(preset.plant)
+    fit = fit_nominal(mass)
+    dt_s = preset.dt_s
+    ref = tick_reference(StepReference(STEP_TIME_S, STEP_RAD[0], STEP_RAD[1]), dt_s)
+    blocks = {}
+    for name in C_CONTROLLERS:
+        g = gains_from_dict(name, preset.controllers.get(name, {}))
+        if getattr(g, "gravity_ff", False):
+            raise ConfigError(f"{preset.path}: controllers.{name}.gravity_ff: the C kit has "
+                              "no gravity model")
+        if isinstance(g, PidGains):
+            ctrl = make_controller("pid", g, HoldReference(), mass, dt_s, gravity=gravity)
+            blocks[name] = _pid_fields(g, ctrl.tracking_time_s)  # type: ignore[attr-defined]
+        else:
+            assert isinstance(g, SmcGains)
+            blocks[name] = _smc_fields(g, use_rbf=name == "smc_rbf")
+    b = preset.bridge
+    fields = [
+        f'.name = "{preset.name}"',
+        f".rate_hz = {c_float(preset.rate_hz)}",
+        f".dt_s = {c_float(dt_s)}",
+        f".status_period_ms = {max(1, round(b.status_period_ms))}u",
+        f".status_every_ticks = {status_every_ticks(b.status_period_ms, dt_s)}u",
+        f".max_delta_counter = {b.max_delta_counter}u",
+        f".model = {{{c_float(fit.m11_a)}, {c_float(fit.m11_b)}, {c_float(fit.m11_c)}, "
+        f"{c_float(fit.m22)}}}",
+        f".step_reference = {{{ref.step_tick}u, {c_floats(ref.qd_before_rad)}, "
+        f"{c_floats(ref.qd_after_rad)}}}",
+    ]
+    fields += [f".{name} = {_struct(block, '        ')}" for name, block in blocks.items()]
+    return _struct(fields, "    ")
+
+
+def header() -> str:
+    return "\n".join([
+        banner("dspkit_presets.h - the presets' gains, nominal models and bridge settings.",
+               "the presets in configs/presets via hil.config.preset and hil.controllers.gains"),
+        "#ifndef DSPKIT_PRESETS_H",
+        "#define DSPKIT_PRESETS_H",
+        "",
+        "#include <stdint.h>",
+        "",
+        '#include "dspkit_ctrl.h"',
+        "",
+        "typedef struct {",
+        "    const char *name;",
+        "    float rate_hz;",
+        "    float dt_s;",
+        "    uint32_t status_period_ms;      /* bridge.status_period_ms */",
+        "    uint32_t status_every_ticks;    /* the same in ticks at rate_hz */",
+        "    uint8_t max_delta_counter;      /* bridge.max_delta_counter */",
+        "    dspkit_nominal_t model;         /* hil/run/factory.py NominalMass */",
+        "    dspkit_reference_t step_reference;  /* Eq. 16 at rate_hz */",
+        *(f"    {'dspkit_pid_gains_t' if n == 'pid' else 'dspkit_smc_gains_t'} {n};"
+          for n in C_CONTROLLERS),
+        "} dspkit_preset_t;",
+        "",
+        "extern const dspkit_preset_t dspkit_presets[];",
+        "extern const unsigned dspkit_n_presets;",
+        "",
+        "/* The preset called name, or 0. */",
+        "const dspkit_preset_t *dspkit_preset(const char *name);",
+        "",
+        "#endif /* DSPKIT_PRESETS_H */",
+        "",
+    ])
+
+
+def source(presets: Sequence[Preset], nominal: NominalFactory) -> str:
+    names = [p.name for p in presets]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"presets with the same name cannot go into one kit: {names}")
+    entries = ",\n".join(f"    /* {p.name}: {p.path.name} */\n    " + preset_entry(p, nominal)
+                         for p in presets)
+    return "\n".join([
+        banner("dspkit_presets.c - the presets' values.",
+               ", ".join(sorted(p.path.name for p in presets))),
+        "#include <math.h>",
+        "#include <string.h>",
+        "",
+        '#include "dspkit_presets.h"',
+        "",
+        "const dspkit_preset_t dspkit_presets[] = {",
+        entries,
+        "};",
+        "",
+        f"const unsigned dspkit_n_presets = {len(presets)}u;",
+        "",
+        "const dspkit_preset_t *dspkit_preset(const char *name)",
+        "{",
+        "    unsigned i;",
+        "    for (i = 0; i < dspkit_n_presets; i++) {",
+        "        if (strcmp(dspkit_presets[i].name, name) == 0) {",
+        "            return &dspkit_presets[i];",
+        "        }",
+        "    }",
+        "    return 0;",
+        "}",
+        "",
+    ])
+
+
+def check_controller(name: str) -> None:
+    """One line when the C kit has no port of controller ``name``."""
+    if name not in C_CONTROLLERS:
+        have = ", ".join(C_CONTROLLERS)
+        raise ConfigError(f"--controller {name}: the C DSP kit has {have}"
+                          + ("" if name in CONTROLLER_NAMES else f" (and {name} is unknown)"))
+
+
+__all__ = [
+    "C_CONTROLLERS", "NEVER", "NominalFactory", "TickReference", "check_controller",
+    "fit_nominal", "header", "preset_entry", "reenable_after_ticks", "source",
+    "status_every_ticks", "tick_reference", "ticks_at",
+]
