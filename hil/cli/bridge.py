@@ -58,6 +58,11 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
     g.add_argument("--reenable-after-ms", type=float, default=None,
                    help="after the plant enters safe state, re-enable it after this long "
                         "(default: never: a person decides)")
+    g.add_argument("--dsp-impl" if child else "--impl", dest="dsp_impl", default="python",
+                   choices=("python", "c"),
+                   help="python: hil.loop.dsp_side; c: the DSP kit's C (docs/dsp-kit.md), "
+                        "through ctypes on in-process buses, else as stabilizer-dsp on "
+                        "SocketCAN (default: python)")
 
 
 def _preset(args: argparse.Namespace) -> Any:
@@ -129,6 +134,8 @@ def _dsp_argv(args: argparse.Namespace, faults_text: str | None) -> list[str]:
             "--road-class", args.road_class, "--speed-kmh", repr(args.speed_kmh),
             "--excitation-scale", repr(args.excitation_scale), "--seed", str(args.seed),
             "--controller", args.controller, "--idle-timeout-s", "30"]
+    if args.dsp_impl != "python":
+        argv += ["--impl", args.dsp_impl]
     for opt, value in (("--excitation", args.excitation), ("--duration-s", args.duration_s),
                        ("--cpu", getattr(args, "dsp_cpu", None)),
                        ("--rate-hz", args.rate_hz), ("--faults", faults_text),
@@ -144,12 +151,17 @@ def cmd_loop(args: argparse.Namespace) -> int:
     from hil.run import bridge
 
     preset, scenario, profile, faults = _common(args)
+    if args.dsp_impl == "c" and profile.host_dsp == "process":
+        from hil.dspkit.process import check_bus
+
+        check_bus(profile)
     out = Path(args.out) if args.out else default_out("loop", scenario.spec.label)
     summary = bridge.run_loop(
         preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
         traffic_name=args.traffic,
         reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
         status_line=_status_line(not args.quiet), dsp_argv=_dsp_argv(args, args.faults),
+        dsp_impl=args.dsp_impl,
     )
     _end_status_line(args)
     print_summary(summary, out)
@@ -185,6 +197,13 @@ def cmd_dsp(args: argparse.Namespace) -> int:
     from hil.run import bridge
 
     preset, scenario, profile, faults = _common(args)
+    if args.dsp_impl == "c":
+        from hil.dspkit import process
+        from hil.run.factory import nominal_model
+
+        return process.exec_c_dsp(process.c_dsp_argv(
+            profile, preset, scenario.reference, args.controller, nominal_model, faults=faults,
+            reenable_after_ms=args.reenable_after_ms, idle_timeout_s=args.idle_timeout_s))
     how, dsp = bridge.run_dsp(preset, scenario, profile, args.controller, faults=faults,
                               reenable_after_ms=args.reenable_after_ms,
                               idle_timeout_s=args.idle_timeout_s,

@@ -75,7 +75,13 @@ def _is_main_thread() -> bool:
 
 def make_dsp(bus: can.BusABC, preset: Preset, scenario: Scenario, controller_name: str,
              clock: Clock, faults: FaultSpec, reenable_after_ms: float | None,
-             on_kill: Callable[[], None] | None = None) -> DspSide:
+             on_kill: Callable[[], None] | None = None, impl: str = "python") -> DspSide:
+    if impl == "c":  # the DSP kit's C through ctypes, DspSide's interface (hil.dspkit.side)
+        from hil.dspkit.side import CDspSide
+
+        return CDspSide(bus, preset, scenario.reference, controller_name, clock,  # type: ignore[return-value]
+                        factory.nominal_model, faults=faults,
+                        reenable_after_ms=reenable_after_ms, on_kill=on_kill)
     controller = factory.make_controller(preset, scenario, controller_name)
     controller.reset()
     return DspSide(bus, controller, preset.dt_s, clock, faults=faults,
@@ -233,8 +239,10 @@ def run_loop(
     status_line: Callable[[PlantSide], None] | None = None,
     dsp_argv: list[str] | None = None,
     traffic_name: str = "traffic.log",
+    dsp_impl: str = "python",
 ) -> dict[str, Any]:
-    """Plant and software DSP on one bus profile (hil loop)."""
+    """Plant and software DSP on one bus profile (hil loop); ``dsp_impl`` "c" hosts the
+    DSP kit's C instead of the Python DspSide (in its own process: ``dsp_argv`` says so)."""
     faults = faults or FaultSpec()
     clock = MonotonicClock()
     labels = {"controller": controller_name, "bus": profile.describe(),
@@ -245,7 +253,7 @@ def run_loop(
         dsp_bus = open_bus(profile, channel)
         try:
             dsp = make_dsp(dsp_bus, preset, scenario, controller_name, clock, faults,
-                           reenable_after_ms)
+                           reenable_after_ms, impl=dsp_impl)
 
             def idle() -> None:
                 dsp.service(0.0)
