@@ -52,7 +52,7 @@ def render(r: dict[str, Any], quick: bool = False) -> str:
         ["load average (1, 5, 15 min) start / end", f"{la0} / {la1}"],
         ["total wall time", _f(r.get("total_wall_s"), ".0f", " s")]])
     for name, fn in (("offline", _offline), ("batch", _batch), ("codec", _codec),
-                     ("realtime", _realtime), ("lockstep", _lockstep),
+                     ("dspkit", _dspkit), ("realtime", _realtime), ("lockstep", _lockstep),
                      ("reliability", _reliability)):
         sec = r.get(name)
         if sec is None:
@@ -134,6 +134,18 @@ def _codec(s: dict[str, Any]) -> list[str]:
                    "cantools decode µs"], rows)
     out += [f"Worst message: cantools / ours = {s['encode_ratio_cantools_over_ours']:.1f}x "
             f"(encode), {s['decode_ratio_cantools_over_ours']:.1f}x (decode).", ""]
+    return out
+
+
+def _dspkit(s: dict[str, Any]) -> list[str]:
+    out = ["## 3b. DSP kit (C) per tick", "", s["what"], ""]
+    rows = [[name, _f(v["wire_and_controller_us"], ".2f"), _f(v["controller_us"], ".2f"),
+             _f(v["python_controller_update_us"], ".1f")]
+            for name, v in s["per_controller"].items()]
+    out += _table(["controller", "C wire + controller µs/tick", "C controller_step µs",
+                   "Python update µs"], rows)
+    out += [f"Target <= {s['target_smc_rbf_us']:g} µs per tick for SMC-RBF: "
+            f"{_met(s['target_met'])} ({s['ticks']} ticks, best of {s['repeats']}).", ""]
     return out
 
 

@@ -26,7 +26,7 @@ from typing import Any
 
 from hil.record.jsonio import write_json
 
-SECTIONS = ("offline", "batch", "codec", "realtime", "lockstep", "reliability")
+SECTIONS = ("offline", "batch", "codec", "dspkit", "realtime", "lockstep", "reliability")
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -49,12 +49,13 @@ class Sizes:
     fault_s: float
     fuzz_frames: int
     soak_s: float
+    dspkit_ticks: int = 100_000
 
 
 FULL = Sizes(10.0, 5, 10.0, 3, 1000, 2.0, 20, 3, 7, 20_000, 60.0, 10.0, 10.0, 100_000, 600.0)
-QUICK = Sizes(3.0, 3, 1.0, 1, 1000, 0.2, 5, 1, 3, 5_000, 10.0, 2.0, 2.0, 10_000, 60.0)
+QUICK = Sizes(3.0, 3, 1.0, 1, 1000, 0.2, 5, 1, 3, 5_000, 10.0, 2.0, 2.0, 10_000, 60.0, 20_000)
 # the smallest sizes that still exercise every code path (tests/hil/test_bench.py)
-TINY = Sizes(0.3, 1, 0.05, 1, 50, 0.02, 2, 1, 1, 200, 0.3, 0.2, 0.5, 900, 0.5)
+TINY = Sizes(0.3, 1, 0.05, 1, 50, 0.02, 2, 1, 1, 200, 0.3, 0.2, 0.5, 900, 0.5, 200)
 
 
 def run_sections(out: Path, sizes: Sizes, sections: tuple[str, ...],
@@ -109,6 +110,12 @@ def _codec(out: Path, s: Sizes) -> dict[str, Any]:
     return codec.measure(s.codec_repeats, s.codec_number)
 
 
+def _dspkit(out: Path, s: Sizes) -> dict[str, Any]:
+    from hil.bench import dspkit
+
+    return dspkit.per_tick(s.dspkit_ticks, repeats=3 if s.dspkit_ticks >= 10_000 else 1)
+
+
 def _realtime(out: Path, s: Sizes) -> dict[str, Any]:
     from hil.bench import realtime
 
@@ -131,7 +138,8 @@ def _reliability(out: Path, s: Sizes) -> dict[str, Any]:
 
 
 _SECTION: dict[str, Callable[[Path, Sizes], dict[str, Any]]] = {
-    "offline": _offline, "batch": _batch, "codec": _codec, "realtime": _realtime,
+    "offline": _offline, "batch": _batch, "codec": _codec, "dspkit": _dspkit,
+    "realtime": _realtime,
     "lockstep": _lockstep, "reliability": _reliability,
 }
 

@@ -134,7 +134,7 @@ def _dsp_argv(args: argparse.Namespace, faults_text: str | None) -> list[str]:
             "--road-class", args.road_class, "--speed-kmh", repr(args.speed_kmh),
             "--excitation-scale", repr(args.excitation_scale), "--seed", str(args.seed),
             "--controller", args.controller, "--idle-timeout-s", "30"]
-    if args.dsp_impl != "python":
+    if getattr(args, "dsp_impl", "python") != "python":
         argv += ["--impl", args.dsp_impl]
     for opt, value in (("--excitation", args.excitation), ("--duration-s", args.duration_s),
                        ("--cpu", getattr(args, "dsp_cpu", None)),
