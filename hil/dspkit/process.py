@@ -16,15 +16,8 @@ from hil.config.faults import FaultSpec
 from hil.config.preset import Preset
 from hil.errors import ConfigError
 
+from . import presets_c as pc
 from .build import ensure_built
-from .presets_c import (
-    NEVER,
-    NominalFactory,
-    check_controller,
-    reenable_after_ticks,
-    status_every_ticks,
-    tick_reference,
-)
 from .side import fault_ticks, kit_presets
 
 
@@ -42,19 +35,19 @@ def stabilizer_dsp_argv(exe: Path, profile: BusProfile, preset: Preset, referenc
                         idle_timeout_s: float | None = None) -> list[str]:
     """The full argv of stabilizer-dsp for this run."""
     dt_s = preset.dt_s
-    ref = tick_reference(reference, dt_s)
+    ref = pc.tick_reference(reference, dt_s)
     argv = [str(exe), "--interface", profile.channel, "--preset", preset.name,
             "--controller", controller, "--dt-s", repr(dt_s),
-            "--status-every", str(status_every_ticks(preset.bridge.status_period_ms, dt_s)),
+            "--status-every", str(pc.status_every_ticks(preset.bridge.status_period_ms, dt_s)),
             "--reference", ",".join([str(ref.step_tick),
                                      *map(repr, (*ref.qd_before_rad, *ref.qd_after_rad))])]
-    after = reenable_after_ticks(reenable_after_ms, dt_s)
-    if after != NEVER:
+    after = pc.reenable_after_ticks(reenable_after_ms, dt_s)
+    if after != pc.NEVER:
         argv += ["--reenable-after-ticks", str(after)]
     kill, (stall_from, stall_until) = fault_ticks(faults or FaultSpec(), dt_s)
-    if kill != NEVER:
+    if kill != pc.NEVER:
         argv += ["--kill-at-tick", str(kill)]
-    if stall_from != NEVER:
+    if stall_from != pc.NEVER:
         argv += ["--stall-ticks", f"{stall_from},{stall_until}"]
     if idle_timeout_s is not None:
         argv += ["--idle-timeout-s", repr(idle_timeout_s)]
@@ -62,10 +55,10 @@ def stabilizer_dsp_argv(exe: Path, profile: BusProfile, preset: Preset, referenc
 
 
 def c_dsp_argv(profile: BusProfile, preset: Preset, reference: object, controller: str,
-               nominal: NominalFactory, **kwargs: object) -> list[str]:
+               nominal: pc.NominalFactory, **kwargs: object) -> list[str]:
     """Check the bus and controller, build the kit for the preset, return the argv."""
     check_bus(profile)
-    check_controller(controller)
+    pc.check_controller(controller)
     built = ensure_built(nominal, kit_presets(preset))
     return stabilizer_dsp_argv(built.exe, profile, preset, reference, controller,
                                **kwargs)  # type: ignore[arg-type]

@@ -20,6 +20,7 @@ from hil.config.faults import FaultSpec
 from hil.config.files import config_dir
 from hil.config.preset import Preset
 from hil.loop.clock import Clock
+from hil.loop.dsp_side import DspSide
 
 from . import native
 from .build import ensure_built
@@ -105,14 +106,9 @@ class CDspSide:
     def plant_finished(self) -> bool:
         return bool(self.host.stat("plant_finished"))
 
-    def service(self, timeout_s: float = 0.0) -> None:
-        """Handle every frame waiting (blocking up to ``timeout_s`` for the first)."""
-        if self.dead:
-            return
-        msg = self.bus.recv(timeout_s)
-        while msg is not None and not self.dead:
-            self._on_msg(msg)
-            msg = self.bus.recv(0.0)
+    # the same drain of the bus as the Python DSP: every frame waiting, blocking up to
+    # timeout_s for the first (uses bus, dead and _on_msg)
+    service = DspSide.service
 
     def _on_msg(self, msg: can.Message) -> None:
         flags = ((native.FLAG_EXTENDED if msg.is_extended_id else 0)
