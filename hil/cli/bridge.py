@@ -58,6 +58,11 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
     g.add_argument("--reenable-after-ms", type=float, default=None,
                    help="after the plant enters safe state, re-enable it after this long "
                         "(default: never: a person decides)")
+    g.add_argument("--dsp-impl" if child else "--impl", dest="dsp_impl", default="python",
+                   choices=("python", "c"),
+                   help="python: hil.loop.dsp_side; c: the DSP kit's C (docs/dsp-kit.md), "
+                        "through ctypes on in-process buses, else as stabilizer-dsp on "
+                        "SocketCAN (default: python)")
 
 
 def _preset(args: argparse.Namespace) -> Any:
@@ -128,12 +133,16 @@ def cmd_loop(args: argparse.Namespace) -> int:
     from hil.run import bridge
 
     preset, scenario, profile, faults = _common(args)
+    if args.dsp_impl == "c" and profile.host_dsp == "process":
+        from hil.dspkit.process import check_bus
+
+        check_bus(profile)
     out = Path(args.out) if args.out else default_out("loop", scenario.spec.label)
     summary = bridge.run_loop(
         preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
         traffic_name=args.traffic,
         reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
-        status_line=_status_line(not args.quiet), dsp_cpu=args.dsp_cpu,
+        status_line=_status_line(not args.quiet), dsp_cpu=args.dsp_cpu, dsp_impl=args.dsp_impl,
     )
     _end_status_line(args)
     print_summary(summary, out)
@@ -169,6 +178,13 @@ def cmd_dsp(args: argparse.Namespace) -> int:
     from hil.run.dsp import dsp_outcome, run_dsp
 
     preset, scenario, profile, faults = _common(args)
+    if args.dsp_impl == "c":
+        from hil.dspkit import process
+        from hil.run.factory import nominal_model
+
+        return process.exec_c_dsp(process.c_dsp_argv(
+            profile, preset, scenario.reference, args.controller, nominal_model, faults=faults,
+            reenable_after_ms=args.reenable_after_ms, idle_timeout_s=args.idle_timeout_s))
     how, dsp = run_dsp(preset, scenario, profile, args.controller, faults=faults,
                               reenable_after_ms=args.reenable_after_ms,
                               idle_timeout_s=args.idle_timeout_s,

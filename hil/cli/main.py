@@ -43,9 +43,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
     """The sub-commands, one module each (imported here, not at start-up cost)."""
-    from hil.cli import bench, bridge, report, reproduce, sim
+    from hil.cli import bench, bridge, dspkit, report, reproduce, sim
 
-    return [sim.register, bridge.register, report.register, reproduce.register, bench.register]
+    return [sim.register, bridge.register, report.register, reproduce.register, bench.register,
+            dspkit.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -32,14 +32,13 @@ from hil.config.faults import FaultSpec
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
 from hil.loop.clock import Clock, MonotonicClock
-from hil.loop.dsp_side import DspSide
 from hil.loop.plant_side import PlantSide, wait_for_dsp
 from hil.record.jsonio import write_json
 from hil.record.metrics import run_metrics
 from hil.record.recorder import Recorder
 from hil.record.signals_file import read_signals
 from hil.run import dsp_child, factory
-from hil.run.dsp import EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK, make_dsp
+from hil.run.dsp import EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK, SoftwareDsp, make_dsp
 from hil.run.interrupt import stop_on_signals
 from hil.run.summary import loop_section, plant_counters, run_summary
 
@@ -148,16 +147,19 @@ def run_with_inline_dsp(
     clock: Clock,
     faults: FaultSpec,
     reenable_after_ms: float | None = None,
-    patch_dsp: Callable[[DspSide], None] | None = None,
+    patch_dsp: Callable[[SoftwareDsp], None] | None = None,
+    dsp_impl: str = "python",
     **plant_options: Any,
-) -> tuple[dict[str, Any], DspSide]:
+) -> tuple[dict[str, Any], SoftwareDsp]:
     """Plant side and software DSP in one thread: the DSP answers in the plant's ``idle``.
 
     No thread switch, so Python's GIL and its 5 ms switch interval never sit in the loop.
-    ``plant_options`` go to :func:`run_plant`; ``patch_dsp`` may alter the DSP first (tests).
+    ``plant_options`` go to :func:`run_plant`; ``patch_dsp`` may alter the DSP first (tests);
+    ``dsp_impl`` "c" answers with the DSP kit's C (hil.dspkit) instead of the Python DSP.
     Returns the summary (with its ``dsp`` section, as written to summary.json) and the DSP.
     """
-    dsp = make_dsp(dsp_bus, preset, scenario, controller_name, clock, faults, reenable_after_ms)
+    dsp = make_dsp(dsp_bus, preset, scenario, controller_name, clock, faults, reenable_after_ms,
+                   impl=dsp_impl)
     if patch_dsp is not None:
         patch_dsp(dsp)
 
@@ -188,11 +190,14 @@ def run_loop(
     status_line: Callable[[PlantSide], None] | None = None,
     dsp_cpu: int | None = None,
     traffic_name: str = "traffic.log",
+    dsp_impl: str = "python",
 ) -> dict[str, Any]:
     """Plant and software DSP on one bus profile (hil loop).
 
     ``host_dsp: inline`` profiles run the DSP in the plant's thread; the others start it
     as a child process (:mod:`hil.run.dsp_child`, pinned to ``dsp_cpu`` if given).
+    ``dsp_impl`` "c" hosts the DSP kit's C instead (ctypes inline, ``stabilizer-dsp`` as
+    the child on SocketCAN).
     """
     faults = faults or FaultSpec()
     clock = MonotonicClock()
@@ -208,7 +213,8 @@ def run_loop(
         try:
             summary, _ = run_with_inline_dsp(
                 preset, scenario, plant_bus, dsp_bus, controller_name, out_dir, clock=clock,
-                faults=faults, reenable_after_ms=reenable_after_ms, **plant_options)
+                faults=faults, reenable_after_ms=reenable_after_ms, dsp_impl=dsp_impl,
+                **plant_options)
         finally:
             plant_bus.shutdown()
             dsp_bus.shutdown()
@@ -217,7 +223,8 @@ def run_loop(
     # the DSP in its own process, on the same bus
     plant_bus = open_bus(profile)
     child = dsp_child.spawn(dsp_child.DspChildConfig.of(
-        preset, scenario, profile, controller_name, faults, reenable_after_ms, dsp_cpu), out_dir)
+        preset, scenario, profile, controller_name, faults, reenable_after_ms, dsp_cpu,
+        dsp_impl), out_dir)
     try:
         summary = run_plant(preset, scenario, plant_bus, out_dir, clock=clock, faults=faults,
                             **plant_options)

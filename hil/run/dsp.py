@@ -12,6 +12,7 @@ from hil.config.bus_profile import BusProfile
 from hil.config.faults import FaultSpec
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
+from hil.dspkit.side import CDspSide
 from hil.errors import BusError
 from hil.loop.clock import Clock, MonotonicClock
 from hil.loop.dsp_side import DspSide
@@ -19,11 +20,19 @@ from hil.run import factory
 from hil.run.interrupt import stop_on_signals
 
 EXIT_OK, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 130
+#: what hosts the DSP in a run: both speak exactly the DSP's side of the protocol
+SoftwareDsp = DspSide | CDspSide
 
 
 def make_dsp(bus: can.BusABC, preset: Preset, scenario: Scenario, controller_name: str,
              clock: Clock, faults: FaultSpec, reenable_after_ms: float | None,
-             on_kill: Callable[[], None] | None = None) -> DspSide:
+             on_kill: Callable[[], None] | None = None, impl: str = "python") -> SoftwareDsp:
+    """The software DSP on ``bus``: Python (:class:`DspSide`) or, with ``impl`` "c", the DSP
+    kit's C through ctypes (:class:`hil.dspkit.side.CDspSide`, the same interface)."""
+    if impl == "c":
+        return CDspSide(bus, preset, scenario.reference, controller_name, clock,
+                        factory.nominal_model, faults=faults,
+                        reenable_after_ms=reenable_after_ms, on_kill=on_kill)
     controller = factory.make_controller(preset, scenario, controller_name)
     controller.reset()
     return DspSide(bus, controller, preset.dt_s, clock, faults=faults,

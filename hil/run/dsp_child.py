@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -40,18 +41,19 @@ class DspChildConfig:
     faults: dict[str, Any]
     reenable_after_ms: float | None = None
     cpu: int | None = None
+    impl: str = "python"  # "c": stabilizer-dsp (the DSP kit, SocketCAN only)
     idle_timeout_s: float = CHILD_IDLE_TIMEOUT_S
 
     @classmethod
     def of(cls, preset: Preset, scenario: Scenario, profile: BusProfile, controller: str,
            faults: FaultSpec, reenable_after_ms: float | None,
-           cpu: int | None) -> DspChildConfig:
+           cpu: int | None, impl: str = "python") -> DspChildConfig:
         return cls(
             preset_path=str(preset.path), rate_hz=preset.rate_hz,
             bridge=dataclasses.asdict(preset.bridge),
             scenario=dataclasses.asdict(scenario.spec), controller=controller,
             bus=str(profile.path or profile.name), faults=faults.as_dict(),
-            reenable_after_ms=reenable_after_ms, cpu=cpu,
+            reenable_after_ms=reenable_after_ms, cpu=cpu, impl=impl,
         )
 
     def write(self, path: Path) -> Path:
@@ -74,10 +76,30 @@ class DspChildConfig:
 
 
 def spawn(config: DspChildConfig, out_dir: Path) -> subprocess.Popen[bytes]:
-    """Start the child DSP on ``config`` (written to ``out_dir/dsp_child.json``)."""
+    """Start the child DSP on ``config`` (written to ``out_dir/dsp_child.json``).
+
+    ``impl`` "c" starts ``stabilizer-dsp`` (built from the DSP kit if needed) with the
+    run's arguments instead of the Python DSP.
+    """
     path = config.write(Path(out_dir) / "dsp_child.json")
-    return subprocess.Popen([sys.executable, "-m", "hil.run.dsp_child", str(path)],
-                            stdin=subprocess.DEVNULL)
+    if config.impl != "c":
+        return subprocess.Popen([sys.executable, "-m", "hil.run.dsp_child", str(path)],
+                                stdin=subprocess.DEVNULL)
+    from hil.dspkit import process
+    from hil.run.factory import nominal_model
+
+    preset, scenario, profile, faults = config.rebuild()
+    argv = process.c_dsp_argv(profile, preset, scenario.reference, config.controller,
+                              nominal_model, faults=faults,
+                              reenable_after_ms=config.reenable_after_ms,
+                              idle_timeout_s=config.idle_timeout_s)
+    cpu = config.cpu
+
+    def pin_child() -> None:  # runs in the child between fork and exec
+        if cpu is not None:
+            os.sched_setaffinity(0, {cpu})
+
+    return subprocess.Popen(argv, stdin=subprocess.DEVNULL, preexec_fn=pin_child)
 
 
 def main(argv: list[str] | None = None) -> int:
