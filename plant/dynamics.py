@@ -2,11 +2,15 @@
 
 Public functions (numpy, for analysis and tests) give the terms of Eq. 1 for a still hull:
 :func:`mass_matrix`, :func:`coriolis` (the vector C(q, q̇)·q̇), :func:`gravity`,
-:func:`friction`. :func:`derivative` is the one formula the integrators use; it is written
-with plain arithmetic and the functions of a namespace ``xp`` so the same code runs on
-Python floats with ``math`` (the real-time :class:`plant.Plant`) and on numpy arrays
-(:class:`plant.batch.BatchPlant`). :func:`coefficients` turns :class:`PlantParams` into the
-flat tuple of numbers it reads. The model is documented in docs/plant.md.
+:func:`friction`. M(q) is written once, in :func:`mass_entries_cos` (with its slope
+:func:`mass_slope`); :func:`mass_entries` gives the four entries as floats for a controller's
+per-tick model. :func:`derivative` is the one formula the scalar integrator uses; it is
+written with plain arithmetic and the functions of a namespace ``xp`` so the same code runs
+on Python floats with ``math`` (the real-time :class:`plant.Plant`) and on numpy arrays (the
+equivalence tests). :class:`plant.batch.BatchPlant` runs a fused numpy copy of
+:func:`rk4_step` instead, :mod:`plant.batch.kernel`, held equal to this one by
+tests/plant/test_plant_batch_kernel.py. :func:`coefficients` turns :class:`PlantParams`
+into the flat tuple of numbers they read. The model is documented in docs/plant.md.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from plant.actuators import dead_zone, torque_arm, torque_arm_sc
+from plant.actuators import dead_zone, el_torque_per_motor_torque, torque_arm, torque_arm_sc
 from plant.params import PlantParams
 
 
@@ -75,7 +79,7 @@ def coefficients(p: PlantParams) -> Coefficients:
     if lk is None:
         k2, jm2, la, lb, phi0 = el.screw_efficiency, el.rotor_inertia_kg_m2, 1.0, 1.0, 1.0
     else:
-        k2 = 2.0 * math.pi * el.screw_efficiency / el.lead_m
+        k2 = el_torque_per_motor_torque(el)
         jm2 = el.rotor_inertia_kg_m2 * (2.0 * math.pi / el.lead_m) ** 2
         la, lb, phi0 = lk.a_m, lk.b_m, lk.phi0_rad
     bl = az.backlash
@@ -101,6 +105,27 @@ def coefficients(p: PlantParams) -> Coefficients:
 
 def flags(p: PlantParams) -> Flags:
     return Flags(backlash=p.actuator.az.backlash.enabled, linkage=p.actuator.el.linkage is not None)
+
+
+def mass_entries_cos(cos_q_el: Any, k: Coefficients) -> tuple[Any, Any, Any, Any]:
+    """Eq. 1 M(q) as its entries (M11, M12, M21, M22), kg·m², from cos q2 (relative
+    elevation). Floats or numpy arrays alike (plain arithmetic): the one place M is written.
+    Bodies only: the reflected rotor inertia is not included."""
+    m11 = k.m11_0 + k.b * cos_q_el + k.c * cos_q_el * cos_q_el  # Eq. 1 M11
+    return m11, 0.0, 0.0, k.c  # Eq. 1: M12 = M21 = 0, M22 = ⅓m2R2²
+
+
+def mass_entries(q_el_rad: float, k: Coefficients) -> tuple[float, float, float, float]:
+    """Eq. 1 M(q) entries (M11, M12, M21, M22), kg·m², at the relative elevation q_el_rad
+    (M does not depend on q_az): floats, ``math`` only, cheap enough for a controller's tick.
+    ``k`` is :func:`coefficients` of the plant (or of the controller's nominal model)."""
+    return mass_entries_cos(math.cos(q_el_rad), k)
+
+
+def mass_slope(sin_q_el: Any, cos_q_el: Any, k: Coefficients) -> Any:
+    """−∂M11/∂q2 = b·sin q2 + c·sin 2q2, kg·m²/rad, from sin q2 and cos q2 (floats or arrays):
+    the only q-dependence of M, hence of C(q, q̇) (Eq. 1)."""
+    return k.b * sin_q_el + 2.0 * k.c * sin_q_el * cos_q_el
 
 
 def stribeck(xp: Any, v: Any, fv: Any, fc: Any, fsc: Any, ivs: Any, ive: Any) -> Any:
@@ -129,11 +154,9 @@ def derivative(xp: Any, k: Coefficients, fl: Flags,
     """
     sin2 = xp.sin(q2)
     cos2 = xp.cos(q2)
-    c = k.c
-    m11 = k.m11_0 + k.b * cos2 + c * cos2 * cos2  # Eq. 1 M11
-    m22 = c  # Eq. 1 M22; M12 = M21 = 0 (Eq. 1), so the 2×2 solve below decouples.
-    # −∂M11/∂q2 = b·sin q2 + c·sin 2q2
-    dm = k.b * sin2 + 2.0 * c * sin2 * cos2
+    # Eq. 1 M(q); M12 = M21 = 0, so the 2×2 solve below decouples.
+    m11, _, _, m22 = mass_entries_cos(cos2, k)
+    dm = mass_slope(sin2, cos2, k)  # −∂M11/∂q2
     p1 = w1 + psi_d
     cor1 = -dm * p1 * w2  # (C p)1 = Ṁ11·p1
     cor2 = 0.5 * dm * p1 * p1  # (C p)2 = −½·∂M11/∂q2·p1²
@@ -175,8 +198,10 @@ def rk4_step(xp: Any, k: Coefficients, fl: Flags, h: float,
     """One classical RK4 step of :func:`derivative`: new (q1, q2, w1, w2, qm, wm).
 
     ``tm0/tmh/tmf`` are the motor torques and ``H0/Hh/Hf`` the hull samples
-    (ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z) at t, t + h/2 and t + h. Shared by :class:`plant.Plant`
-    (floats, ``math``) and :class:`plant.batch.BatchPlant` (arrays, ``numpy``).
+    (ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z) at t, t + h/2 and t + h. Run by :class:`plant.Plant` (floats,
+    ``math``); :class:`plant.batch.BatchPlant` runs its fused copy
+    :meth:`plant.batch.kernel.Rk4Kernel.step`, held equal to this function by
+    tests/plant/test_plant_batch_kernel.py.
     """
     hh = 0.5 * h
     f = derivative
@@ -203,6 +228,30 @@ def rk4_step(xp: Any, k: Coefficients, fl: Flags, h: float,
     return q1n, q2n, w1n, w2n, q1n, w1n  # rigid drive: the motor side is the turret
 
 
+def end_stop(xp: Any, q_el_rad: Any, dq_el_rad_s: Any, el_min_rad: Any, el_max_rad: Any,
+             ) -> tuple[Any, Any, Any]:
+    """Hard end stops on the relative elevation after a step: (q2, q̇2, at_stop) with a
+    position outside [el_min_rad, el_max_rad] clamped and the outward velocity set to 0.
+
+    Floats with ``math`` (branches) or arrays with ``numpy`` (per plant; the inputs are
+    returned unchanged when no plant is outside).
+    """
+    if xp is math:
+        if q_el_rad > el_max_rad:
+            return el_max_rad, (0.0 if dq_el_rad_s > 0.0 else dq_el_rad_s), True
+        if q_el_rad < el_min_rad:
+            return el_min_rad, (0.0 if dq_el_rad_s < 0.0 else dq_el_rad_s), True
+        return q_el_rad, dq_el_rad_s, False
+    hi = q_el_rad > el_max_rad
+    lo = q_el_rad < el_min_rad
+    stop = hi | lo
+    if not stop.any():
+        return q_el_rad, dq_el_rad_s, stop
+    outward = (hi & (dq_el_rad_s > 0.0)) | (lo & (dq_el_rad_s < 0.0))
+    q = xp.where(hi, el_max_rad, xp.where(lo, el_min_rad, q_el_rad))
+    return q, xp.where(outward, 0.0, dq_el_rad_s), stop
+
+
 def applied_torques(xp: Any, k: Coefficients, fl: Flags, q1: Any, q2: Any, w1: Any,
                     qm: Any, wm: Any, tm1: Any, tm2: Any) -> tuple[Any, Any]:
     """Joint torques the actuators apply at this state, N·m: azimuth N·η·T (or the backlash
@@ -224,24 +273,16 @@ def applied_torques(xp: Any, k: Coefficients, fl: Flags, q1: Any, q2: Any, w1: A
 
 def mass_matrix(q: Any, params: PlantParams) -> np.ndarray:
     """Eq. 1 M(q), kg·m², shape (2, 2) (bodies only; rotor inertia not included)."""
-    b = params.body
-    q2 = float(np.asarray(q, dtype=float)[1])
-    m11 = (0.5 * b.m1_kg * b.r1_m**2 + b.m2_kg * b.r1_m**2
-           + b.m2_kg * b.r1_m * b.r2_m * math.cos(q2)
-           + b.m2_kg * b.r2_m**2 * math.cos(q2) ** 2 / 3.0)
-    m12 = 0.0  # Eq. 1: M12 = M21 = 0
-    return np.array([[m11, m12], [m12, b.m2_kg * b.r2_m**2 / 3.0]])
+    m11, m12, m21, m22 = mass_entries(float(np.asarray(q, dtype=float)[1]), coefficients(params))
+    return np.array([[m11, m12], [m21, m22]])
 
 
 def coriolis(q: Any, dq: Any, params: PlantParams) -> np.ndarray:
     """The vector C(q, q̇)·q̇ of Eq. 1, N·m (the printed C is not the Christoffel
     factorisation but its product with q̇ equals it; PAPER-NOTES)."""
-    b = params.body
     q2 = float(np.asarray(q, dtype=float)[1])
     dq1, dq2 = (float(x) for x in np.asarray(dq, dtype=float))
-    bb = b.m2_kg * b.r1_m * b.r2_m
-    cc = b.m2_kg * b.r2_m**2 / 3.0
-    s = bb * math.sin(q2) + cc * math.sin(2.0 * q2)
+    s = mass_slope(math.sin(q2), math.cos(q2), coefficients(params))  # −∂M11/∂q2
     return np.array([-s * dq1 * dq2, 0.5 * s * dq1 * dq1])
 
 

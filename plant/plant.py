@@ -11,10 +11,11 @@ import math
 import random
 from dataclasses import dataclass
 
-from plant.actuators import az_motor_demand, el_motor_demand, lag_decay
-from plant.dynamics import applied_torques, coefficients, flags, rk4_step
+from plant.actuators import az_motor_demand, el_motor_demand, lag_decay, lag_stages
+from plant.dynamics import applied_torques, coefficients, end_stop, flags, rk4_step
 from plant.excitation import HullMotion
 from plant.params import PlantParams
+from plant.sensors import quantise
 
 
 @dataclass(frozen=True)
@@ -103,11 +104,6 @@ class HullSampler:
                 c6[i] + f * (c6[j] - c6[i]))
 
 
-def _quantise(x: float, lsb: float) -> float:
-    """Mid-tread quantiser (round to the nearest count); identity for lsb = 0."""
-    return math.floor(x / lsb + 0.5) * lsb if lsb > 0 else x
-
-
 class Plant:
     """Turret azimuth + gun elevation of Eq. 1 with actuators, hull motion and sensors.
 
@@ -192,13 +188,8 @@ class Plant:
 
         h = self.dt_s
         k, fl = self._k, self._fl
-        e1 = self._tm1 - u1
-        e2 = self._tm2 - u2
-        # exact lag solution T(s) = u + (T0 − u)·exp(−s/lag); no lag: T = u from t0+ on
-        tm1_0 = self._tm1 if self._d1_full > 0.0 else u1
-        tm2_0 = self._tm2 if self._d2_full > 0.0 else u2
-        tm1_h, tm2_h = u1 + e1 * self._d1_half, u2 + e2 * self._d2_half
-        tm1_f, tm2_f = u1 + e1 * self._d1_full, u2 + e2 * self._d2_full
+        tm1_0, tm1_h, tm1_f = lag_stages(math, self._tm1, u1, self._d1_half, self._d1_full)
+        tm2_0, tm2_h, tm2_f = lag_stages(math, self._tm2, u2, self._d2_half, self._d2_full)
         H0 = self._hull_now
         Hh = self._hull.at(self.t_s + 0.5 * h)
         Hf = self._hull.at(self.t_s + h)
@@ -207,16 +198,7 @@ class Plant:
             math, k, fl, h, self._q1, self._q2, self._w1, self._w2, self._qm, self._wm,
             (tm1_0, tm2_0), (tm1_h, tm2_h), (tm1_f, tm2_f), H0, Hh, Hf)
 
-        # Hard end stops on the relative elevation: clamp, kill the outward velocity.
-        stop = False
-        if q2 > self._el_max:
-            q2, stop = self._el_max, True
-            if w2 > 0.0:
-                w2 = 0.0
-        elif q2 < self._el_min:
-            q2, stop = self._el_min, True
-            if w2 < 0.0:
-                w2 = 0.0
+        q2, w2, stop = end_stop(math, q2, w2, self._el_min, self._el_max)
         if stop and not self._stop:
             self.end_stop_hits += 1
         self._stop = stop
@@ -235,8 +217,8 @@ class Plant:
         n1, n2 = self._noise
         return Measurement(
             tick=self.tick, t_s=self.t_s,
-            q_az_rad=_quantise(self._q1, self._lsb[0]),
-            q_el_rad=_quantise(self._q2, self._lsb[1]),
+            q_az_rad=quantise(math, self._q1, self._lsb[0]),
+            q_el_rad=quantise(math, self._q2, self._lsb[1]),
             omega_az_rad_s=self._w1 + H[1] + n1,
             omega_el_rad_s=self._w2 + H[4] + n2,
         )
