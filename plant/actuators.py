@@ -15,8 +15,8 @@ whatever dt is, and the RK4 stages see the exact torque at their times.
 
 The helpers run on floats (``math``) and on numpy arrays alike, so :class:`plant.Plant` and
 :class:`plant.batch.BatchPlant` share them: they use only arithmetic, ``abs`` and functions
-of the namespace ``xp`` passed in; :func:`limit` and :func:`lag_stages` branch on
-``xp is math`` where a float comparison is cheaper than a numpy call.
+of the namespace ``xp`` passed in; :func:`limit` and :func:`lag_stages` branch where a
+float comparison is cheaper than a numpy call.
 """
 
 from __future__ import annotations
@@ -77,10 +77,11 @@ def lag_stages(xp: Any, tm_nm: Any, demand_nm: Any, decay_half: Any, decay_full:
     from t0+ on).
 
     ``tm_nm`` is T0, ``demand_nm`` the held demand, ``decay_*`` :func:`lag_decay` of h/2 and
-    h (0 for no lag). Floats with ``math`` or arrays with ``numpy`` (per-plant lags).
+    h (0 for no lag). Floats with ``math`` or arrays with ``numpy``; the decays may be
+    arrays (one lag per plant) or floats (one lag for all).
     """
     e = tm_nm - demand_nm
-    if xp is math:
+    if isinstance(decay_full, float):  # one lag for all: no elementwise choice
         start = tm_nm if decay_full > 0.0 else demand_nm
     else:
         start = xp.where(decay_full > 0.0, tm_nm, demand_nm)

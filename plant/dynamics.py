@@ -111,7 +111,7 @@ def mass_entries_cos(cos_q_el: Any, k: Coefficients) -> tuple[Any, Any, Any, Any
     """Eq. 1 M(q) as its entries (M11, M12, M21, M22), kg·m², from cos q2 (relative
     elevation). Floats or numpy arrays alike (plain arithmetic): the one place M is written.
     Bodies only: the reflected rotor inertia is not included."""
-    m11 = k.m11_0 + k.b * cos_q_el + k.c * cos_q_el * cos_q_el  # Eq. 1 M11
+    m11 = k.m11_0 + cos_q_el * (k.b + k.c * cos_q_el)  # Eq. 1 M11 (Horner: fewest operations)
     return m11, 0.0, 0.0, k.c  # Eq. 1: M12 = M21 = 0, M22 = ⅓m2R2²
 
 
@@ -125,7 +125,7 @@ def mass_entries(q_el_rad: float, k: Coefficients) -> tuple[float, float, float,
 def mass_slope(sin_q_el: Any, cos_q_el: Any, k: Coefficients) -> Any:
     """−∂M11/∂q2 = b·sin q2 + c·sin 2q2, kg·m²/rad, from sin q2 and cos q2 (floats or arrays):
     the only q-dependence of M, hence of C(q, q̇) (Eq. 1)."""
-    return k.b * sin_q_el + 2.0 * k.c * sin_q_el * cos_q_el
+    return sin_q_el * (k.b + 2.0 * k.c * cos_q_el)
 
 
 def stribeck(xp: Any, v: Any, fv: Any, fc: Any, fsc: Any, ivs: Any, ive: Any) -> Any:
