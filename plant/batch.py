@@ -174,61 +174,39 @@ def road_hull_motions(road_class: str, speed_kmh: float, duration_s: float, dt_s
     seed at once, as a :class:`HullMotionBatch` (equal to the one-by-one results to
     rounding).
 
-    The per-seed phase draws are the same as hull_motion's (a short loop over seeds); the
-    synthesis evaluates only the in-band harmonics at the wanted samples as one real matrix
-    product (T × 2K) @ (2K × 7N) instead of 7N inverse FFTs over the whole period, which is
-    ~40 times cheaper for 1 s runs (1000 seeds, 1 s at 1 kHz, 30 km/h: about 1 s).
+    Grid, amplitudes, phases and the hull model are hull_motion's own
+    (:func:`plant.road.hull_grid`, :func:`~plant.road.harmonics`,
+    :func:`~plant.road.track_phases`, :func:`~plant.road.hull_spectra`), kept to the in-band
+    harmonics; only the synthesis differs: the in-band harmonics are evaluated at the wanted
+    samples as one real matrix product (T × 2K) @ (2K × 7N) instead of 7N inverse FFTs over
+    the whole period, which is ~40 times cheaper for 1 s runs (1000 seeds, 1 s at 1 kHz,
+    30 km/h: about 1 s).
     """
     from plant import road
 
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("need at least one seed")
-    if not duration_s > 0 or not dt_s > 0:
-        raise ValueError(f"need duration_s > 0 and dt_s > 0, got {duration_s!r}, {dt_s!r}")
-    if not speed_kmh >= 0:
-        raise ValueError(f"speed_kmh must be >= 0, got {speed_kmh!r}")
-    road.gd(road_class, 1.0)  # validates the class
-    n_out = int(round(duration_s / dt_s)) + 1
-    t = np.arange(n_out) * dt_s
-    v = speed_kmh / 3.6
-    if v == 0.0:
-        return HullMotionBatch(t, np.zeros((n_out, 7, len(seeds))))
-    # the grid of road.hull_motion
-    n_points = max(n_out, int(math.ceil(2.0 / (road.N_MIN_CYCLE_M * v * dt_s))))
-    n_points += n_points % 2
-    length = n_points * dt_s * v
-    bins = n_points // 2 + 1
-    dn = 1.0 / length
-    n_all = np.arange(bins) * dn
-    band = np.flatnonzero((n_all >= road.N_MIN_CYCLE_M) & (n_all <= road.N_MAX_CYCLE_M))
-    n = n_all[band]
-    amp = np.sqrt(2.0 * road.gd(road_class, n) * dn)
+    grid = road.hull_grid(road_class, speed_kmh, duration_s, dt_s)
+    t = np.arange(grid.n_out) * dt_s
+    if grid.speed_m_s == 0.0:
+        return HullMotionBatch(t, np.zeros((grid.n_out, 7, len(seeds))))
+    n_all, amp_all = road.harmonics(road_class, grid.length_m, grid.n_bins)
+    band = np.flatnonzero(amp_all)  # in band: nonzero amplitude
     phase = np.empty((len(seeds), 3, band.size))
-    for i, seed in enumerate(seeds):  # hull_motion's three _spectrum draws, in order
-        phase[i] = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, (3, bins))[:, band]
-    spec = amp * np.exp(1j * phase)  # (N, 3, K): common, left, right
-    common, left, right = spec[:, 0], spec[:, 1], spec[:, 2]
-    rho = np.exp(-n / road.N_COHERENCE_CYCLE_M)
-    zl = np.sqrt(rho) * common + np.sqrt(1.0 - rho) * left
-    zr = np.sqrt(rho) * common + np.sqrt(1.0 - rho) * right
-    zm = 0.5 * (zl + zr)
-    half = math.pi * n * road.TRACK_CONTACT_M
-    s = 2j * math.pi * n * v
-    theta = zm * ((2j * np.sin(half)) / road.TRACK_CONTACT_M
-                  * road._mode(s, road.PITCH_HZ, road.PITCH_ZETA, True))
-    bounce = zm * (np.cos(half) * road._mode(s, road.BOUNCE_HZ, road.BOUNCE_ZETA, True))
-    psi = (zl - zr) * (road.K_YAW * np.sinc(n * road.TRACK_CONTACT_M) / road.TRACK_GAUGE_M
-                       * road._mode(s, road.YAW_HZ, road.YAW_ZETA, False))
-    s2 = s * s
-    chans = np.stack([psi, s * psi, s2 * psi, theta, s * theta, s2 * theta, s2 * bounce])
-    # out[j] = Σ_k Re(c_k·e^{2πi·k·j/n_points}) (what road._synth's irfft gives in band)
-    kj = (band[:, None] * np.arange(n_out)[None, :]) % n_points  # exact phase index
+    for i, seed in enumerate(seeds):
+        phase[i] = road.track_phases(seed, grid.n_bins)[:, band]
+    spec = amp_all[band] * np.exp(1j * phase)  # (N, 3, K): common, left, right
+    chans = np.stack(road.hull_spectra(n_all[band], spec[:, 0], spec[:, 1], spec[:, 2],
+                                       grid.speed_m_s))  # (7, N, K)
+    # out[j] = Σ_k Re(c_k·e^{2πi·k·j/n_points}): what hull_motion's inverse FFT gives in band
+    n_points = grid.n_points
+    kj = (band[:, None] * np.arange(grid.n_out)[None, :]) % n_points  # exact phase index
     ang = (2.0 * math.pi / n_points) * kj
     basis = np.concatenate([np.cos(ang), -np.sin(ang)]).T  # (T, 2K)
     coef = np.concatenate([chans.real, chans.imag], axis=2)  # (7, N, 2K)
     out = basis @ coef.reshape(-1, 2 * band.size).T  # (T, 7N)
-    return HullMotionBatch(t, out.reshape(n_out, 7, len(seeds)))
+    return HullMotionBatch(t, out.reshape(grid.n_out, 7, len(seeds)))
 
 
 def _uniform(a: np.ndarray) -> float | np.ndarray:

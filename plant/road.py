@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -59,16 +60,23 @@ def gd(road_class: str, n_cycle_m: np.ndarray | float) -> np.ndarray:
     return g0 * (np.asarray(n_cycle_m, dtype=float) / N0_CYCLE_M) ** (-WAVINESS)
 
 
-def _spectrum(road_class: str, length_m: float, n_bins: int,
-              rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """(n_k, complex amplitudes A_k·e^{iφ_k}) on bins k = 0..n_bins−1, zero outside the band."""
+def harmonics(road_class: str, length_m: float, n_bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """(n_k, A_k) on bins k = 0..n_bins−1 of a profile periodic over ``length_m``: spatial
+    frequency n_k = k/length (cycle/m) and amplitude A_k = √(2·Gd(n_k)·Δn) (m), zero outside
+    the band [N_MIN_CYCLE_M, N_MAX_CYCLE_M] (so a nonzero amplitude marks a bin in band)."""
     dn = 1.0 / length_m
     n = np.arange(n_bins) * dn
     band = (n >= N_MIN_CYCLE_M) & (n <= N_MAX_CYCLE_M)
     amp = np.zeros(n_bins)
     amp[band] = np.sqrt(2.0 * gd(road_class, n[band]) * dn)
-    phase = rng.uniform(0.0, 2.0 * math.pi, n_bins)
-    return n, amp * np.exp(1j * phase)
+    return n, amp
+
+
+def track_phases(seed: int, n_bins: int) -> np.ndarray:
+    """The random phases φ_k (rad) of :func:`hull_motion`'s three profiles for ``seed``:
+    rows common, left, right, each uniform in [0, 2π) on ``n_bins`` bins (the first row is
+    also :func:`iso8608_profile`'s phases)."""
+    return np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, (3, n_bins))
 
 
 def _synth(coef: np.ndarray, n_points: int) -> np.ndarray:
@@ -83,64 +91,91 @@ def iso8608_profile(road_class: str, length_m: float, dx_m: float, seed: int) ->
         raise ValueError(f"need 0 < dx_m < length_m, got dx_m={dx_m!r}, length_m={length_m!r}")
     n_points = int(round(length_m / dx_m))
     length = n_points * dx_m
-    _, coef = _spectrum(road_class, length, n_points // 2 + 1, np.random.default_rng(seed))
-    return _synth(coef, n_points)
+    bins = n_points // 2 + 1
+    _, amp = harmonics(road_class, length, bins)
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, bins)
+    return _synth(amp * np.exp(1j * phase), n_points)
 
 
-def _mode(s: np.ndarray, f_hz: float, zeta: float, base_excited: bool) -> np.ndarray:
+def mode_response(s: np.ndarray, f_hz: float, zeta: float, base_excited: bool) -> np.ndarray:
+    """Second-order mode at Laplace variable ``s`` (rad/s): base-excited (spring and damper
+    to the ground input) (2ζω·s + ω²)/(s² + 2ζω·s + ω²), else the low-pass ω²/(…)."""
     w = 2.0 * math.pi * f_hz
     num = (2.0 * zeta * w * s + w * w) if base_excited else w * w
     return num / (s * s + 2.0 * zeta * w * s + w * w)
+
+
+class HullGrid(NamedTuple):
+    """The sampling of one :func:`hull_motion` call."""
+
+    n_out: int  # samples returned, t = 0, dt, …, duration
+    dt_s: float
+    speed_m_s: float
+    n_points: int  # samples of one period of the (periodic) motion, even; 0 when standing
+    length_m: float  # road length of one period, m; 0 when standing
+
+    @property
+    def n_bins(self) -> int:
+        return self.n_points // 2 + 1
+
+
+def hull_grid(road_class: str, speed_kmh: float, duration_s: float, dt_s: float) -> HullGrid:
+    """Validate :func:`hull_motion`'s arguments and lay out its grid: periodic in time over
+    T ≥ duration and long enough that Δn ≤ N_MIN/2."""
+    if not duration_s > 0 or not dt_s > 0:
+        raise ValueError(f"need duration_s > 0 and dt_s > 0, got {duration_s!r}, {dt_s!r}")
+    if not speed_kmh >= 0:
+        raise ValueError(f"speed_kmh must be >= 0, got {speed_kmh!r}")
+    gd(road_class, 1.0)  # validates the class
+    n_out = int(round(duration_s / dt_s)) + 1
+    v = speed_kmh / 3.6
+    if v == 0.0:
+        return HullGrid(n_out, dt_s, 0.0, 0, 0.0)
+    n_points = max(n_out, int(math.ceil(2.0 / (N_MIN_CYCLE_M * v * dt_s))))
+    n_points += n_points % 2
+    return HullGrid(n_out, dt_s, v, n_points, n_points * dt_s * v)
+
+
+def hull_spectra(n_cycle_m: np.ndarray, common: np.ndarray, left: np.ndarray,
+                 right: np.ndarray, speed_m_s: float) -> tuple[np.ndarray, ...]:
+    """The hull model of the module docstring, harmonic by harmonic: from the complex
+    amplitudes of the common, left and right profiles at spatial frequencies ``n_cycle_m``
+    (last axis; leading axes, e.g. one row per seed, broadcast) to the spectra of the seven
+    :class:`HullMotion` channels in its order (ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z)."""
+    n = n_cycle_m
+    rho = np.exp(-n / N_COHERENCE_CYCLE_M)
+    zl = np.sqrt(rho) * common + np.sqrt(1.0 - rho) * left
+    zr = np.sqrt(rho) * common + np.sqrt(1.0 - rho) * right
+    zm = 0.5 * (zl + zr)
+    half = math.pi * n * TRACK_CONTACT_M  # π·n·L
+    s = 2j * math.pi * n * speed_m_s  # Laplace variable at the temporal frequency n·v
+    # Per-harmonic transfer functions first (cheap when the spectra carry many seeds).
+    # z(x+L/2) ∓ z(x−L/2) ⇒ 2i·sin(πnL), 2·cos(πnL); moving average over L ⇒ sinc.
+    to_theta = (2j * np.sin(half)) / TRACK_CONTACT_M * mode_response(s, PITCH_HZ, PITCH_ZETA,
+                                                                      True)
+    to_bounce = np.cos(half) * mode_response(s, BOUNCE_HZ, BOUNCE_ZETA, True)
+    # numpy sinc(x) = sin(πx)/(πx)
+    to_psi = (K_YAW * np.sinc(n * TRACK_CONTACT_M) / TRACK_GAUGE_M
+              * mode_response(s, YAW_HZ, YAW_ZETA, False))
+    theta = zm * to_theta
+    bounce = zm * to_bounce
+    psi = (zl - zr) * to_psi
+    s2 = s * s
+    return psi, s * psi, s2 * psi, theta, s * theta, s2 * theta, s2 * bounce
 
 
 def hull_motion(road_class: str, speed_kmh: float, duration_s: float, dt_s: float,
                 seed: int) -> HullMotion:
     """Hull yaw, pitch (angles, rates, accelerations) and vertical acceleration from driving
     over an ISO 8608 road of ``road_class`` at ``speed_kmh`` (model in the module docstring)."""
-    if not duration_s > 0 or not dt_s > 0:
-        raise ValueError(f"need duration_s > 0 and dt_s > 0, got {duration_s!r}, {dt_s!r}")
-    if not speed_kmh >= 0:
-        raise ValueError(f"speed_kmh must be >= 0, got {speed_kmh!r}")
-    n_out = int(round(duration_s / dt_s)) + 1
-    v = speed_kmh / 3.6
-    if v == 0.0:
-        gd(road_class, 1.0)  # validates the class
-        return HullMotion.zeros((n_out - 1) * dt_s, dt_s)
-    # Periodic in time over T (≥ duration and long enough that Δn ≤ N_MIN/2).
-    n_points = max(n_out, int(math.ceil(2.0 / (N_MIN_CYCLE_M * v * dt_s))))
-    n_points += n_points % 2
-    length = n_points * dt_s * v
-    bins = n_points // 2 + 1
-    rng = np.random.default_rng(seed)
-    n, common = _spectrum(road_class, length, bins, rng)
-    _, left = _spectrum(road_class, length, bins, rng)
-    _, right = _spectrum(road_class, length, bins, rng)
-    rho = np.exp(-n / N_COHERENCE_CYCLE_M)
-    zl = np.sqrt(rho) * common + np.sqrt(1.0 - rho) * left
-    zr = np.sqrt(rho) * common + np.sqrt(1.0 - rho) * right
-    zm = 0.5 * (zl + zr)
-    half = math.pi * n * TRACK_CONTACT_M  # π·n·L
-    s = 2j * math.pi * n * v  # Laplace variable at the temporal frequency n·v
-    # z(x+L/2) ∓ z(x−L/2) ⇒ 2i·sin(πnL), 2·cos(πnL); moving average over L ⇒ sinc.
-    theta_g = zm * (2j * np.sin(half)) / TRACK_CONTACT_M
-    z_g = zm * np.cos(half)
-    avg = np.sinc(n * TRACK_CONTACT_M)  # numpy sinc(x) = sin(πx)/(πx)
-    psi_g = K_YAW * (zl - zr) * avg / TRACK_GAUGE_M
-    theta = theta_g * _mode(s, PITCH_HZ, PITCH_ZETA, True)
-    bounce = z_g * _mode(s, BOUNCE_HZ, BOUNCE_ZETA, True)
-    psi = psi_g * _mode(s, YAW_HZ, YAW_ZETA, False)
-
-    def out(c: np.ndarray) -> np.ndarray:
-        return _synth(c, n_points)[:n_out]
-
-    t = np.arange(n_out) * dt_s
-    return HullMotion(
-        t_s=t,
-        yaw_rad=out(psi), yaw_rate_rad_s=out(s * psi), yaw_acc_rad_s2=out(s * s * psi),
-        pitch_rad=out(theta), pitch_rate_rad_s=out(s * theta),
-        pitch_acc_rad_s2=out(s * s * theta),
-        accel_z_m_s2=out(s * s * bounce),
-    )
+    grid = hull_grid(road_class, speed_kmh, duration_s, dt_s)
+    if grid.speed_m_s == 0.0:
+        return HullMotion.zeros((grid.n_out - 1) * dt_s, dt_s)
+    n, amp = harmonics(road_class, grid.length_m, grid.n_bins)
+    common, left, right = amp * np.exp(1j * track_phases(seed, grid.n_bins))
+    chans = hull_spectra(n, common, left, right, grid.speed_m_s)
+    t = np.arange(grid.n_out) * dt_s
+    return HullMotion(t, *(_synth(c, grid.n_points)[:grid.n_out] for c in chans))
 
 
 def rms(x: np.ndarray) -> float:
