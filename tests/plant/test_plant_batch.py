@@ -117,3 +117,73 @@ def test_road_hull_motions_equal_hull_motion_per_seed(speed):
                             err_msg=name)
     if speed:
         assert np.abs(hb.pitch_rad[0] - hb.pitch_rad[1]).max() > 1e-4  # the roads differ
+
+
+def test_batch_truth_has_the_fields_of_plant_truth_and_their_values():
+    """BatchTruth is PlantTruth with arrays: same field names, same order, same values."""
+    from dataclasses import fields
+
+    from plant import PlantTruth
+    from plant.batch import BatchMeasurement, BatchTruth
+    from plant.plant import Measurement
+
+    assert [f.name for f in fields(BatchTruth)] == [f.name for f in fields(PlantTruth)]
+    assert [f.name for f in fields(BatchMeasurement)] == [f.name for f in fields(Measurement)]
+    n, dt = 3, 1e-3
+    plist = spread_params(BENCH, n, rel=0.2, seed=2)
+    for own in (False, True):
+        hulls = [sine_pitch(0.02, 1.0 + 0.3 * j, 0.3, dt, yaw_amp_rad=0.01) for j in range(n)]
+        batch = BatchPlant(plist, dt_s=dt, excitation=hulls if own else hulls[0])
+        plants = [Plant(p, dt_s=dt, excitation=hulls[j] if own else hulls[0])
+                  for j, p in enumerate(plist)]
+        cmd = np.array([1e3, -6e4, 2e4])
+        for _ in range(50):
+            batch.step(cmd, -cmd)
+            for j, p in enumerate(plants):
+                p.step(float(cmd[j]), float(-cmd[j]))
+        cmd[:] = 0.0  # the batch copied the commands
+        bt = batch.truth()
+        for f in fields(PlantTruth):
+            got = getattr(bt, f.name)
+            if f.name in ("tick", "t_s"):
+                assert got == getattr(plants[0].truth(), f.name)
+                continue
+            assert np.shape(got) == (n,), f.name
+            for j, p in enumerate(plants):
+                assert_allclose(got[j], getattr(p.truth(), f.name), rtol=1e-9, atol=1e-12,
+                                err_msg=f.name)
+
+
+def test_batch_with_per_plant_lag_travel_and_encoders_equals_scalar_plants():
+    """Per-plant lags (some none), travel limits and encoder resolutions (some ideal): the
+    elementwise branches of the shared functions, against one scalar Plant each."""
+    n, dt = 6, 1e-3
+    plist = [params_from_dict({
+        "actuator": {"az": {"lag_s": [0.0, 1.5e-3, 3e-3][j % 3]},
+                     "el": {"lag_s": [2e-3, 0.0, 1e-3][j % 3]}},
+        "travel": {"el_min_rad": -0.03 - 0.01 * j, "el_max_rad": 0.02 + 0.01 * j},
+        "sensors": {"az": {"encoder_bits": [0, 12, 20][j % 3]},
+                    "el": {"encoder_bits": [16, 0, 20][j % 3]}},
+    }, base=p) for j, p in enumerate(spread_params(BENCH, n, rel=0.2, seed=4))]
+    batch = BatchPlant(plist, dt_s=dt)
+    plants = [Plant(p, dt_s=dt) for p in plist]
+    rng = np.random.default_rng(5)
+    for i in range(600):
+        t1 = rng.normal(0, 2e4, n)
+        t2 = rng.normal(0, 2e4, n) + 4e4 * np.sign(np.sin(i / 80.0))
+        batch.step(t1, t2)
+        for j, p in enumerate(plants):
+            p.step(float(t1[j]), float(t2[j]))
+        if i % 50 == 49:
+            bm, bt = batch.measure(), batch.truth()
+            for j, p in enumerate(plants):
+                m, tr = p.measure(), p.truth()
+                assert_allclose([bm.q_az_rad[j], bm.q_el_rad[j]], [m.q_az_rad, m.q_el_rad],
+                                rtol=1e-9, atol=1e-12)
+                assert_allclose([bt.q_el_rad[j], bt.tau_el_nm[j]], [tr.q_el_rad, tr.tau_el_nm],
+                                rtol=1e-9, atol=1e-9)
+                assert bt.at_end_stop[j] == tr.at_end_stop
+    for j, p in enumerate(plants):
+        assert batch.end_stop_hits[j] == p.end_stop_hits
+        assert batch.saturations_el[j] == p.saturations_el
+    assert batch.end_stop_hits.min() > 0
