@@ -106,6 +106,9 @@ class Rk4Kernel:
         self._m2ab = -2.0 * self._ab
         self._aabb = u.la * u.la + u.lb * u.lb
         self._eq = not np.all(np.asarray(k.eq_spring) == 0.0)
+        # τd1 folded into T1 when the drive is rigid (with backlash it acts on the turret)
+        no_td1 = fl.backlash or (isinstance(u.td1, float) and u.td1 == 0.0)
+        self._td1_in_t1 = None if no_td1 else u.td1
         # scratch (never handed out)
         for name in ("s2", "c2", "m11", "dm", "sp", "cp", "il", "r", "rr", "dr", "p1", "dp", "t",
                      "n1", "n2"):
@@ -173,11 +176,13 @@ class Rk4Kernel:
         """dY/dt of the stacked state into K: :func:`plant.dynamics.derivative`, fused.
         ``geo`` is the geometry of Y[1]; T1 = k1·Tm1 (− τd1 without backlash), T2 = k2·Tm2."""
         u, m, fl = self.u, self.m, self.flags
+        s2, c2, m11, dm, r, rr, dr = geo
+        psi_d, psi_dd, gc, gs, m22_th_dd_td2 = P
         w = Y[m:m + 2]
         w1, w2 = Y[m], Y[m + 1]
         t = self._t
-        p1 = np.add(w1, P.psi_d, out=self._p1)  # inertial azimuth rate
-        dp = np.multiply(geo.dm, p1, out=self._dp)
+        p1 = np.add(w1, psi_d, out=self._p1)  # inertial azimuth rate
+        dp = np.multiply(dm, p1, out=self._dp)
         # Stribeck friction of both axes as one (2, N) block (plant.dynamics.stribeck)
         ww = np.multiply(w, w, out=self._ww)
         ex = np.multiply(ww, self._nivs2, out=self._ex)
@@ -190,20 +195,20 @@ class Rk4Kernel:
         fr = np.multiply(w, self._fv, out=self._fr)
         fr += ex
         # elevation: (τ2 − M22·θ̈ − τd2 − ½·dp·p1 − ½J'r2·q̇2² − G2 − F2) / (M22 + Jr2)
-        n2 = np.multiply(geo.s2, P.gs, out=self._n2)
-        n2 -= np.multiply(geo.c2, P.gc, out=t)
-        n2 -= P.m22_th_dd_td2
+        n2 = np.multiply(s2, gs, out=self._n2)
+        n2 -= np.multiply(c2, gc, out=t)
+        n2 -= m22_th_dd_td2
         np.multiply(dp, p1, out=t)
         t *= 0.5
         n2 -= t
         n2 -= fr[1]
         if fl.linkage:
-            n2 += np.multiply(geo.r, T2, out=t)
-            np.multiply(geo.r, geo.dr, out=t)
+            n2 += np.multiply(r, T2, out=t)
+            np.multiply(r, dr, out=t)
             t *= ww[1]
             t *= u.jm2
             n2 -= t
-            den = np.multiply(geo.rr, u.jm2, out=t)
+            den = np.multiply(rr, u.jm2, out=t)
             den += u.c
             np.divide(n2, den, out=K[m + 1])
         else:
@@ -211,7 +216,7 @@ class Rk4Kernel:
             np.divide(n2, self._den2, out=K[m + 1])
         # azimuth: (τ1 − M11·ψ̈ + dp·q̇2 − F1 − τd1) / (M11 + Jr1)
         # (with backlash the shaft torque replaces τ1 and the rotor is a separate body)
-        n1 = np.multiply(geo.m11, P.psi_dd, out=self._n1)
+        n1 = np.multiply(m11, psi_dd, out=self._n1)
         if fl.backlash:
             dz = dead_zone(Y[2] - Y[0], u.alpha)
             shaft = u.ks * dz + u.cs * (Y[5] - w1) * (dz != 0.0)
@@ -222,18 +227,18 @@ class Rk4Kernel:
         n1 -= fr[0]
         if fl.backlash:
             n1 -= u.td1
-            np.divide(n1, geo.m11, out=K[m])
+            np.divide(n1, m11, out=K[m])
             np.divide(T1 - shaft, u.jr1, out=K[m + 2])
         else:
-            np.divide(n1, np.add(geo.m11, u.jr1, out=t), out=K[m])
+            np.divide(n1, np.add(m11, u.jr1, out=t), out=K[m])
         K[:m] = Y[m:]
 
     def _joint_torques(self, tm1: Any, tm2: Any) -> tuple[Any, Any]:
         """(T1, T2) of :meth:`_accel` from the lagged motor torques."""
         u = self.u
-        if self.flags.backlash:
+        if self._td1_in_t1 is None:
             return tm1 * u.k1, tm2 * u.k2
-        return tm1 * u.k1 - u.td1, tm2 * u.k2
+        return tm1 * u.k1 - self._td1_in_t1, tm2 * u.k2
 
     def derivative(self, Y: np.ndarray, tm1: Any, tm2: Any, H: Any) -> np.ndarray:
         """dY/dt of the stacked state Y at the lagged motor torques tm1, tm2 (N·m) and hull
