@@ -126,9 +126,10 @@ class Rk4Kernel:
         Perf copies, in place into scratch arrays, of :func:`plant.dynamics.mass_entries_cos`
         (M11), :func:`plant.dynamics.mass_slope` (−∂M11/∂q2) and
         :func:`plant.actuators.torque_arm_sc` (r, dr/dq2): calling those functions on the
-        arrays allocates a temporary per operation, which cost 4 % (M) and 2 % (arm) of the
-        plant-steps/s of a 1000-plant road run (measured on this 2-core machine, best of 5
-        runs each). ``test_kernel_geometry_equals_shared_functions`` holds them equal.
+        arrays allocates a temporary per operation, which cost 3 % (M) and 2 % (arm) of the
+        plant-steps/s of a 1000-plant road run (CPU time on the 2-core dev machine, best of
+        7 passes, 5 runs each). ``test_kernel_geometry_equals_shared_functions`` holds them
+        equal.
         """
         u = self.u
         s2, c2 = np.sin(q2, out=self._s2), np.cos(q2, out=self._c2)
