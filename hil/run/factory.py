@@ -44,15 +44,14 @@ class NominalMass:
         else:
             self.jr_el = k.jm2
         self.jr_az = k.jr1
-        self._m11_0, self._b, self._c = k.m11_0, k.b, k.c
+        self._k = k
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
         return dynamics.mass_matrix(q, self._params) + np.diag([self.jr_az, self.jr_el])
 
     def floats(self, q_az_rad: float, q_el_rad: float) -> tuple[float, float, float, float]:
-        c2 = math.cos(q_el_rad)
-        m11 = self._m11_0 + self._b * c2 + self._c * c2 * c2  # Eq. 1 M11
-        return (m11 + self.jr_az, 0.0, 0.0, self._c + self.jr_el)  # M12 = M21 = 0 (Eq. 1)
+        m11, m12, m21, m22 = dynamics.mass_entries(q_el_rad, self._k)  # Eq. 1's M(q)
+        return (m11 + self.jr_az, m12, m21, m22 + self.jr_el)
 
 
 def nominal_model(params: PlantParams) -> tuple[NominalMass, GravityFn | None]:
