@@ -11,7 +11,14 @@ import math
 import random
 from dataclasses import dataclass
 
-from plant.actuators import az_motor_demand, el_motor_demand, lag_decay, lag_stages
+from plant.actuators import (
+    az_demand,
+    el_demand,
+    el_torque_per_motor_torque,
+    lag_decay,
+    lag_stages,
+    torque_arm,
+)
 from plant.dynamics import applied_torques, coefficients, end_stop, flags, rk4_step
 from plant.excitation import HullMotion
 from plant.params import PlantParams
@@ -134,6 +141,14 @@ class Plant:
         self._d1_full = lag_decay(dt_s, az.lag_s)
         self._d2_half = lag_decay(0.5 * dt_s, el.lag_s)
         self._d2_full = lag_decay(dt_s, el.lag_s)
+        # the actuators' constants, taken once (the per-tick path only does arithmetic)
+        self._az_k1 = az.gear_ratio * az.efficiency
+        self._az_tmax = az.motor_torque_max_nm
+        lk = el.linkage
+        self._el_link = None if lk is None else (lk.a_m, lk.b_m, lk.phi0_rad)
+        self._el_k2 = el_torque_per_motor_torque(el)
+        self._el_fmax = math.inf if lk is None else el.force_max_n
+        self._el_tmax = el.motor_torque_max_nm
         self._el_min = params.travel.el_min_rad
         self._el_max = params.travel.el_max_rad
         s = params.sensors
@@ -178,9 +193,10 @@ class Plant:
     # ---------------------------------------------------------------------------------------
     def step(self, tau_cmd_az_nm: float, tau_cmd_el_nm: float) -> None:
         """Advance one tick of dt_s with the joint-side torque commands held (RK4)."""
-        p = self.params.actuator
-        u1, sat1 = az_motor_demand(tau_cmd_az_nm, p.az)
-        u2, sat2 = el_motor_demand(tau_cmd_el_nm, self._q2, p.el)
+        u1, sat1 = az_demand(math, tau_cmd_az_nm, self._az_k1, self._az_tmax)
+        lk = self._el_link
+        r = None if lk is None else torque_arm(math, self._q2, lk[0], lk[1], lk[2])[0]
+        u2, sat2 = el_demand(math, tau_cmd_el_nm, r, self._el_k2, self._el_fmax, self._el_tmax)
         self._cmd = (float(tau_cmd_az_nm), float(tau_cmd_el_nm))
         self._sat = (sat1, sat2)
         self.saturations_az += sat1
