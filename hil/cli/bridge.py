@@ -25,6 +25,18 @@ def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
     g.add_argument("--cpu", type=int, default=None, metavar="N",
                    help="pin this process to CPU N (default: not pinned; with plant and DSP "
                         "in two processes, give them different CPUs)")
+    g.add_argument("--rt-priority", type=int, default=None, metavar="N",
+                   help="run the loop thread SCHED_FIFO at priority N (1-99; ros2_control uses "
+                        "50; default: an ordinary task). RT throttling: the kernel keeps "
+                        "1 - sched_rt_runtime_us / sched_rt_period_us of each second (default "
+                        "50 ms) for ordinary tasks, so a FIFO loop that busy-waits its whole "
+                        "period (--spin-ms >= the period, as at 1 kHz by default) can be "
+                        "stopped for up to 50 ms once a second; sched_rt_runtime_us = -1 turns "
+                        "that off (then put the loop on an isolated CPU). hil doctor shows both")
+    g.add_argument("--lock-memory", action="store_true",
+                   help="mlockall the process's current and future pages (no page faults or "
+                        "swapping during the run); needs RLIMIT_MEMLOCK (ulimit -l) above what "
+                        "the process maps, best unlimited, or root")
     g.add_argument("--faults", default=None, metavar="SPEC",
                    help="fault injection (or a YAML file of the same keys), e.g. drop=0.01 or "
                         "drop=0.001,delay=0.01,delay_ticks=1-5,duplicate=0.001,corrupt=0.001,"
@@ -100,10 +112,9 @@ def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
             raise ConfigError(f"--cpu {args.cpu} on bus {profile.describe()} needs --dsp-cpu "
                               "too: the DSP process would inherit CPU "
                               f"{args.cpu} and share it with the plant")
-    if args.cpu is not None:
-        from hil.loop.affinity import pin
+    from hil.loop import rt
 
-        pin(args.cpu)
+    rt.apply(args.rt_priority, args.lock_memory, args.cpu)
     return preset, scenario, profile, faults
 
 
@@ -133,9 +144,11 @@ def _dsp_argv(args: argparse.Namespace, faults_text: str | None) -> list[str]:
                        ("--cpu", getattr(args, "dsp_cpu", None)),
                        ("--rate-hz", args.rate_hz), ("--faults", faults_text),
                        ("--watchdog-ms", getattr(args, "watchdog_ms", None)),
-                       ("--reenable-after-ms", args.reenable_after_ms)):
+                       ("--reenable-after-ms", args.reenable_after_ms),
+                       ("--rt-priority", getattr(args, "rt_priority", None))):
         if value is not None:
             argv += [opt, str(value)]
+    argv += ["--lock-memory"] if getattr(args, "lock_memory", False) else []
     return argv
 
 

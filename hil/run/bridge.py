@@ -34,6 +34,7 @@ from hil.config.faults import FaultSpec
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
 from hil.errors import BusError
+from hil.loop import rt
 from hil.loop.clock import Clock, MonotonicClock
 from hil.loop.dsp_side import DspSide
 from hil.loop.plant_side import PlantSide, wait_for_dsp
@@ -195,6 +196,7 @@ def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, re
             "wall_time_s": wall_s,
             "loop_time_s": st.loop_s,
             "cpu_percent": 100.0 * cpu_s / wall_s if wall_s > 0 else None,
+            "rt": rt.in_force(),  # the knobs in force for the loop thread (hil.loop.rt)
         }
         if st.os:
             loop["os"] = st.os  # what the machine took from the loop (hil.loop.osstat)
