@@ -179,10 +179,10 @@ def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
     """Sub-commands living in their own modules (imported here, not at start-up cost)."""
     from hil.bench import suite
     from hil.campaign import reproduce
-    from hil.cli import bridge
+    from hil.cli import bridge, doctor
     from hil.record import report
 
-    return [bridge.register, report.register, reproduce.register, suite.register]
+    return [bridge.register, report.register, reproduce.register, suite.register, doctor.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
