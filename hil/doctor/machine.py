@@ -70,7 +70,11 @@ def isolated_cpus(root: Path, cpu: int | None = None) -> Check:
     data = {"isolated": sorted(isolated), "nohz_full": sorted(nohz), "cpu": cpu,
             "isolcpus_param": params.get("isolcpus"), "nohz_full_param": params.get("nohz_full")}
     if not isolated:
-        last = max((n for n, _ in cpu_dirs(root)), default=1)
+        last = max((n for n, _ in cpu_dirs(root)), default=0)
+        if last == 0:
+            return Check("isolcpus", WARN, "one CPU: nothing to isolate, the loop shares it "
+                         "with every other task", "a bench PC needs 2 CPUs or more, one of them "
+                         "kept for the loop (isolcpus)", data)
         return Check("isolcpus", WARN, "no isolated CPU: the loop shares its CPU with every "
                      "other task and interrupt",
                      f"keep one for the loop: add isolcpus={last} nohz_full={last} "

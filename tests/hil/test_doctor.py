@@ -95,12 +95,17 @@ def can_link(name: str = "can0", *, state: str = "ERROR-ACTIVE", bitrate: int = 
                            "carrier_errors": 0, "collisions": 0}}}]
 
 
-VCAN0 = [{"ifindex": 3, "ifname": "vcan0", "flags": ["NOARP", "UP", "LOWER_UP"], "mtu": 72,
+# the guest's own vcan0 (tests/vm: ip -details -statistics -json link show vcan0)
+VCAN0 = [{"ifindex": 2, "ifname": "vcan0", "flags": ["NOARP", "UP", "LOWER_UP"], "mtu": 72,
           "qdisc": "noqueue", "operstate": "UNKNOWN", "linkmode": "DEFAULT", "group": "default",
-          "txqlen": 1000, "link_type": "can", "promiscuity": 0, "allmulti": 0,
-          "linkinfo": {"info_kind": "vcan"}, "num_tx_queues": 1, "num_rx_queues": 1,
-          "stats64": {"rx": {"bytes": 0, "packets": 0, "errors": 0, "dropped": 0},
-                      "tx": {"bytes": 0, "packets": 0, "errors": 0, "dropped": 0}}}]
+          "txqlen": 1000, "link_type": "can", "promiscuity": 0, "allmulti": 0, "min_mtu": 0,
+          "max_mtu": 0, "linkinfo": {"info_kind": "vcan"}, "num_tx_queues": 1,
+          "num_rx_queues": 1, "gso_max_size": 65536, "gso_max_segs": 65535,
+          "tso_max_size": 65536, "tso_max_segs": 65535, "gro_max_size": 65536,
+          "stats64": {"rx": {"bytes": 0, "packets": 0, "errors": 0, "dropped": 0,
+                             "over_errors": 0, "multicast": 0},
+                      "tx": {"bytes": 0, "packets": 0, "errors": 0, "dropped": 0,
+                             "carrier_errors": 0, "collisions": 0}}}]
 
 RT_BOX = {
     "proc/sys/kernel/version": "#1 SMP PREEMPT_RT Debian 6.1.76-1 (2024-02-01)",
@@ -361,6 +366,14 @@ def test_a_cpu_that_is_not_isolated_warns(tmp_path):
     assert got["isolcpus"].found.endswith("--cpu 1 is not one of them")
     assert got["isolcpus"].hint == "run the loop on an isolated CPU: --cpu 3"
     assert floor.calls[0][2] == 1  # measured where it was asked
+
+
+def test_a_one_cpu_machine_has_nothing_to_isolate(tmp_path):
+    files = {k: v for k, v in THIS_VM.items() if "/cpu1/" not in k}
+    got, _ = diagnose(tmp_path, files)
+    assert got["isolcpus"].verdict == "warn"
+    assert got["isolcpus"].found.startswith("one CPU: nothing to isolate")
+    assert "isolcpus=0" not in got["isolcpus"].hint
 
 
 def test_the_floor_can_be_skipped(tmp_path):
