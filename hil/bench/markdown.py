@@ -185,6 +185,7 @@ def _realtime(s: dict[str, Any]) -> list[str]:
             "(steal) makes every tick after it late until the loop has caught up (counted "
             "as overruns, never skipped). On udp_multicast the DSP is a second process "
             "that blocks in its receive and has to be woken for every round trip.", ""]
+    out += _rt_knobs(s.get("rt_knobs"))
     out += ["## 5. CAN bus load at 1 Mbit/s", "",
             "From the frames in each virtual-bus run's traffic.log; worst-case stuffed frame "
             "length incl. interframe space 47 + 8·DLC + floor((34 + 8·DLC − 1)/4) bits "
@@ -197,6 +198,33 @@ def _realtime(s: dict[str, Any]) -> list[str]:
                                 _f(x["bits_per_tick"], ".1f"), _f(x["load_percent"], ".1f", " %"),
                                 _f(x["max_loop_rate_hz"], ".0f", " Hz")]
                                for x in s["bus_load"]])
+    return out
+
+
+def _rt_knobs(s: dict[str, Any] | None) -> list[str]:
+    """The realtime run without and with --rt-priority 50 --lock-memory, floor beside each."""
+    if not s:
+        return []
+    out = ["### Real-time knobs", "", s["what"] + ".", ""]
+    rows = []
+    for x in s["runs"]:
+        if "refused" in x:
+            rows.append([x["knobs"], f"refused: {x['refused']}", "", "", "", "", ""])
+            continue
+        fl, os_, knobs = x.get("floor") or {}, x.get("os") or {}, x.get("rt") or {}
+        fj, j = fl.get("tick_late_us") or {}, x["jitter_us"]
+        rows.append([x["knobs"],
+                     f"{knobs.get('policy')} {knobs.get('priority')}, memory "
+                     f"{'locked' if knobs.get('memory_locked') else 'not locked'}",
+                     f"{fl.get('overruns')} / {_f(fj.get('p99.9'), '.0f')} / "
+                     f"{_f(fj.get('max'), '.0f')}",
+                     f"{x['overruns']} / {_f(j['p99.9'], '.0f')} / {_f(j['max'], '.0f')}",
+                     f"{_f(x['rtt_us']['p50'], '.0f')} / {_f(x['rtt_us']['p99'], '.0f')}",
+                     _f(os_.get("run_delay_ms"), ".1f", " ms"),
+                     os_.get("involuntary_switches")])
+    out += _table(["knobs", "in force (summary.json loop.rt)", "floor: overruns / p99.9 / max µs",
+                   "loop: overruns / p99.9 / max µs", "rtt µs p50 / p99", "run delay",
+                   "involuntary switches"], rows)
     return out
 
 

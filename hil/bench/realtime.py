@@ -15,6 +15,8 @@ from typing import Any
 
 from hil.bench.busload import bus_load
 from hil.bench.floor import spin_floor
+from hil.errors import ConfigError
+from hil.loop import rt
 from hil.loop.affinity import allowed_cpus, pin
 
 TARGETS = {"overruns": 0, "jitter_p99.9_us": 100.0, "rtt_p99_us": 300.0,
@@ -89,6 +91,7 @@ def loop_figures(summary: dict[str, Any], out_dir: Path) -> dict[str, Any]:
         "wall_time_s": loop.get("wall_time_s"),
         "first_fault": loop.get("first_fault"),
         "cpus": summary.get("cpus"),
+        "rt": loop.get("rt") or {},
         "os": loop.get("os") or {},
         "run_dir": str(out_dir),
     }
@@ -136,6 +139,40 @@ def realtime_matrix(out_root: Path, duration_s: float, rates: tuple[float, ...] 
         "targets": TARGETS,
         "runs": runs,
         "bus_load": loads,
+    }
+
+
+RT_KNOBS = {"priority": 50, "lock_memory": True}  # --rt-priority 50 --lock-memory
+
+
+def rt_knobs_pair(out_root: Path, duration_s: float, rate_hz: float = 1000.0,
+                  bus: str = "virtual") -> dict[str, Any]:
+    """The same realtime run without, then with ``--rt-priority 50 --lock-memory``, back to
+    back, each after its floor measured under the same knobs (an empty loop, as FIFO and
+    locked memory would serve it). Where the knobs are refused, that run records the
+    one-line refusal instead."""
+    runs: list[dict[str, Any]] = []
+    for knobs in ({}, RT_KNOBS):
+        label = "--rt-priority 50 --lock-memory" if knobs else "none"
+        try:
+            applied = rt.apply(**knobs)
+        except ConfigError as exc:
+            runs.append({"knobs": label, "refused": str(exc)})
+            continue
+        out = out_root / f"realtime-{bus}-{rate_hz:g}hz-{'rt' if knobs else 'plain'}"
+        try:
+            before = spin_floor(duration_s, rate_hz)
+            summary = run(out, bus, rate_hz, duration_s)
+        finally:
+            applied.restore()
+        runs.append({**loop_figures(summary, out), "knobs": label, "floor": before})
+    return {
+        "what": f"{bus} bus, {rate_hz:g} Hz, {duration_s:g} s, unpinned: the run and its floor "
+                "without the knobs, then both with --rt-priority 50 --lock-memory (SCHED_FIFO "
+                "for the loop thread, mlockall); a figure, not a target: RT throttling "
+                "(sched_rt_runtime_us) can stop a FIFO loop that busy-waits for up to 50 ms "
+                "a second",
+        "runs": runs,
     }
 
 

@@ -112,7 +112,8 @@ def _codec(out: Path, s: Sizes) -> dict[str, Any]:
 def _realtime(out: Path, s: Sizes) -> dict[str, Any]:
     from hil.bench import realtime
 
-    return realtime.realtime_matrix(out, s.realtime_s)
+    return {**realtime.realtime_matrix(out, s.realtime_s),
+            "rt_knobs": realtime.rt_knobs_pair(out, s.realtime_s)}
 
 
 def _lockstep(out: Path, s: Sizes) -> dict[str, Any]:

@@ -13,6 +13,7 @@ import json
 import pytest
 
 from hil.bench import badconfig, busload, markdown, realtime, suite
+from hil.loop import rt
 
 
 def test_frame_bits_by_hand():
@@ -71,6 +72,24 @@ def test_bench_json_has_every_section_and_no_errors(tiny_run):
     for heading in ("Offline closed loop", "Batch", "Codec", "Realtime loop", "floor", "bus load",
                     "Lock-step", "Fault matrix", "fuzz", "Soak", "Bad configuration"):
         assert heading in text, heading
+
+
+def test_realtime_runs_without_and_with_the_rt_knobs_each_with_its_floor(tiny_run):
+    _, result = tiny_run
+    plain, knobs = result["realtime"]["rt_knobs"]["runs"]
+    assert plain["knobs"] == "none" and plain["rt"]["policy"] == "SCHED_OTHER"
+    assert knobs["knobs"] == "--rt-priority 50 --lock-memory"
+    if "refused" in knobs:  # a machine that does not allow them: the one-line refusal
+        assert knobs["refused"].startswith("--") and "\n" not in knobs["refused"]
+    else:
+        assert knobs["rt"]["policy"] == "SCHED_FIFO" and knobs["rt"]["priority"] == 50
+        assert knobs["rt"]["memory_locked"] is True
+    for run in (plain, knobs):
+        if "floor" in run:
+            assert run["floor"]["ticks"] == round(1000 * suite.TINY.realtime_s)
+    assert "Real-time knobs" in markdown.render(result, quick=True)
+    after = rt.in_force()  # the knobs were put back after the pair
+    assert after["policy"] == "SCHED_OTHER" and after["memory_locked"] is False
 
 
 def test_bus_load_section_counts_three_frames_per_tick(tiny_run):
