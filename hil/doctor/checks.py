@@ -86,6 +86,11 @@ def cpu_list(cpus: set[int] | list[int]) -> str:
     return ",".join(f"{r[0]}-{r[-1]}" if len(r) > 1 else str(r[0]) for r in runs)
 
 
+def cpus_label(cpus: set[int] | list[int]) -> str:
+    """"CPU 3" or "CPUs 0-3"."""
+    return f"CPU{'s' if len(cpus) > 1 else ''} {cpu_list(cpus)}"
+
+
 def cmdline_params(root: Path) -> dict[str, str]:
     """The kernel command line as {name: value} (a bare flag maps to "")."""
     params = {}

@@ -14,6 +14,7 @@ from hil.doctor.checks import (
     cmdline_params,
     cpu_dirs,
     cpu_list,
+    cpus_label,
     limits,
     meminfo,
     parse_cpu_list,
@@ -80,7 +81,7 @@ def isolated_cpus(root: Path, cpu: int | None = None) -> Check:
                      f"keep one for the loop: add isolcpus={last} nohz_full={last} "
                      f"rcu_nocbs={last} to GRUB_CMDLINE_LINUX in /etc/default/grub, "
                      f"update-grub, reboot; then hil run --cpu {last}", data)
-    found = f"CPUs {cpu_list(isolated)} isolated" + (
+    found = f"{cpus_label(isolated)} isolated" + (
         f", nohz_full {cpu_list(nohz)}" if nohz
         else ", no nohz_full (the scheduler tick still interrupts them)")
     if cpu is not None and cpu not in isolated:
@@ -100,7 +101,7 @@ def governor(root: Path) -> Check:
     if not govs:
         return Check("governor", OK, "no cpufreq: the OS does not scale the clock (a virtual "
                      "machine, or fixed in the firmware)", data=data)
-    found = "; ".join(f"{g} on CPUs {cpu_list(c)}" for g, c in sorted(govs.items()))
+    found = "; ".join(f"{g} on {cpus_label(c)}" for g, c in sorted(govs.items()))
     if set(govs) == {"performance"}:
         return Check("governor", OK, found, data=data)
     return Check("governor", WARN, found,
@@ -132,7 +133,7 @@ def idle_states(root: Path) -> Check:
     if not slow:
         return Check("idle_states", OK, "no enabled state exits slower than "
                      f"{IDLE_EXIT_LIMIT_US} µs (driver {driver})", data=data)
-    found = ", ".join(f"{name} ({lat} µs) on CPUs {cpu_list(c)}"
+    found = ", ".join(f"{name} ({lat} µs) on {cpus_label(c)}"
                       for (name, lat), c in sorted(slow.items(), key=lambda x: x[0][1]))
     return Check("idle_states", WARN, f"enabled: {found}",
                  "a tick that wakes the CPU from a deep state starts that late (the loop "
