@@ -95,7 +95,11 @@ class LinuxRt:
         return resource.getrlimit(which)[0]
 
     def status(self) -> str:
-        return Path("/proc/self/status").read_text()
+        """/proc/self/status ("" where there is none: no capability, nothing mapped)."""
+        try:
+            return Path("/proc/self/status").read_text()
+        except OSError:
+            return ""
 
     def mlockall(self, flags: int) -> int:
         """0, or the errno of a failed mlockall."""

@@ -20,7 +20,7 @@ import sys
 
 import pytest
 
-from hil.cli.bridge import _dsp_argv
+from hil.cli import bridge as cli_bridge
 from hil.errors import ConfigError
 from hil.loop import rt
 
@@ -140,15 +140,16 @@ def test_in_force_reads_policy_lock_and_cpus_back():
 
 
 def test_hil_loop_passes_the_knobs_to_its_dsp_process():
+    # the argv mirror of hil loop's DSP child (to become a serialised config)
     ns = argparse.Namespace(bus="udp", preset="bench", scenario="step", road_class="D",
                             speed_kmh=20.0, excitation_scale=1.0, seed=0, controller="smc_rbf",
                             excitation=None, duration_s=1.0, rate_hz=None,
                             reenable_after_ms=None, rt_priority=50, lock_memory=True)
-    argv = _dsp_argv(ns, None)
+    argv = cli_bridge._dsp_argv(ns, None)
     assert argv[argv.index("--rt-priority") + 1] == "50" and "--lock-memory" in argv
     ns.rt_priority, ns.lock_memory = None, False
-    assert "--rt-priority" not in _dsp_argv(ns, None)
-    assert "--lock-memory" not in _dsp_argv(ns, None)
+    assert "--rt-priority" not in cli_bridge._dsp_argv(ns, None)
+    assert "--lock-memory" not in cli_bridge._dsp_argv(ns, None)
 
 
 # -- for real: refused in a child without the limits, applied where allowed -----------------
