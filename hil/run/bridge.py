@@ -191,11 +191,13 @@ def run_loop(
     dsp_cpu: int | None = None,
     traffic_name: str = "traffic.log",
     dsp_impl: str = "python",
+    dsp_rt: tuple[int | None, bool] = (None, False),
 ) -> dict[str, Any]:
     """Plant and software DSP on one bus profile (hil loop).
 
     ``host_dsp: inline`` profiles run the DSP in the plant's thread; the others start it
-    as a child process (:mod:`hil.run.dsp_child`, pinned to ``dsp_cpu`` if given).
+    as a child process (:mod:`hil.run.dsp_child`, pinned to ``dsp_cpu`` if given, with the
+    real-time knobs ``dsp_rt`` = (SCHED_FIFO priority or None, lock memory)).
     ``dsp_impl`` "c" hosts the DSP kit's C instead (ctypes inline, ``stabilizer-dsp`` as
     the child on SocketCAN).
     """
@@ -224,7 +226,7 @@ def run_loop(
     plant_bus = open_bus(profile)
     child = dsp_child.spawn(dsp_child.DspChildConfig.of(
         preset, scenario, profile, controller_name, faults, reenable_after_ms, dsp_cpu,
-        dsp_impl), out_dir)
+        dsp_impl, rt_priority=dsp_rt[0], lock_memory=dsp_rt[1]), out_dir)
     try:
         summary = run_plant(preset, scenario, plant_bus, out_dir, clock=clock, faults=faults,
                             **plant_options)

@@ -41,19 +41,23 @@ class DspChildConfig:
     faults: dict[str, Any]
     reenable_after_ms: float | None = None
     cpu: int | None = None
+    rt_priority: int | None = None  # SCHED_FIFO for the child too (hil.loop.rt)
+    lock_memory: bool = False  # mlockall in the Python child (not for stabilizer-dsp)
     impl: str = "python"  # "c": stabilizer-dsp (the DSP kit, SocketCAN only)
     idle_timeout_s: float = CHILD_IDLE_TIMEOUT_S
 
     @classmethod
     def of(cls, preset: Preset, scenario: Scenario, profile: BusProfile, controller: str,
            faults: FaultSpec, reenable_after_ms: float | None,
-           cpu: int | None, impl: str = "python") -> DspChildConfig:
+           cpu: int | None, impl: str = "python", rt_priority: int | None = None,
+           lock_memory: bool = False) -> DspChildConfig:
         return cls(
             preset_path=str(preset.path), rate_hz=preset.rate_hz,
             bridge=dataclasses.asdict(preset.bridge),
             scenario=dataclasses.asdict(scenario.spec), controller=controller,
             bus=str(profile.path or profile.name), faults=faults.as_dict(),
             reenable_after_ms=reenable_after_ms, cpu=cpu, impl=impl,
+            rt_priority=rt_priority, lock_memory=lock_memory,
         )
 
     def write(self, path: Path) -> Path:
@@ -93,17 +97,19 @@ def spawn(config: DspChildConfig, out_dir: Path) -> subprocess.Popen[bytes]:
                               nominal_model, faults=faults,
                               reenable_after_ms=config.reenable_after_ms,
                               idle_timeout_s=config.idle_timeout_s)
-    cpu = config.cpu
+    cpu, priority = config.cpu, config.rt_priority
 
-    def pin_child() -> None:  # runs in the child between fork and exec
+    def pin_child() -> None:  # runs in the child between fork and exec (both survive exec)
         if cpu is not None:
             os.sched_setaffinity(0, {cpu})
+        if priority is not None:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
 
     return subprocess.Popen(argv, stdin=subprocess.DEVNULL, preexec_fn=pin_child)
 
 
 def main(argv: list[str] | None = None) -> int:
-    from hil.loop.affinity import pin
+    from hil.loop import rt
     from hil.run.dsp import dsp_outcome, run_dsp
 
     args = sys.argv[1:] if argv is None else argv
@@ -113,8 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         cfg = DspChildConfig.read(Path(args[0]))
         preset, scenario, profile, faults = cfg.rebuild()
-        if cfg.cpu is not None:
-            pin(cfg.cpu, "--dsp-cpu")
+        rt.apply(cfg.rt_priority, cfg.lock_memory, cfg.cpu)
         how, dsp = run_dsp(preset, scenario, profile, cfg.controller, faults=faults,
                            reenable_after_ms=cfg.reenable_after_ms,
                            idle_timeout_s=cfg.idle_timeout_s)

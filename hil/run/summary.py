@@ -14,6 +14,7 @@ import can
 from hil.bus.faults import FaultyBus
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
+from hil.loop import rt
 from hil.loop.plant_side import PlantSide
 from hil.record.recorder import Recorder
 from plant import Plant
@@ -77,6 +78,7 @@ def loop_section(side: PlantSide, recorder: Recorder, n_ticks: int, bus: can.Bus
         "wall_time_s": wall_s,
         "loop_time_s": st.loop_s,
         "cpu_percent": 100.0 * cpu_s / wall_s if wall_s > 0 else None,
+        "rt": rt.in_force(),  # the knobs in force for the loop thread (hil.loop.rt)
     }
     if st.os:
         loop["os"] = st.os  # what the machine took from the loop (hil.loop.osstat)
