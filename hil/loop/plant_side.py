@@ -150,7 +150,7 @@ class PlantSide:
                 self.stop_reason = self.stop_reason or "bus_error"
             return
         self._send_errors_in_row = 0
-        self.rec.frame(msg)
+        self.rec.sent(msg)
 
     def poll(self, timeout_s: float) -> None:
         """Take every frame waiting (blocking up to ``timeout_s`` for the first)."""

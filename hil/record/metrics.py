@@ -1,4 +1,4 @@
-"""The paper's figures of merit, computed from a recorded run.
+"""The paper's figures of merit, computed streaming from the rows of a run as they are made.
 
 - ``settling_time_s``: time from the step until the inertial angle stays within the 2 %
   band around the commanded value for the rest of the run (None if it never does, or if
@@ -9,105 +9,170 @@
   reported beside it as ``peak_torque_cmd_nm``.
 - ``mean_abs_error_rad``: Eq. 17, mu_theta = (1/n) sum |theta_i| over the scenario window,
   theta the inertial angle error (reference minus inertial angle).
+
+:class:`RunMetrics` takes one signals row at a time (O(1) per row, plain floats, no numpy)
+and keeps only running sums and extremes, so a run of any length costs the same memory.
+The recorder feeds it as it writes the rows (hil.record.signals_file), ``hil sim`` the same
+way; :func:`run_metrics` runs it over columns already in memory.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from typing import Any
 
-import numpy as np
+from hil.record.rows import INDEX
 
 AXES = ("az", "el")
 SETTLING_BAND = 0.02
+_T = INDEX["t_s"]
+_SAFE = INDEX["safe_state"]
 
 
-def settling_time_s(
-    t_s: np.ndarray, angle_rad: np.ndarray, target_rad: float, step_rad: float, step_time_s: float
-) -> float | None:
-    """Time after ``step_time_s`` from which |angle - target| <= 2 % of |step| to the end."""
-    band = SETTLING_BAND * abs(step_rad)
-    after = t_s >= step_time_s
-    outside = after & (np.abs(angle_rad - target_rad) > band)
-    if not after.any():
-        return None
-    if not outside.any():
-        return 0.0
-    last_out = int(np.nonzero(outside)[0][-1])
-    if last_out + 1 >= len(t_s):
-        return None  # still outside at the end of the run
-    return float(t_s[last_out + 1] - step_time_s)
+class AxisMetrics:
+    """The running figures of one axis (see the module docstring for their definitions)."""
+
+    def __init__(self, axis: str, window_s: tuple[float, float], step_time_s: float | None,
+                 step_rad: float | None, wire_limit_nm: float | None) -> None:
+        self.i_theta = INDEX[f"theta_{axis}_rad"]
+        self.i_err = INDEX[f"err_{axis}_rad"]
+        self.i_tau = INDEX[f"tau_applied_{axis}_nm"]
+        self.i_cmd = INDEX[f"tau_cmd_{axis}_nm"]
+        self.w0, self.w1 = window_s[0] - 1e-12, window_s[1] + 1e-12
+        self.step_time_s = step_time_s
+        self.after_s = step_time_s or 0.0  # max_abs_error_rad counts from here
+        self.step_rad = step_rad
+        self.has_step = step_time_s is not None and step_rad is not None
+        self.band = SETTLING_BAND * abs(step_rad) if step_rad is not None else 0.0
+        self.sign = math.copysign(1.0, step_rad) if step_rad else 0.0
+        self.wire_limit_nm = wire_limit_nm
+        self.finite = True  # every theta finite so far
+        self.peak = 0.0
+        self.peak_bad = False  # a non-finite applied torque
+        self.peak_cmd = 0.0
+        self.peak_cmd_bad = False
+        self.sum_abs_err = 0.0
+        self.n_window = 0
+        self.max_err = 0.0
+        self.max_err_bad = False
+        self.n_after = 0  # rows at or after the step (or t >= 0 without one)
+        self.n_step = 0  # rows at or after the step
+        self.ever_out = False
+        self.out_now = False  # the last row after the step was outside the band
+        self.settle_t = 0.0  # time of the first row inside after the last one outside
+        self.excess = 0.0
+        self.at_wire_limit = 0  # commands at the wire's torque limit (clipped by the DSP)
+
+    def add(self, row: Sequence[float], t: float) -> None:
+        th = row[self.i_theta]
+        if th - th:  # NaN or inf
+            self.finite = False
+        a = row[self.i_tau]
+        if a - a:
+            self.peak_bad = True
+        elif abs(a) > self.peak:
+            self.peak = abs(a)
+        c = row[self.i_cmd]
+        if c - c:
+            self.peak_cmd_bad = True
+        else:
+            c = abs(c)
+            if c > self.peak_cmd:
+                self.peak_cmd = c
+            if self.wire_limit_nm is not None and c >= self.wire_limit_nm:
+                self.at_wire_limit += 1
+        e = row[self.i_err]
+        if self.w0 <= t <= self.w1:
+            self.sum_abs_err += abs(e)
+            self.n_window += 1
+        if t >= self.after_s:
+            self.n_after += 1
+            if e - e:
+                self.max_err_bad = True
+            elif abs(e) > self.max_err:
+                self.max_err = abs(e)
+        if self.has_step and t >= self.step_time_s:  # type: ignore[operator]
+            self.n_step += 1
+            d = th - self.step_rad  # type: ignore[operator]
+            if abs(d) > self.band:
+                self.ever_out = self.out_now = True
+            elif self.out_now:
+                self.out_now = False
+                self.settle_t = t
+            x = d * self.sign
+            if x > self.excess:
+                self.excess = x
+
+    def result(self, n_rows: int) -> dict[str, Any]:
+        finite = self.finite
+        out: dict[str, Any] = {
+            "settling_time_s": None,
+            "overshoot": None,
+            "peak_torque_nm": None if not n_rows or self.peak_bad else self.peak,
+            "peak_torque_cmd_nm": None if not n_rows or self.peak_cmd_bad else self.peak_cmd,
+            "mean_abs_error_rad": (self.sum_abs_err / self.n_window if self.n_window
+                                   else math.nan) if finite else None,
+            "max_abs_error_rad": None if not self.n_after or self.max_err_bad else self.max_err,
+            "diverged": not finite,
+        }
+        if self.has_step and finite and self.n_step:
+            if not self.ever_out:
+                out["settling_time_s"] = 0.0
+            elif not self.out_now:
+                out["settling_time_s"] = self.settle_t - self.step_time_s  # type: ignore[operator]
+            out["overshoot"] = (self.excess / abs(self.step_rad)  # type: ignore[arg-type]
+                                if self.step_rad else 0.0)
+        return out
 
 
-def overshoot(angle_rad: np.ndarray, target_rad: float, step_rad: float) -> float:
-    """Largest excursion beyond the target in the step's direction, fraction of the step."""
-    if step_rad == 0:
-        return 0.0
-    excess = (angle_rad - target_rad) * math.copysign(1.0, step_rad)
-    return float(max(0.0, float(np.max(excess))) / abs(step_rad))
+class RunMetrics:
+    """``metrics.az`` and ``metrics.el`` of summary.json, one signals row at a time.
+
+    Parameters
+    ----------
+    scenario : a :class:`hil.config.scenarios.Scenario` (``window_s``, ``step_time_s``,
+        ``step_rad``).
+    wire_limit_nm : the wire's torque limit; commands at it are counted per axis
+        (``commands_at_wire_limit``), the plant side's view of a DSP that clips.
+    """
+
+    def __init__(self, scenario: Any, wire_limit_nm: float | None = None) -> None:
+        steps = scenario.step_rad if scenario.step_rad is not None else (None, None)
+        self.axes = tuple(AxisMetrics(axis, tuple(scenario.window_s), scenario.step_time_s,
+                                      steps[i], wire_limit_nm) for i, axis in enumerate(AXES))
+        self.rows = 0
+        self.last_t_s = math.nan
+        self.safe_rows = 0
+
+    def add(self, row: Sequence[float]) -> None:
+        """Take signals row ``row`` (columns in hil.record.signals_file.COLUMNS)."""
+        t = row[_T]
+        self.rows += 1
+        self.last_t_s = t
+        if row[_SAFE]:
+            self.safe_rows += 1
+        for ax in self.axes:
+            ax.add(row, t)
+
+    def result(self) -> dict[str, Any]:
+        """The figures so far: ``{"az": {...}, "el": {...}}`` (both None with no rows)."""
+        if not self.rows:
+            return {axis: None for axis in AXES}
+        return {axis: ax.result(self.rows) for axis, ax in zip(AXES, self.axes, strict=True)}
+
+    def commands_at_wire_limit(self) -> dict[str, int]:
+        return {axis: ax.at_wire_limit for axis, ax in zip(AXES, self.axes, strict=True)}
 
 
-def mean_abs_error_rad(
-    t_s: np.ndarray, error_rad: np.ndarray, window_s: tuple[float, float]
-) -> float:
-    """Eq. 17 over ``window_s`` (inclusive)."""
-    sel = (t_s >= window_s[0] - 1e-12) & (t_s <= window_s[1] + 1e-12)
-    if not sel.any():
-        return float("nan")
-    return float(np.mean(np.abs(error_rad[sel])))
+def run_metrics(signals: dict[str, Any], scenario: Any) -> dict[str, Any]:
+    """The figures of signal columns already in memory (the same :class:`RunMetrics`)."""
+    from hil.record.rows import COLUMNS
 
-
-def axis_metrics(
-    t_s: np.ndarray,
-    theta_rad: np.ndarray,
-    ref_rad: np.ndarray,
-    tau_applied_nm: np.ndarray,
-    tau_cmd_nm: np.ndarray,
-    window_s: tuple[float, float],
-    step_time_s: float | None,
-    step_rad: float | None,
-) -> dict[str, Any]:
-    """All figures of one axis. Arrays are per-tick samples of that axis."""
-    err = ref_rad - theta_rad
-    finite = bool(np.all(np.isfinite(theta_rad)))
-    out: dict[str, Any] = {
-        "settling_time_s": None,
-        "overshoot": None,
-        "peak_torque_nm": _finite_max_abs(tau_applied_nm),
-        "peak_torque_cmd_nm": _finite_max_abs(tau_cmd_nm),
-        "mean_abs_error_rad": mean_abs_error_rad(t_s, err, window_s) if finite else None,
-        "max_abs_error_rad": _finite_max_abs(err[t_s >= (step_time_s or 0.0)]),
-        "diverged": not finite,
-    }
-    if step_time_s is not None and step_rad is not None and finite and np.any(t_s >= step_time_s):
-        out["settling_time_s"] = settling_time_s(t_s, theta_rad, step_rad, step_rad, step_time_s)
-        out["overshoot"] = overshoot(theta_rad[t_s >= step_time_s], step_rad, step_rad)
-    return out
-
-
-def _finite_max_abs(x: np.ndarray) -> float | None:
-    if len(x) == 0:
-        return None
-    x = np.abs(np.asarray(x, dtype=float))
-    if not np.all(np.isfinite(x)):
-        return None
-    return float(np.max(x))
-
-
-def run_metrics(signals: dict[str, np.ndarray], scenario: Any) -> dict[str, dict[str, Any]]:
-    """``metrics.az`` and ``metrics.el`` from recorded signal columns (hil.record.signals_file)."""
-    t = signals["t_s"]
-    metrics = {}
-    for i, axis in enumerate(AXES):
-        step = scenario.step_rad[i] if scenario.step_rad is not None else None
-        metrics[axis] = axis_metrics(
-            t,
-            signals[f"theta_{axis}_rad"],
-            signals[f"ref_{axis}_rad"],
-            signals[f"tau_applied_{axis}_nm"],
-            signals[f"tau_cmd_{axis}_nm"],
-            scenario.window_s,
-            scenario.step_time_s,
-            step,
-        )
-    return metrics
+    acc = RunMetrics(scenario)
+    cols = [signals[name] for name in COLUMNS]
+    rows: Iterable[Sequence[float]] = zip(*(c.tolist() if hasattr(c, "tolist") else c
+                                            for c in cols), strict=True)
+    for row in rows:
+        acc.add(row)
+    return acc.result()

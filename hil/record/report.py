@@ -1,21 +1,38 @@
 """``hil report DIR``: plots and a short markdown summary of a run directory.
 
 Writes into DIR: ``angles.png`` (reference and inertial angle per axis), ``errors.png``
-(stabilisation error), ``torques.png`` (commanded and applied), ``timing.png`` (histograms
-of tick-start lateness and command round trip, bridge runs only) and ``report.md``.
+(stabilisation error per axis, over the run and zoomed on the residual after the
+transient), ``torques.png`` (commanded dashed, applied solid), ``hull.png`` (the hull
+motion that drove the run: replay and road), ``timing.png`` (histograms of tick-start
+lateness and command round trip with the deadline marked, bridge runs only) and
+``report.md``. Every figure is titled with the run, preset, scenario and controller.
+
+The signals file (any format, hil.record.signals_file) is read in chunks, twice: once for
+the row count and the timing columns' range, once for the figures, which draw each
+signal's envelope (min and max per bucket of rows, :data:`POINTS` buckets): memory is flat
+whatever the run's length, and a spike of one tick still shows.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hil.record.signals_file import read_signals
+from hil.record import findings
+from hil.record.signals_file import find_signals, iter_signals
 
 AXES = (("az", "azimuth"), ("el", "elevation"))
+POINTS = 4000  # buckets per trace
+BINS = 100
+PLOTTED = ("t_s", "ref_az_rad", "ref_el_rad", "theta_az_rad", "theta_el_rad", "err_az_rad",
+           "err_el_rad", "tau_cmd_az_nm", "tau_cmd_el_nm", "tau_applied_az_nm",
+           "tau_applied_el_nm")
+HULL = ("hull_yaw_rad", "hull_pitch_rad")
+TIMING = ("tick_late_us", "rtt_us")
 
 
 def _plt() -> Any:
@@ -27,52 +44,200 @@ def _plt() -> Any:
     return plt
 
 
-def plot_run(run_dir: Path) -> list[Path]:
-    """Write the figures of ``run_dir``; returns their paths."""
+class Envelope:
+    """Min and max of each column per bucket of ``bucket`` rows, fed chunk by chunk."""
+
+    def __init__(self, bucket: int, names: tuple[str, ...]) -> None:
+        self.bucket = bucket
+        self.names = names
+        self._t: list[np.ndarray] = []
+        self._lo: dict[str, list[np.ndarray]] = {n: [] for n in names}
+        self._hi: dict[str, list[np.ndarray]] = {n: [] for n in names}
+
+    def add(self, chunk: dict[str, np.ndarray]) -> None:
+        """A chunk whose length is a multiple of ``bucket`` (except the last)."""
+        n = len(chunk["t_s"])
+        starts = np.arange(0, n, self.bucket)
+        self._t.append(chunk["t_s"][starts])
+        for name in self.names:
+            x = chunk[name]
+            self._lo[name].append(np.fmin.reduceat(x, starts))
+            self._hi[name].append(np.fmax.reduceat(x, starts))
+
+    def trace(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(t, x) that draws the envelope: min and max of each bucket in turn."""
+        t = np.concatenate(self._t) if self._t else np.zeros(0)
+        lo = np.concatenate(self._lo[name]) if self._t else np.zeros(0)
+        hi = np.concatenate(self._hi[name]) if self._t else np.zeros(0)
+        if self.bucket == 1:
+            return t, lo
+        return np.repeat(t, 2), np.column_stack([lo, hi]).ravel()
+
+
+def _title(run_dir: Path, summary: dict[str, Any], what: str) -> str:
+    return (f"{what}: run {run_dir.name}\npreset {summary.get('preset')}, scenario "
+            f"{summary.get('scenario')}, controller {summary.get('controller')}, "
+            f"{summary.get('mode', '')}")
+
+
+def _scan(path: Path) -> tuple[int, dict[str, tuple[float, float]], set[str]]:
+    """Rows, (min, max) of the finite timing values, and the file's columns."""
+    rows, ranges = 0, {n: (math.inf, -math.inf) for n in TIMING}
+    have: set[str] = set()
+    for chunk in iter_signals(path, columns=None):
+        have = set(chunk)
+        rows += len(chunk["t_s"])
+        for n in TIMING:
+            x = chunk[n][np.isfinite(chunk[n])]
+            if x.size:
+                lo, hi = ranges[n]
+                ranges[n] = (min(lo, float(x.min())), max(hi, float(x.max())))
+    return rows, ranges, have
+
+
+def _zoom_start_s(summary: dict[str, Any]) -> float:
+    """Where the residual starts: after the step has settled, or Eq. 17's window."""
+    step = summary.get("step")
+    w0 = (summary.get("window_s") or [0.0])[0]
+    if not step:
+        return float(w0)
+    settle = [((summary.get("metrics") or {}).get(a) or {}).get("settling_time_s")
+              for a, _ in AXES]
+    after = max((s for s in settle if s is not None), default=None)
+    return float(step["time_s"] + after) if after is not None else float(w0)
+
+
+def build_figures(run_dir: Path) -> dict[str, Any]:
+    """The figures of ``run_dir`` as matplotlib Figures, by file name (not yet saved)."""
     plt = _plt()
-    sig = read_signals(run_dir / "signals.csv")
-    t = sig["t_s"]
-    written = []
+    run_dir = Path(run_dir)
+    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    path = find_signals(run_dir)
+    assert path is not None
+    rows, ranges, have = _scan(path)
+    bucket = max(1, math.ceil(rows / POINTS))
+    hull = tuple(n for n in HULL if n in have)
+    env = Envelope(bucket, tuple(n for n in PLOTTED if n != "t_s") + hull)
+    edges = {n: np.linspace(lo, hi if hi > lo else lo + 1.0, BINS + 1)
+             for n, (lo, hi) in ranges.items() if math.isfinite(lo)}
+    counts = {n: np.zeros(BINS, dtype=np.int64) for n in edges}
+    hull_moves = False
+    for chunk in iter_signals(path, chunk_rows=bucket * 64):
+        env.add(chunk)
+        for n in edges:
+            x = chunk[n]
+            counts[n] += np.histogram(x[np.isfinite(x)], bins=edges[n])[0]
+        hull_moves = hull_moves or any(np.any(chunk[n] != 0) for n in hull)
+    figs: dict[str, Any] = {}
 
-    def save(fig: Any, name: str) -> None:
-        path = run_dir / name
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
-
-    # (file, y label, [(column pattern, scale, line label)]) per figure, one panel per axis
-    figures = (
-        ("angles.png", "{label} [rad]",
-         [("ref_{key}_rad", 1.0, "reference"), ("theta_{key}_rad", 1.0, "inertial angle")]),
-        ("errors.png", "{label} error [mrad]", [("err_{key}_rad", 1e3, None)]),
-        ("torques.png", "{label} torque [kN*m]",
-         [("tau_cmd_{key}_nm", 1e-3, "commanded"), ("tau_applied_{key}_nm", 1e-3, "applied")]),
-    )
-    for name, ylabel, lines in figures:
-        fig, axs = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    def two_panels(name: str, what: str, ylabel: str,
+                   lines: list[tuple[str, float, str | None, dict[str, Any]]]) -> None:
+        fig, axs = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
         for ax, (key, label) in zip(axs, AXES, strict=True):
-            for column, scale, line_label in lines:
-                ax.plot(t, scale * sig[column.format(key=key)], lw=1, label=line_label)
+            for column, scale, line_label, style in lines:
+                t, x = env.trace(column.format(key=key))
+                ax.plot(t, scale * x, label=line_label, **style)
             ax.set_ylabel(ylabel.format(label=label))
             ax.grid(alpha=0.3)
             if len(lines) > 1:
                 ax.legend(loc="best")
         axs[-1].set_xlabel("t [s]")
-        save(fig, name)
+        fig.suptitle(_title(run_dir, summary, what), fontsize=10)
+        figs[name] = fig
 
-    late = sig["tick_late_us"]
-    rtt = sig["rtt_us"][np.isfinite(sig["rtt_us"])]
-    if np.any(late != 0) or len(rtt):
-        fig, axs = plt.subplots(1, 2, figsize=(9, 3.5))
-        for ax, data, label in ((axs[0], late, "tick start - deadline [us]"),
-                                (axs[1], rtt, "command round trip [us]")):
-            if len(data):
-                ax.hist(data, bins=100, log=True)
-            ax.set_xlabel(label)
-            ax.set_ylabel("ticks")
+    two_panels("angles.png", "Reference and inertial angle", "{label} [rad]",
+               [("ref_{key}_rad", 1.0, "reference", {"color": "k", "ls": "--", "lw": 1}),
+                ("theta_{key}_rad", 1.0, "inertial angle", {"color": "tab:blue", "lw": 1})])
+    two_panels("torques.png", "Joint torque", "{label} [kN*m]",
+               [("tau_cmd_{key}_nm", 1e-3, "commanded", {"color": "tab:orange", "ls": "--",
+                                                          "lw": 1.2}),
+                ("tau_applied_{key}_nm", 1e-3, "applied", {"color": "tab:blue", "lw": 0.8})])
+    figs["errors.png"] = _errors_figure(plt, env, summary, _title(
+        run_dir, summary, "Stabilisation error (reference - inertial angle)"))
+    if hull and hull_moves:
+        fig, axs = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+        for ax, column, label in zip(axs, HULL, ("hull yaw", "hull pitch"), strict=True):
+            t, x = env.trace(column)
+            ax.plot(t, 1e3 * x, color="tab:green", lw=0.8)
+            ax.set_ylabel(f"{label} [mrad]")
             ax.grid(alpha=0.3)
-        save(fig, "timing.png")
+        axs[-1].set_xlabel("t [s]")
+        src = (summary.get("excitation") or {}).get("file") or summary.get("scenario")
+        fig.suptitle(_title(run_dir, summary, f"Hull motion replayed ({src})"), fontsize=10)
+        figs["hull.png"] = fig
+    if counts and (any(c.any() for c in counts.values())
+                   and (ranges["tick_late_us"][1] > 0 or "rtt_us" in counts)):
+        figs["timing.png"] = _timing_figure(plt, summary, edges, counts, _title(
+            run_dir, summary, "Loop timing"))
+    return figs
+
+
+def _errors_figure(plt: Any, env: Envelope, summary: dict[str, Any], title: str) -> Any:
+    """Per axis: the error over the run, and zoomed on the residual after the transient."""
+    zoom_s = _zoom_start_s(summary)
+    fig, axs = plt.subplots(2, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1, 1]})
+    for row, (key, label) in enumerate(AXES):
+        t, x = env.trace(f"err_{key}_rad")
+        full, zoom = axs[row]
+        full.plot(t, 1e3 * x, color="tab:red", lw=0.8)
+        full.set_ylabel(f"{label} error [mrad]")
+        full.set_title("whole run", fontsize=9)
+        sel = t >= zoom_s
+        zoom.plot(t[sel], 1e3 * x[sel], color="tab:red", lw=0.8)
+        zoom.set_title(f"residual from t = {zoom_s:g} s", fontsize=9)
+        zoom.ticklabel_format(axis="y", useOffset=False)
+        y = 1e3 * x[sel]
+        y = y[np.isfinite(y)]
+        if y.size:
+            lo, hi = float(y.min()), float(y.max())
+            pad = 0.1 * (hi - lo) if hi > lo else max(abs(hi), 1e-6) * 0.1
+            zoom.set_ylim(lo - pad, hi + pad)
+            zoom.set_xlim(zoom_s, float(t[sel][-1]) if t[sel][-1] > zoom_s else zoom_s + 1.0)
+        for ax in (full, zoom):
+            ax.grid(alpha=0.3)
+    for ax in axs[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def _timing_figure(plt: Any, summary: dict[str, Any], edges: dict[str, np.ndarray],
+                   counts: dict[str, np.ndarray], title: str) -> Any:
+    """Histograms of tick-start lateness and round trip, the deadline (one period) marked."""
+    loop = summary.get("loop") or {}
+    period_us = 1e6 / float(summary.get("rate_hz") or 1000.0)
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+    panels = (("tick_late_us", "tick start - deadline [us]",
+               f"overruns: {loop.get('overruns', 'n/a')} (a tick's work ending after the next "
+               "deadline)", "next deadline"),
+              ("rtt_us", "command round trip [us]",
+               f"commands late {loop.get('commands_late', 'n/a')}, missing "
+               f"{loop.get('commands_missing', 'n/a')}", "deadline (one period)"))
+    for ax, (name, xlabel, subtitle, marker) in zip(axs, panels, strict=True):
+        if name in counts and counts[name].any():
+            ax.stairs(counts[name], edges[name], fill=True, color="tab:blue")
+            ax.set_yscale("log")
+        ax.axvline(period_us, color="tab:red", ls="--", lw=1.2,
+                   label=f"{marker}: {period_us:g} us")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("ticks")
+        ax.set_title(subtitle, fontsize=9)
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def plot_run(run_dir: Path) -> list[Path]:
+    """Write the figures of ``run_dir``; returns their paths."""
+    plt = _plt()
+    written = []
+    for name, fig in build_figures(run_dir).items():
+        path = Path(run_dir) / name
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
     return written
 
 
@@ -83,7 +248,7 @@ def markdown_summary(run_dir: Path) -> str:
         "",
         f"- mode: {summary.get('mode')}, preset: {summary.get('preset')}, scenario: "
         f"{summary.get('scenario')}, controller: {summary.get('controller')}",
-        f"- ended: **{summary.get('ended')}**" + (
+        f"- {findings.ended_text(summary).replace('ended=', 'ended: **', 1)}**" + (
             f" (exit code {summary['exit_code']})" if "exit_code" in summary else ""),
         "",
         "| axis | settling [s] | overshoot [%] | peak torque [kN*m] | mu_theta [mrad] |",
@@ -95,6 +260,9 @@ def markdown_summary(run_dir: Path) -> str:
             f"| {label} | {_fmt(m.get('settling_time_s'))} | {_fmt(m.get('overshoot'), 100)} | "
             f"{_fmt(m.get('peak_torque_nm'), 1e-3)} | {_fmt(m.get('mean_abs_error_rad'), 1e3)} |"
         )
+    found = findings.all_lines(summary)
+    if found:
+        lines += [""] + [f"- {x.strip()}" for x in found]
     loop = summary.get("loop") or {}
     if loop:
         late, rtt = loop.get("tick_late_us") or {}, loop.get("rtt_us") or {}
@@ -108,9 +276,10 @@ def markdown_summary(run_dir: Path) -> str:
             f"- rejected frames: {loop.get('rejected') or 'none'}; safe-state entries "
             f"{loop.get('safe_state_entries')}, first fault {loop.get('first_fault')}",
         ]
-    lines += ["", "![angles](angles.png)", "![errors](errors.png)", "![torques](torques.png)"]
-    if (run_dir / "timing.png").exists():
-        lines.append("![timing](timing.png)")
+    lines.append("")
+    for name in ("angles", "errors", "torques", "hull", "timing"):
+        if (run_dir / f"{name}.png").exists():
+            lines.append(f"![{name}]({name}.png)")
     return "\n".join(lines) + "\n"
 
 

@@ -1,139 +1,183 @@
-"""signals.csv: one row per tick, streamed to disk, read back for the metrics.
+"""The signals file: one row per tick, streamed to disk, read back in chunks.
 
 The same columns come out of the offline simulator and of the bridge, so a run over the
 bus and an offline run compare column by column. Row k is the plant at t = k*dt_s (before
 it is stepped with the command of that tick).
+
+Formats, chosen by the file name's suffix (``--signals NAME``, like ``--traffic``):
+
+- ``.csv`` (default, ``signals.csv``): text, ``%.17g`` (every double round-trips),
+  ~0.4 MB/s at 1 kHz;
+- ``.parquet`` (the ``parquet`` extra, pyarrow) and ``.mf4`` (the ``mdf`` extra, asammdf:
+  ASAM MDF 4, what CANape, CANoe and the asammdf GUI open; channel units from the column
+  names): compressed float64 columns (hil.record.columnar).
+
+Writers take rows cheaply (:meth:`SignalWriter.append`), write them when told
+(:meth:`SignalWriter.flush`, in the loop's slack) and hand every row written to their
+``observers`` (the streaming metrics, hil.record.metrics) at that moment, so nothing is read
+back at the end of a run. Readers give the file in chunks (:func:`iter_signals`); memory
+stays flat whatever the run's length.
 """
 
 from __future__ import annotations
 
-import csv
-import math
-from collections import deque
-from collections.abc import Sequence
+import importlib.util
+import itertools
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from hil.controllers import MeasurementLike
-from plant import PlantTruth
+from hil.errors import ConfigError
+from hil.record.rows import COLUMNS, INDEX, Observer, SignalWriter, signal_row
 
-COLUMNS: tuple[str, ...] = (
-    "t_s",
-    "tick",
-    "ref_az_rad",
-    "ref_el_rad",
-    "q_az_rad",  # true relative joint angles
-    "q_el_rad",
-    "theta_az_rad",  # true inertial angles of the gun (hull + relative)
-    "theta_el_rad",
-    "err_az_rad",  # reference minus inertial angle: the stabilisation error
-    "err_el_rad",
-    "q_enc_az_rad",  # what the encoders reported (what went on the wire)
-    "q_enc_el_rad",
-    "omega_gyro_az_rad_s",  # what the gyros reported
-    "omega_gyro_el_rad_s",
-    "tau_cmd_az_nm",  # command applied over this tick (after the bridge's saturation)
-    "tau_cmd_el_nm",
-    "tau_applied_az_nm",  # joint torque the actuator delivered (after limits and lag)
-    "tau_applied_el_nm",
-    "cmd_age_ticks",  # tick - tick_echo of the command in use (0 = fresh, < 0 = a command
-    # ahead of the plant, e.g. replayed traffic; NaN = no command yet)
-    "safe_state",  # 1 while the plant is in safe state (zero torque)
-    "tick_late_us",  # tick start minus its deadline (realtime mode), 0 offline
-    "rtt_us",  # measurement sent -> answering command received, NaN if none this tick
-)
-INDEX = {name: i for i, name in enumerate(COLUMNS)}
+__all__ = ["COLUMNS", "FORMATS", "INDEX", "CsvSignalWriter", "MissingExtraError", "Observer",
+           "SignalWriter", "check_signals_name", "count_rows", "find_signals", "iter_signals",
+           "read_signals", "require_module", "signal_row", "signal_writer"]
 
+class CsvSignalWriter(SignalWriter):
+    """signals.csv: a header line, then ``%.17g`` (round-trips every double exactly)."""
 
-def signal_row(
-    tick: int,
-    dt_s: float,
-    truth: PlantTruth,
-    meas: MeasurementLike,
-    ref: tuple[float, float],
-    tau_cmd: tuple[float, float],
-    cmd_age_ticks: float,
-    safe: bool,
-    tick_late_us: float = 0.0,
-    rtt_us: float = math.nan,
-) -> tuple[float, ...]:
-    """One row of signals.csv (columns in COLUMNS)."""
-    th_az = truth.theta_az_rad
-    th_el = truth.theta_el_rad
-    return (
-        tick * dt_s,
-        tick,
-        ref[0],
-        ref[1],
-        truth.q_az_rad,
-        truth.q_el_rad,
-        th_az,
-        th_el,
-        ref[0] - th_az,
-        ref[1] - th_el,
-        meas.q_az_rad,
-        meas.q_el_rad,
-        meas.omega_az_rad_s,
-        meas.omega_el_rad_s,
-        tau_cmd[0],
-        tau_cmd[1],
-        truth.tau_az_nm,
-        truth.tau_el_nm,
-        cmd_age_ticks,
-        1 if safe else 0,
-        tick_late_us,
-        rtt_us,
-    )
-
-
-class SignalWriter:
-    """Streams rows to ``signals.csv``; rows are buffered and written by :meth:`flush`.
-
-    The real-time loop appends a tuple per tick (cheap) and calls ``flush`` in its slack
-    time; ``close`` flushes whatever is left, so a run that ends on a fault still has every
-    tick it made.
-    """
-
-    def __init__(self, path: Path) -> None:
-        self.path = Path(path)
+    def __init__(self, path: Path, observers: Sequence[Observer] = ()) -> None:
+        super().__init__(path, observers)
         self._file = open(self.path, "w", encoding="utf-8", newline="")  # noqa: SIM115
         self._file.write(",".join(COLUMNS) + "\n")
-        self._pending: deque[Sequence[float]] = deque()
         self._fmt = ",".join(["%.17g"] * len(COLUMNS)) + "\n"
-        self.rows_written = 0
 
-    def append(self, row: Sequence[float]) -> None:
-        self._pending.append(row)
-
-    def flush(self, max_rows: int | None = None) -> None:
-        """Write up to ``max_rows`` pending rows (all by default)."""
-        pending = self._pending
-        if not pending:
-            return
-        n = len(pending) if max_rows is None else min(max_rows, len(pending))
-        # %.17g round-trips every double exactly (and formats numpy scalars as numbers)
+    def _write(self, rows: list[Sequence[float]]) -> None:
         fmt = self._fmt
-        self._file.write("".join([fmt % tuple(pending.popleft()) for _ in range(n)]))
-        self.rows_written += n
+        self._file.write("".join([fmt % tuple(row) for row in rows]))
 
-    @property
-    def pending(self) -> int:
-        return len(self._pending)
-
-    def close(self) -> None:
-        if self._file.closed:
-            return
-        self.flush()
+    def _finish(self) -> None:
         self._file.flush()
         self._file.close()
 
 
-def read_signals(path: Path) -> dict[str, np.ndarray]:
-    """Columns of a signals.csv as float arrays (empty arrays for a header-only file)."""
+# ------------------------------------------------------------------------------ formats
+# suffix -> (python module it needs, or None; the extra of pyproject.toml that installs it)
+FORMATS: dict[str, tuple[str | None, str | None]] = {
+    ".csv": (None, None),
+    ".parquet": ("pyarrow", "parquet"),
+    ".mf4": ("asammdf", "mdf"),
+}
+
+
+class MissingExtraError(ConfigError):
+    """A file format needs an optional dependency that is not installed (exit code 2)."""
+
+
+def extra_hint(module: str, extra: str) -> str:
+    return (f"needs {module}: install the {extra} extra "
+            f"(pip install 'stabilizer-hil[{extra}]')")
+
+
+def require_module(module: str, extra: str, what: str) -> None:
+    """Raise :class:`MissingExtraError` (one line naming the extra) if ``module`` is absent."""
+    try:
+        found = importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        found = False
+    if not found:
+        raise MissingExtraError(f"{what} {extra_hint(module, extra)}")
+
+
+def check_signals_name(name: str) -> str:
+    """``name`` if it is a plain file name of a known format whose extra is installed."""
+    if not name or Path(name).name != name:
+        raise ConfigError(f"--signals must be a file name in the run directory (like "
+                          f"signals.parquet), got {name!r}")
+    suffix = Path(name).suffix.lower()
+    if suffix not in FORMATS:
+        raise ConfigError(f"--signals {name}: unknown format {suffix or '(no suffix)'!r} "
+                          f"(known: {', '.join(FORMATS)})")
+    module, extra = FORMATS[suffix]
+    if module is not None and extra is not None:
+        require_module(module, extra, f"--signals {name}")
+    return name
+
+
+def signal_writer(path: Path, observers: Sequence[Observer] = ()) -> SignalWriter:
+    """The writer for ``path``'s format (by suffix)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    check_signals_name(path.name)
+    if suffix == ".csv":
+        return CsvSignalWriter(path, observers)
+    from hil.record import columnar
+
+    return columnar.writer(path, observers)
+
+
+def find_signals(run_dir: Path) -> Path | None:
+    """The signals file of a run directory (signals.csv, .parquet or .mf4), or None."""
+    for suffix in FORMATS:
+        for p in sorted(Path(run_dir).glob(f"*{suffix}")):
+            if p.stem.startswith("signals"):
+                return p
+    return None
+
+
+# ------------------------------------------------------------------------------ reading
+def iter_signals(path: Path, chunk_rows: int = 65536,
+                 columns: Sequence[str] | None = None) -> Iterator[dict[str, np.ndarray]]:
+    """The file's columns (or ``columns``) in chunks of at most ``chunk_rows`` rows."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        yield from _iter_csv(path, chunk_rows, columns)
+        return
+    if suffix not in FORMATS:
+        raise ConfigError(f"{path}: unknown signals format {suffix!r} (known: "
+                          f"{', '.join(FORMATS)})")
+    module, extra = FORMATS[suffix]
+    assert module is not None and extra is not None
+    require_module(module, extra, f"{path}:")
+    from hil.record import columnar
+
+    yield from columnar.iter_chunks(path, chunk_rows, columns)
+
+
+def _iter_csv(path: Path, chunk_rows: int,
+              columns: Sequence[str] | None) -> Iterator[dict[str, np.ndarray]]:
     with open(path, encoding="utf-8", newline="") as fh:
-        reader = csv.reader(fh)
-        header = next(reader)
-        rows = [list(map(float, r)) for r in reader if r]
-    data = np.array(rows, dtype=float).reshape(-1, len(header))
-    return {name: data[:, i] for i, name in enumerate(header)}
+        header = fh.readline().strip().split(",")
+        names = list(columns) if columns is not None else header
+        missing = [n for n in names if n not in header]
+        if missing:
+            raise ConfigError(f"{path}: no column {missing[0]!r}")
+        use = [header.index(n) for n in names]
+        while True:
+            lines = [ln for ln in itertools.islice(fh, chunk_rows) if ln.strip()]
+            if not lines:
+                return
+            data = np.loadtxt(lines, delimiter=",", usecols=use, ndmin=2, dtype=float)
+            yield {n: data[:, i] for i, n in enumerate(names)}
+
+
+def read_signals(path: Path, columns: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+    """The whole file as float arrays (empty arrays for a header-only file): for tests and
+    short runs; anything that must work for a run of any length uses :func:`iter_signals`."""
+    chunks = list(iter_signals(path, columns=columns))
+    if not chunks:
+        names = list(columns) if columns is not None else _header(Path(path))
+        return {n: np.zeros(0) for n in names}
+    return {n: np.concatenate([c[n] for c in chunks]) for n in chunks[0]}
+
+
+def _header(path: Path) -> list[str]:
+    if path.suffix.lower() == ".csv":
+        with open(path, encoding="utf-8") as fh:
+            return fh.readline().strip().split(",")
+    return list(COLUMNS)
+
+
+def count_rows(path: Path) -> int:
+    """Rows in a signals file (file metadata for the binary formats, a line count for CSV)."""
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        with open(path, "rb") as fh:
+            n = sum(chunk.count(b"\n") for chunk in iter(lambda: fh.read(1 << 20), b""))
+        return max(0, n - 1)
+    from hil.record import columnar
+
+    return columnar.count_rows(path)

@@ -31,7 +31,8 @@ def _write(tmp_path, text, name="hull.csv"):
     ("t_s,pitch_deg\n0,0\n", 1, "wrong unit: pitch in deg, expected rad"),
     ("t_s,pitch_rate_deg_s\n0,0\n", 1, "wrong unit: pitch_rate in deg_s, expected rad_s"),
     ("t_ms,pitch_rad\n0,0\n", 1, "wrong unit: t in ms, expected s"),
-    ("t_s,roll_rad\n0,0\n", 1, "unknown column 'roll_rad'"),
+    ("t_s,roll_rad\n0,0\n", 1, "missing column: pitch_rad or pitch_rate_rad_s (columns found: "
+                               "t_s, roll_rad"),
     ("t_s,pitch_rad,pitch_rad\n0,0,0\n", 1, "duplicate column"),
     ("t_s,pitch_rad\n0,0\n0.1,abc\n", 3, "not a number in column 'pitch_rad'"),
     ("t_s,pitch_rad\n0,0\n0.1,nan\n", 3, "must be finite"),
