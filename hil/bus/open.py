@@ -26,6 +26,10 @@ HINTS = {
     "udp_multicast": "is msgpack installed and is multicast allowed on the loopback?",
     "virtual": "",
 }
+# a physical SocketCAN interface is brought up, not created (README: the bench at 1 Mbit/s)
+CAN_HINT = ("is the interface up? sudo ip link set {channel} type can bitrate 1000000 "
+            "restart-ms 100 && sudo ip link set up {channel} (this kernel may have no CAN at "
+            "all: use --bus virtual or --bus udp, or tools/vm)")
 
 
 def open_bus(profile: BusProfile, channel: str | None = None) -> can.BusABC:
@@ -41,6 +45,8 @@ def open_bus(profile: BusProfile, channel: str | None = None) -> can.BusABC:
             )
     except (can.CanError, OSError, ImportError, ValueError, TypeError) as exc:
         hint = HINTS.get(profile.interface, "check the interface name, channel and driver")
+        if profile.interface == "socketcan" and not str(profile.channel).startswith("vcan"):
+            hint = CAN_HINT.format(channel=profile.channel)
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise BusError(
             f"cannot open bus {profile.describe()}: {reason}" + (f"; {hint}" if hint else "")

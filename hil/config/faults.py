@@ -10,6 +10,7 @@ act in the software DSP (``hil.loop.dsp_side``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -51,6 +52,10 @@ class FaultSpec:
             )
         if self.dsp_stall_for_s <= 0:
             raise ConfigError(f"--faults dsp_stall_for_s must be > 0, got {self.dsp_stall_for_s}")
+        for name in ("dsp_stall_at_s", "dsp_kill_at_s"):
+            at = getattr(self, name)
+            if at is not None and not (math.isfinite(at) and at >= 0):
+                raise ConfigError(f"--faults {name} is a time in the run, >= 0 s, got {at:g}")
 
     @property
     def on_bus(self) -> bool:

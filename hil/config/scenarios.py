@@ -40,6 +40,8 @@ class ScenarioSpec:
     excitation_scale: float = 1.0
     duration_s: float | None = None
     seed: int = 0
+    excitation_hold: bool = False  # replay: hold the file's last sample past its end
+    allow_gaps: bool = False  # replay: bridge gaps in the file by linear interpolation
 
     def __post_init__(self) -> None:
         if self.name not in SCENARIOS:
@@ -85,6 +87,8 @@ class Scenario:
     window_s: tuple[float, float]
     step_time_s: float | None
     step_rad: tuple[float, float] | None
+    notes: tuple[str, ...] = ()  # what was done to the excitation (replay), one line each
+    excitation_source: dict[str, Any] | None = None  # the replayed file (summary.json)
 
 
 STEP_TIME_S = 2.0
@@ -108,20 +112,23 @@ def build(spec: ScenarioSpec, dt_s: float) -> Scenario:
         ).rebased()
         return Scenario(spec, duration, HoldReference(), hull, _window(duration), None, None)
     # replay
-    from plant.excitation import ExcitationError, load_hull_motion_csv
+    from plant.excitation import ExcitationError, covers, read_hull_motion
 
     try:
-        hull = load_hull_motion_csv(
-            spec.excitation_path, dt_s, scale=spec.excitation_scale
-        ).rebased()
+        loaded = read_hull_motion(spec.excitation_path, dt_s, scale=spec.excitation_scale,
+                                  allow_gaps=spec.allow_gaps)
+        hull = loaded.motion.rebased()
+        duration = spec.duration_s or float(hull.t_s[-1])
+        held = covers(loaded, duration, spec.excitation_hold)
     except ExcitationError as exc:
         raise ConfigError(str(exc)) from None
     except OSError as exc:
         raise ConfigError(f"{spec.excitation_path}: cannot read: {exc.strerror or exc}") from None
-    duration = spec.duration_s or float(hull.t_s[-1])
     if duration <= 0:
         raise ConfigError(f"{spec.excitation_path}: the recording lasts 0 s")
-    return Scenario(spec, duration, HoldReference(), hull, (duration / 2, duration), None, None)
+    notes = loaded.notes + ((held,) if held else ())
+    return Scenario(spec, duration, HoldReference(), hull, (duration / 2, duration), None, None,
+                    notes, {**loaded.source, "notes": list(notes)})
 
 
 def _window(duration_s: float) -> tuple[float, float]:
@@ -141,5 +148,7 @@ def spec_from_args(args: Any) -> ScenarioSpec:
         "excitation_scale": args.excitation_scale,
         "duration_s": args.duration_s,
         "seed": args.seed,
+        "excitation_hold": bool(getattr(args, "excitation_hold", False)),
+        "allow_gaps": bool(getattr(args, "allow_gaps", False)),
     }
     return ScenarioSpec(**kwargs)

@@ -25,6 +25,7 @@ from typing import Any
 
 import can
 
+import protocol
 from hil.bus.faults import FaultyBus
 from hil.bus.open import open_bus
 from hil.config.bus_profile import BusProfile
@@ -35,15 +36,15 @@ from hil.loop.clock import Clock, MonotonicClock
 from hil.loop.dsp_side import DspSide
 from hil.loop.plant_side import PlantSide, wait_for_dsp
 from hil.record.jsonio import write_json
-from hil.record.metrics import run_metrics
+from hil.record.metrics import RunMetrics
 from hil.record.recorder import Recorder
-from hil.record.signals_file import read_signals
 from hil.run import dsp_child, factory
 from hil.run.dsp import EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK, make_dsp
 from hil.run.interrupt import stop_on_signals
-from hil.run.summary import loop_section, plant_counters, run_summary
+from hil.run.summary import cut_off, loop_section, plant_counters, run_summary
 
 MODES = ("realtime", "lockstep")
+WAIT_DSP_S = 10.0  # default of --wait-dsp-s
 
 
 def run_plant(
@@ -56,7 +57,7 @@ def run_plant(
     clock: Clock | None = None,
     faults: FaultSpec | None = None,
     idle: Callable[[], None] | None = None,
-    wait_dsp_s: float = 10.0,
+    wait_dsp_s: float = WAIT_DSP_S,
     spin_s: float = 0.002,
     seed: int = 0,
     status_line: Callable[[PlantSide], None] | None = None,
@@ -64,16 +65,21 @@ def run_plant(
     traffic_name: str = "traffic.log",
     on_tick: Callable[[int], None] | None = None,
     traffic_channel: str = "can0",
+    signals_name: str = "signals.csv",
 ) -> dict[str, Any]:
     """Run the plant side until the scenario ends or a fatal fault; returns the summary.
 
     ``on_tick(k)`` is called after every step (tests and tools inject frames with it).
+    The metrics are accumulated as the recorder writes each row (in the loop's slack), so
+    nothing is read back at the end whatever the run's length.
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
     clock = clock or MonotonicClock()
     faults = faults or FaultSpec()
-    recorder = Recorder(out_dir, traffic_name, channel=traffic_channel)
+    metrics = RunMetrics(scenario, wire_limit_nm=protocol.TORQUE_RANGE_NM[1])
+    recorder = Recorder(out_dir, traffic_name, channel=traffic_channel,
+                        signals_name=signals_name, observers=(metrics.add,))
     side: PlantSide | None = None
     wrapped = bus
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -116,25 +122,26 @@ def run_plant(
                 wrapped.shutdown()
     wall_s = time.perf_counter() - wall0
     cpu_s = time.process_time() - cpu0
-    summary = plant_summary(preset, scenario, side, recorder, mode, ended, error, wall_s, cpu_s,
-                            n_ticks, wrapped, labels or {})
+    summary = plant_summary(preset, scenario, side, recorder, metrics, mode, ended, error,
+                            wall_s, cpu_s, n_ticks, wrapped, labels or {})
     write_json(Path(out_dir) / "summary.json", summary)
     return summary
 
 
 def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, recorder: Recorder,
-                  mode: str, ended: str, error: str | None, wall_s: float, cpu_s: float,
-                  n_ticks: int, bus: can.BusABC, labels: dict[str, Any]) -> dict[str, Any]:
-    signals = read_signals(recorder.run_dir / "signals.csv")
+                  metrics: RunMetrics, mode: str, ended: str, error: str | None, wall_s: float,
+                  cpu_s: float, n_ticks: int, bus: can.BusABC,
+                  labels: dict[str, Any]) -> dict[str, Any]:
     had_fault = bool(side and side.supervisor.first_fault)
     exit_code = EXIT_INTERRUPTED if ended == "interrupted" else (
         EXIT_OK if ended == "completed" and not had_fault else EXIT_FAULT)
     loop = loop_section(side, recorder, n_ticks, bus, wall_s, cpu_s) if side else {}
-    metrics = run_metrics(signals, scenario) if len(signals.get("t_s", [])) else {
-        "az": None, "el": None}
-    return run_summary(preset, scenario, mode=mode, labels=labels, metrics=metrics,
+    if loop:
+        loop["commands_at_wire_limit"] = metrics.commands_at_wire_limit()
+    return run_summary(preset, scenario, mode=mode, labels=labels, metrics=metrics.result(),
                        plant=plant_counters(side.plant) if side else {}, ended=ended,
-                       loop=loop, error=error, exit_code=exit_code)
+                       loop=loop, cut_off=cut_off(scenario, metrics.rows, preset.dt_s),
+                       error=error, exit_code=exit_code)
 
 
 def run_with_inline_dsp(
@@ -188,11 +195,14 @@ def run_loop(
     status_line: Callable[[PlantSide], None] | None = None,
     dsp_cpu: int | None = None,
     traffic_name: str = "traffic.log",
+    signals_name: str = "signals.csv",
+    wait_dsp_s: float = WAIT_DSP_S,
 ) -> dict[str, Any]:
     """Plant and software DSP on one bus profile (hil loop).
 
     ``host_dsp: inline`` profiles run the DSP in the plant's thread; the others start it
-    as a child process (:mod:`hil.run.dsp_child`, pinned to ``dsp_cpu`` if given).
+    as a child process (:mod:`hil.run.dsp_child`, pinned to ``dsp_cpu`` if given), which
+    the plant waits ``wait_dsp_s`` for before tick 0.
     """
     faults = faults or FaultSpec()
     clock = MonotonicClock()
@@ -200,7 +210,8 @@ def run_loop(
               "dsp_host": profile.host_dsp, "faults": faults.as_dict()}
     plant_options: dict[str, Any] = {
         "mode": mode, "spin_s": spin_s, "seed": seed, "status_line": status_line,
-        "labels": labels, "traffic_name": traffic_name, "traffic_channel": profile.channel}
+        "labels": labels, "traffic_name": traffic_name, "traffic_channel": profile.channel,
+        "signals_name": signals_name, "wait_dsp_s": wait_dsp_s}
     if profile.host_dsp == "inline":
         channel = f"{profile.channel}-{os.getpid()}-{time.monotonic_ns()}"  # private to this run
         plant_bus = open_bus(profile, channel)

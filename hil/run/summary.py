@@ -19,20 +19,55 @@ from hil.record.recorder import Recorder
 from plant import Plant
 
 
-def plant_counters(plant: Plant) -> dict[str, int]:
+def plant_counters(plant: Plant) -> dict[str, Any]:
     """The plant's saturation and end-stop counters, for summary.json."""
     return {
         "saturated_ticks_az": plant.saturations_az,
         "saturated_ticks_el": plant.saturations_el,
+        "saturated_s_az": plant.saturations_az * plant.dt_s,
+        "saturated_s_el": plant.saturations_el * plant.dt_s,
         "end_stop_hits": plant.end_stop_hits,
     }
+
+
+def gyro_drift(preset: Preset, scenario: Scenario) -> dict[str, Any]:
+    """What the gyros' modelled bias alone does to the figures, per axis.
+
+    The controllers hold their inertial-angle estimate (encoder at start + integrated gyro
+    rate) on the reference, so a constant bias b makes the true angle drift by b*t: over
+    Eq. 17's window that alone is a mean |error| of |b| * (mean t of the window)
+    (``floor_mean_abs_error_rad``), and at the end of the run |b| * duration
+    (``at_end_rad``), which keeps a step out of its 2 % band once it exceeds it.
+    """
+    w0, w1 = scenario.window_s
+    sensors = preset.plant.sensors
+    out: dict[str, Any] = {}
+    for axis in ("az", "el"):
+        b = abs(getattr(sensors, axis).gyro_bias_rad_s)
+        out[axis] = {"bias_rad_s": b, "floor_mean_abs_error_rad": b * 0.5 * (w0 + w1),
+                     "at_end_rad": b * scenario.duration_s}
+    return out
+
+
+def cut_off(scenario: Scenario, ticks: int, dt_s: float) -> dict[str, Any] | None:
+    """None for a run that made every tick; else where it stopped and what its metrics miss:
+    they are figures of the recorded part only (``window_complete``: Eq. 17's window was
+    recorded to its end; ``step_reached``: the step command was)."""
+    planned = int(round(scenario.duration_s / dt_s))
+    if ticks >= planned:
+        return None
+    at_s = ticks * dt_s
+    return {"at_s": at_s, "of_s": scenario.duration_s, "ticks": ticks, "ticks_planned": planned,
+            "window_complete": at_s >= scenario.window_s[1] - 1e-9,
+            "step_reached": (None if scenario.step_time_s is None
+                             else at_s > scenario.step_time_s)}
 
 
 def run_summary(preset: Preset, scenario: Scenario, *, mode: str, metrics: dict[str, Any],
                 plant: dict[str, int], ended: str, labels: dict[str, Any] | None = None,
                 **sections: Any) -> dict[str, Any]:
     """The summary of one run: the common head, then ``sections`` of the kind of run."""
-    return {
+    head: dict[str, Any] = {
         "mode": mode,
         **(labels or {}),
         "preset": preset.name,
@@ -40,8 +75,16 @@ def run_summary(preset: Preset, scenario: Scenario, *, mode: str, metrics: dict[
         "rate_hz": preset.rate_hz,
         "duration_s": scenario.duration_s,
         "window_s": list(scenario.window_s),
+    }
+    if scenario.step_time_s is not None and scenario.step_rad is not None:
+        head["step"] = {"time_s": scenario.step_time_s, "rad": list(scenario.step_rad)}
+    if scenario.excitation_source is not None:
+        head["excitation"] = scenario.excitation_source
+    return {
+        **head,
         "metrics": metrics,
         "plant": plant,
+        "gyro_drift": gyro_drift(preset, scenario),
         **sections,
         "ended": ended,
     }
@@ -68,10 +111,13 @@ def loop_section(side: PlantSide, recorder: Recorder, n_ticks: int, bus: can.Bus
         "send_errors": st.send_errors,
         "recv_errors": st.recv_errors,
         "safe_state_entries": side.supervisor.safe_entries,
+        "safe_states": [e for e in recorder.notable_events if e["kind"] == "safe_state"],
+        "events": recorder.notable_events,
         "reenables": side.supervisor.reenables,
         "first_fault": side.supervisor.first_fault,
         "faults_active_at_end": faults,
         "frames_logged": recorder.frames_logged,
+        "signals_file": recorder.signals.path.name,
         "rows_logged": recorder.signals.rows_written,
         "events_logged": recorder.events_logged,
         "wall_time_s": wall_s,
