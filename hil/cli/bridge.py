@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -17,8 +18,6 @@ def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
                    help=f"bus profile in configs/buses/ or a YAML path (default: {default_bus}; "
                         "virtual = in-process, udp = udp_multicast across processes, "
                         "vcan0 / can0 = SocketCAN)")
-    g.add_argument("--rate-hz", type=float, default=None,
-                   help="loop rate (default: the preset's, 1000)")
     g.add_argument("--watchdog-ms", type=float, default=None,
                    help="safe state after this long without a valid command (default: the "
                         "preset's bridge.watchdog_ms, 5 ms); must cover at least 2 ticks")
@@ -41,12 +40,13 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
                         "sleeping (sleeps overshoot by up to 5 ms here); lockstep: poll this "
                         "long for each command before blocking (default: 2.0)")
     g.add_argument("--wait-dsp-s", type=float, default=10.0,
-                   help="how long to wait for the DSP to be heard before tick 0 (default: 10)")
+                   help="how long to wait for the DSP to be heard before tick 0 (default: 10; "
+                        "a DSP in its own process can take longer to start)")
     g.add_argument("--quiet", action="store_true", help="no live status line")
     g.add_argument("--traffic", default="traffic.log", metavar="NAME",
                    help="file name of the frame recording in the run directory; python-can "
                         "picks the format by suffix: .log (candump -L, default), .asc, .blf, "
-                        ".csv, .mf4 (with python-can's mf4 extra)")
+                        ".csv, .mf4 (with the mdf extra)")
 
 
 def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
@@ -61,15 +61,11 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
 
 
 def _preset(args: argparse.Namespace) -> Any:
-    from hil.config.preset import load_preset
+    from hil.cli.common import preset_from_args
 
-    preset = load_preset(args.preset)
-    if args.rate_hz is not None:
-        if not 1.0 <= args.rate_hz <= 20_000.0:
-            raise ConfigError(f"--rate-hz must be in [1, 20000], got {args.rate_hz:g}")
-        preset = dataclasses.replace(preset, rate_hz=float(args.rate_hz))
+    preset = preset_from_args(args)
     if getattr(args, "watchdog_ms", None) is not None:
-        if not args.watchdog_ms > 0:
+        if not (math.isfinite(args.watchdog_ms) and args.watchdog_ms > 0):
             raise ConfigError(f"--watchdog-ms must be > 0, got {args.watchdog_ms:g}")
         preset = dataclasses.replace(
             preset, bridge=dataclasses.replace(preset.bridge, watchdog_ms=args.watchdog_ms))
@@ -83,13 +79,30 @@ def _preset(args: argparse.Namespace) -> Any:
     return preset
 
 
+def _check_plant_options(args: argparse.Namespace) -> None:
+    """The plant side's own flags (hil loop, hil run)."""
+    from hil.record.recorder import check_traffic_name
+    from hil.record.signals_file import check_signals_name
+
+    if not (math.isfinite(args.wait_dsp_s) and args.wait_dsp_s > 0):
+        raise ConfigError(f"--wait-dsp-s must be a number of seconds > 0, got "
+                          f"{args.wait_dsp_s:g}")
+    if not (math.isfinite(args.spin_ms) and args.spin_ms >= 0):
+        raise ConfigError(f"--spin-ms must be >= 0, got {args.spin_ms:g}")
+    check_traffic_name(args.traffic)
+    check_signals_name(args.signals)
+
+
 def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
+    from hil.cli.common import scenario_spec
     from hil.config import scenarios
     from hil.config.bus_profile import load_bus_profile
     from hil.config.faults import parse_faults
 
     preset = _preset(args)
-    scenario = scenarios.build(scenarios.spec_from_args(args), preset.dt_s)
+    if hasattr(args, "wait_dsp_s"):  # the plant side: hil loop, hil run
+        _check_plant_options(args)
+    scenario = scenarios.build(scenario_spec(args), preset.dt_s)
     profile = load_bus_profile(args.bus)
     faults = parse_faults(args.faults)
     if hasattr(args, "dsp_cpu"):  # hil loop
@@ -123,15 +136,22 @@ def _status_line(enabled: bool) -> Any:
     return show
 
 
+def _out(args: argparse.Namespace, command: str, preset: Any, scenario: Any) -> Path:
+    from hil.cli.common import prepare_out
+
+    return prepare_out(args, command, scenario.spec.label, duration_s=scenario.duration_s,
+                       rate_hz=preset.rate_hz, traffic=True)
+
+
 def cmd_loop(args: argparse.Namespace) -> int:
-    from hil.cli.common import default_out, print_summary
+    from hil.cli.common import print_summary
     from hil.run import bridge
 
     preset, scenario, profile, faults = _common(args)
-    out = Path(args.out) if args.out else default_out("loop", scenario.spec.label)
+    out = _out(args, "loop", preset, scenario)
     summary = bridge.run_loop(
         preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
-        traffic_name=args.traffic,
+        traffic_name=args.traffic, signals_name=args.signals, wait_dsp_s=args.wait_dsp_s,
         reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
         status_line=_status_line(not args.quiet), dsp_cpu=args.dsp_cpu,
     )
@@ -142,18 +162,19 @@ def cmd_loop(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hil.bus.open import open_bus
-    from hil.cli.common import default_out, print_summary
+    from hil.cli.common import print_summary
     from hil.run import bridge
 
     args.controller = "dsp"
     preset, scenario, profile, faults = _common(args)
-    out = Path(args.out) if args.out else default_out("run", scenario.spec.label)
+    out = _out(args, "run", preset, scenario)
     bus = open_bus(profile)
     try:
         summary = bridge.run_plant(
             preset, scenario, bus, out, mode=args.mode, faults=faults,
             wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
             traffic_name=args.traffic, traffic_channel=profile.channel,
+            signals_name=args.signals,
             status_line=_status_line(not args.quiet),
             labels={"controller": "external DSP", "bus": profile.describe(),
                     "faults": faults.as_dict()},
@@ -211,7 +232,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Stand in for the bench DSP: answer each measurement pair with a torque "
                     "command, send the DSP heartbeat. Runs until the plant says it is done, "
                     "SIGINT/SIGTERM, or --idle-timeout-s without measurements.")
-    add_run_options(p)
+    add_run_options(p, out=False)  # the DSP records nothing: the plant side does
     add_bridge_options(p, "udp")
     add_dsp_options(p)
     p.add_argument("--idle-timeout-s", type=float, default=None,

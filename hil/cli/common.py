@@ -1,77 +1,112 @@
-"""What every command that runs a scenario shares: its options, its run directory, its summary."""
+"""What every command that runs a scenario shares: its options, their checks, its run
+directory. Every flag does what it says or is refused with one line (exit 2)."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
+import shutil
 from pathlib import Path
+from typing import Any
 
+from hil.cli.console import print_summary
 from hil.controllers import registry as controllers
+from hil.errors import ConfigError
+
+__all__ = ["add_run_options", "default_out", "prepare_out", "preset_from_args",
+           "print_summary", "scenario_spec"]
+
+MAX_DURATION_S = 86_400.0  # a day: a longer --duration-s is a typo (or milliseconds)
+# bytes one tick costs on disk, to refuse a run the disk cannot hold before it starts
+BYTES_PER_ROW = {".csv": 420, ".parquet": 130, ".mf4": 90}
+TRAFFIC_BYTES_PER_TICK = 200  # candump -L lines of three frames
 
 
-def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True) -> None:
+def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
+                    out: bool = True) -> None:
     """Options shared by every command that runs a scenario."""
     g = p.add_argument_group("scenario")
-    g.add_argument(
-        "--preset",
-        default="bench",
-        help="preset name in configs/presets/ or a YAML path (default: bench; "
-        "paper-literal = the paper's numbers as printed)",
-    )
-    g.add_argument(
-        "--scenario",
-        default="step",
-        choices=("step", "road", "replay"),
-        help="step: Eq. 16 step command; road: hold 0 on an ISO 8608 road; "
-        "replay: hold 0 under a measured hull-motion CSV (default: step)",
-    )
-    g.add_argument(
-        "--road-class",
-        default="D",
-        metavar="A-H",
-        help="ISO 8608 road class for --scenario road (default: D)",
-    )
-    g.add_argument(
-        "--speed-kmh",
-        type=float,
-        default=20.0,
-        help="vehicle speed for --scenario road (default: 20)",
-    )
-    g.add_argument(
-        "--excitation",
-        metavar="CSV",
-        help="hull-motion file for --scenario replay (schema: docs/excitation.md)",
-    )
-    g.add_argument(
-        "--excitation-scale",
-        type=float,
-        default=1.0,
-        help="scale applied to the replayed hull motion (default: 1.0)",
-    )
-    g.add_argument(
-        "--duration-s",
-        type=float,
-        default=None,
-        help="run length (default: 10 s, or the replay file's length)",
-    )
-    g.add_argument(
-        "--seed",
-        type=int,
-        default=0,
-        help="seed of the road profile and the gyro noise (default: 0)",
-    )
+    g.add_argument("--preset", default="bench",
+                   help="preset name in configs/presets/ or a YAML path (default: bench; "
+                        "paper-literal = the paper's numbers as printed)")
+    g.add_argument("--scenario", default="step", choices=("step", "road", "replay"),
+                   help="step: Eq. 16 step command; road: hold 0 on an ISO 8608 road; "
+                        "replay: hold 0 under a measured hull-motion file (default: step)")
+    g.add_argument("--road-class", default=None, metavar="A-H",
+                   help="ISO 8608 road class for --scenario road (default: D)")
+    g.add_argument("--speed-kmh", type=float, default=None,
+                   help="vehicle speed for --scenario road (default: 20)")
+    g.add_argument("--excitation", metavar="FILE",
+                   help="hull-motion file for --scenario replay (CSV, also gzip, semicolon "
+                        "or tab separated; schema: docs/excitation.md)")
+    g.add_argument("--excitation-scale", type=float, default=None,
+                   help="scale applied to the replayed hull motion (default: 1.0)")
+    g.add_argument("--excitation-hold", action="store_true",
+                   help="replay: hold the file's last sample when --duration-s runs past its "
+                        "end (default: refused)")
+    g.add_argument("--allow-gaps", action="store_true",
+                   help="replay: bridge gaps in the file's time (steps over 5x the median) by "
+                        "linear interpolation (default: refused)")
+    g.add_argument("--duration-s", type=float, default=None,
+                   help="run length, at most a day (default: 10 s, or the replay file's "
+                        "length)")
+    g.add_argument("--rate-hz", type=float, default=None,
+                   help="loop rate (default: the preset's, 1000)")
+    g.add_argument("--seed", type=int, default=0,
+                   help="seed of the road profile and the gyro noise (default: 0)")
     if controller:
-        g.add_argument(
-            "--controller",
-            default="smc_rbf",
-            choices=controllers.NAMES,
-            help="software controller (default: smc_rbf)",
-        )
-    p.add_argument(
-        "--out",
-        metavar="DIR",
-        default=None,
-        help="run directory to write (default: runs/<command>-<scenario>-<time>)",
-    )
+        g.add_argument("--controller", default="smc_rbf", choices=controllers.NAMES,
+                       help="software controller (default: smc_rbf)")
+    if out:
+        g = p.add_argument_group("run directory")
+        g.add_argument("--out", metavar="DIR", default=None,
+                       help="run directory to write, new or empty (default: "
+                            "runs/<command>-<scenario>-<time>)")
+        g.add_argument("--force", action="store_true",
+                       help="clear --out first if it holds an earlier run")
+        g.add_argument("--signals", default="signals.csv", metavar="NAME",
+                       help="file name of the per-tick signals; the format by suffix: .csv "
+                            "(default), .parquet (parquet extra), .mf4 (ASAM MDF 4, mdf "
+                            "extra): both ~3-5x smaller than CSV")
+
+
+def scenario_spec(args: argparse.Namespace) -> Any:
+    """The ScenarioSpec of the options, refusing the ones the scenario would ignore."""
+    from hil.config import scenarios
+
+    d = args.duration_s
+    if d is not None and not (math.isfinite(d) and 0 < d <= MAX_DURATION_S):
+        raise ConfigError(f"--duration-s must be a number of seconds in (0, "
+                          f"{MAX_DURATION_S:g}], got {d:g}")
+    only = {"replay": [("--excitation", args.excitation is not None),
+                       ("--excitation-scale", args.excitation_scale is not None),
+                       ("--excitation-hold", args.excitation_hold),
+                       ("--allow-gaps", args.allow_gaps)],
+            "road": [("--road-class", args.road_class is not None),
+                     ("--speed-kmh", args.speed_kmh is not None)]}
+    for name, flags in only.items():
+        given = [flag for flag, on in flags if on]
+        if given and args.scenario != name:
+            raise ConfigError(f"{given[0]} is for --scenario {name}, not --scenario "
+                              f"{args.scenario} (it would be ignored)")
+    filled = argparse.Namespace(**vars(args))
+    filled.road_class = args.road_class or "D"
+    filled.speed_kmh = 20.0 if args.speed_kmh is None else args.speed_kmh
+    filled.excitation_scale = 1.0 if args.excitation_scale is None else args.excitation_scale
+    return scenarios.spec_from_args(filled)
+
+
+def preset_from_args(args: argparse.Namespace) -> Any:
+    """The preset with ``--rate-hz`` applied."""
+    from hil.config.preset import load_preset
+
+    preset = load_preset(args.preset)
+    if args.rate_hz is not None:
+        if not 1.0 <= args.rate_hz <= 20_000.0:
+            raise ConfigError(f"--rate-hz must be in [1, 20000], got {args.rate_hz:g}")
+        preset = dataclasses.replace(preset, rate_hz=float(args.rate_hz))
+    return preset
 
 
 def default_out(command: str, label: str) -> Path:
@@ -80,34 +115,49 @@ def default_out(command: str, label: str) -> Path:
     return Path("runs") / f"{command}-{label}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
-def print_summary(summary: dict, out: Path) -> None:
-    """A few readable lines about a finished run."""
-
-    def fmt(v: object, unit: str = "", scale: float = 1.0) -> str:
-        if v is None:
-            return "n/a"
-        return f"{float(v) * scale:.4g}{unit}"
-
-    print(
-        f"{summary.get('mode', 'run')}: preset={summary['preset']} scenario={summary['scenario']} "
-        f"controller={summary['controller']} ended={summary['ended']}"
-    )
-    for axis in ("az", "el"):
-        m = (summary.get("metrics") or {}).get(axis) or {}
-        print(
-            f"  {axis}: settling {fmt(m.get('settling_time_s'), ' s')}, overshoot "
-            f"{fmt(m.get('overshoot'), ' %', 100)}, peak torque "
-            f"{fmt(m.get('peak_torque_nm'), ' N*m')}, "
-            f"mu_theta {fmt(m.get('mean_abs_error_rad'), ' mrad', 1e3)}"
-        )
-    loop = summary.get("loop")
-    if loop:
-        print(
-            f"  loop: {loop.get('ticks')} ticks, overruns {loop.get('overruns')}, "
-            f"jitter p99.9 {fmt(loop.get('tick_late_us', {}).get('p99.9'), ' us')}, "
-            f"rtt p99 {fmt(loop.get('rtt_us', {}).get('p99'), ' us')}, "
-            f"rejected {sum(loop.get('rejected', {}).values())}"
-        )
-    print(f"  written: {out}/summary.json, {out}/signals.csv")
+def _looks_like_a_run(path: Path) -> bool:
+    entries = list(path.iterdir())
+    return (any(e.name in ("summary.json", "events.jsonl") for e in entries)
+            and all(e.is_file() for e in entries))
 
 
+def prepare_out(args: argparse.Namespace, command: str, label: str, *, duration_s: float,
+                rate_hz: float, traffic: bool) -> Path:
+    """The run directory, new or empty, writable, with room for the run; one line if not.
+
+    A directory holding an earlier run is refused (its report and figures would describe
+    that run) unless ``--force``, which clears it; one that holds anything else is never
+    cleared.
+    """
+    out = Path(args.out) if args.out else default_out(command, label)
+    where = f"--out {out}"
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{where}: exists and is not a directory")
+    for parent in out.parents:
+        if parent.exists() and not parent.is_dir():
+            raise ConfigError(f"{where}: {parent} is a file, not a directory")
+    if out.is_dir() and any(out.iterdir()):
+        if not args.force:
+            raise ConfigError(f"{where} is not empty (an earlier run?): give --force to clear "
+                              "it, or another --out")
+        if not _looks_like_a_run(out):
+            raise ConfigError(f"{where}: --force clears only a run directory (summary.json "
+                              "or events.jsonl, no sub-directories); this holds other things")
+        for entry in out.iterdir():
+            entry.unlink()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"{where}: cannot write there: {exc.strerror or exc}") from None
+    suffix = Path(getattr(args, "signals", "signals.csv")).suffix.lower()
+    ticks = duration_s * rate_hz
+    need = ticks * (BYTES_PER_ROW.get(suffix, 420) + (TRAFFIC_BYTES_PER_TICK if traffic else 0))
+    free = shutil.disk_usage(out).free
+    if need > free:
+        raise ConfigError(f"{where}: the run needs ~{need / 1e9:.3g} GB ({ticks:.0f} ticks), "
+                          f"{free / 1e9:.3g} GB are free there: a shorter --duration-s, "
+                          "--signals signals.mf4 or another --out")
+    return out

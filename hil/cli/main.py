@@ -62,6 +62,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ControllerError as exc:  # hil sim: the controller failed (the bridge catches it)
         print(f"hil: error: controller failed: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # a path the checks did not foresee: still one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"hil: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("hil: interrupted", file=sys.stderr)
         return 130

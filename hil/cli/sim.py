@@ -3,25 +3,33 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from hil.cli.common import add_run_options, default_out, print_summary
+from hil.cli.common import (
+    add_run_options,
+    prepare_out,
+    preset_from_args,
+    print_summary,
+    scenario_spec,
+)
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
     from hil.config import scenarios
-    from hil.config.preset import load_preset
+    from hil.record.signals_file import check_signals_name
     from hil.run import sim
 
-    preset = load_preset(args.preset)
-    spec = scenarios.spec_from_args(args)
+    preset = preset_from_args(args)
+    spec = scenario_spec(args)
+    check_signals_name(args.signals)
     scenario = scenarios.build(spec, preset.dt_s)
-    out = Path(args.out) if args.out else default_out("sim", spec.label)
+    out = prepare_out(args, "sim", spec.label, duration_s=scenario.duration_s,
+                      rate_hz=preset.rate_hz, traffic=False)
     result = sim.run_offline(
-        preset, scenario, args.controller, out, quantize_wire=args.quantize_wire, seed=args.seed
+        preset, scenario, args.controller, out, quantize_wire=args.quantize_wire, seed=args.seed,
+        keep_signals=False, signals_name=args.signals,
     )
     print_summary(result.summary, out)
-    return 0
+    return int(result.summary["exit_code"])
 
 
 def register(sub: argparse._SubParsersAction) -> None:
