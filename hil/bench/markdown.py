@@ -53,7 +53,7 @@ def render(r: dict[str, Any], quick: bool = False) -> str:
         ["total wall time", _f(r.get("total_wall_s"), ".0f", " s")]])
     for name, fn in (("offline", _offline), ("batch", _batch), ("codec", _codec),
                      ("realtime", _realtime), ("lockstep", _lockstep),
-                     ("reliability", _reliability)):
+                     ("reliability", _reliability), ("memory", _memory)):
         sec = r.get(name)
         if sec is None:
             continue
@@ -244,16 +244,33 @@ def _reliability(s: dict[str, Any]) -> list[str]:
             "sequence and it skipped an answer).", ""]
     rec = so["recording"]
     out += ["### Soak", "", so["what"] + ".", ""]
-    out += _table(["ticks", "overruns", "jitter p99.9 / max µs", "RSS start / end / growth",
-                   "max RSS", "recording", "ended"],
+    out += _table(["ticks", "overruns", "jitter p99.9 / max µs", "max RSS", "recording",
+                   "ended"],
                   [[so["ticks"], so["overruns"],
                     f"{_f((so['jitter_us'] or {}).get('p99.9'), '.0f')} / "
                     f"{_f((so['jitter_us'] or {}).get('max'), '.0f')}",
-                    f"{so['rss_start_kib']} / {so['rss_end_kib']} / {so['rss_growth_kib']} KiB",
                     f"{so['max_rss_kib']} KiB",
                     f"{rec['rows_lost']} rows, {rec['frames_lost']} frames lost", so["ended"]]])
     out += ["### Bad configuration", "", bc["what"] + ".", ""]
     out += _table(["case", "exit", "lines", "ok", "message"],
                   [[c["case"], c["exit_code"], c["stderr_lines"], _met(c["ok"]),
                     "`" + c["message"].replace("|", "\\|")[:160] + "`"] for c in bc["cases"]])
+    return out
+
+
+def _memory(s: dict[str, Any]) -> list[str]:
+    sim, loop = s["sim"], s["loop"]
+    out = ["## 8. Memory and recording size", "", s["what"] + ".", ""]
+    rows = [[f"hil sim, {sim[k]['duration_s']:g} s", f"{sim[k]['max_rss_kib']} KiB",
+             _f(sim[k]["wall_s"], ".1f", " s"), sim[k]["exit_code"]] for k in ("short", "long")]
+    rows.append([f"hil loop realtime, {loop['duration_s']:g} s", f"{loop['max_rss_kib']} KiB",
+                 _f(loop["wall_s"], ".1f", " s"), loop["exit_code"]])
+    out += _table(["run", "max RSS", "wall", "exit"], rows)
+    out += [f"hil sim long / short: {sim['ratio_long_over_short']:.3f} (target <= "
+            f"{sim['target_ratio']:g}: {_met(sim['target_met'])}).", ""]
+    fmt_rows = [[x["signals"], x.get("skipped") or _f(x.get("bytes_per_s"), ".3g", " B/s")]
+                for x in s["formats"]]
+    fmt_rows.append(["traffic.log (hil loop)", _f(loop.get("traffic_bytes_per_s"), ".3g",
+                                                  " B/s")])
+    out += _table(["file", "bytes per second of run at 1 kHz"], fmt_rows)
     return out

@@ -23,14 +23,12 @@ from __future__ import annotations
 
 import math
 import random
-import resource
 from pathlib import Path
 from typing import Any
 
 import can
 import numpy as np
 
-from hil.bench.machine import rss_kib
 from hil.testing.faketime import run_fake
 
 
@@ -243,26 +241,28 @@ def fuzz(out_root: Path, n_frames: int = 100_000, per_tick: int = 9,
 
 
 def soak(out_root: Path, duration_s: float = 600.0, rate_hz: float = 1000.0) -> dict[str, Any]:
-    """A long realtime run on the virtual bus: overruns, RSS at start and end."""
-    from hil.bench import realtime
+    """A long realtime run on the virtual bus, ``hil loop`` in its own process: overruns,
+    and that process's peak resident memory (nothing the benchmark holds counts)."""
+    import json
+
+    from hil.bench.memory import run_child
 
     out = out_root / "soak"
-    rss0 = rss_kib()
-    summary = realtime.run(out, "virtual", rate_hz, duration_s)
-    rss1 = rss_kib()
+    child = run_child(["loop", "--duration-s", f"{duration_s:g}", "--rate-hz", f"{rate_hz:g}",
+                       "--out", str(out), "--force", "--quiet"])
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     loop = summary.get("loop") or {}
     return {
         "what": f"realtime run, virtual bus, inline DSP, step scenario, {rate_hz:g} Hz, "
-                f"{duration_s:g} s wall clock; RSS = VmRSS of this process before and after",
+                f"{duration_s:g} s wall clock, as `hil loop` in its own process; max RSS = "
+                "that process's ru_maxrss",
         "time": "real",
         "ticks": loop.get("ticks"),
         "overruns": loop.get("overruns"),
         "jitter_us": loop.get("tick_late_us"),
         "ended": summary.get("ended"),
-        "rss_start_kib": rss0,
-        "rss_end_kib": rss1,
-        "rss_growth_kib": (rss1 - rss0) if rss0 is not None and rss1 is not None else None,
-        "max_rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+        "exit_code": child["exit_code"],
+        "max_rss_kib": child["max_rss_kib"],
         "recording": recording_check(out, summary),
         "run_dir": str(out),
     }

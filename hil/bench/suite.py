@@ -9,7 +9,8 @@
 Sections (hil/bench/, one module each): offline closed loop and the solve_ivp
 comparison, batch (BatchPlant), codec, realtime loop (1 and 2 kHz, virtual and
 udp_multicast) with the CAN bus load from its frames, lock-step throughput, and the
-reliability campaign (fault matrix, fuzz, soak, bad configuration). Timings are medians
+reliability campaign (fault matrix, fuzz, soak, bad configuration), and the memory of long
+runs with the bytes per second of each signals format. Timings are medians
 over repeats; comparisons are ratios measured in the same run. Nothing here is a test: the
 machine is shared, timing figures belong to this output only.
 """
@@ -25,7 +26,7 @@ from typing import Any
 
 from hil.record.jsonio import write_json
 
-SECTIONS = ("offline", "batch", "codec", "realtime", "lockstep", "reliability")
+SECTIONS = ("offline", "batch", "codec", "realtime", "lockstep", "reliability", "memory")
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -48,12 +49,19 @@ class Sizes:
     fault_s: float
     fuzz_frames: int
     soak_s: float
+    memory_sim_short_s: float
+    memory_sim_long_s: float
+    memory_loop_s: float
+    memory_format_s: float
 
 
-FULL = Sizes(10.0, 5, 10.0, 3, 1000, 2.0, 20, 3, 7, 20_000, 60.0, 10.0, 10.0, 100_000, 600.0)
-QUICK = Sizes(3.0, 3, 1.0, 1, 1000, 0.2, 5, 1, 3, 5_000, 10.0, 2.0, 2.0, 10_000, 60.0)
+FULL = Sizes(10.0, 5, 10.0, 3, 1000, 2.0, 20, 3, 7, 20_000, 60.0, 10.0, 10.0, 100_000, 600.0,
+             60.0, 3600.0, 60.0, 60.0)
+QUICK = Sizes(3.0, 3, 1.0, 1, 1000, 0.2, 5, 1, 3, 5_000, 10.0, 2.0, 2.0, 10_000, 60.0,
+              10.0, 100.0, 10.0, 10.0)
 # the smallest sizes that still exercise every code path (tests/hil/test_bench.py)
-TINY = Sizes(0.3, 1, 0.05, 1, 50, 0.02, 2, 1, 1, 200, 0.3, 0.2, 0.5, 900, 0.5)
+TINY = Sizes(0.3, 1, 0.05, 1, 50, 0.02, 2, 1, 1, 200, 0.3, 0.2, 0.5, 900, 0.5,
+             0.2, 2.0, 0.3, 0.2)
 
 
 def run_sections(out: Path, sizes: Sizes, sections: tuple[str, ...],
@@ -129,7 +137,14 @@ def _reliability(out: Path, s: Sizes) -> dict[str, Any]:
             "bad_config": badconfig.campaign()}
 
 
+def _memory(out: Path, s: Sizes) -> dict[str, Any]:
+    from hil.bench import memory
+
+    return memory.measure(out, s.memory_sim_short_s, s.memory_sim_long_s, s.memory_loop_s,
+                          s.memory_format_s)
+
+
 _SECTION: dict[str, Callable[[Path, Sizes], dict[str, Any]]] = {
     "offline": _offline, "batch": _batch, "codec": _codec, "realtime": _realtime,
-    "lockstep": _lockstep, "reliability": _reliability,
+    "lockstep": _lockstep, "reliability": _reliability, "memory": _memory,
 }

@@ -3,22 +3,24 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from hil.campaign.paper_cases import CONTROLLERS, LABEL, ROAD_CASES, Runs, road_label, short_case
+
+# one line style per controller, so that equal traces (SMC-RBF = SMC on paper-literal)
+# stay visible: the wide solid one underneath, dashed and dotted over it
+STYLES = {"smc_rbf": {"color": "tab:red", "ls": "-", "lw": 2.4},
+          "smc": {"color": "tab:green", "ls": "--", "lw": 1.4},
+          "pid": {"color": "tab:blue", "ls": ":", "lw": 1.6}}
 
 
 def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[str, str]:
     """Figs. 4/5 (angle, error, torque of the step; az and el) and Fig. 6 (μθ bars) per
     preset, as PNG; returns {title: path relative to ``rel_to``}."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     fig_dir.mkdir(parents=True, exist_ok=True)
     out: dict[str, str] = {}
-    colours = {"smc_rbf": "tab:red", "smc": "tab:green", "pid": "tab:blue"}
 
     def rel(path: Path) -> str:
         if rel_to is None:
@@ -28,6 +30,24 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
         except ValueError:
             return str(path.resolve())
 
+    for name, (title, fig) in build_figures(runs).items():
+        fig.tight_layout()
+        path = fig_dir / name
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        out[title] = rel(path)
+    return out
+
+
+def build_figures(runs: Runs) -> dict[str, tuple[str, Any]]:
+    """{file name: (title, matplotlib Figure)} of :func:`make_figures`, not yet saved."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    figs: dict[str, tuple[str, Any]] = {}
     for p in runs.dt_s:
         for i, ax in enumerate(("az", "el")):
             fig, axs = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
@@ -36,13 +56,13 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
                 if sig is None:
                     continue
                 t = sig["t_s"][::5]
-                axs[0].plot(t, sig[f"theta_{ax}_rad"][::5], color=colours[c], label=LABEL[c])
-                axs[1].plot(t, sig[f"err_{ax}_rad"][::5], color=colours[c])
-                axs[2].plot(t, sig[f"tau_applied_{ax}_nm"][::5] / 1e3, color=colours[c])
+                axs[0].plot(t, sig[f"theta_{ax}_rad"][::5], label=LABEL[c], **STYLES[c])
+                axs[1].plot(t, sig[f"err_{ax}_rad"][::5], **STYLES[c])
+                axs[2].plot(t, sig[f"tau_applied_{ax}_nm"][::5] / 1e3, **STYLES[c])
             sig0 = runs.step_signals.get((p, CONTROLLERS[0]))
             if sig0 is not None:
-                axs[0].plot(sig0["t_s"][::5], sig0[f"ref_{ax}_rad"][::5], "k--", lw=0.8,
-                            label="command")
+                axs[0].plot(sig0["t_s"][::5], sig0[f"ref_{ax}_rad"][::5], color="k", ls="-.",
+                            lw=0.8, label="command")
             axs[0].set_ylabel("inertial angle (rad)")
             axs[1].set_ylabel("error (rad)")
             axs[2].set_ylabel("applied torque (kN·m)")
@@ -58,11 +78,7 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
             fig.suptitle(f"{p}: step (Eq. 16), {name} (cf. paper Fig. {4 + i})")
             for a in axs:
                 a.grid(alpha=0.3)
-            fig.tight_layout()
-            path = fig_dir / f"{p}_step_{ax}.png"
-            fig.savefig(path, dpi=90)
-            plt.close(fig)
-            out[f"{p} step {name}"] = rel(path)
+            figs[f"{p}_step_{ax}.png"] = (f"{p} step {name}", fig)
         fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
         cases = [road_label(c, v) for c, v in ROAD_CASES]
         x = np.arange(len(cases))
@@ -70,16 +86,17 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
             for j, c in enumerate(CONTROLLERS):
                 vals = [runs.mu(p, lab, c, ax) for lab in cases]
                 vals = [np.nan if v is None else 1e3 * v for v in vals]
-                axs[k].bar(x + (j - 1) * 0.27, vals, 0.27, color=colours[c], label=LABEL[c])
+                bars = axs[k].bar(x + (j - 1) * 0.27, vals, 0.27, color=STYLES[c]["color"],
+                                  label=LABEL[c])
+                # the values printed: a linear axis from zero shows the ratio, the label the
+                # number (0.25 vs 0.229 mrad is an 8 % difference, not a visual gulf)
+                axs[k].bar_label(bars, labels=["n/a" if v != v else f"{v:.3g}" for v in vals],
+                                 fontsize=6, rotation=90, padding=2)
             axs[k].set_xticks(x, [short_case(lab) for lab in cases])
             axs[k].set_ylabel(f"μθ {ax} (mrad)")
-            axs[k].set_yscale("log")
+            axs[k].set_ylim(0.0, axs[k].get_ylim()[1] * 1.15)
             axs[k].grid(alpha=0.3, axis="y")
         axs[0].legend(fontsize=8)
         fig.suptitle(f"{p}: μθ (Eq. 17, 6–10 s) per road case (cf. paper Fig. 6)")
-        fig.tight_layout()
-        path = fig_dir / f"{p}_road_mu.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        out[f"{p} road mu_theta"] = rel(path)
-    return out
+        figs[f"{p}_road_mu.png"] = (f"{p} road mu_theta", fig)
+    return figs

@@ -28,6 +28,8 @@ from hil.record.rows import COLUMNS, Observer, SignalWriter
 
 SPOOL_VALUES = 1 << 13  # float64 values buffered before each write to the spool (64 KiB)
 CHUNK_ROWS = 1 << 16  # rows per Parquet row group / MDF extend when converting
+MDF_FRAGMENT_BYTES = 1 << 20  # asammdf writes (and compresses) its data blocks this big:
+# its default (4 MiB per fragment, whole groups at save) made save's memory grow with the run
 UNITS = (("_rad_s", "rad/s"), ("_rad", "rad"), ("_nm", "N*m"), ("_us", "us"), ("_s", "s"),
          ("_ticks", "ticks"))
 
@@ -101,6 +103,7 @@ class Mf4SignalWriter(ColumnarWriter):
         from asammdf import MDF, Signal
 
         mdf = MDF(version="4.10")
+        mdf.configure(write_fragment_size=MDF_FRAGMENT_BYTES)
         try:
             first = True
             for block in self._chunks():

@@ -21,7 +21,7 @@ stays flat whatever the run's length.
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import itertools
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -74,11 +74,9 @@ def extra_hint(module: str, extra: str) -> str:
 def require_module(module: str, extra: str, what: str) -> None:
     """Raise :class:`MissingExtraError` (one line naming the extra) if ``module`` is absent."""
     try:
-        found = importlib.util.find_spec(module) is not None
-    except (ImportError, ValueError):
-        found = False
-    if not found:
-        raise MissingExtraError(f"{what} {extra_hint(module, extra)}")
+        importlib.import_module(module)
+    except ImportError:
+        raise MissingExtraError(f"{what} {extra_hint(module, extra)}") from None
 
 
 def check_signals_name(name: str) -> str:

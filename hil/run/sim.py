@@ -34,7 +34,7 @@ from hil.run.dsp import EXIT_INTERRUPTED, EXIT_OK
 from hil.run.interrupt import stop_on_signals
 from hil.run.summary import cut_off, plant_counters, run_summary
 
-FLUSH_EVERY = 1024  # rows handed to the signals file at a time
+FLUSH_EVERY = 256  # rows handed to the signals file at a time
 
 
 @dataclass

@@ -132,3 +132,17 @@ def test_every_broken_config_gives_exit_2_and_one_line(tiny_run):
     for c in cases:
         assert c["exit_code"] == 2 and c["stderr_lines"] == 1, c
         assert c["no_traceback"] and c["names_file"] and c["names_key"], c
+
+
+def test_memory_section_measures_each_run_in_its_own_process(tiny_run):
+    _, result = tiny_run
+    mem = result["memory"]
+    for run in (mem["sim"]["short"], mem["sim"]["long"], mem["loop"]):
+        assert run["exit_code"] == 0 and run["max_rss_kib"] > 0, run
+    assert mem["sim"]["ratio_long_over_short"] > 0
+    sizes = {x["signals"]: x for x in mem["formats"]}
+    assert sizes["signals.csv"]["bytes_per_s"] > 0
+    for name in ("signals.parquet", "signals.mf4"):
+        assert sizes[name].get("skipped") or sizes[name]["bytes_per_s"] > 0
+    assert result["reliability"]["soak"]["max_rss_kib"] > 0
+    assert "Memory and recording size" in markdown.render(result, quick=True)
