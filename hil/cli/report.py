@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from hil.errors import ConfigError
@@ -11,7 +12,7 @@ FIGURES = ("angles.png", "errors.png", "torques.png", "hull.png", "timing.png")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from hil.record.report import markdown_summary, plot_run
+    from hil.record.report import markdown_summary, plot_run, signals_name
     from hil.record.signals_file import find_signals
 
     run_dir = Path(args.run_dir)
@@ -19,7 +20,11 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise ConfigError(f"{run_dir}: no such run directory")
     if not (run_dir / "summary.json").is_file():
         raise ConfigError(f"{run_dir}: not a run directory (no summary.json)")
-    if find_signals(run_dir) is None:
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{run_dir}/summary.json: cannot read: {exc}") from None
+    if find_signals(run_dir, signals_name(summary)) is None:
         raise ConfigError(f"{run_dir}: not a run directory (no signals.csv, .parquet or .mf4)")
     for name in (*FIGURES, "report.md"):  # an earlier report's figures must not linger
         (run_dir / name).unlink(missing_ok=True)

@@ -27,6 +27,7 @@ from hil.record.signals_file import find_signals, iter_signals
 
 AXES = (("az", "azimuth"), ("el", "elevation"))
 POINTS = 4000  # buckets per trace
+CHUNK_ROWS = 1 << 16  # rows read at a time (a whole number of buckets)
 BINS = 100
 PLOTTED = ("t_s", "ref_az_rad", "ref_el_rad", "theta_az_rad", "theta_el_rad", "err_az_rad",
            "err_el_rad", "tau_cmd_az_nm", "tau_cmd_el_nm", "tau_applied_az_nm",
@@ -74,6 +75,11 @@ class Envelope:
         return np.repeat(t, 2), np.column_stack([lo, hi]).ravel()
 
 
+def signals_name(summary: dict[str, Any]) -> str | None:
+    """The signals file a run wrote, as its summary names it (None for older runs)."""
+    return summary.get("signals_file") or (summary.get("loop") or {}).get("signals_file")
+
+
 def _title(run_dir: Path, summary: dict[str, Any], what: str) -> str:
     return (f"{what}: run {run_dir.name}\npreset {summary.get('preset')}, scenario "
             f"{summary.get('scenario')}, controller {summary.get('controller')}, "
@@ -84,7 +90,7 @@ def _scan(path: Path) -> tuple[int, dict[str, tuple[float, float]], set[str]]:
     """Rows, (min, max) of the finite timing values, and the file's columns."""
     rows, ranges = 0, {n: (math.inf, -math.inf) for n in TIMING}
     have: set[str] = set()
-    for chunk in iter_signals(path, columns=None):
+    for chunk in iter_signals(path, chunk_rows=CHUNK_ROWS, columns=None):
         have = set(chunk)
         rows += len(chunk["t_s"])
         for n in TIMING:
@@ -112,7 +118,7 @@ def build_figures(run_dir: Path) -> dict[str, Any]:
     plt = _plt()
     run_dir = Path(run_dir)
     summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
-    path = find_signals(run_dir)
+    path = find_signals(run_dir, signals_name(summary))
     assert path is not None
     rows, ranges, have = _scan(path)
     bucket = max(1, math.ceil(rows / POINTS))
@@ -122,7 +128,7 @@ def build_figures(run_dir: Path) -> dict[str, Any]:
              for n, (lo, hi) in ranges.items() if math.isfinite(lo)}
     counts = {n: np.zeros(BINS, dtype=np.int64) for n in edges}
     hull_moves = False
-    for chunk in iter_signals(path, chunk_rows=bucket * 64):
+    for chunk in iter_signals(path, chunk_rows=max(bucket, CHUNK_ROWS // bucket * bucket)):
         env.add(chunk)
         for n in edges:
             x = chunk[n]

@@ -7,6 +7,7 @@ these rows through :class:`SignalWriter`'s hooks.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -128,13 +129,13 @@ class SignalWriter:
         return len(self._pending)
 
     def close(self) -> None:
+        """Write what is pending and finish the file, also when writing fails (once)."""
         if self.closed:
             return
         self.closed = True
-        try:
+        with contextlib.ExitStack() as finish:
+            finish.callback(self._finish)
             self.flush()
-        finally:
-            self._finish()
 
     def _write(self, rows: list[Sequence[float]]) -> None:  # pragma: no cover - abstract
         raise NotImplementedError

@@ -106,8 +106,11 @@ def signal_writer(path: Path, observers: Sequence[Observer] = ()) -> SignalWrite
     return columnar.writer(path, observers)
 
 
-def find_signals(run_dir: Path) -> Path | None:
-    """The signals file of a run directory (signals.csv, .parquet or .mf4), or None."""
+def find_signals(run_dir: Path, name: str | None = None) -> Path | None:
+    """The signals file of a run directory: ``name`` (summary.json's ``signals_file``) if
+    it is there, else the first signals*.csv, .parquet or .mf4; None if there is none."""
+    if name and (Path(run_dir) / name).is_file():
+        return Path(run_dir) / name
     for suffix in FORMATS:
         for p in sorted(Path(run_dir).glob(f"*{suffix}")):
             if p.stem.startswith("signals"):

@@ -153,3 +153,40 @@ def test_reproduction_figures_bars_linear_from_zero_with_values_and_distinct_tra
     for ax in step.axes:  # one line style each: equal traces stay visible
         styles = [ln.get_linestyle() for ln in ax.get_lines()]
         assert len(set(styles)) == len(styles) >= 3, styles
+
+
+def test_report_memory_is_flat_in_the_run_length(tmp_path, monkeypatch):
+    import tracemalloc
+
+    from hil.record import report
+
+    monkeypatch.setattr(report, "POINTS", 100)
+    monkeypatch.setattr(report, "CHUNK_ROWS", 500)
+    p = load_preset("bench")
+    peaks = {}
+    for name, dur in (("short", 1.0), ("long", 10.0)):
+        sc = scenarios.build(scenarios.ScenarioSpec("step", duration_s=dur), p.dt_s)
+        sim.run_offline(p, sc, "pid", tmp_path / name, keep_signals=False)
+    build_figures(tmp_path / "short")  # imports, font cache
+    for name in ("short", "long"):
+        import matplotlib.pyplot as plt
+
+        plt.close("all")
+        tracemalloc.start()
+        build_figures(tmp_path / name)
+        peaks[name] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    assert peaks["long"] <= 1.2 * peaks["short"], peaks
+
+
+def test_a_signals_file_of_any_name_is_found_from_the_summary(tmp_path):
+    p = load_preset("bench")
+    sc = scenarios.build(scenarios.ScenarioSpec("step", duration_s=0.5), p.dt_s)
+    sim.run_offline(p, sc, "pid", tmp_path, signals_name="signals.csv")
+    (tmp_path / "signals.csv").rename(tmp_path / "bench-day-3.csv")
+    import json
+
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    summary["signals_file"] = "bench-day-3.csv"
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    assert "angles.png" in build_figures(tmp_path)
