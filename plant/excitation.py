@@ -358,7 +358,7 @@ def load_hull_motion_csv(path: str | Path, dt_s: float, scale: float = 1.0, *,
 
 def covers(loaded: LoadedMotion, duration_s: float, hold: bool) -> str | None:
     """Whether a run of ``duration_s`` stays within the file: raises ExcitationError when it
-    does not (unless ``hold``: then the note saying the last sample is held)."""
+    does not (unless ``hold``: then the note saying the hull holds its last attitude)."""
     end = loaded.source["file_duration_s"]
     if duration_s <= end + 1e-9:
         return None
@@ -366,9 +366,36 @@ def covers(loaded: LoadedMotion, duration_s: float, hold: bool) -> str | None:
         raise ExcitationError(
             f"{loaded.source['file']}: the file lasts {end:g} s, the run {duration_s:g} s: "
             "give a --duration-s within the file, or --excitation-hold to hold its last "
-            "sample for the rest of the run")
-    return (f"the file lasts {end:g} s: its last sample is held for the last "
-            f"{duration_s - end:g} s of the run (--excitation-hold)")
+            "attitude for the rest of the run")
+    return (f"the file lasts {end:g} s: the hull holds its last attitude (rates and "
+            f"accelerations zero) for the last {duration_s - end:g} s of the run "
+            "(--excitation-hold)")
+
+
+def held(motion: HullMotion, duration_s: float) -> HullMotion:
+    """``motion`` with the hull at rest in its last attitude from one sample after its end
+    to ``duration_s``: the angles held, rates, accelerations and a_z zero.
+
+    Holding every column of the last sample instead would keep the hull turning at its
+    last rate while its angle stands still: the gyros would see a rate the encoders do not
+    (a drift of the stabilised angle, 342 mrad over a short file before this).
+    """
+    dt = motion.dt_s
+    t_end = float(motion.t_s[-1])
+    if duration_s <= t_end:
+        return motion
+    n = int(math.ceil((duration_s - t_end) / dt - 1e-9))
+    tail_t = t_end + dt * np.arange(1, n + 1)
+    cols = {}
+    for f in fields(motion):
+        x = getattr(motion, f.name)
+        if f.name == "t_s":
+            cols[f.name] = np.concatenate((x, tail_t))
+        elif f.name in ("yaw_rad", "pitch_rad"):
+            cols[f.name] = np.concatenate((x, np.full(n, x[-1])))
+        else:
+            cols[f.name] = np.concatenate((x, np.zeros(n)))
+    return HullMotion(**cols)
 
 
 _CSV_COLUMNS = ("t_s", "pitch_rad", "pitch_rate_rad_s", "pitch_acc_rad_s2", "yaw_rad",

@@ -43,8 +43,8 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
     g.add_argument("--excitation-scale", type=float, default=None,
                    help="scale applied to the replayed hull motion (default: 1.0)")
     g.add_argument("--excitation-hold", action="store_true",
-                   help="replay: hold the file's last sample when --duration-s runs past its "
-                        "end (default: refused)")
+                   help="replay: when --duration-s runs past the file's end, hold the hull "
+                        "at rest in its last attitude (default: refused)")
     g.add_argument("--allow-gaps", action="store_true",
                    help="replay: bridge gaps in the file's time (steps over 5x the median) by "
                         "linear interpolation (default: refused)")

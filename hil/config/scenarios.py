@@ -112,21 +112,23 @@ def build(spec: ScenarioSpec, dt_s: float) -> Scenario:
         ).rebased()
         return Scenario(spec, duration, HoldReference(), hull, _window(duration), None, None)
     # replay
-    from plant.excitation import ExcitationError, covers, read_hull_motion
+    from plant.excitation import ExcitationError, covers, held, read_hull_motion
 
     try:
         loaded = read_hull_motion(spec.excitation_path, dt_s, scale=spec.excitation_scale,
                                   allow_gaps=spec.allow_gaps)
         hull = loaded.motion.rebased()
         duration = spec.duration_s or float(hull.t_s[-1])
-        held = covers(loaded, duration, spec.excitation_hold)
+        hold_note = covers(loaded, duration, spec.excitation_hold)
+        if hold_note:
+            hull = held(hull, duration)
     except ExcitationError as exc:
         raise ConfigError(str(exc)) from None
     except OSError as exc:
         raise ConfigError(f"{spec.excitation_path}: cannot read: {exc.strerror or exc}") from None
     if duration <= 0:
         raise ConfigError(f"{spec.excitation_path}: the recording lasts 0 s")
-    notes = loaded.notes + ((held,) if held else ())
+    notes = loaded.notes + ((hold_note,) if hold_note else ())
     return Scenario(spec, duration, HoldReference(), hull, (duration / 2, duration), None, None,
                     notes, {**loaded.source, "notes": list(notes)})
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 from typing import Any
 
 AXES = ("az", "el")
-DRIFT_DOMINATES = 0.5  # the drift's expected error is at least this fraction of mu_theta
+DRIFT_R2 = 0.5  # the error's straight line over the window explains at least this much
 
 
 def _counts(d: dict[str, Any] | None) -> str:
@@ -57,24 +57,32 @@ def cut_off_lines(summary: dict[str, Any]) -> list[str]:
     return out
 
 
+def _drifts_as_modelled(d: dict[str, Any]) -> bool:
+    """The run's error drifted over the window at the modelled bias (within x2)."""
+    b, slope = d.get("bias_rad_s") or 0.0, d.get("error_slope_rad_s")
+    return bool(b) and slope is not None and 0.5 * b <= abs(slope) <= 2.0 * b
+
+
 def drift_lines(summary: dict[str, Any]) -> list[str]:
-    """Where the modelled gyro bias, not the controller, sets an axis's figures."""
+    """Where the modelled gyro bias, not the controller, sets an axis's figures: the error
+    drifts at the bias's rate and that drift alone gives most of mu_theta (or walks a step
+    out of its 2 % band)."""
     out = []
     drift = summary.get("gyro_drift") or {}
     metrics = summary.get("metrics") or {}
     step = summary.get("step") or {}
     for i, axis in enumerate(AXES):
         d, m = drift.get(axis) or {}, metrics.get(axis) or {}
-        b = d.get("bias_rad_s") or 0.0
-        if not b:
+        if not _drifts_as_modelled(d):
             continue
+        b = d["bias_rad_s"]
         mu = m.get("mean_abs_error_rad")
-        floor = d.get("floor_mean_abs_error_rad") or 0.0
-        if mu and floor >= DRIFT_DOMINATES * mu:
-            out.append(f"  {axis}: gyro drift: the modelled gyro bias alone ({b:.2g} rad/s, "
-                       f"integrated into the angle estimate) gives {floor * 1e3:.3g} mrad over "
-                       f"the window; mu_theta {mu * 1e3:.3g} mrad is set by it, not by the "
-                       "controller")
+        r2 = d.get("error_trend_r2") or 0.0
+        if mu and r2 >= DRIFT_R2:
+            out.append(f"  {axis}: gyro drift: over the window the error is mostly a drift of "
+                       f"{abs(d['error_slope_rad_s']):.2g} rad/s (R² {r2:.2f}), the modelled "
+                       f"gyro bias's ({b:.2g} rad/s, integrated into the angle estimate): "
+                       f"mu_theta {mu * 1e3:.3g} mrad is the bias's, not the controller's")
         band = 0.02 * abs((step.get("rad") or [0.0, 0.0])[i])
         end = d.get("at_end_rad") or 0.0
         if band and m.get("settling_time_s") is None and end > 0.5 * band:

@@ -54,6 +54,7 @@ class AxisMetrics:
         self.peak_cmd_bad = False
         self.sum_abs_err = 0.0
         self.n_window = 0
+        self.s_t = self.s_e = self.s_tt = self.s_te = self.s_ee = 0.0  # e(t) in the window
         self.max_err = 0.0
         self.max_err_bad = False
         self.n_after = 0  # rows at or after the step (or t >= 0 without one)
@@ -86,6 +87,11 @@ class AxisMetrics:
         if self.w0 <= t <= self.w1:
             self.sum_abs_err += abs(e)
             self.n_window += 1
+            self.s_t += t
+            self.s_e += e
+            self.s_tt += t * t
+            self.s_te += t * e
+            self.s_ee += e * e
         if t >= self.after_s:
             self.n_after += 1
             if e - e:
@@ -103,6 +109,17 @@ class AxisMetrics:
             x = d * self.sign
             if x > self.excess:
                 self.excess = x
+
+    def trend(self) -> tuple[float, float] | None:
+        """(slope rad/s, R²) of the error's least-squares line over the window: a drift
+        shows as a slope that explains most of the error."""
+        n = self.n_window
+        dt = n * self.s_tt - self.s_t * self.s_t
+        de = n * self.s_ee - self.s_e * self.s_e
+        if n < 3 or not self.finite or dt <= 0:
+            return None
+        cov = n * self.s_te - self.s_t * self.s_e
+        return cov / dt, (cov * cov / (dt * de) if de > 0 else 0.0)
 
     def result(self, n_rows: int) -> dict[str, Any]:
         finite = self.finite
@@ -160,6 +177,11 @@ class RunMetrics:
         if not self.rows:
             return {axis: None for axis in AXES}
         return {axis: ax.result(self.rows) for axis, ax in zip(AXES, self.axes, strict=True)}
+
+    def error_trends(self) -> dict[str, tuple[float, float] | None]:
+        """Per axis, (slope rad/s, R²) of the error over Eq. 17's window
+        (hil.run.summary.gyro_drift)."""
+        return {axis: ax.trend() for axis, ax in zip(AXES, self.axes, strict=True)}
 
     def commands_at_wire_limit(self) -> dict[str, int]:
         return {axis: ax.at_wire_limit for axis, ax in zip(AXES, self.axes, strict=True)}

@@ -139,6 +139,7 @@ def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, re
     if loop:
         loop["commands_at_wire_limit"] = metrics.commands_at_wire_limit()
     return run_summary(preset, scenario, mode=mode, labels=labels, metrics=metrics.result(),
+                       error_trends=metrics.error_trends(),
                        plant=plant_counters(side.plant) if side else {}, ended=ended,
                        loop=loop, cut_off=cut_off(scenario, metrics.rows, preset.dt_s),
                        error=error, exit_code=exit_code)

@@ -108,7 +108,7 @@ def run_offline(
     wall_s = time.perf_counter() - wall0
     summary = run_summary(
         preset, scenario, mode="offline", labels={"controller": controller_name},
-        metrics=metrics.result(), plant=plant_counters(plant),
+        metrics=metrics.result(), error_trends=metrics.error_trends(), plant=plant_counters(plant),
         ended=ended, ticks=ticks, ticks_planned=n_ticks, cut_off=cut_off(scenario, ticks, dt_s),
         signals_file=signals_name if run_dir is not None else None, quantize_wire=quantize_wire,
         seed=seed, commands_clipped_to_wire_range=loop.clipped,

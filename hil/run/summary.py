@@ -30,7 +30,8 @@ def plant_counters(plant: Plant) -> dict[str, Any]:
     }
 
 
-def gyro_drift(preset: Preset, scenario: Scenario) -> dict[str, Any]:
+def gyro_drift(preset: Preset, scenario: Scenario,
+               trends: dict[str, tuple[float, float] | None] | None = None) -> dict[str, Any]:
     """What the gyros' modelled bias alone does to the figures, per axis.
 
     The controllers hold their inertial-angle estimate (encoder at start + integrated gyro
@@ -38,14 +39,20 @@ def gyro_drift(preset: Preset, scenario: Scenario) -> dict[str, Any]:
     Eq. 17's window that alone is a mean |error| of |b| * (mean t of the window)
     (``floor_mean_abs_error_rad``), and at the end of the run |b| * duration
     (``at_end_rad``), which keeps a step out of its 2 % band once it exceeds it.
+    ``error_slope_rad_s`` and ``error_trend_r2`` are the least-squares line the run's error
+    actually followed over the window (hil.record.metrics): where the slope is the bias's
+    and the line explains most of the error, the drift sets the figures.
     """
     w0, w1 = scenario.window_s
     sensors = preset.plant.sensors
     out: dict[str, Any] = {}
     for axis in ("az", "el"):
         b = abs(getattr(sensors, axis).gyro_bias_rad_s)
+        trend = (trends or {}).get(axis)
         out[axis] = {"bias_rad_s": b, "floor_mean_abs_error_rad": b * 0.5 * (w0 + w1),
-                     "at_end_rad": b * scenario.duration_s}
+                     "at_end_rad": b * scenario.duration_s,
+                     "error_slope_rad_s": trend[0] if trend else None,
+                     "error_trend_r2": trend[1] if trend else None}
     return out
 
 
@@ -65,6 +72,7 @@ def cut_off(scenario: Scenario, ticks: int, dt_s: float) -> dict[str, Any] | Non
 
 def run_summary(preset: Preset, scenario: Scenario, *, mode: str, metrics: dict[str, Any],
                 plant: dict[str, int], ended: str, labels: dict[str, Any] | None = None,
+                error_trends: dict[str, tuple[float, float] | None] | None = None,
                 **sections: Any) -> dict[str, Any]:
     """The summary of one run: the common head, then ``sections`` of the kind of run."""
     head: dict[str, Any] = {
@@ -84,7 +92,7 @@ def run_summary(preset: Preset, scenario: Scenario, *, mode: str, metrics: dict[
         **head,
         "metrics": metrics,
         "plant": plant,
-        "gyro_drift": gyro_drift(preset, scenario),
+        "gyro_drift": gyro_drift(preset, scenario, error_trends),
         **sections,
         "ended": ended,
     }

@@ -157,7 +157,7 @@ def test_excitation_hold_runs_past_the_file_and_says_so(tmp_path):
     proc = hil("sim", "--scenario", "replay", "--excitation", str(ROAD), "--duration-s", "11",
                "--excitation-hold", "--out", str(tmp_path / "o"))
     assert proc.returncode == 0, proc.stderr
-    assert "excitation: the file lasts 10 s: its last sample is held" in proc.stdout
+    assert "excitation: the file lasts 10 s: the hull holds its last attitude" in proc.stdout
 
 
 @pytest.mark.parametrize("name", ["excitation_degrees.csv", "excitation_gravity.csv",

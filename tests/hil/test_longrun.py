@@ -246,3 +246,17 @@ def test_the_summary_names_the_resampling_of_a_replay(tmp_path):
     assert "resampled from 200 to 500 samples/s (linear)" in exc["notes"]
     hull = read_signals(tmp_path / "signals.csv", columns=["hull_pitch_rad"])["hull_pitch_rad"]
     assert np.any(hull != 0)
+
+
+def test_the_error_trend_is_the_least_squares_line_of_the_window():
+    p, sc = _step(10.0)
+    res = sim.run_offline(p, sc, "smc_rbf", None)
+    sig = res.summary["gyro_drift"]
+    t = res.signals["t_s"]
+    w = (t >= sc.window_s[0] - 1e-12) & (t <= sc.window_s[1] + 1e-12)
+    for axis in ("az", "el"):
+        e = res.signals[f"err_{axis}_rad"][w]
+        slope, icpt = np.polyfit(t[w], e, 1)
+        r2 = 1 - np.sum((e - (slope * t[w] + icpt)) ** 2) / np.sum((e - e.mean()) ** 2)
+        assert sig[axis]["error_slope_rad_s"] == pytest.approx(slope, rel=1e-6)
+        assert sig[axis]["error_trend_r2"] == pytest.approx(r2, rel=1e-6)

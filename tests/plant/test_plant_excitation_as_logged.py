@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from plant.excitation import ExcitationError, covers, read_hull_motion
+from plant.excitation import ExcitationError, covers, held, read_hull_motion
 from plant.road import hull_motion
 
 BROKEN = Path(__file__).resolve().parents[2] / "configs" / "broken"
@@ -128,4 +128,8 @@ def test_a_run_longer_than_the_file_is_refused_unless_held(tmp_path):
     with pytest.raises(ExcitationError, match=r"the file lasts 2 s, the run 5 s: .*"
                                               r"--excitation-hold"):
         covers(got, 5.0, hold=False)
-    assert "last sample is held for the last 3 s" in covers(got, 5.0, hold=True)
+    assert "holds its last attitude (rates and accelerations zero) for the last 3 s" in covers(
+        got, 5.0, hold=True)
+    m = held(got.motion, 5.0)
+    assert m.t_s[-1] >= 5.0 and m.pitch_rad[-1] == got.motion.pitch_rad[-1]
+    assert m.pitch_rate_rad_s[-1] == 0.0 and m.accel_z_m_s2[-1] == 0.0
