@@ -87,10 +87,11 @@ class AxisMetrics:
         if self.w0 <= t <= self.w1:
             self.sum_abs_err += abs(e)
             self.n_window += 1
-            self.s_t += t
+            u = t - self.w0  # from the window's start: smaller sums, less cancellation
+            self.s_t += u
             self.s_e += e
-            self.s_tt += t * t
-            self.s_te += t * e
+            self.s_tt += u * u
+            self.s_te += u * e
             self.s_ee += e * e
         if t >= self.after_s:
             self.n_after += 1
