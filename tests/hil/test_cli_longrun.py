@@ -7,6 +7,7 @@ realtime ones assert on what is printed, never on timing.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import signal
 import subprocess
@@ -196,10 +197,12 @@ def test_a_used_out_is_refused_unless_force_clears_it(tmp_path):
     assert (out / "report.md").exists()
     one_line_exit_2(hil("sim", "--duration-s", "0.5", "--out", str(out)), "is not empty",
                     "--force")
+    # a format other than the first run's, so a leftover signals.csv would show
+    signals = "signals.parquet" if importlib.util.find_spec("pyarrow") else "second.csv"
     proc = hil("sim", "--duration-s", "0.5", "--out", str(out), "--force",
-               "--signals", "signals.parquet")
+               "--signals", signals)
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["signals.parquet", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [signals, "summary.json"]
     other = tmp_path / "mine"
     other.mkdir()
     (other / "notes.txt").write_text("keep me")
