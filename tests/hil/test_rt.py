@@ -181,8 +181,9 @@ def _without_rt_limits() -> None:
 ])
 def test_every_realtime_command_refuses_a_knob_the_limits_forbid_in_one_line(
         tmp_path, command, knob, start):
-    proc = subprocess.run([*HIL, command, "--bus", "virtual", "--duration-s", "0.1",
-                           "--out", str(tmp_path / "run"), *knob],
+    out = [] if command == "dsp" else ["--out", str(tmp_path / "run")]  # hil dsp writes none
+    proc = subprocess.run([*HIL, command, "--bus", "virtual", "--duration-s", "0.1", *out,
+                           *knob],
                           capture_output=True, text=True, timeout=120,
                           preexec_fn=_without_rt_limits)
     assert proc.returncode == 2, proc.stderr
