@@ -2,7 +2,7 @@
 
 A benchmark, not a test (wall-clock figures vary by machine). It times ``update()`` of each
 controller with the paper's mass matrix from ``plant.dynamics.mass_matrix`` (numpy), and
-compares the float/``math`` RBF layer + weight update used in smc_rbf.py with the same
+compares the float/``math`` RBF layer + weight update used in smc_rbf_paper.py with the same
 arithmetic in numpy.
 """
 
@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from hil.controllers import NAMES, PAPER_GAINS, NominalModel, StepReference, make_controller
-from hil.controllers.smc_rbf import rbf_layer
+from hil.controllers.smc_rbf_paper import rbf_layer
 from plant import dynamics
 from plant.params import PAPER
 
@@ -32,7 +32,8 @@ class _Meas(NamedTuple):
 
 def time_update_us(name: str, model: NominalModel, n: int = 20000) -> float:
     """Mean µs per ``update()`` over ``n`` ticks at 1 kHz (best of 5)."""
-    ctrl = make_controller(name, PAPER_GAINS[name], StepReference(t_step_s=0.0), model, 1e-3)
+    gains = PAPER_GAINS.get(name, {"tau_max_nm": [49500.0, 41521.0]})  # smc_rbf: not printed
+    ctrl = make_controller(name, gains, StepReference(t_step_s=0.0), model, 1e-3)
     meas = _Meas(0.01, 0.02, 0.001, -0.002)
     k = [0]
 
@@ -67,7 +68,7 @@ def _float_rbf_step(w1: list[float], w2: list[float], x: tuple[float, ...],
 
 def compare_rbf_us(n: int = 50000) -> tuple[float, float]:
     """(float µs, numpy µs) for one 7×4 Gaussian layer + Ŵᵀσ + 7×2 Euler update."""
-    c = PAPER_GAINS["smc_rbf"].centres  # type: ignore[union-attr]
+    c = PAPER_GAINS["smc_rbf_paper"].centres  # type: ignore[union-attr]
     w1, w2 = [0.0] * 7, [0.0] * 7
     x = (0.01, 0.02, 0.1, 0.05)
     t_f = min(timeit.repeat(lambda: _float_rbf_step(w1, w2, x, c, 8.0, 0.3, -0.2, 0.01,
@@ -84,7 +85,7 @@ def main() -> None:
     m0 = _paper_mass_matrix(np.zeros(2))
     const = NominalModel(lambda q: m0)
     for name in NAMES:
-        print(f"{name:8s} update: {time_update_us(name, paper):6.2f} µs (paper M(q) in numpy), "
+        print(f"{name:13s} update: {time_update_us(name, paper):6.2f} µs (paper M(q) in numpy), "
               f"{time_update_us(name, const):6.2f} µs (constant M)")
     f, n = compare_rbf_us()
     print(f"RBF layer + update: floats {f:.2f} µs, numpy {n:.2f} µs")

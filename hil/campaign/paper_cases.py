@@ -10,6 +10,14 @@ from hil.controllers import registry
 PRESETS = ("paper-literal", "bench")
 CONTROLLERS = registry.NAMES
 LABEL = {name: registry.REGISTRY[name].label for name in CONTROLLERS}
+#: the paper's SMC-RBF: the controller the paper's claims are checked on, on both presets
+PAPER_RBF = "smc_rbf_paper"
+
+
+def preset_controllers(preset_controllers: dict[str, object]) -> tuple[str, ...]:
+    """The controllers a preset gives gains for, in the registry's order (paper-literal
+    has the paper's three; bench all four)."""
+    return tuple(c for c in CONTROLLERS if c in preset_controllers)
 ROAD_CASES = (("D", 20.0), ("D", 30.0), ("E", 20.0), ("E", 30.0))
 
 

@@ -1,9 +1,11 @@
 """``hil reproduce``: every experiment of the paper on both presets, one table, Figs. 4-6.
 
 Runs the step of Eq. 16 and the road tests (ISO 8608 class D and E at 20 and 30 km/h,
-Eq. 17's mu_theta over 6-10 s) for SMC-RBF, SMC and PID on the ``paper-literal`` and
+Eq. 17's mu_theta over 6-10 s) for each preset's controllers (paper-literal: the paper's
+SMC-RBF, SMC and PID; bench: those and the redesigned SMC-RBF) on the ``paper-literal`` and
 ``bench`` presets with :func:`hil.run.sim.run_offline`, then writes one markdown report (our
-numbers beside the paper's) and PNG figures like the paper's Figs. 4-6.
+numbers beside the paper's) and PNG figures like the paper's Figs. 4-6. The paper's claims
+are checked on the paper's SMC-RBF (``smc_rbf_paper``).
 
 Each claim of the paper is checked by :func:`check_claims` from the numbers; the verdict and
 the sentence of the "Where the paper's claims do not hold" section are generated from that
@@ -25,16 +27,18 @@ from hil.campaign import reproduce_figures
 from hil.campaign.paper_cases import (
     CONTROLLERS,
     LABEL,
+    PAPER_RBF,
     PRESETS,
     ROAD_CASES,
     Runs,
+    preset_controllers,
     road_label,
     short_case,
 )
 
 REPO = Path(__file__).resolve().parents[2]
 # The paper's printed numbers (Sec. 4.1)
-PAPER_SETTLING_S = {"smc_rbf": 1.45, "pid": 1.98}
+PAPER_SETTLING_S = {PAPER_RBF: 1.45, "pid": 1.98}
 PAPER_SETTLING_IMPROVEMENT = 0.268
 PAPER_PEAK_REDUCTION = {"az": -0.086, "el": -0.443}  # SMC-RBF vs PID, (rbf - pid) / pid
 # How close counts as "reproduced" (beyond the direction of the difference)
@@ -46,7 +50,8 @@ TIE = 0.005  # peak torques within 0.5 % of each other are a tie (both at the sa
 def run_all(presets: tuple[str, ...] = PRESETS, seed: int = 0,
             road_cases: tuple[tuple[str, float], ...] = ROAD_CASES,
             controllers: tuple[str, ...] = CONTROLLERS) -> Runs:
-    """Every experiment on every preset (30 offline runs by default)."""
+    """Every experiment on every preset, for the controllers the preset has gains for
+    (35 offline runs by default)."""
     from hil.config import scenarios
     from hil.config.preset import load_preset
     from hil.run import sim
@@ -62,7 +67,7 @@ def run_all(presets: tuple[str, ...] = PRESETS, seed: int = 0,
         runs.dt_s[pname] = preset.dt_s
         for spec in specs:
             scenario = scenarios.build(spec, preset.dt_s)
-            for c in controllers:
+            for c in (c for c in preset_controllers(preset.controllers) if c in controllers):
                 res = sim.run_offline(preset, scenario, c, None, seed=seed)
                 key = (pname, spec.label, c)
                 runs.metrics[key] = res.summary["metrics"]
@@ -100,7 +105,7 @@ def both_axes_settling(runs: Runs, preset: str, controller: str) -> float | None
 
 def peak_reduction(runs: Runs, preset: str, axis: str) -> float | None:
     """(peak SMC-RBF − peak PID) / peak PID of the applied joint torque in the step."""
-    a = runs.m(preset, "step", "smc_rbf", axis)["peak_torque_nm"]
+    a = runs.m(preset, "step", PAPER_RBF, axis)["peak_torque_nm"]
     b = runs.m(preset, "step", "pid", axis)["peak_torque_nm"]
     if a is None or not b:
         return None
@@ -125,10 +130,10 @@ def check_claims(runs: Runs, presets: tuple[str, ...] = PRESETS) -> list[Claim]:
     for p in presets:
         tag = "L" if p == "paper-literal" else "B"
         # -- settling (Sec. 4.1)
-        tr, tp = both_axes_settling(runs, p, "smc_rbf"), both_axes_settling(runs, p, "pid")
+        tr, tp = both_axes_settling(runs, p, PAPER_RBF), both_axes_settling(runs, p, "pid")
         faster = tr is not None and (tp is None or tr < tp)
         close = (tr is not None and tp is not None
-                 and abs(tr - PAPER_SETTLING_S["smc_rbf"]) <= SETTLING_TOL * 1.45
+                 and abs(tr - PAPER_SETTLING_S[PAPER_RBF]) <= SETTLING_TOL * 1.45
                  and abs(tp - PAPER_SETTLING_S["pid"]) <= SETTLING_TOL * 1.98)
         impr = None if (tr is None or tp is None) else (tp - tr) / tp
         verdict = "holds" if faster and close else ("direction only" if faster
@@ -151,7 +156,7 @@ def check_claims(runs: Runs, presets: tuple[str, ...] = PRESETS) -> list[Claim]:
             close = red is not None and abs(red - paper_red) <= REDUCTION_TOL
             verdict = "holds" if lower and close else ("direction only" if lower
                                                        else "does not hold")
-            a = runs.m(p, "step", "smc_rbf", ax)["peak_torque_nm"]
+            a = runs.m(p, "step", PAPER_RBF, ax)["peak_torque_nm"]
             b = runs.m(p, "step", "pid", ax)["peak_torque_nm"]
             why = "" if verdict == "holds" else _why_peak(p, ax, a, b)
             out.append(Claim(
@@ -164,7 +169,7 @@ def check_claims(runs: Runs, presets: tuple[str, ...] = PRESETS) -> list[Claim]:
             wins = []
             parts = []
             for ax in ("az", "el"):
-                r = runs.mu(p, lab, "smc_rbf", ax)
+                r = runs.mu(p, lab, PAPER_RBF, ax)
                 q = runs.mu(p, lab, "pid", ax)
                 wins.append(r is not None and (q is None or r < q))
                 parts.append(f"{ax} {_mrad(r)} vs {_mrad(q)}")
@@ -175,7 +180,7 @@ def check_claims(runs: Runs, presets: tuple[str, ...] = PRESETS) -> list[Claim]:
                 " (μθ)", "better (Fig. 6 only, no printed numbers)",
                 "mrad " + "; ".join(parts), verdict, why))
         # -- the network's contribution (the paper's premise; it never shows SMC alone)
-        mu_r = _mean_mu(runs, p, "smc_rbf")
+        mu_r = _mean_mu(runs, p, PAPER_RBF)
         mu_s = _mean_mu(runs, p, "smc")
         ts = both_axes_settling(runs, p, "smc")
         rel = None if (mu_r is None or mu_s is None) else (mu_r - mu_s) / mu_s
@@ -232,13 +237,11 @@ def _why_settling(runs: Runs, p: str, tr: float | None, tp: float | None) -> str
                   f"{r['J_az']:.0f} / {r['J_el']:.0f} kg·m²; with gravity the gun falls.")
         return s
     from hil.config.preset import load_preset
-    from hil.run.factory import nominal_model
 
     pr = load_preset(p)
-    mass, _ = nominal_model(pr.plant)
-    m = mass([0.0, 0.0])
+    m = pr.model.inertia_at_zero()
     lim = (pr.controllers["pid"].get("tau_max_nm") or [math.inf, math.inf])
-    tmin = [2 * math.sqrt(st * m[i][i] / lim[i]) for i, st in enumerate((0.2, 0.1))]
+    tmin = [2 * math.sqrt(st * m[i] / lim[i]) for i, st in enumerate((0.2, 0.1))]
     return (f"All three share the actuators' joint limits; a bang-bang move at the limit "
             f"torque (nominal inertia, friction ignored) takes ≈ {tmin[0]:.2f} s az / "
             f"{tmin[1]:.2f} s el, so every tuned controller settles near that figure and the "
@@ -265,7 +268,7 @@ def _why_road(runs: Runs, p: str, lab: str) -> str:
                 "resists the hull motion, while the SMC's M-scaled gains do.")
     rel = []
     for ax in ("az", "el"):
-        r = runs.mu(p, lab, "smc_rbf", ax)
+        r = runs.mu(p, lab, PAPER_RBF, ax)
         q = runs.mu(p, lab, "pid", ax)
         if r is not None and q:
             rel.append(f"{ax} {100 * (r - q) / q:+.0f} %")
@@ -277,7 +280,7 @@ def _why_road(runs: Runs, p: str, lab: str) -> str:
 
 
 def _why_network(p: str) -> str:
-    from hil.controllers.smc_rbf import rbf_layer
+    from hil.controllers.smc_rbf_paper import rbf_layer
 
     s0 = rbf_layer((0.0, 0.0, 0.0, 0.0), (-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0), 8.0)
     s1 = rbf_layer((0.2, 0.1, 0.2, 0.1), (-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0), 8.0)
@@ -290,7 +293,7 @@ def _why_network(p: str) -> str:
     else:
         from hil.config.preset import load_preset
 
-        g = load_preset(p).controllers.get("smc_rbf", {}).get("Gamma")
+        g = load_preset(p).controllers.get(PAPER_RBF, {}).get("Gamma")
         if g is not None:
             ga = _pair(g)
             s += (f" The tuner gave it Γ = {ga[0]:.3g} / {ga[1]:.3g} (az / el): the network "

@@ -7,6 +7,16 @@ from pathlib import Path
 from hil.campaign.paper_cases import CONTROLLERS, LABEL, ROAD_CASES, Runs, road_label, short_case
 
 
+def relative(path: Path, rel_to: Path | None) -> str:
+    """``path`` relative to ``rel_to`` (the markdown's folder) where it can be."""
+    if rel_to is None:
+        return str(path)
+    try:
+        return str(path.resolve().relative_to(rel_to.resolve()))
+    except ValueError:
+        return str(path.resolve())
+
+
 def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[str, str]:
     """Figs. 4/5 (angle, error, torque of the step; az and el) and Fig. 6 (μθ bars) per
     preset, as PNG; returns {title: path relative to ``rel_to``}."""
@@ -18,15 +28,11 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
 
     fig_dir.mkdir(parents=True, exist_ok=True)
     out: dict[str, str] = {}
-    colours = {"smc_rbf": "tab:red", "smc": "tab:green", "pid": "tab:blue"}
+    colours = {"smc_rbf_paper": "tab:orange", "smc_rbf": "tab:red", "smc": "tab:green",
+               "pid": "tab:blue"}
 
     def rel(path: Path) -> str:
-        if rel_to is None:
-            return str(path)
-        try:
-            return str(path.resolve().relative_to(rel_to.resolve()))
-        except ValueError:
-            return str(path.resolve())
+        return relative(path, rel_to)
 
     for p in runs.dt_s:
         for i, ax in enumerate(("az", "el")):
@@ -39,7 +45,8 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
                 axs[0].plot(t, sig[f"theta_{ax}_rad"][::5], color=colours[c], label=LABEL[c])
                 axs[1].plot(t, sig[f"err_{ax}_rad"][::5], color=colours[c])
                 axs[2].plot(t, sig[f"tau_applied_{ax}_nm"][::5] / 1e3, color=colours[c])
-            sig0 = runs.step_signals.get((p, CONTROLLERS[0]))
+            sig0 = next((runs.step_signals[(p, c)] for c in CONTROLLERS
+                         if (p, c) in runs.step_signals), None)
             if sig0 is not None:
                 axs[0].plot(sig0["t_s"][::5], sig0[f"ref_{ax}_rad"][::5], "k--", lw=0.8,
                             label="command")
@@ -66,11 +73,14 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
         fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
         cases = [road_label(c, v) for c, v in ROAD_CASES]
         x = np.arange(len(cases))
+        present = [c for c in CONTROLLERS if (p, cases[0], c) in runs.metrics]
+        width = 0.8 / len(present)
         for k, ax in enumerate(("az", "el")):
-            for j, c in enumerate(CONTROLLERS):
+            for j, c in enumerate(present):
                 vals = [runs.mu(p, lab, c, ax) for lab in cases]
                 vals = [np.nan if v is None else 1e3 * v for v in vals]
-                axs[k].bar(x + (j - 1) * 0.27, vals, 0.27, color=colours[c], label=LABEL[c])
+                axs[k].bar(x + (j - (len(present) - 1) / 2) * width, vals, width,
+                           color=colours[c], label=LABEL[c])
             axs[k].set_xticks(x, [short_case(lab) for lab in cases])
             axs[k].set_ylabel(f"μθ {ax} (mrad)")
             axs[k].set_yscale("log")

@@ -61,9 +61,9 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
 
 
 def _preset(args: argparse.Namespace) -> Any:
-    from hil.config.preset import load_preset
+    from hil.config.preset import load_preset, with_mismatch
 
-    preset = load_preset(args.preset)
+    preset = with_mismatch(load_preset(args.preset), args.mismatch)  # the plant side's only
     if args.rate_hz is not None:
         if not 1.0 <= args.rate_hz <= 20_000.0:
             raise ConfigError(f"--rate-hz must be in [1, 20000], got {args.rate_hz:g}")

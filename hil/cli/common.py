@@ -59,12 +59,23 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True) -> N
         default=0,
         help="seed of the road profile and the gyro noise (default: 0)",
     )
+    g.add_argument(
+        "--mismatch",
+        default=None,
+        metavar="SPEC",
+        help="scale the plant's truth, not the controllers' model: e.g. inertia=1.3,"
+        "friction=2,unbalance=3 (also lag=K, gyro_bias=K; or a YAML file of these keys; "
+        "hil/config/mismatch.py says what each means); replaces the preset's mismatch "
+        "section. The software DSP never sees it (its model is the preset's model section), "
+        "so hil dsp accepts it and changes nothing",
+    )
     if controller:
         g.add_argument(
             "--controller",
             default="smc_rbf",
             choices=controllers.NAMES,
-            help="software controller (default: smc_rbf)",
+            help="software controller (default: smc_rbf; smc_rbf_paper = the paper's network "
+            "as printed)",
         )
     p.add_argument(
         "--out",

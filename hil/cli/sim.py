@@ -10,10 +10,10 @@ from hil.cli.common import add_run_options, default_out, print_summary
 
 def cmd_sim(args: argparse.Namespace) -> int:
     from hil.config import scenarios
-    from hil.config.preset import load_preset
+    from hil.config.preset import load_preset, with_mismatch
     from hil.run import sim
 
-    preset = load_preset(args.preset)
+    preset = with_mismatch(load_preset(args.preset), args.mismatch)
     spec = scenarios.spec_from_args(args)
     scenario = scenarios.build(spec, preset.dt_s)
     out = Path(args.out) if args.out else default_out("sim", spec.label)

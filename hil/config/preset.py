@@ -1,7 +1,10 @@
 """Typed presets from YAML, validated once at start-up.
 
-A preset names a plant (a base from :mod:`plant.params` plus overrides), the gains of each
-software controller and the bridge's safety settings. Every error names the file, the
+A preset names a plant (a base from :mod:`plant.params` plus overrides: the truth the
+controllers face), separately the controllers' nominal model (``model:``, hil/config/model.py:
+by default derived from the nominal plant ``plant_base``, never from the overrides), an
+optional plant/model ``mismatch:`` (hil/config/mismatch.py; ``--mismatch`` replaces it), the
+gains of each software controller and the bridge's safety settings. Every error names the file, the
 dotted key and what was expected, e.g.::
 
     configs/presets/bench.yaml: bridge.watchdog_ms must be > 0, got -3
@@ -12,13 +15,23 @@ path when the argument contains a ``/`` or ends in ``.yaml``.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from hil.config.files import check_keys, load_yaml, resolve
+from hil.config.mismatch import (
+    NOMINAL,
+    Mismatch,
+    apply_mismatch,
+    mismatch_from_dict,
+    parse_mismatch,
+)
+from hil.config.model import model_from_section
 from hil.controllers import checks
 from hil.controllers import registry as controller_registry
+from hil.controllers.model import DspModel
 from hil.errors import ConfigError
 from plant.params import PlantParams
 
@@ -71,22 +84,29 @@ class BridgeSettings:
 
 @dataclass(frozen=True)
 class Preset:
-    """A validated preset: the plant parameters, controller gains and bridge settings."""
+    """A validated preset: the plant parameters, controller gains and bridge settings.
+
+    ``plant`` is the preset's plant before the ``mismatch`` factors (hil.run.factory's
+    ``make_plant`` applies them); ``model`` is what the controllers know of it.
+    """
 
     name: str
     path: Path
     description: str
     plant: PlantParams
+    model: DspModel
     controllers: dict[str, dict[str, Any]] = field(default_factory=dict)
     bridge: BridgeSettings = field(default_factory=BridgeSettings)
     rate_hz: float = 1000.0
+    mismatch: Mismatch = NOMINAL
 
     @property
     def dt_s(self) -> float:
         return 1.0 / self.rate_hz
 
 
-PRESET_KEYS = {"preset", "description", "plant_base", "plant", "controllers", "bridge", "rate_hz"}
+PRESET_KEYS = {"preset", "description", "plant_base", "plant", "model", "mismatch", "controllers",
+               "bridge", "rate_hz"}
 
 
 def load_preset(name_or_path: str) -> Preset:
@@ -108,6 +128,12 @@ def load_preset(name_or_path: str) -> Preset:
         plant = plant_params.params_from_dict(plant_over, base=bases[base_name])
     except (ValueError, TypeError, KeyError) as exc:
         raise ConfigError(f"{path}: plant.{_strip_quotes(exc)}") from None
+    model = model_from_section(data.get("model"), base_name, path)
+    mismatch = mismatch_from_dict(data.get("mismatch"), path)
+    try:
+        apply_mismatch(plant, mismatch)  # refused at load, not mid-run
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {str(exc).removeprefix('--')}") from None
 
     controllers = data.get("controllers") or {}
     if not isinstance(controllers, dict):
@@ -137,10 +163,22 @@ def load_preset(name_or_path: str) -> Preset:
         path=path,
         description=str(data.get("description", "")),
         plant=plant,
+        model=model,
+        mismatch=mismatch,
         controllers={k: dict(v) for k, v in controllers.items()},
         bridge=bridge,
         rate_hz=float(rate_hz),
     )
+
+
+def with_mismatch(preset: Preset, spec: str | None) -> Preset:
+    """``preset`` with ``--mismatch SPEC`` in place of its ``mismatch:`` section (None: as
+    it is). Validated here, against the preset's plant: one line and exit code 2."""
+    if spec is None:
+        return preset
+    mismatch = parse_mismatch(spec)
+    apply_mismatch(preset.plant, mismatch)
+    return dataclasses.replace(preset, mismatch=mismatch)
 
 
 def _validate_gains(name: str, gains: dict[str, Any], path: Path) -> None:

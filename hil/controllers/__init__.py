@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
@@ -18,10 +19,13 @@ from .base import (
     Reference,
     StepReference,
 )
-from .gains import PidGains, SmcGains, SmcRbfGains
+from .gains import PaperSmcRbfGains, PidGains, SmcGains, SmcRbfGains
+from .model import DspModel
 from .pid import PidController
 from .registry import NAMES, REGISTRY, entry, gains_from_dict
-from .smc_rbf import PlainSmcController, SmcRbfController
+from .smc import PlainSmcController, SlidingModeController
+from .smc_rbf import SmcRbfController
+from .smc_rbf_paper import PaperSmcRbfController
 
 __all__ = [
     "Controller",
@@ -32,10 +36,14 @@ __all__ = [
     "HoldReference",
     "InertialEstimator",
     "NominalModel",
+    "DspModel",
     "SmcGains",
     "SmcRbfGains",
+    "PaperSmcRbfGains",
     "PidGains",
+    "SlidingModeController",
     "SmcRbfController",
+    "PaperSmcRbfController",
     "PlainSmcController",
     "PidController",
     "PAPER_GAINS",
@@ -49,11 +57,12 @@ __all__ = [
 CONTROLLER_NAMES = NAMES  # the registry's (hil/controllers/registry.py)
 
 #: The gains exactly as printed in the paper (Sec. 3.2), with its typos read as documented in
-#: smc_rbf.py: sgn switching, no β, no weight bounding, no torque limit, no gravity model.
-PAPER_GAINS: Mapping[str, SmcRbfGains | SmcGains | PidGains] = MappingProxyType({
-    "smc_rbf": SmcRbfGains(Lambda=(80.0, 80.0), gamma=(10.0, 10.0), nu=(10.0, 10.0),
-                           switching="sgn", Gamma=(100.0, 100.0),
-                           centres=(-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0), b=8.0),
+#: smc.py and smc_rbf_paper.py: sgn switching, no β, no weight bounding, no torque limit, no
+#: gravity model.
+PAPER_GAINS: Mapping[str, PaperSmcRbfGains | SmcGains | PidGains] = MappingProxyType({
+    "smc_rbf_paper": PaperSmcRbfGains(Lambda=(80.0, 80.0), gamma=(10.0, 10.0),
+                                      nu=(10.0, 10.0), switching="sgn", Gamma=(100.0, 100.0),
+                                      centres=(-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0), b=8.0),
     "smc": SmcGains(Lambda=(80.0, 80.0), gamma=(10.0, 10.0), nu=(10.0, 10.0),
                     switching="sgn"),
     "pid": PidGains(Kp=(1200.0, 900.0), Ki=(800.0, 600.0), Kd=(35.0, 17.0)),
@@ -68,7 +77,8 @@ def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | 
                     reference: Reference | object,
                     model: NominalModel | MassMatrixFn | None,
                     dt_s: float, *, gravity: GravityFn | None = None) -> Controller:
-    """Build controller ``name`` ("smc_rbf", "smc", "pid").
+    """Build controller ``name`` (one of :data:`NAMES`: "smc_rbf_paper", "smc_rbf", "smc",
+    "pid").
 
     Parameters
     ----------
@@ -95,7 +105,7 @@ def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | 
         if model is None:
             model = NominalModel(mass_matrix=_no_mass_matrix, gravity=gravity)
         elif model.gravity is None:
-            model = NominalModel(mass_matrix=model.mass_matrix, gravity=gravity)
+            model = dataclasses.replace(model, gravity=gravity)
         else:
             raise ValueError("controllers: gravity given twice (model.gravity and gravity=)")
     e = entry(name)
@@ -103,7 +113,8 @@ def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | 
         raise ValueError(f"controllers.dt_s must be > 0, got {dt_s!r}")
     g = gains_from_dict(name, gains) if gains is None or isinstance(gains, Mapping) else gains
     # plain SMC is the ablation: it must not be handed a network's gains by mistake
-    if not isinstance(g, e.gains) or (name == "smc" and isinstance(g, SmcRbfGains)):
+    if not isinstance(g, e.gains) or (name == "smc" and isinstance(g, (SmcRbfGains,
+                                                                        PaperSmcRbfGains))):
         raise TypeError(f"controllers.{name} needs {e.gains.__name__}, got {type(g).__name__}")
     if e.needs_mass_matrix and (model is None or model.mass_matrix is _no_mass_matrix):
         raise ValueError(f"controllers.{name} needs a model with mass_matrix, got None")

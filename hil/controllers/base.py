@@ -181,30 +181,50 @@ class HoldReference(Reference):
 class InertialEstimator:
     """Inertial gun angles from encoder + gyro, the way a stabilizer in stabilised mode works.
 
-    ``theta_hat = q_enc(first update) + ∫ omega_gyro dt``, trapezoidal rule, with ``dt`` taken
-    from successive ``t_s`` (never from a clock). With a static hull and ideal sensors this
-    equals the encoder angle; with a moving hull it is the gun's inertial angle (plus the
-    drift of any gyro bias, as on the real thing).
+    ``omega = omega_gyro − b̂`` (the drift calibration's bias ``gyro_bias_rad_s``, 0 by
+    default) and ``theta_hat = q_enc(first update) + ∫ omega dt``, trapezoidal rule, with
+    ``dt`` taken from successive ``t_s`` (never from a clock). With a static hull and ideal
+    sensors this equals the encoder angle; with a moving hull it is the gun's inertial angle
+    (plus the drift of any bias the calibration missed, as on the real thing).
+
+    The bias is what a stabilizer's drift calibration measures at power-up with the vehicle
+    at rest and the gun locked to the hull by the encoder loop (the gyro then reads its bias
+    alone); the DSP keeps it in its model (hil.controllers.model.DspModel.gyro_bias_rad_s).
+    Over a 10 s run a bias cannot be told from the hull's attitude with these sensors (an
+    encoder on the relative angle, a gyro on the inertial rate), so it is not estimated
+    on the move.
 
     Parameters
     ----------
     nominal_dt_s
         The loop period. Used only to count ticks whose actual ``dt`` differs from it by more
         than half a period (``dt_anomaly_count``): overruns and repeats are reported, not hidden.
+    gyro_bias_rad_s
+        ``(az, el)`` bias subtracted from the gyro rates, rad/s.
+
+    Attributes
+    ----------
+    omega_az_rad_s, omega_el_rad_s : float
+        The bias-corrected gyro rates of the last update (what the rate feedback uses).
     """
 
     __slots__ = ("nominal_dt_s", "theta_az_rad", "theta_el_rad", "dt_s", "dt_anomaly_count",
+                 "omega_az_rad_s", "omega_el_rad_s", "_b_az", "_b_el",
                  "_t_prev_s", "_w_az_prev", "_w_el_prev", "_started")
 
-    def __init__(self, nominal_dt_s: float | None = None) -> None:
+    def __init__(self, nominal_dt_s: float | None = None,
+                 gyro_bias_rad_s: tuple[float, float] = (0.0, 0.0)) -> None:
         if nominal_dt_s is not None and not (nominal_dt_s > 0 and math.isfinite(nominal_dt_s)):
             raise ValueError(f"dt_s must be > 0, got {nominal_dt_s!r}")
         self.nominal_dt_s = nominal_dt_s
+        self._b_az, self._b_el = (float(gyro_bias_rad_s[0]), float(gyro_bias_rad_s[1]))
         self.reset()
 
     def reset(self) -> None:
         self.theta_az_rad = 0.0
         self.theta_el_rad = 0.0
+        self.omega_az_rad_s = 0.0
+        self.omega_el_rad_s = 0.0
         self.dt_s = 0.0
         self.dt_anomaly_count = 0
         self._t_prev_s = 0.0
@@ -218,6 +238,8 @@ class InertialEstimator:
 
         Raises ``ValueError`` if time runs backwards.
         """
+        w_az = omega_az_rad_s - self._b_az
+        w_el = omega_el_rad_s - self._b_el
         if not self._started:
             self._started = True
             self.theta_az_rad = q_az_rad
@@ -228,14 +250,16 @@ class InertialEstimator:
             if dt < 0.0:
                 raise ValueError(f"time ran backwards: t_s={t_s!r} after {self._t_prev_s!r}")
             half = 0.5 * dt
-            self.theta_az_rad += half * (self._w_az_prev + omega_az_rad_s)
-            self.theta_el_rad += half * (self._w_el_prev + omega_el_rad_s)
+            self.theta_az_rad += half * (self._w_az_prev + w_az)
+            self.theta_el_rad += half * (self._w_el_prev + w_el)
             nom = self.nominal_dt_s
             if nom is not None and abs(dt - nom) > 0.5 * nom:
                 self.dt_anomaly_count += 1
         self._t_prev_s = t_s
-        self._w_az_prev = omega_az_rad_s
-        self._w_el_prev = omega_el_rad_s
+        self._w_az_prev = w_az
+        self._w_el_prev = w_el
+        self.omega_az_rad_s = w_az
+        self.omega_el_rad_s = w_el
         self.dt_s = dt
         return dt
 
@@ -253,13 +277,20 @@ class NominalModel:
     ----------
     mass_matrix
         ``q (2,) rad -> M(q) (2, 2) kg·m²``, evaluated at the **encoder** (relative) angles.
-        The composition layer passes ``lambda q: plant.dynamics.mass_matrix(q, params)``.
+        The composition layer passes :meth:`DspModel.mass_matrix` (hil/controllers/model.py).
     gravity
         Optional ``q (2,) rad -> G(q) (2,) N·m`` for gravity feed-forward; ``None`` = no model.
+    gyro_bias_rad_s
+        ``(az, el)`` gyro biases of the drift calibration, rad/s, subtracted by the
+        controllers' :class:`InertialEstimator`.
+
+    hil.run.factory builds it from the DSP's own model (hil.controllers.model.DspModel),
+    never from the plant's parameters.
     """
 
     mass_matrix: MassMatrixFn
     gravity: GravityFn | None = None
+    gyro_bias_rad_s: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         if not callable(self.mass_matrix):

@@ -5,7 +5,7 @@ Every error names the dotted key, what was expected and what was got, e.g.
 ``controllers.smc_rbf.Lambda must be > 0, got -1``. Unknown keys are rejected.
 
 Symbols follow the paper (Eqs. 3, 7, 10, 13–15): ``Lambda`` = Λ, ``gamma`` = γ, ``nu`` = ν
-(the paper's second "γ = 10", see smc_rbf.py), ``Gamma`` = Γ, ``b`` = Gaussian width,
+(the paper's second "γ = 10", see smc.py), ``Gamma`` = Γ, ``b`` = Gaussian width,
 ``eps_N``/``tau_dN`` = ε_N/τ_dN of the robust term β.
 """
 
@@ -18,7 +18,7 @@ from typing import Any, ClassVar, TypeVar
 
 from .checks import Pair, choice, flag, number, pair
 
-__all__ = ["SmcGains", "SmcRbfGains", "PidGains"]
+__all__ = ["SmcGains", "SmcRbfGains", "PaperSmcRbfGains", "PidGains"]
 
 _T = TypeVar("_T", bound="Gains")
 
@@ -111,8 +111,8 @@ class SmcGains(Gains):
 
 
 @dataclass(frozen=True)
-class SmcRbfGains(SmcGains):
-    """SMC with RBF compensation, Eqs. 9, 10, 14, 15, plus the weight-bounding options.
+class PaperSmcRbfGains(SmcGains):
+    """The paper's SMC-RBF, Eqs. 9, 10, 14, 15, plus the weight-bounding options.
 
     Attributes
     ----------
@@ -131,7 +131,7 @@ class SmcRbfGains(SmcGains):
         Clip the Frobenius norm of Ŵ after each update; None = no clip.
     """
 
-    KEY: ClassVar[str] = "controllers.smc_rbf"
+    KEY: ClassVar[str] = "controllers.smc_rbf_paper"
 
     Gamma: Pair = (100.0, 100.0)
     centres: tuple[float, ...] = field(default=(-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0))
@@ -159,6 +159,66 @@ class SmcRbfGains(SmcGains):
 
 
 @dataclass(frozen=True)
+class SmcRbfGains(SmcGains):
+    """SMC with the redesigned RBF compensation (hil/controllers/smc_rbf.py, its equations).
+
+    Attributes
+    ----------
+    adapt_time_s : (az, el), s, > 0
+        T_a: the network's learning rate is M_ii(0)·k_i / T_a,i (k_i = γ_i + ν_i/φ_i, the
+        SMC's linear gain), so the output of a held input integrates the SMC's own linear
+        torque with time constant T_a: the integral time Ti = Kp/Ki of a PI, comparable with
+        the PID's. 0.3 s by default.
+    output_max_nm : (az, el), N·m, > 0, or None
+        Projection bound: |P̂_i| ≤ output_max and every |weight| ≤ output_max. None:
+        0.3·tau_max_nm (then tau_max_nm must be given).
+    rate_filter_s : s, > 0
+        T_v of the relative-rate estimate (first-order filter of the encoder difference).
+    rate_scale_rad_s : rad/s, > 0
+        v0 of the input scaling x = v̂ / (|v̂| + v0): the nominal Stribeck velocity, 0.01.
+    centres : tuple of float, each in (−1, 1)
+        Gaussian centres on the scaled input x (the bias node is always there).
+    width : float, > 0
+        Gaussian width b on x.
+    """
+
+    KEY: ClassVar[str] = "controllers.smc_rbf"
+
+    adapt_time_s: Pair = (0.3, 0.3)
+    output_max_nm: Pair | None = None
+    rate_filter_s: float = 0.005
+    rate_scale_rad_s: float = 0.01
+    centres: tuple[float, ...] = field(default=(-0.8, -0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6,
+                                                0.8))
+    width: float = 0.2
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self._set_pair("adapt_time_s")
+        self._set_pair("output_max_nm", optional=True)
+        for name in ("rate_filter_s", "rate_scale_rad_s", "width"):
+            self._set(name, number(self._k(name), getattr(self, name), low=0.0, strict=True,
+                                   orig=getattr(self, name)))
+        c = self.centres
+        if not isinstance(c, (list, tuple)):
+            raise ValueError(f"{self._k('centres')} must be a list of numbers in (-1, 1), "
+                             f"got {c!r}")
+        vals = []
+        for i, v in enumerate(c):
+            x = number(f"{self._k('centres')}[{i}]", v, low=None, orig=v)
+            if not -1.0 < x < 1.0:
+                raise ValueError(f"{self._k('centres')}[{i}] must be in (-1, 1) (the scaled "
+                                 f"input's range), got {v!r}")
+            vals.append(x)
+        self._set("centres", tuple(vals))
+        if self.output_max_nm is None:
+            if self.tau_max_nm is None:
+                raise ValueError(f"{self._k('output_max_nm')} must be given when tau_max_nm is "
+                                 "not (the network's output bound), got None")
+            self._set("output_max_nm", (0.3 * self.tau_max_nm[0], 0.3 * self.tau_max_nm[1]))
+
+
+@dataclass(frozen=True)
 class PidGains(Gains):
     """Per-axis PID on the inertial-angle estimate (pid.py). Defaults: the paper's gains.
 
@@ -174,6 +234,8 @@ class PidGains(Gains):
     anti_windup : "conditional" | "back_calculation" | "none"
     tracking_time_s : (az, el), s, > 0, or None
         Back-calculation tracking time T_t; None = √(T_i·T_d) (Åström), or T_i if Kd = 0.
+    integral_max_nm : (az, el), N·m, > 0, or None
+        Clamp of the integral term, |I| ≤ integral_max (after each increment); None = none.
     tau_max_nm : (az, el), N·m, > 0, or None
         Torque limit (clip, counted; the anti-windup acts against it); None = unlimited.
     gravity_ff : bool
@@ -189,10 +251,12 @@ class PidGains(Gains):
     derivative_tau_s: float = 0.002
     anti_windup: str = "conditional"
     tracking_time_s: Pair | None = None
+    integral_max_nm: Pair | None = None
     tau_max_nm: Pair | None = None
     gravity_ff: bool = False
 
     def __post_init__(self) -> None:
+        self._set_pair("integral_max_nm", optional=True)
         for name in ("Kp", "Ki", "Kd"):
             self._set_pair(name, strict=False)
         choice(self._k("derivative"), self.derivative, ("gyro", "filtered"))

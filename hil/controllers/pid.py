@@ -3,7 +3,8 @@
 Per axis, at tick k (dt_k = t_k − t_{k−1}, 0 on the first tick)::
 
     e_k   = qd_k − θ̂_k                                    θ̂ from InertialEstimator
-    D_k   = −Kd·ω_gyro,k                  (derivative = "gyro", default)
+    D_k   = −Kd·ω_k,  ω = ω_gyro − b̂      (derivative = "gyro", default; b̂ the drift
+                                           calibration's bias, as θ̂'s)
           = −Kd·ḋ_k, ḋ_k = (T_f·ḋ_{k−1} + θ̂_k − θ̂_{k−1}) / (T_f + dt_k)   ("filtered")
     v_k   = Kp·e_k + I_k + D_k [+ G(q_enc)]
     τ_k   = clip(v_k, ±tau_max)
@@ -15,7 +16,9 @@ Choices, documented because the paper gives only the three gains:
   inertial angle, measured without lag or differentiation noise. ``"filtered"`` (backward-Euler
   first-order filter of dθ̂/dt, time constant ``derivative_tau_s``) is offered for a bench
   whose gyro is poor; it equals the gyro variant up to the filter lag.
-* The integral is rectangular with the current error, I_k = I_{k−1} + Ki·e_k·dt_k.
+* The integral is rectangular with the current error, I_k = I_{k−1} + Ki·e_k·dt_k, then
+  clamped to ±``integral_max_nm`` when that is given (the bench: 0.3·tau_max, the same bound
+  as the smc_rbf network's output).
 * Anti-windup against ``tau_max_nm``:
   ``conditional`` (clamping): skip the increment when the output computed with the old
   integral, v⁻ = Kp·e + I_{k−1} + D [+ G], is already at or beyond the limit and e has its
@@ -82,7 +85,8 @@ class PidController(Controller):
         self.gains = gains
         self.model = model
         self.reference = as_reference(reference)
-        self.estimator = InertialEstimator(dt_s)
+        self.estimator = InertialEstimator(dt_s, model.gyro_bias_rad_s if model is not None
+                                           else (0.0, 0.0))
         self._sample = self.reference.sample
         self._grav = model.gravity if (gains.gravity_ff and model is not None) else None
         self._kp = gains.Kp
@@ -91,6 +95,7 @@ class PidController(Controller):
         self._filtered = gains.derivative == "filtered"
         self._tf = gains.derivative_tau_s
         self._aw = gains.anti_windup
+        self._imax = gains.integral_max_nm or (math.inf, math.inf)
         lim = gains.tau_max_nm
         self.tau_max_nm = lim  # applied by Controller.update
         self._lim = lim if lim is not None else (math.inf, math.inf)  # for the anti-windup
@@ -136,16 +141,21 @@ class PidController(Controller):
             integ += inc + dt * (v_sat - v_pre) / self.tracking_time_s[i]
         else:
             integ += inc
+        imax = self._imax[i]
+        if integ > imax:
+            integ = imax
+        elif integ < -imax:
+            integ = -imax
         self._i[i] = integ
         return v_pd + integ
 
     def _compute(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
         q1 = meas.q_az_rad
         q2 = meas.q_el_rad
-        om1 = meas.omega_az_rad_s
-        om2 = meas.omega_el_rad_s
         est = self.estimator
-        dt = est.update(t_s, q1, q2, om1, om2)
+        dt = est.update(t_s, q1, q2, meas.omega_az_rad_s, meas.omega_el_rad_s)
+        om1 = est.omega_az_rad_s  # gyro − b̂
+        om2 = est.omega_el_rad_s
         qd1, qd2, _, _, _, _ = self._sample(t_s)
         g1 = g2 = 0.0
         if self._grav is not None:

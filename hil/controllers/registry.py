@@ -12,9 +12,11 @@ from types import MappingProxyType
 from typing import Any
 
 from .base import Controller, NominalModel, Reference
-from .gains import Gains, PidGains, SmcGains, SmcRbfGains
+from .gains import Gains, PaperSmcRbfGains, PidGains, SmcGains, SmcRbfGains
 from .pid import PidController
-from .smc_rbf import PlainSmcController, SmcRbfController
+from .smc import PlainSmcController
+from .smc_rbf import SmcRbfController
+from .smc_rbf_paper import PaperSmcRbfController
 
 
 @dataclass(frozen=True)
@@ -32,9 +34,12 @@ class ControllerEntry:
 
 
 REGISTRY: Mapping[str, ControllerEntry] = MappingProxyType({
-    "smc_rbf": ControllerEntry("smc_rbf", "SMC-RBF", SmcRbfGains,
-                               lambda g, r, m, dt: SmcRbfController(g, r, m, dt, use_rbf=True),
-                               True),
+    # the paper's Eqs. 9-15 as printed (typos fixed as documented): the reproduction's
+    "smc_rbf_paper": ControllerEntry("smc_rbf_paper", "SMC-RBF (paper)", PaperSmcRbfGains,
+                                     PaperSmcRbfController, True),
+    # the network redesigned for the disturbances the plant has (hil/controllers/smc_rbf.py)
+    "smc_rbf": ControllerEntry("smc_rbf", "SMC-RBF", SmcRbfGains, SmcRbfController, True),
+    # plain SMC: the ablation of either network (on the bench: smc_rbf's gains, network off)
     "smc": ControllerEntry("smc", "SMC", SmcGains, PlainSmcController, True),
     "pid": ControllerEntry("pid", "PID", PidGains, PidController, False),
 })

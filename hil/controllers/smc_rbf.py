@@ -1,260 +1,209 @@
-"""Sliding-mode control with RBF-network compensation (the paper's Eq. 14), and plain SMC.
+"""SMC with an RBF network that can compensate what the plant does (``smc_rbf``).
 
-One implementation serves both: :class:`SmcRbfController` with ``use_rbf=False`` (or its thin
-subclass :class:`PlainSmcController`) is the ablation with Ŵ ≡ 0.
+The paper's idea (Eq. 9: a network P̂ = Ŵᵀσ(x) learns, online, the part of the control the
+sliding-mode law does not know) with a network redesigned for the disturbances the
+stabilizer actually meets. On the moving tank they are (docs/REPRODUCTION.md, robustness
+section): friction on the **relative** rate of each joint (the hull turning under the
+stabilised gun drags it), and in elevation the residual unbalance of the gun. Neither
+depends on the paper's inputs [e1, e2, q1, q2], whose centres −3 … 3 rad and width 8 rad
+also leave σ almost constant (hil/controllers/smc_rbf_paper.py keeps that design).
 
-The law, per tick at time ``t_s`` (SI units; axis 1 az, axis 2 el)::
+The sliding-mode part u is hil/controllers/smc.py's (Eqs. 2, 3, 7, 14). Per axis i (az, el)
+and tick k, with dt = t_k − t_{k−1} (0 on the first tick)::
 
-    θ̂          = InertialEstimator (encoder at start + ∫ gyro)        inertial angle, rad
-    e          = qd − θ̂,  ė = dqd − ω_gyro                               Eq. 2
-    s          = ė + Λ e                                                  Eq. 3
-    τ          = M(q_enc) (ν sw(s) + γ s) + Ŵᵀ σ(x) [+ β] [+ G(q_enc)]     Eq. 14 (+ options)
-    σ_j(x)     = exp(−‖x − c_j‖² / (2 b²)),  x = [e1, e2, q1, q2]         Eq. 15, sign fixed
-    dŴ/dt      = σ(x) sᵀ Γ⁻¹  [− κ Ŵ  |  − κ ‖s‖ Ŵ]                        Eq. 10, Γ on the right
+    relative rate  v̂_k  = (T_v·v̂_{k−1} + q_k − q_{k−1}) / (T_v + dt)        v̂_0 = 0
+                                  (first-order filter of the encoder difference, T_v)
+    scaled input   x_k  = v̂_k / (|v̂_k| + v0)                               in (−1, 1)
+    nodes          σ_0 = 1 (bias),  σ_j = exp(−(x_k − c_j)² / (2 b²)),  j = 1..n
+    output         P_raw = Σ_j w_j σ_j,   P̂ = clip(P_raw, ±P_max)          Eq. 9, projected
+    torque         τ = u + P̂                                                Eq. 14
+    frozen_k       = |τ| > τ_max                   (the torque is clipped: anti-windup)
+                     or (P_raw ≥ P_max and s > 0) or (P_raw ≤ −P_max and s < 0)
+    learning gain  g = M_ii(0)·(γ + ν/φ) / T_a      (γ alone with sgn switching)
+    update (at the start of tick k+1, explicit Euler with tick k's values, unless frozen_k)
+                   w_j ← clip(w_j + dt_{k+1}·g·s_k·σ_j,k / S_k, ±P_max),  S_k = Σ_j σ_j,k²
 
-Departures from the paper, each also marked at its line:
+Every departure from the paper, also at its line:
 
-* Eq. 15 prints ``exp(+‖x−c‖²/(2b²))``: a typo (it grows without bound); we use ``exp(−…)``.
-* Eq. 10 prints Ŵ̇ = Γ⁻¹ σ sᵀ with Ŵ 7×2 and Γ 2×2: it only type-checks as σ sᵀ Γ⁻¹.
-* "γ = diag(10,10), γ = 10": the second γ is the switching gain ν.
-* Centres "c = [−3 … 3]" with 4 inputs: read as 7 nodes, node j centred at c_j on *every*
-  input, i.e. c_j = j·[1, 1, 1, 1], j = −3 … 3.
-* Eq. 14 has no equivalent-control term (the network is meant to learn P of Eq. 5): kept.
-* β of Eq. 13 is printed −(ε_N + τ_dN)·sgn(s). In Eq. 5, ṡ = M⁻¹(P − τ + τ_d): a torque
-  term enters ṡ with a minus sign, so the term that *reduces* |s| (the purpose stated under
-  Eq. 13) is **+**(ε_N + τ_dN)·sw(s) added to τ, the same sign as ν·sw(s). We implement that;
-  the printed minus only holds in the paper's Lyapunov bookkeeping, not in the torque.
-* The rate feedback is the gyro (inertial) rate and e uses the inertial estimate θ̂, as a
-  stabilizer in stabilised mode does; M(q) and the network input q use the encoder angles.
-* Ŵ is integrated by explicit Euler with the estimator's dt: Ŵ(t_k) = Ŵ(t_{k−1}) +
-  dt_k·Ŵ̇(t_{k−1}), so τ_k uses weights that do not yet depend on the tick-k measurement.
+* Inputs: per axis, the relative joint rate estimated from the encoder (the friction's
+  argument), not [e1, e2, q1, q2]; one network per axis (the axes' disturbances are
+  separate), plus a bias node σ_0 = 1 (the unbalance, any slow τd).
+* Centres and width on a scaled input x = v̂/(|v̂| + v0), v0 = the nominal Stribeck
+  velocity (0.01 rad/s): the nodes are dense where friction changes (|v̂| of a few mrad/s)
+  and coarse where it is flat; uniform centres on v̂ would either miss the sign change or
+  the range of the elevation's relative rate (up to ~0.2 rad/s on road E).
+* Eq. 10's Ŵ̇ = Γ⁻¹σsᵀ is kept as a gradient law, normalised by S = Σσ² (normalised
+  gradient): then dP̂/dt = g·s for any input, and with g = M(0)·k/T_a the bias node is an
+  integral of the SMC's own linear torque M·k·s with integral time T_a, so the learning
+  rate is sized to the loop (T_a ≈ 0.3 s) instead of Γ = 100 (inert on a kN·m plant).
+* Anti-windup: no update in a tick whose torque demand is clipped (the paper's network
+  keeps learning while the actuator saturates and winds up in a step).
+* Projection: |w_j| ≤ P_max and |P̂| ≤ P_max (P_max = 0.3·τ_max on the bench), and no
+  update pushing P_raw further past ±P_max: the weights and the output stay bounded
+  whatever the inputs (the paper has no bound; σ-modification is not needed).
 
-The hot path uses plain floats and ``math``: at 7 nodes × 4 inputs numpy's per-call overhead
-dominates (see ``python -m hil.bench.controllers``).
+Float arithmetic only, one division by S and one exp per node and tick: a C port needs no
+library beyond ``expf``/``fabsf``.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
+from .base import NominalModel, Reference, mass_matrix_floats
+from .gains import SmcRbfGains
+from .smc import SlidingModeController
 
-from .base import (
-    Controller,
-    InertialEstimator,
-    MeasurementLike,
-    NominalModel,
-    Reference,
-    as_reference,
-    gravity_floats,
-    mass_matrix_floats,
-)
-from .gains import SmcGains, SmcRbfGains
-
-__all__ = ["SmcRbfController", "PlainSmcController", "switch", "rbf_layer"]
+__all__ = ["SmcRbfController", "AxisNetwork", "scaled_rate"]
 
 
-def switch(kind: str, s: float, phi: float) -> float:
-    """The switching function sw(s): ``sgn`` (Eq. 7), ``sat(s/φ)`` or ``tanh(s/φ)``."""
-    if kind == "sgn":
-        return float((s > 0.0) - (s < 0.0))
-    if kind == "sat":
-        r = s / phi
-        return 1.0 if r > 1.0 else (-1.0 if r < -1.0 else r)
-    if kind == "tanh":
-        return math.tanh(s / phi)
-    raise ValueError(f"unknown switching function {kind!r}")
+def scaled_rate(v_rad_s: float, v0_rad_s: float) -> float:
+    """The network's input x = v / (|v| + v0), in (−1, 1)."""
+    return v_rad_s / (abs(v_rad_s) + v0_rad_s)
 
 
-def rbf_layer(x: tuple[float, ...], centres: tuple[float, ...], b: float) -> list[float]:
-    """Eq. 15 with the sign fixed: σ_j = exp(−‖x − c_j·1‖² / (2b²)) for each centre c_j."""
-    k = -0.5 / (b * b)  # paper prints exp(+…): typo, the Gaussian must decay
-    out = []
-    for c in centres:
-        d2 = 0.0
-        for xi in x:
-            d = xi - c
-            d2 += d * d
-        out.append(math.exp(k * d2))
-    return out
-
-
-class SmcRbfController(Controller):
-    """SMC with RBF compensation (Eq. 14), or plain SMC when ``use_rbf`` is False.
+class AxisNetwork:
+    """One axis' network: bias node + Gaussian nodes on the scaled relative rate.
 
     Parameters
     ----------
-    gains
-        :class:`SmcRbfGains` (or :class:`SmcGains` when ``use_rbf`` is False).
-    reference
-        Inertial reference, :class:`Reference` (or anything with ``reference(t_s)``).
-    model
-        Nominal model; ``model.mass_matrix(q_enc)`` is used every tick.
-    dt_s
-        Nominal loop period (for the estimator's dt-anomaly counter); None = not checked.
-    use_rbf
-        Network on/off; default: on iff ``gains`` is an :class:`SmcRbfGains`.
+    centres, width
+        Gaussian centres c_j and width b on the scaled input x.
+    gain
+        g = M_ii(0)·k_i / T_a, N·m·s/rad per s: the output moves as dP̂/dt = g·s.
+    p_max_nm
+        Projection bound of every weight and of the output, N·m.
+    """
+
+    __slots__ = ("centres", "k_exp", "gain", "p_max", "w", "sig", "p_raw", "frozen", "s",
+                 "norm2", "updates", "frozen_ticks")
+
+    def __init__(self, centres: tuple[float, ...], width: float, gain: float,
+                 p_max_nm: float) -> None:
+        self.centres = centres
+        self.k_exp = -0.5 / (width * width)
+        self.gain = gain
+        self.p_max = p_max_nm
+        self.reset()
+
+    def reset(self) -> None:
+        n = len(self.centres) + 1
+        self.w = [0.0] * n  # w[0]: the bias node's weight
+        self.sig = [1.0] + [0.0] * (n - 1)
+        self.p_raw = 0.0
+        self.frozen = True  # nothing to learn from before the first tick
+        self.s = 0.0
+        self.norm2 = 1.0
+        self.updates = 0
+        self.frozen_ticks = 0
+
+    def learn(self, dt: float) -> None:
+        """The update of the weights with the previous tick's σ, s (unless it was frozen)."""
+        if self.frozen or dt <= 0.0:
+            return
+        a = dt * self.gain * self.s / self.norm2
+        lim = self.p_max
+        w = self.w
+        for j, sj in enumerate(self.sig):
+            v = w[j] + a * sj
+            w[j] = lim if v > lim else (-lim if v < -lim else v)  # projection onto the box
+        self.updates += 1
+
+    def output(self, x: float) -> float:
+        """σ(x) and the projected output P̂ (N·m); remembers σ for the next update."""
+        k = self.k_exp
+        sig = self.sig
+        w = self.w
+        p = w[0]
+        n2 = 1.0
+        for j, c in enumerate(self.centres, start=1):
+            d = x - c
+            sj = math.exp(k * d * d)
+            sig[j] = sj
+            p += w[j] * sj
+            n2 += sj * sj
+        self.norm2 = n2
+        self.p_raw = p
+        lim = self.p_max
+        return lim if p > lim else (-lim if p < -lim else p)
+
+    def hold(self, s: float, torque_clipped: bool) -> None:
+        """Decide whether the next update runs (anti-windup and output projection)."""
+        p, lim = self.p_raw, self.p_max
+        self.s = s
+        self.frozen = torque_clipped or (p >= lim and s > 0.0) or (p <= -lim and s < 0.0)
+        self.frozen_ticks += self.frozen
+
+
+class SmcRbfController(SlidingModeController):
+    """SMC (Eq. 14) with the per-axis relative-rate network (module docstring).
+
+    Parameters: as :class:`hil.controllers.smc.SlidingModeController`, with
+    :class:`SmcRbfGains`. ``use_network=False`` is the ablation with identical gains.
 
     Attributes
     ----------
-    saturation_count : int
-        Ticks in which at least one axis was clipped to ``gains.tau_max_nm``.
+    networks : (AxisNetwork, AxisNetwork)
+        The az and el networks (weights ``w``, last σ ``sig``, ``updates``,
+        ``frozen_ticks``).
+    p_hat_nm : (float, float)
+        The network's output of the last tick, N·m.
+    rate_hat_rad_s : (float, float)
+        The relative-rate estimate of the last tick, rad/s.
     """
 
-    def __init__(self, gains: SmcGains, reference: Reference | object, model: NominalModel,
-                 dt_s: float | None = None, *, use_rbf: bool | None = None) -> None:
-        if use_rbf is None:
-            use_rbf = isinstance(gains, SmcRbfGains)
-        if use_rbf and not isinstance(gains, SmcRbfGains):
-            raise TypeError("use_rbf=True needs SmcRbfGains (Gamma, centres, b, ...)")
-        if gains.gravity_ff and model.gravity is None:
-            raise ValueError(f"{gains.KEY}.gravity_ff is true but the model has no gravity")
-        self.gains = gains
-        self.model = model
-        self.use_rbf = use_rbf
-        self.reference = as_reference(reference)
-        self.estimator = InertialEstimator(dt_s)
-        self._sample = self.reference.sample
-        self._mass = model.mass_matrix
-        self._grav = model.gravity if gains.gravity_ff else None
-        self._sw = gains.switching
-        self._l1, self._l2 = gains.Lambda
-        self._g1, self._g2 = gains.gamma
-        self._n1, self._n2 = gains.nu
-        self._p1, self._p2 = gains.phi
-        self._r1 = gains.eps_N[0] + gains.tau_dN[0]
-        self._r2 = gains.eps_N[1] + gains.tau_dN[1]
-        self._robust = self._r1 > 0.0 or self._r2 > 0.0
-        self.tau_max_nm = gains.tau_max_nm  # applied by Controller.update
-        if isinstance(gains, SmcRbfGains):
-            self._centres = gains.centres
-            self._b = gains.b
-            self._ig1, self._ig2 = 1.0 / gains.Gamma[0], 1.0 / gains.Gamma[1]
-            self._wb = gains.weight_bound
-            self._kappa = gains.kappa if gains.weight_bound != "none" else 0.0
-            self._wmax = gains.w_norm_max
-        else:
-            self._centres = ()
+    def __init__(self, gains: SmcRbfGains, reference: Reference | object, model: NominalModel,
+                 dt_s: float | None = None, *, use_network: bool = True) -> None:
+        if not isinstance(gains, SmcRbfGains):
+            raise TypeError(f"smc_rbf needs SmcRbfGains, got {type(gains).__name__}")
+        super().__init__(gains, reference, model, dt_s)
+        self.use_network = use_network
+        m11, _, _, m22 = mass_matrix_floats(model.mass_matrix, 0.0, 0.0)
+        k = [g if gains.switching == "sgn" else g + n / p
+             for g, n, p in zip(gains.gamma, gains.nu, gains.phi, strict=True)]
+        assert gains.output_max_nm is not None  # SmcRbfGains fills it in
+        self.networks = tuple(
+            AxisNetwork(gains.centres, gains.width, m * ki / ta, pm)
+            for m, ki, ta, pm in zip((m11, m22), k, gains.adapt_time_s, gains.output_max_nm,
+                                     strict=True))
+        self._tv = gains.rate_filter_s
+        self._v0 = gains.rate_scale_rad_s
+        self._lim = gains.tau_max_nm or (math.inf, math.inf)
         self.reset()
 
-    # ------------------------------------------------------------------ state
-    def reset(self) -> None:
-        self.estimator.reset()
-        n = len(self._centres)
-        self._w1 = [0.0] * n  # column 1 of Ŵ (az output)
-        self._w2 = [0.0] * n  # column 2 of Ŵ (el output)
-        self._sig_prev: list[float] | None = None
-        self._s_prev = (0.0, 0.0)
-        self._s = (0.0, 0.0)
-        self._sig: list[float] = [0.0] * n
-        self.saturation_count = 0
+    def _reset_network(self) -> None:
+        for n in getattr(self, "networks", ()):
+            n.reset()
+        self.p_hat_nm = (0.0, 0.0)
+        self.rate_hat_rad_s = (0.0, 0.0)
+        self._q_prev: tuple[float, float] | None = None
 
-    @property
-    def W(self) -> np.ndarray:
-        """Current weight estimate Ŵ, shape (n_nodes, 2) (a copy)."""
-        return np.array([self._w1, self._w2]).T.reshape(len(self._centres), 2)
+    def _rates(self, dt: float, q1: float, q2: float) -> tuple[float, float]:
+        """The relative-rate estimates v̂ (first-order filter of the encoder difference)."""
+        prev = self._q_prev
+        self._q_prev = (q1, q2)
+        if prev is None:
+            return 0.0, 0.0
+        v1, v2 = self.rate_hat_rad_s
+        tv = self._tv
+        den = tv + dt
+        return (tv * v1 + (q1 - prev[0])) / den, (tv * v2 + (q2 - prev[1])) / den
 
-    @W.setter
-    def W(self, value: np.ndarray) -> None:
-        w = np.asarray(value, dtype=float)
-        if w.shape != (len(self._centres), 2):
-            raise ValueError(f"W must have shape ({len(self._centres)}, 2), got {w.shape}")
-        self._w1 = w[:, 0].tolist()
-        self._w2 = w[:, 1].tolist()
-
-    @property
-    def s(self) -> tuple[float, float]:
-        """Sliding variable of the last tick (Eq. 3), rad/s."""
-        return self._s
-
-    @property
-    def sigma(self) -> list[float]:
-        """Hidden-layer output σ(x) of the last tick."""
-        return list(self._sig)
-
-    # ------------------------------------------------------------------ hot path
-    def _adapt(self, dt: float) -> None:
-        """Explicit Euler step of Eq. 10 (+ leakage) with the previous tick's σ, s and Ŵ."""
-        sig = self._sig_prev
-        if sig is None or dt == 0.0:
-            return
-        s1, s2 = self._s_prev
-        a1 = dt * s1 * self._ig1  # σ sᵀ Γ⁻¹: Γ on the right, the only form that type-checks
-        a2 = dt * s2 * self._ig2
-        w1, w2 = self._w1, self._w2
-        if self._kappa:
-            # σ-mod: −κŴ; e-mod: −κ‖s‖Ŵ (Ioannou / Narendra–Annaswamy, leakage not Γ-weighted)
-            k = self._kappa if self._wb == "sigma" else self._kappa * math.hypot(s1, s2)
-            f = 1.0 - dt * k
-            for j, sj in enumerate(sig):
-                w1[j] = f * w1[j] + a1 * sj
-                w2[j] = f * w2[j] + a2 * sj
-        else:
-            for j, sj in enumerate(sig):
-                w1[j] += a1 * sj
-                w2[j] += a2 * sj
-        wmax = self._wmax
-        if wmax is not None:
-            nrm = math.sqrt(sum(v * v for v in w1) + sum(v * v for v in w2))
-            if nrm > wmax:
-                f = wmax / nrm
-                self._w1 = [v * f for v in w1]
-                self._w2 = [v * f for v in w2]
-
-    def _compute(self, t_s: float, meas: MeasurementLike) -> tuple[float, float]:
-        q1 = meas.q_az_rad
-        q2 = meas.q_el_rad
-        om1 = meas.omega_az_rad_s
-        om2 = meas.omega_el_rad_s
-        est = self.estimator
-        dt = est.update(t_s, q1, q2, om1, om2)
-        qd1, qd2, dqd1, dqd2, _, _ = self._sample(t_s)
-        e1 = qd1 - est.theta_az_rad  # Eq. 2 on the inertial estimate
-        e2 = qd2 - est.theta_el_rad
-        s1 = (dqd1 - om1) + self._l1 * e1  # Eq. 3, rate feedback = gyro
-        s2 = (dqd2 - om2) + self._l2 * e2
-        self._s = (s1, s2)
-        sw = self._sw
-        if sw == "sat":  # inline: the bench default, the hot case
-            r1 = s1 / self._p1
-            r2 = s2 / self._p2
-            sw1 = 1.0 if r1 > 1.0 else (-1.0 if r1 < -1.0 else r1)
-            sw2 = 1.0 if r2 > 1.0 else (-1.0 if r2 < -1.0 else r2)
-        else:
-            sw1 = switch(sw, s1, self._p1)
-            sw2 = switch(sw, s2, self._p2)
-        m11, m12, m21, m22 = mass_matrix_floats(self._mass, q1, q2)
-        a1 = self._n1 * sw1 + self._g1 * s1  # Eq. 14: ν sw(s) + γ s ("γ = 10" read as ν)
-        a2 = self._n2 * sw2 + self._g2 * s2
-        tau1 = m11 * a1 + m12 * a2
-        tau2 = m21 * a1 + m22 * a2
-        if self._robust:
-            # Eq. 13's β with the sign that reduces |s| (printed −…, see module docstring)
-            tau1 += self._r1 * sw1
-            tau2 += self._r2 * sw2
-        if self.use_rbf:
-            self._adapt(dt)
-            sig = rbf_layer((e1, e2, q1, q2), self._centres, self._b)
-            p1 = 0.0
-            p2 = 0.0
-            for w1j, w2j, sj in zip(self._w1, self._w2, sig, strict=True):
-                p1 += w1j * sj  # P̂ = Ŵᵀσ(x), Eq. 9
-                p2 += w2j * sj
-            tau1 += p1
-            tau2 += p2
-            self._sig = sig
-            self._sig_prev = sig
-            self._s_prev = (s1, s2)
-        if self._grav is not None:
-            g1, g2 = gravity_floats(self._grav, q1, q2)
-            tau1 += g1
-            tau2 += g2
-        return tau1, tau2
-
-
-class PlainSmcController(SmcRbfController):
-    """Plain SMC: Eq. 14 without the network (Ŵ ≡ 0), the ablation of the RBF term."""
-
-    def __init__(self, gains: SmcGains, reference: Reference | object, model: NominalModel,
-                 dt_s: float | None = None) -> None:
-        super().__init__(gains, reference, model, dt_s, use_rbf=False)
+    def _compensate(self, dt: float, e1: float, e2: float, q1: float, q2: float,
+                    s1: float, s2: float, u1: float, u2: float) -> tuple[float, float]:
+        v1, v2 = self._rates(dt, q1, q2)
+        self.rate_hat_rad_s = (v1, v2)
+        if not self.use_network:
+            return 0.0, 0.0
+        n1, n2 = self.networks
+        n1.learn(dt)
+        n2.learn(dt)
+        p1 = n1.output(scaled_rate(v1, self._v0))
+        p2 = n2.output(scaled_rate(v2, self._v0))
+        l1, l2 = self._lim
+        t1 = u1 + p1
+        t2 = u2 + p2
+        n1.hold(s1, t1 > l1 or t1 < -l1)  # anti-windup: Controller.update will clip these
+        n2.hold(s2, t2 > l2 or t2 < -l2)
+        self.p_hat_nm = (p1, p2)
+        return p1, p2

@@ -168,7 +168,8 @@ def run_with_inline_dsp(
     summary = run_plant(preset, scenario, plant_bus, out_dir, clock=clock, faults=faults,
                         idle=idle, **plant_options)
     summary["dsp"] = {"answered": dsp.answered, "rejected": dict(dsp.rejected),
-                      "clipped": dsp.clipped, "error": dsp.error, "killed": dsp.dead}
+                      "clipped": dsp.clipped, "error": dsp.error, "killed": dsp.dead,
+                      "model": preset.model.as_dict()}
     write_json(Path(out_dir) / "summary.json", summary)
     return summary, dsp
 
@@ -228,6 +229,6 @@ def run_loop(
         except subprocess.TimeoutExpired:
             child.terminate()
             rc = child.wait(timeout=5.0)
-    summary["dsp"] = {"exit_code": rc}
+    summary["dsp"] = {"exit_code": rc, "model": preset.model.as_dict()}
     write_json(Path(out_dir) / "summary.json", summary)
     return summary

@@ -6,6 +6,10 @@ force, the scenario, the controller, the bus profile, the faults — to ``dsp_ch
 in the run directory and starts ``python -m hil.run.dsp_child FILE``. The child rebuilds
 exactly the same objects through :mod:`hil.config`; nothing goes through the command line,
 so the composition layer never depends on the CLI.
+
+The plant/model mismatch is the plant's business: it is not written to the file, and the
+child drops a ``mismatch:`` section of the preset file too, so the DSP's side never
+receives it (its controller is built from the preset's ``model:`` section alone).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from typing import Any
 
 from hil.config.bus_profile import BusProfile, load_bus_profile
 from hil.config.faults import FaultSpec
+from hil.config.mismatch import NOMINAL
 from hil.config.preset import BridgeSettings, Preset, load_preset
 from hil.config.scenarios import Scenario, ScenarioSpec, build
 from hil.errors import HilError
@@ -64,9 +69,10 @@ class DspChildConfig:
         return cls(**json.loads(Path(path).read_text(encoding="utf-8")))
 
     def rebuild(self) -> tuple[Preset, Scenario, BusProfile, FaultSpec]:
-        """The preset (with the parent's overrides), scenario, bus and faults of the run."""
+        """The preset (with the parent's overrides, without any mismatch), scenario, bus and
+        faults of the run."""
         preset = dataclasses.replace(load_preset(self.preset_path), rate_hz=self.rate_hz,
-                                     bridge=BridgeSettings(**self.bridge))
+                                     bridge=BridgeSettings(**self.bridge), mismatch=NOMINAL)
         scenario = build(ScenarioSpec(**self.scenario), preset.dt_s)
         faults = dict(self.faults)
         faults["delay_ticks"] = tuple(faults["delay_ticks"])

@@ -77,6 +77,7 @@ def run_offline(
         metrics=run_metrics(signals, scenario), plant=plant_counters(plant),
         ended="completed", ticks=n_ticks, quantize_wire=quantize_wire, seed=seed,
         commands_clipped_to_wire_range=loop.clipped, loop_time_s=loop_s, wall_time_s=wall_s,
+        dsp_model=preset.model.as_dict(),
     )
     if run_dir is not None:
         write_json(run_dir / "summary.json", summary)

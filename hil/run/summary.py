@@ -40,6 +40,7 @@ def run_summary(preset: Preset, scenario: Scenario, *, mode: str, metrics: dict[
         "rate_hz": preset.rate_hz,
         "duration_s": scenario.duration_s,
         "window_s": list(scenario.window_s),
+        "mismatch": preset.mismatch.as_dict(),  # the plant's truth vs the DSP's model
         "metrics": metrics,
         "plant": plant,
         **sections,

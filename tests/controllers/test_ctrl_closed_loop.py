@@ -17,6 +17,7 @@ from hil.controllers import (
     Controller,
     HoldReference,
     NominalModel,
+    PaperSmcRbfGains,
     PidGains,
     SmcGains,
     SmcRbfGains,
@@ -56,9 +57,11 @@ def simulate(ctrl: Controller, t_end_s: float, hull: Callable[[float], tuple[flo
 MODEL = NominalModel(mass_matrix=lambda q: np.diag([0.8 * J, 1.2 * J]))  # 20 % model error
 
 GAINS = {
+    "smc_rbf_paper": PaperSmcRbfGains(Lambda=(5.0, 5.0), gamma=(10.0, 10.0), nu=(0.5, 0.5),
+                                      switching="sat", phi=(0.05, 0.05), Gamma=(1.0, 1.0),
+                                      weight_bound="sigma", kappa=0.1),
     "smc_rbf": SmcRbfGains(Lambda=(5.0, 5.0), gamma=(10.0, 10.0), nu=(0.5, 0.5),
-                           switching="sat", phi=(0.05, 0.05), Gamma=(1.0, 1.0),
-                           weight_bound="sigma", kappa=0.1),
+                           switching="sat", phi=(0.05, 0.05), tau_max_nm=(200.0, 200.0)),
     "smc": SmcGains(Lambda=(5.0, 5.0), gamma=(10.0, 10.0), nu=(0.5, 0.5), switching="tanh",
                     phi=(0.05, 0.05)),
     # J(λ + 4)³: Kd = 12J, Kp = 48J, Ki = 64J
@@ -67,7 +70,7 @@ GAINS = {
 }
 
 
-@pytest.mark.parametrize("name", ["smc_rbf", "smc", "pid"])
+@pytest.mark.parametrize("name", ["smc_rbf_paper", "smc_rbf", "smc", "pid"])
 def test_step_settles_within_2_percent(name: str) -> None:
     ref = StepReference(step_az_rad=0.2, step_el_rad=0.1, t_step_s=0.5)
     ctrl = make_controller(name, GAINS[name], ref, MODEL, DT)
@@ -78,7 +81,7 @@ def test_step_settles_within_2_percent(name: str) -> None:
     assert np.all(np.abs(th[ts < 0.5]) < 1e-12)  # nothing moves before the step
 
 
-@pytest.mark.parametrize("name", ["smc_rbf", "pid"])
+@pytest.mark.parametrize("name", ["smc_rbf_paper", "smc_rbf", "pid"])
 def test_hold_inertial_angle_while_hull_moves(name: str) -> None:
     # hull sways ±0.05 rad at 1 Hz; relative-rate friction couples it into the gun
     def hull(t: float) -> tuple[tuple[float, float], tuple[float, float]]:

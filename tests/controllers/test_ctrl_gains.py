@@ -11,6 +11,8 @@ from hil.controllers import (
     PAPER_GAINS,
     HoldReference,
     NominalModel,
+    PaperSmcRbfController,
+    PaperSmcRbfGains,
     PidController,
     PidGains,
     PlainSmcController,
@@ -23,6 +25,7 @@ from hil.controllers import (
 )
 
 MODEL = NominalModel(mass_matrix=lambda q: np.eye(2))
+PAPER = r"controllers\.smc_rbf_paper\."
 
 
 def test_error_message_names_dotted_key() -> None:
@@ -42,12 +45,12 @@ def test_error_message_names_dotted_key() -> None:
         ("smc", {"Gamma": 100}, r"controllers\.smc\.Gamma is not a known key"),
         ("pid", {"Kp1": 1}, r"controllers\.pid\.Kp1 is not a known key"),
         ("smc_rbf", {"switching": "sign"}, r"controllers\.smc_rbf\.switching must be one of"),
-        ("smc_rbf", {"b": 0}, r"controllers\.smc_rbf\.b must be > 0, got 0"),
-        ("smc_rbf", {"centres": []}, r"controllers\.smc_rbf\.centres must be a non-empty"),
-        ("smc_rbf", {"centres": [0, "x"]}, r"controllers\.smc_rbf\.centres\[1\] must be a num"),
-        ("smc_rbf", {"kappa": -0.1}, r"controllers\.smc_rbf\.kappa must be >= 0"),
-        ("smc_rbf", {"weight_bound": "clip"}, r"controllers\.smc_rbf\.weight_bound must be"),
-        ("smc_rbf", {"w_norm_max": 0}, r"controllers\.smc_rbf\.w_norm_max must be > 0"),
+        ("smc_rbf_paper", {"b": 0}, PAPER + r"b must be > 0, got 0"),
+        ("smc_rbf_paper", {"centres": []}, PAPER + r"centres must be a non-empty"),
+        ("smc_rbf_paper", {"centres": [0, "x"]}, PAPER + r"centres\[1\] must be"),
+        ("smc_rbf_paper", {"kappa": -0.1}, PAPER + r"kappa must be >= 0"),
+        ("smc_rbf_paper", {"weight_bound": "clip"}, PAPER + r"weight_bound must be"),
+        ("smc_rbf_paper", {"w_norm_max": 0}, PAPER + r"w_norm_max must be > 0"),
         ("smc", {"phi": [0.1, 0.1, 0.1]}, r"controllers\.smc\.phi must be a number or a pair"),
         ("smc", {"nu": float("nan")}, r"controllers\.smc\.nu must be finite"),
         ("smc", {"tau_max_nm": [1, -1]}, r"controllers\.smc\.tau_max_nm\[1\] must be > 0"),
@@ -56,7 +59,12 @@ def test_error_message_names_dotted_key() -> None:
         ("pid", {"anti_windup": "clamp"}, r"controllers\.pid\.anti_windup must be one of"),
         ("pid", {"derivative_tau_s": 0}, r"controllers\.pid\.derivative_tau_s must be > 0"),
         ("pid", {"tracking_time_s": -1}, r"controllers\.pid\.tracking_time_s must be > 0"),
-        ("lqr", {}, r"controllers\.name must be one of smc_rbf, smc, pid, got 'lqr'"),
+        ("smc_rbf", {"centres": [0, 1]}, r"controllers\.smc_rbf\.centres\[1\] must be in \(-1"),
+        ("smc_rbf", {"adapt_time_s": [0.3, 0]}, r"controllers\.smc_rbf\.adapt_time_s\[1\] must be"),
+        ("smc_rbf", {"width": -1, "tau_max_nm": 1}, r"controllers\.smc_rbf\.width must be > 0"),
+        ("smc_rbf", {}, r"controllers\.smc_rbf\.output_max_nm must be given when tau_max_nm"),
+        ("pid", {"integral_max_nm": 0}, r"controllers\.pid\.integral_max_nm must be > 0"),
+        ("lqr", {}, r"controllers\.name must be one of smc_rbf_paper, smc_rbf, smc, pid, got"),
     ],
 )
 def test_validation_errors(name: str, d: dict, msg: str) -> None:
@@ -65,10 +73,14 @@ def test_validation_errors(name: str, d: dict, msg: str) -> None:
 
 
 def test_scalars_broadcast_and_lists_become_tuples() -> None:
-    g = gains_from_dict("smc_rbf", {"Lambda": 5, "gamma": [1, 2], "centres": [0, 1]})
-    assert isinstance(g, SmcRbfGains)
+    g = gains_from_dict("smc_rbf_paper", {"Lambda": 5, "gamma": [1, 2], "centres": [0, 1]})
+    assert isinstance(g, PaperSmcRbfGains)
     assert g.Lambda == (5.0, 5.0) and g.gamma == (1.0, 2.0) and g.centres == (0.0, 1.0)
-    assert SmcRbfGains.from_dict(g.to_dict()) == g  # round trip through plain dicts
+    assert PaperSmcRbfGains.from_dict(g.to_dict()) == g  # round trip through plain dicts
+    n = gains_from_dict("smc_rbf", {"tau_max_nm": [100, 50], "centres": [-0.5, 0.5]})
+    assert n.output_max_nm == (30.0, 15.0)  # None: 0.3·tau_max
+    assert n.centres == (-0.5, 0.5)
+    assert SmcRbfGains.from_dict(n.to_dict()) == n
 
 
 def test_gains_are_frozen() -> None:
@@ -77,8 +89,8 @@ def test_gains_are_frozen() -> None:
 
 
 def test_paper_gains_as_printed() -> None:
-    s = PAPER_GAINS["smc_rbf"]
-    assert isinstance(s, SmcRbfGains)
+    s = PAPER_GAINS["smc_rbf_paper"]
+    assert isinstance(s, PaperSmcRbfGains)
     assert (s.Lambda, s.Gamma, s.gamma, s.nu, s.b) == ((80, 80), (100, 100), (10, 10),
                                                         (10, 10), 8)
     assert s.centres == (-3, -2, -1, 0, 1, 2, 3) and s.switching == "sgn"
@@ -86,17 +98,21 @@ def test_paper_gains_as_printed() -> None:
     p = PAPER_GAINS["pid"]
     assert (p.Kp, p.Ki, p.Kd) == ((1200, 900), (800, 600), (35, 17))
     assert p == PidGains()  # paper gains are the PID defaults
-    assert not isinstance(PAPER_GAINS["smc"], SmcRbfGains)
+    assert not isinstance(PAPER_GAINS["smc"], (SmcRbfGains, PaperSmcRbfGains))
 
 
 def test_make_controller_builds_each_kind() -> None:
     ref = StepReference()
-    assert isinstance(make_controller("smc_rbf", {}, ref, MODEL, 1e-3), SmcRbfController)
+    assert isinstance(make_controller("smc_rbf", {"tau_max_nm": 10}, ref, MODEL, 1e-3),
+                      SmcRbfController)
+    assert isinstance(make_controller("smc_rbf_paper", {}, ref, MODEL, 1e-3),
+                      PaperSmcRbfController)
     smc = make_controller("smc", {"Lambda": 5}, ref, MODEL, 1e-3)
-    assert isinstance(smc, PlainSmcController) and not smc.use_rbf
+    assert type(smc) is PlainSmcController
     assert isinstance(make_controller("pid", None, ref, None, 1e-3), PidController)
-    c = make_controller("smc_rbf", PAPER_GAINS["smc_rbf"], HoldReference(), MODEL, 1e-3)
-    assert c.gains is PAPER_GAINS["smc_rbf"]
+    c = make_controller("smc_rbf_paper", PAPER_GAINS["smc_rbf_paper"], HoldReference(), MODEL,
+                        1e-3)
+    assert c.gains is PAPER_GAINS["smc_rbf_paper"]
 
 
 def test_make_controller_rejects_bad_inputs() -> None:
@@ -106,7 +122,9 @@ def test_make_controller_rejects_bad_inputs() -> None:
     with pytest.raises(ValueError, match="needs a model"):
         make_controller("smc", {}, ref, None, 1e-3)
     with pytest.raises(TypeError):
-        make_controller("smc", SmcRbfGains(), ref, MODEL, 1e-3)
+        make_controller("smc", SmcRbfGains(tau_max_nm=(1.0, 1.0)), ref, MODEL, 1e-3)
+    with pytest.raises(TypeError):
+        make_controller("smc", PaperSmcRbfGains(), ref, MODEL, 1e-3)
     with pytest.raises(TypeError):
         make_controller("pid", SmcGains(), ref, MODEL, 1e-3)
     with pytest.raises(TypeError):

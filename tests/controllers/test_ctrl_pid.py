@@ -139,3 +139,41 @@ def test_gravity_feedforward() -> None:
     assert_allclose(tau, (0.0, -0.5 + 100.0 * math.cos(0.5)), rtol=1e-14)
     with pytest.raises(ValueError, match="controllers.pid.gravity_ff"):
         PidController(g, HoldReference(), None)
+
+
+@pytest.mark.parametrize("anti_windup", ["none", "conditional"])
+def test_integral_clamp_by_hand(anti_windup: str) -> None:
+    """Ki = 100, e = ±0.5 rad, dt = 0.01 s: the integral grows by 0.5 N·m a tick, until
+    ±integral_max (1.5 / 0.5 N·m); Kp = Kd = 0 so the torque is the integral itself."""
+    g = PidGains(Kp=(0.0, 0.0), Ki=(100.0, 100.0), Kd=(0.0, 0.0), anti_windup=anti_windup,
+                 integral_max_nm=(1.5, 0.5), tau_max_nm=(10.0, 10.0))
+    # e = (0.5, −0.5) until 0.055 s, then (−0.5, 0.5)
+    ref = StepReference(t_step_s=0.055, step_az_rad=-1.0, step_el_rad=1.0, initial_az_rad=0.5,
+                        initial_el_rad=-0.5)
+    c = PidController(g, ref)
+    zero = Meas(0.0, 0.0, 0.0, 0.0)
+    seq = [c.update(0.01 * k, zero) for k in range(6)]
+    assert [t[0] for t in seq] == pytest.approx([0.0, 0.5, 1.0, 1.5, 1.5, 1.5], abs=1e-15)
+    assert [t[1] for t in seq] == pytest.approx([0.0, -0.5, -0.5, -0.5, -0.5, -0.5], abs=1e-15)
+    assert c.integral_nm == pytest.approx((1.5, -0.5))
+    # the clamp releases at once when the error turns: one tick of e = ∓0.5 takes 0.5 off
+    assert c.update(0.06, zero) == pytest.approx((1.0, 0.0), abs=1e-15)
+
+
+def test_gyro_bias_of_the_drift_calibration_is_subtracted() -> None:
+    """A gyro reading only its bias b on a still gun: with b̂ = b the estimate stays put and
+    the D term sees no rate; without the calibration θ̂ drifts by b·t."""
+    b = (2.4e-5, -2.4e-5)
+    g = PidGains(Kp=(1e6, 1e6), Ki=(0.0, 0.0), Kd=(1e5, 1e5))
+    cal = PidController(g, HoldReference(), NominalModel(lambda q: np.eye(2),
+                                                         gyro_bias_rad_s=b))
+    raw = PidController(g, HoldReference())
+    biased = Meas(0.0, 0.0, b[0], b[1])
+    for k in range(1001):
+        t_cal = cal.update(k * 1e-3, biased)
+        t_raw = raw.update(k * 1e-3, biased)
+    assert t_cal == (0.0, 0.0)
+    assert cal.estimator.theta_az_rad == 0.0
+    assert raw.estimator.theta_az_rad == pytest.approx(b[0] * 1.0, rel=1e-9)
+    # raw: e = −b·t, D = −Kd·b: τ = −Kp·b·1 s − Kd·b
+    assert t_raw[0] == pytest.approx(-1e6 * b[0] - 1e5 * b[0], rel=1e-9)

@@ -1,4 +1,11 @@
-"""SMC-RBF / plain SMC against values computed by hand from Eqs. 3, 10, 13, 14, 15."""
+"""The redesigned SMC-RBF (hil/controllers/smc_rbf.py) against values computed by hand.
+
+The relative-rate filter, the scaled input, σ, the normalised update with the learning
+rate M(0)·(γ + ν/φ)/T_a, the anti-windup (no weight change while the torque is clipped),
+the projection (|w| and |P̂| bounded), the ablation with identical gains, and two closed
+loops on a double integrator: a constant torque is learnt by the bias node, a friction
+torque on the relative rate by the rate nodes.
+"""
 
 from __future__ import annotations
 
@@ -10,16 +17,15 @@ import pytest
 from numpy.testing import assert_allclose
 
 from hil.controllers import (
-    PAPER_GAINS,
     HoldReference,
     NominalModel,
     PlainSmcController,
+    Reference,
     SmcGains,
     SmcRbfController,
     SmcRbfGains,
-    StepReference,
 )
-from hil.controllers.smc_rbf import rbf_layer, switch
+from hil.controllers.smc_rbf import scaled_rate
 
 
 class Meas(NamedTuple):
@@ -29,205 +35,211 @@ class Meas(NamedTuple):
     omega_el_rad_s: float
 
 
-M_HAND = np.array([[10.0, 1.0], [1.0, 5.0]])
-MODEL = NominalModel(mass_matrix=lambda q: M_HAND)
-
-# A small hand example: 3 nodes, b = 2, boundary layer sat.
-SMALL = SmcRbfGains(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), switching="sat",
-                    phi=(1.0, 2.0), Gamma=(2.0, 4.0), centres=(-1.0, 0.0, 1.0), b=2.0)
+MODEL = NominalModel(mass_matrix=lambda q: np.diag([10.0, 5.0]))
+SMC = dict(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), switching="sat", phi=(1.0, 2.0))
+NET = dict(adapt_time_s=(0.5, 0.25), output_max_nm=(100.0, 50.0), rate_filter_s=0.01,
+           rate_scale_rad_s=0.1, centres=(-0.5, 0.5), width=0.5)
+GAINS = SmcRbfGains(**SMC, **NET, tau_max_nm=(1000.0, 1000.0))
 REF = HoldReference(az_rad=1.5, el_rad=-0.5)
-MEAS = Meas(1.0, 0.0, 0.2, -0.1)
+MEAS0 = Meas(1.0, 0.0, 0.2, -0.1)
+MEAS1 = Meas(1.002, -0.001, 0.2, -0.1)
+E = math.exp
 
 
-def test_sigma_by_hand() -> None:
-    # x = [e1, e2, q1, q2] = [0.5, -0.5, 1.0, 0.0]; 2b² = 8
-    # c = -1: 1.5² + 0.5² + 2² + 1² = 7.5 ; c = 0: 0.25 + 0.25 + 1 + 0 = 1.5
-    # c = +1: 0.5² + 1.5² + 0² + 1² = 3.5
-    expected = [math.exp(-7.5 / 8), math.exp(-1.5 / 8), math.exp(-3.5 / 8)]
-    assert_allclose(rbf_layer((0.5, -0.5, 1.0, 0.0), (-1.0, 0.0, 1.0), 2.0), expected,
-                    rtol=1e-15)
+def sigma(x: float) -> np.ndarray:
+    """Bias node, then the nodes at −0.5 and +0.5 with b = 0.5 (2b² = 0.5)."""
+    return np.array([1.0, E(-(x + 0.5) ** 2 / 0.5), E(-(x - 0.5) ** 2 / 0.5)])
 
 
-def test_sigma_paper_centres_decay_not_grow() -> None:
-    # Eq. 15 printed exp(+...): with the sign fixed every node is <= 1, = 1 only at its centre.
-    sig = rbf_layer((0.0, 0.0, 0.0, 0.0), PAPER_GAINS["smc_rbf"].centres, 8.0)
-    assert_allclose(sig, [math.exp(-4 * j * j / 128) for j in range(-3, 4)], rtol=1e-15)
-    assert max(sig) == 1.0
+def test_learning_rate_is_sized_on_the_loop() -> None:
+    c = SmcRbfController(GAINS, REF, MODEL)
+    # g = M_ii(0)·(γ + ν/φ)/T_a: az 10·(5 + 3/1)/0.5, el 5·(6 + 4/2)/0.25
+    assert [n.gain for n in c.networks] == [160.0, 160.0]
+    assert [n.p_max for n in c.networks] == [100.0, 50.0]
 
 
-def test_first_tick_torque_by_hand() -> None:
-    c = SmcRbfController(SMALL, REF, MODEL)
-    tau = c.update(0.0, MEAS)
-    # e = (0.5, -0.5); s1 = -0.2 + 2*0.5 = 0.8 ; s2 = 0.1 + 3*(-0.5) = -1.4
-    # sat: 0.8/1 = 0.8 ; -1.4/2 = -0.7
-    # a1 = 3*0.8 + 5*0.8 = 6.4 ; a2 = 4*(-0.7) + 6*(-1.4) = -11.2 ; W = 0 at start
-    # tau = M a = (10*6.4 - 11.2, 6.4 - 5*11.2)
+def test_first_tick_by_hand() -> None:
+    c = SmcRbfController(GAINS, REF, MODEL)
+    tau = c.update(0.0, MEAS0)
+    # e = (0.5, −0.5), s = (−0.2 + 2·0.5, 0.1 − 3·0.5) = (0.8, −1.4), sat = (0.8, −0.7);
+    # no rate yet (v̂ = 0 ⇒ x = 0), weights 0: τ = M(ν sat + γ s)
     assert_allclose(c.s, (0.8, -1.4), rtol=1e-14)
-    assert_allclose(tau, (52.8, -49.6), rtol=1e-14)
+    assert c.rate_hat_rad_s == (0.0, 0.0)
+    assert_allclose(tau, (10 * (3 * 0.8 + 5 * 0.8), 5 * (4 * -0.7 + 6 * -1.4)), rtol=1e-14)
+    assert_allclose(c.networks[0].sig, sigma(0.0), rtol=1e-15)
 
 
-def test_one_weight_update_and_second_torque_by_hand() -> None:
-    c = SmcRbfController(SMALL, REF, MODEL)
-    c.update(0.0, MEAS)
-    tau = c.update(0.01, MEAS)
-    sig0 = np.array([math.exp(-7.5 / 8), math.exp(-1.5 / 8), math.exp(-3.5 / 8)])
-    # explicit Euler of Eq. 10, Γ on the right: W = dt * σ0 s0ᵀ Γ⁻¹
-    w_expected = np.column_stack([0.01 * sig0 * 0.8 / 2.0, 0.01 * sig0 * (-1.4) / 4.0])
-    assert_allclose(c.W, w_expected, rtol=1e-14)
-    # tick 2: θ̂ = q0 + dt*ω (trapezoid, constant ω) = (1.002, -0.001)
+def test_second_tick_rate_update_and_output_by_hand() -> None:
+    c = SmcRbfController(GAINS, REF, MODEL)
+    c.update(0.0, MEAS0)
+    tau = c.update(0.01, MEAS1)
+    # v̂ = (T_v·0 + Δq)/(T_v + dt) = 0.002/0.02 = 0.1 and −0.001/0.02 = −0.05
+    assert_allclose(c.rate_hat_rad_s, (0.1, -0.05), rtol=1e-12)
+    x1, x2 = 0.1 / (0.1 + 0.1), -0.05 / (0.05 + 0.1)
+    assert scaled_rate(0.1, 0.1) == pytest.approx(0.5) and x1 == 0.5
+    # update with tick 0's σ(0) and s: w = dt·g·s·σ/S, S = Σσ² = 1 + 2e^{-1}
+    s0 = sigma(0.0)
+    norm = float(s0 @ s0)
+    assert norm == pytest.approx(1 + 2 * E(-1.0))
+    w1 = 0.01 * 160.0 * 0.8 * s0 / norm
+    w2 = 0.01 * 160.0 * -1.4 * s0 / norm
+    assert_allclose(c.networks[0].w, w1, rtol=1e-14)
+    assert_allclose(c.networks[1].w, w2, rtol=1e-14)
+    p1, p2 = float(w1 @ sigma(x1)), float(w2 @ sigma(x2))
+    assert_allclose(c.p_hat_nm, (p1, p2), rtol=1e-13)
+    # θ̂ = q0 + dt·ω (trapezoid, constant ω) = (1.002, −0.001)
     e1, e2 = 1.5 - 1.002, -0.5 + 0.001
     s1, s2 = -0.2 + 2 * e1, 0.1 + 3 * e2
-    a1 = 3 * (s1 / 1.0) + 5 * s1
-    a2 = 4 * (s2 / 2.0) + 6 * s2
-    x = np.array([e1, e2, 1.0, 0.0])
-    sig1 = np.array([math.exp(-np.sum((x - cj) ** 2) / 8) for cj in (-1.0, 0.0, 1.0)])
-    expected = M_HAND @ np.array([a1, a2]) + w_expected.T @ sig1
+    expected = (10 * (3 * s1 + 5 * s1) + p1, 5 * (4 * (s2 / 2) + 6 * s2) + p2)
     assert_allclose(tau, expected, rtol=1e-12)
 
 
-def test_switching_functions() -> None:
-    assert switch("sgn", 0.3, 1.0) == 1.0
-    assert switch("sgn", -1e-9, 1.0) == -1.0
-    assert switch("sgn", 0.0, 1.0) == 0.0
-    assert switch("sat", 0.05, 0.1) == pytest.approx(0.5)
-    assert switch("sat", -0.3, 0.1) == -1.0
-    assert switch("sat", 0.3, 0.1) == 1.0
-    assert switch("tanh", 0.05, 0.1) == pytest.approx(math.tanh(0.5))
-    with pytest.raises(ValueError):
-        switch("bang", 1.0, 1.0)
+class Phases(Reference):
+    """0 until 0.1 s, (1.5, −0.5) rad until 0.3 s, then (0.05, 0) rad."""
+
+    def reference(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        qd = (0.0, 0.0) if t_s < 0.1 else ((1.5, -0.5) if t_s < 0.3 else (0.05, 0.0))
+        return np.array(qd), np.zeros(2), np.zeros(2)
 
 
-@pytest.mark.parametrize("kind", ["sgn", "sat", "tanh"])
-def test_controller_uses_the_chosen_switching(kind: str) -> None:
-    g = SmcGains(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), switching=kind,
-                 phi=(1.0, 2.0))
-    tau = PlainSmcController(g, REF, MODEL).update(0.0, MEAS)
-    sw = {"sgn": (1.0, -1.0), "sat": (0.8, -0.7), "tanh": (math.tanh(0.8), math.tanh(-0.7))}
-    a = np.array([3 * sw[kind][0] + 5 * 0.8, 4 * sw[kind][1] + 6 * (-1.4)])
-    assert_allclose(tau, M_HAND @ a, rtol=1e-14)
+def test_no_weight_change_while_the_torque_is_clipped() -> None:
+    """Anti-windup. The gun sits still at 0 (θ̂ = 0, ω = 0), so s = Λ·qd:
+    until 0.1 s s = 0 (updates run, change nothing); from 0.1 s to 0.3 s s1 = 3 rad/s and
+    τ1 = 10·(3·1 + 5·3) = 180 N·m > 10 N·m: clipped every tick, while el (s2 = −1.5, limit
+    1000 N·m) learns; from 0.3 s s1 = 0.1, τ1 = 10·(3·0.1 + 5·0.1) = 8 N·m: learning resumes."""
+    g = SmcRbfGains(**SMC, **NET, tau_max_nm=(10.0, 1000.0))
+    c = SmcRbfController(g, Phases(), MODEL)
+    az, el = c.networks
+    still = Meas(0.0, 0.0, 0.0, 0.0)
+    for k in range(100):
+        c.update(k * 1e-3, still)
+    assert az.updates == 99 and az.w == [0.0, 0.0, 0.0]  # s = 0: nothing to learn
+    for k in range(100, 300):
+        tau = c.update(k * 1e-3, still)
+        assert tau[0] == 10.0  # clipped by Controller.update
+        assert az.w == [0.0, 0.0, 0.0]  # no weight change while clipped
+    # tick 100 still used tick 99 (unclipped, s = 0); none of ticks 101-299 updated
+    assert az.updates == 100 and az.frozen_ticks == 200
+    assert c.saturation_count == 200
+    assert el.updates == 299 and all(w < 0.0 for w in el.w)  # s2 < 0: el learns downwards
+    c.update(0.300, still)  # tick 299 was clipped: no update yet
+    assert az.updates == 100 and az.w == [0.0, 0.0, 0.0]
+    c.update(0.301, still)  # tick 300: τ1 = 8 N·m, s1 = 0.1 > 0
+    assert az.updates == 101
+    s0 = sigma(0.0)
+    assert_allclose(az.w, 1e-3 * 160.0 * 0.1 * s0 / float(s0 @ s0), rtol=1e-12)
 
 
-def test_beta_term_pushes_s_towards_zero() -> None:
-    # ṡ = M⁻¹(P − τ + τd) (Eq. 5): extra torque with the sign of s makes ṡ more negative·s.
-    base = SmcGains(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), phi=(1.0, 2.0))
-    rob = SmcGains(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), phi=(1.0, 2.0),
-                   eps_N=(1.0, 2.0), tau_dN=(2.0, 3.0))
-    t0 = np.array(PlainSmcController(base, REF, MODEL).update(0.0, MEAS))
-    c = PlainSmcController(rob, REF, MODEL)
-    d = np.array(c.update(0.0, MEAS)) - t0
-    # β torque = (ε_N + τ_dN)·sat(s/φ) = (3*0.8, 5*(-0.7)); not multiplied by M
-    assert_allclose(d, (2.4, -3.5), rtol=1e-14)
-    assert np.all(np.sign(d) == np.sign(c.s))
-    # consequence on a unit double integrator q̈ = τ: s = ė + Λe, ė = -q̇ ⇒ ṡ ∝ -τ
-    s_dot_change = -d
-    assert np.all(s_dot_change * np.array(c.s) < 0)
-
-
-def test_sigma_modification_shrinks_weights_when_s_is_zero() -> None:
-    g = SmcRbfGains(Lambda=(2.0, 3.0), centres=(-1.0, 0.0, 1.0), b=2.0,
-                    weight_bound="sigma", kappa=1.0)
-    c = SmcRbfController(g, HoldReference(0.0, 0.0), MODEL)
-    zero = Meas(0.0, 0.0, 0.0, 0.0)  # e = 0, ω = 0 ⇒ s = 0
-    c.update(0.0, zero)
-    c.W = np.ones((3, 2))
-    c.update(0.01, zero)
-    assert_allclose(c.W, np.full((3, 2), 1.0 - 0.01 * 1.0), rtol=1e-15)
-    # e-modification leaks with ‖s‖: at s = 0 the weights stay
-    ge = SmcRbfGains(centres=(-1.0, 0.0, 1.0), b=2.0, weight_bound="e", kappa=1.0)
-    ce = SmcRbfController(ge, HoldReference(0.0, 0.0), MODEL)
-    ce.update(0.0, zero)
-    ce.W = np.ones((3, 2))
-    ce.update(0.01, zero)
-    assert_allclose(ce.W, np.ones((3, 2)), rtol=0)
-
-
-def test_e_modification_by_hand() -> None:
-    g = SmcRbfGains(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), phi=(1.0, 2.0),
-                    Gamma=(2.0, 4.0), centres=(-1.0, 0.0, 1.0), b=2.0,
-                    weight_bound="e", kappa=0.5)
+def test_projection_bounds_every_weight_and_the_output() -> None:
+    """A learning rate ~1e6 times too high: the box and the output bound hold exactly."""
+    g = SmcRbfGains(**SMC, **{**NET, "adapt_time_s": (1e-6, 1e-6)}, tau_max_nm=(1e9, 1e9))
     c = SmcRbfController(g, REF, MODEL)
-    c.update(0.0, MEAS)
-    c.W = np.ones((3, 2))  # W at t0 (the state Euler starts from)
-    c.update(0.01, MEAS)
-    sig0 = np.array([math.exp(-7.5 / 8), math.exp(-1.5 / 8), math.exp(-3.5 / 8)])
-    ns = math.hypot(0.8, -1.4)
-    w = np.ones((3, 2)) + 0.01 * (np.column_stack([sig0 * 0.8 / 2, sig0 * -1.4 / 4])
-                                  - 0.5 * ns * np.ones((3, 2)))
-    assert_allclose(c.W, w, rtol=1e-14)
+    c.update(0.0, MEAS0)
+    c.update(0.01, MEAS1)
+    az, el = c.networks
+    # tick 0's σ(0) has all three nodes > 0: every weight hits its bound
+    assert az.w == [100.0, 100.0, 100.0] and el.w == [-50.0, -50.0, -50.0]
+    # P_raw = 100·(1 + σ1 + σ2) > 100: the output is the bound, and s1 > 0 would push it
+    # further, so the next tick does not learn (s2 < 0 likewise at −50)
+    assert az.p_raw == pytest.approx(100.0 * float(sigma(0.5).sum()))
+    assert c.p_hat_nm == (100.0, -50.0)
+    assert az.frozen and el.frozen
+    for k in range(2, 50):
+        c.update(k * 0.01, MEAS1)
+        assert max(abs(w) for w in az.w) <= 100.0 and max(abs(w) for w in el.w) <= 50.0
+        assert abs(c.p_hat_nm[0]) <= 100.0 and abs(c.p_hat_nm[1]) <= 50.0
 
 
-def test_weight_norm_clip() -> None:
-    g = SmcRbfGains(centres=(-1.0, 0.0, 1.0), b=2.0, Gamma=(1e-6, 1e-6), w_norm_max=2.0)
-    c = SmcRbfController(g, REF, MODEL)
-    c.update(0.0, MEAS)
-    c.update(0.01, MEAS)
-    assert np.linalg.norm(c.W) == pytest.approx(2.0)
-
-
-def test_plain_smc_is_smc_rbf_with_zero_weights() -> None:
-    rng = np.random.default_rng(1)
-    common = dict(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), phi=(1.0, 2.0))
-    plain = PlainSmcController(SmcGains(**common), REF, MODEL)
-    frozen = SmcRbfController(SmcRbfGains(**common, Gamma=(1e300, 1e300)), REF, MODEL)
-    learning = SmcRbfController(SmcRbfGains(**common, Gamma=(0.01, 0.01)), REF, MODEL)
+def test_network_off_is_plain_smc_with_identical_gains() -> None:
+    rng = np.random.default_rng(3)
+    off = SmcRbfController(GAINS, REF, MODEL, use_network=False)
+    plain = PlainSmcController(SmcGains(**SMC, tau_max_nm=(1000.0, 1000.0)), REF, MODEL)
+    on = SmcRbfController(GAINS, REF, MODEL)
     differs = False
-    for k in range(50):
-        m = Meas(*rng.normal(size=4))
-        tp = plain.update(k * 1e-3, m)
-        assert_allclose(tp, frozen.update(k * 1e-3, m), rtol=1e-15)
-        # and it is M(ν sw(s) + γ s) by hand
-        s = np.array(plain.s)
-        sw = np.clip(s / np.array([1.0, 2.0]), -1, 1)
-        assert_allclose(tp, M_HAND @ (np.array([3.0, 4.0]) * sw + np.array([5.0, 6.0]) * s),
-                        rtol=1e-12)
-        differs |= not np.allclose(tp, learning.update(k * 1e-3, m))
-    assert np.max(np.abs(frozen.W)) < 1e-290  # Γ⁻¹ = 1e-300: Ŵ stays (numerically) 0
-    assert differs  # the network really acts when it learns
-    assert plain.W.shape == (0, 2)
+    for k in range(100):
+        m = Meas(*rng.normal(scale=0.1, size=4))
+        t_off = off.update(k * 1e-3, m)
+        assert t_off == plain.update(k * 1e-3, m)
+        differs |= t_off != on.update(k * 1e-3, m)
+    assert differs
+    assert all(n.w == [0.0, 0.0, 0.0] for n in off.networks)
 
 
-def test_torque_limit_clips_and_counts() -> None:
-    g = SmcGains(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), phi=(1.0, 2.0),
-                 tau_max_nm=(50.0, 100.0))
-    c = PlainSmcController(g, REF, MODEL)
-    assert c.update(0.0, MEAS) == (50.0, -49.6)
-    assert c.saturation_count == 1
+def test_reset_forgets_weights_and_rates() -> None:
+    c = SmcRbfController(GAINS, REF, MODEL)
+    c.update(0.0, MEAS0)
+    c.update(0.01, MEAS1)
     c.reset()
-    assert c.saturation_count == 0
+    assert c.rate_hat_rad_s == (0.0, 0.0) and c.p_hat_nm == (0.0, 0.0)
+    assert all(n.w == [0.0, 0.0, 0.0] and n.updates == 0 for n in c.networks)
+    assert c.update(0.0, MEAS0) == SmcRbfController(GAINS, REF, MODEL).update(0.0, MEAS0)
 
 
-def test_gravity_feedforward_added_at_encoder_angles() -> None:
-    seen = []
-
-    def grav(q: np.ndarray) -> np.ndarray:
-        seen.append(np.array(q))
-        return np.array([0.0, 7.0 * math.cos(q[1])])
-
-    m = NominalModel(mass_matrix=lambda q: M_HAND, gravity=grav)
-    g = SmcGains(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), phi=(1.0, 2.0),
-                 gravity_ff=True)
-    assert_allclose(PlainSmcController(g, REF, m).update(0.0, MEAS), (52.8, -49.6 + 7.0))
-    assert_allclose(seen[0], (1.0, 0.0))
-    with pytest.raises(ValueError, match="controllers.smc.gravity_ff"):
-        PlainSmcController(g, REF, MODEL)
+# --------------------------------------------------------------------------- closed loops
+J = 100.0
+DT = 1e-3
+CLOSED = SmcRbfGains(Lambda=(10.0, 10.0), gamma=(20.0, 20.0), nu=(0.0, 0.0), switching="sat",
+                     phi=(1.0, 1.0), adapt_time_s=(0.2, 0.2), tau_max_nm=(2000.0, 2000.0),
+                     rate_filter_s=0.005)
 
 
-def test_paper_literal_first_torque_matches_paper_notes() -> None:
-    m1, m2, r1, r2 = 5200.0, 2088.15, 1.05, 5.12
+def run(ctrl, t_end_s: float, disturbance) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """J θ̈ = τ − d(hull rate, relative rate), exact ZOH integration; hull yaws as ±0.05 rad/s
+    at 0.5 Hz (relative rate −ḣ when stabilised). Returns t, θ (az) and the truth d."""
+    n = int(round(t_end_s / DT))
+    th, om, hull = 0.0, 0.0, 0.0
+    ts = np.arange(n) * DT
+    out, dist = np.zeros(n), np.zeros(n)
+    for k, t in enumerate(ts):
+        dh = 0.05 * math.sin(math.pi * t)
+        tau = ctrl.update(float(t), Meas(th - hull, 0.0, om, 0.0))[0]
+        d = disturbance(om - dh)
+        acc = (tau - d) / J
+        th += om * DT + 0.5 * acc * DT * DT
+        om += acc * DT
+        hull += dh * DT
+        out[k], dist[k] = th, d
+    return ts, out, dist
 
-    def mass(q: np.ndarray) -> np.ndarray:
-        c2 = math.cos(q[1])
-        m11 = 0.5 * m1 * r1**2 + m2 * r1**2 + m2 * r1 * r2 * c2 + m2 * r2**2 * c2**2 / 3
-        return np.diag([m11, m2 * r2**2 / 3])
 
-    c = SmcRbfController(PAPER_GAINS["smc_rbf"], StepReference(t_step_s=0.0),
-                         NominalModel(mass))
-    tau = c.update(0.0, Meas(0.0, 0.0, 0.0, 0.0))
-    # M(ν + γΛe): az 34641·(10 + 10·80·0.2) ≈ 5.9 MN·m, el 18247·(10 + 10·80·0.1) ≈ 1.6 MN·m
-    assert tau[0] == pytest.approx(5.89e6, rel=2e-3)
-    assert tau[1] == pytest.approx(1.642e6, rel=2e-3)
+@pytest.mark.parametrize("network", [False, True])
+def test_a_constant_torque_is_learnt_by_the_bias_node(network: bool) -> None:
+    c = SmcRbfController(CLOSED, HoldReference(), NominalModel(lambda q: J * np.eye(2)), DT,
+                         use_network=network)
+    ts, th, _ = run(c, 4.0, lambda v: 300.0)
+    late = np.abs(th[ts > 3.0]).mean()
+    # without the network the error is d/Kp = 300/(J·γ·Λ) = 0.015 rad; the bias node
+    # (integral time 0.2 s) removes it
+    # (within a few %: the rate nodes share the constant and the hull sweeps x through them)
+    if network:
+        assert late < 0.05 * 0.015
+        assert c.p_hat_nm[0] == pytest.approx(300.0, rel=0.03)
+    else:
+        assert late == pytest.approx(300.0 / (J * 20.0 * 10.0), rel=0.05)
 
 
-def test_use_rbf_needs_network_gains() -> None:
-    with pytest.raises(TypeError):
-        SmcRbfController(SmcGains(), REF, MODEL, use_rbf=True)
+def test_friction_on_the_relative_rate_is_learnt_by_the_rate_nodes() -> None:
+    def friction(v: float) -> float:
+        return 200.0 * math.tanh(v / 1e-3)
+
+    model = NominalModel(lambda q: J * np.eye(2))
+    on = SmcRbfController(CLOSED, HoldReference(), model, DT)
+    off = SmcRbfController(CLOSED, HoldReference(), model, DT, use_network=False)
+    p_hat = []
+
+    class Spy(SmcRbfController):
+        def update(self, t_s, meas):  # type: ignore[override]
+            out = super().update(t_s, meas)
+            p_hat.append(self.p_hat_nm[0])
+            return out
+
+    spy = Spy(CLOSED, HoldReference(), model, DT)
+    ts, th_on, d = run(spy, 12.0, friction)
+    _, th_off, _ = run(off, 12.0, friction)
+    _, th_on2, _ = run(on, 12.0, friction)
+    np.testing.assert_array_equal(th_on, th_on2)  # the spy does not change the run
+    late = ts > 8.0
+    mu_on, mu_off = np.abs(th_on[late]).mean(), np.abs(th_off[late]).mean()
+    assert mu_on < 0.3 * mu_off  # the friction's sign changes are compensated, not integrated
+    corr = np.corrcoef(np.array(p_hat)[late], d[late])[0, 1]
+    assert corr > 0.9

@@ -22,7 +22,7 @@ CASES = [
     ("bench", "pid", scenarios.ScenarioSpec(name="step", duration_s=3.0)),
     ("bench", "smc", scenarios.ScenarioSpec(name="road", road_class="E", speed_kmh=30,
                                             duration_s=2.0, seed=3)),
-    ("paper-literal", "smc_rbf", scenarios.ScenarioSpec(name="step", duration_s=3.0)),
+    ("paper-literal", "smc_rbf_paper", scenarios.ScenarioSpec(name="step", duration_s=3.0)),
 ]
 
 

@@ -181,7 +181,7 @@ def joint_limits_by_hand() -> tuple[float, float]:
     return 500 * 0.9 * 110.0, 80_000.0 * float(np.max(r))
 
 
-@pytest.mark.parametrize("controller", ["smc_rbf", "smc", "pid"])
+@pytest.mark.parametrize("controller", ["smc_rbf_paper", "smc_rbf", "smc", "pid"])
 def test_bench_step_settles_within_the_actuator_limits(controller):
     r = run("bench", controller)
     lim = joint_limits_by_hand()
@@ -195,7 +195,8 @@ def test_bench_step_settles_within_the_actuator_limits(controller):
 def test_bench_gains_share_one_torque_limit():
     """A fair comparison: all three clip at the same joint limits (tools/tune.py)."""
     p = load_preset("bench")
-    lims = {c: tuple(p.controllers[c]["tau_max_nm"]) for c in ("smc_rbf", "smc", "pid")}
+    lims = {c: tuple(p.controllers[c]["tau_max_nm"])
+            for c in ("smc_rbf_paper", "smc_rbf", "smc", "pid")}
     assert len(set(lims.values())) == 1
     az, el = lims["pid"]
     assert az == pytest.approx(49_500.0)
@@ -223,7 +224,7 @@ def both_axes(r) -> float | None:
 def test_table_settling_claim_matches_a_rerun():
     v = report_verdicts()
     for cid, preset in (("B1", "bench"), ("L1", "paper-literal")):
-        tr = both_axes(run(preset, "smc_rbf"))
+        tr = both_axes(run(preset, "smc_rbf_paper"))
         tp = both_axes(run(preset, "pid"))
         faster = tr is not None and (tp is None or tr < tp)
         ours, verdict = v[cid]
@@ -236,7 +237,7 @@ def test_table_settling_claim_matches_a_rerun():
 @pytest.mark.parametrize("cid,axis", [("B2", "az"), ("B3", "el"), ("L2", "az"), ("L3", "el")])
 def test_table_peak_torque_claims_match_a_rerun(cid, axis):
     preset = "bench" if cid.startswith("B") else "paper-literal"
-    a = run(preset, "smc_rbf").summary["metrics"][axis]["peak_torque_nm"]
+    a = run(preset, "smc_rbf_paper").summary["metrics"][axis]["peak_torque_nm"]
     b = run(preset, "pid").summary["metrics"][axis]["peak_torque_nm"]
     red = (a - b) / b
     ours, verdict = report_verdicts()[cid]
@@ -246,9 +247,10 @@ def test_table_peak_torque_claims_match_a_rerun(cid, axis):
 
 
 def test_table_road_claim_e30_matches_a_rerun():
-    """B7: SMC-RBF vs PID on E at 30 km/h, μθ against the inertial angle at t = 0."""
+    """B7: the paper's SMC-RBF vs PID on E at 30 km/h, μθ against the inertial angle at
+    t = 0."""
     mus = {}
-    for c in ("smc_rbf", "pid"):
+    for c in ("smc_rbf_paper", "pid"):
         r = run("bench", c, "road", "E", 30.0)
         t = r.signals["t_s"]
         sel = (t >= 6.0 - 1e-12) & (t <= 10.0 + 1e-12)
@@ -257,8 +259,8 @@ def test_table_road_claim_e30_matches_a_rerun():
             hull0 = r.signals[f"theta_{ax}_rad"][0] - r.signals[f"q_{ax}_rad"][0]
             err = r.signals[f"ref_{ax}_rad"] - (r.signals[f"theta_{ax}_rad"] - hull0)
             mus[c].append(float(np.mean(np.abs(err[sel]))))
-    wins = [mus["smc_rbf"][i] < mus["pid"][i] for i in range(2)]
+    wins = [mus["smc_rbf_paper"][i] < mus["pid"][i] for i in range(2)]
     expected = "holds" if all(wins) else ("partly" if any(wins) else "does not hold")
     ours, verdict = report_verdicts()["B7"]
     assert verdict == expected, (ours, mus)
-    assert f"az {1e3 * mus['smc_rbf'][0]:.3g} vs {1e3 * mus['pid'][0]:.3g}" in ours
+    assert f"az {1e3 * mus['smc_rbf_paper'][0]:.3g} vs {1e3 * mus['pid'][0]:.3g}" in ours
