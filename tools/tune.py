@@ -1,18 +1,22 @@
-"""Tune SMC-RBF, SMC and PID for the bench preset with one procedure and the same effort.
+"""Tune the bench controllers with one procedure and the same budget per dimension.
 
-Every controller gets the same cost (:func:`cost_from_runs`), the same torque limits (the
-actuators' joint limits, :func:`joint_limits_nm`), the same optimizer (scipy's
-differential evolution, log10 space, a seeded Latin-hypercube start of ``--popsize``
-members, ``--maxiter`` generations, no polishing, no early stop: exactly
-``popsize * (maxiter + 1)`` cost evaluations each) and the same seed. Only the searched
-gains differ, each controller searching its own gains within the bounds of :data:`SPACES`.
-The rationale is in docs/tuning.md.
+Every controller gets the same cost (:func:`cost_from_runs`) on the same **training** roads
+and seeds (:class:`CostSettings`; disjoint from the held-out cases of
+configs/sweeps/heldout.yaml, a test checks it), the same torque limits (the actuators' joint
+limits, :func:`joint_limits_nm`), the same optimizer (scipy's differential evolution, log10
+space, a seeded Latin-hypercube start of ``--pop-per-dim`` members per searched dimension,
+``--maxiter`` generations, no polishing, no early stop: exactly
+``pop_per_dim * dims * (maxiter + 1)`` cost evaluations each, the same number per
+dimension) and the same seed. Only the searched gains differ, each controller searching
+its own gains within the bounds of :data:`SPACES`. Plain ``smc`` is not tuned: it is the
+ablation of ``smc_rbf`` and gets its gains with the network off. The rationale is in
+docs/tuning.md.
 
 Usage::
 
-    python tools/tune.py                      # tune all three, print the table
-    python tools/tune.py --write              # ... and update configs/presets/bench.yaml
-    python tools/tune.py --controllers pid --maxiter 2 --popsize 6   # a quick look
+    python tools/tune.py --workers 2          # tune smc_rbf_paper, smc_rbf, pid; print
+    python tools/tune.py --workers 2 --write  # ... and update configs/presets/bench.yaml
+    python tools/tune.py --controllers pid --maxiter 2 --pop-per-dim 1   # a quick look
 """
 
 from __future__ import annotations
@@ -36,14 +40,18 @@ from hil.controllers.registry import NAMES
 
 REPO = Path(__file__).resolve().parent.parent
 BENCH_YAML = REPO / "configs" / "presets" / "bench.yaml"
+TUNED = ("smc_rbf_paper", "smc_rbf", "pid")  # smc: smc_rbf's gains, network off
 CONTROLLERS = NAMES  # hil/controllers/registry.py
+COMPENSATION_FRAC = 0.3  # the network's output bound = the PID's integral clamp, × tau_max
 
 # ------------------------------------------------------------------------ the search space
 # (gain, axis index or None for a scalar, log10 low, log10 high). Units: Lambda, gamma 1/s;
 # nu rad/s^2; phi rad/s; Gamma dimensionless weight (learning rate 1/Gamma); kappa 1/s;
-# Kp N*m/rad, Ki N*m/(rad*s), Kd N*m*s/rad.
+# adapt_time_s, Ti, Td s; Kp N*m/rad. The PID searches Ti = Kp/Ki and Td = Kd/Kp, and the
+# network its adaptation time T_a, over the same 0.03 ... 3 s: real integral action for both.
 _SMC_AXIS = [("Lambda", -0.3, 2.0), ("gamma", -0.3, 2.3), ("nu", -3.0, 1.7), ("phi", -3.0, 0.3)]
-_PID_AXIS = [("Kp", 3.0, 7.0), ("Ki", 1.0, 7.0), ("Kd", 2.0, 7.0)]
+_INTEGRAL_S = (-1.5, 0.5)  # log10 of 0.03 ... 3 s
+_PID_AXIS = [("Kp", 3.0, 7.0), ("Ti", *_INTEGRAL_S), ("Td", -3.0, 0.0)]
 
 
 def _per_axis(spec: list[tuple[str, float, float]]) -> list[tuple[str, int | None, float, float]]:
@@ -51,20 +59,24 @@ def _per_axis(spec: list[tuple[str, float, float]]) -> list[tuple[str, int | Non
 
 
 SPACES: dict[str, list[tuple[str, int | None, float, float]]] = {
-    "smc": _per_axis(_SMC_AXIS),
-    "smc_rbf": _per_axis(_SMC_AXIS + [("Gamma", -6.0, 2.0)]) + [("kappa", None, -3.0, 1.0)],
+    "smc_rbf_paper": _per_axis(_SMC_AXIS + [("Gamma", -6.0, 2.0)])
+    + [("kappa", None, -3.0, 1.0)],
+    "smc_rbf": _per_axis(_SMC_AXIS + [("adapt_time_s", *_INTEGRAL_S)]),
     "pid": _per_axis(_PID_AXIS),
 }
 
-# What is fixed, the same for both SMCs (the bench's boundary layer; sigma-modification on
-# the network; the paper's centres and width) and for PID (its defaults: D on the gyro,
-# conditional anti-windup). No gravity feed-forward for anyone.
+# What is fixed: the same boundary layer for both SMCs; the paper's network with its centres
+# and width and sigma-modification; the redesigned network's input scaling, centres and
+# width (hil/controllers/smc_rbf.py); the PID's D on the gyro and conditional anti-windup.
+# The network's output bound and the PID's integral clamp are the same 0.3·tau_max (set in
+# gains_from_vector). No gravity or friction feed-forward for anyone.
 FIXED: dict[str, dict[str, Any]] = {
-    "smc": {"switching": "sat"},
-    "smc_rbf": {"switching": "sat", "weight_bound": "sigma", "b": 8.0,
-                "centres": [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0]},
-    "pid": {},
+    "smc_rbf_paper": {"switching": "sat", "weight_bound": "sigma", "b": 8.0,
+                      "centres": [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0]},
+    "smc_rbf": {"switching": "sat"},
+    "pid": {"anti_windup": "conditional"},
 }
+SMC_KEYS = ("switching", "Lambda", "gamma", "nu", "phi", "tau_max_nm")  # the ablation's gains
 
 
 # ------------------------------------------------------------------------ the cost
@@ -73,8 +85,10 @@ class CostSettings:
     """The cost's scenarios and weights (docs/tuning.md explains each choice).
 
     step_duration_s : the Eq. 16 step (at 2 s) cut to this length to save time.
-    road_class, road_speed_kmh, road_duration_s, road_window_s : the road case and the
-        window of its Eq. 17 mean absolute error.
+    road_cases : the **training** roads, (class, km/h, seed); the seed draws the profile and
+        the gyro noise. Disjoint from the held-out set (configs/sweeps/heldout.yaml).
+    road_duration_s, road_window_s : length of each road run and the window of its Eq. 17
+        mean absolute error (averaged over the training roads).
     mu_ref_rad : mu_theta is counted in units of this (1 mrad).
     w_road : weight of mu_theta/mu_ref against the normalised step ITAE.
     w_tv : weight of the torque total variation (per tau_max per second).
@@ -83,12 +97,11 @@ class CostSettings:
     """
 
     step_duration_s: float = 5.0
-    road_class: str = "E"
-    road_speed_kmh: float = 30.0
+    road_cases: tuple[tuple[str, float, int], ...] = (("D", 20.0, 100), ("E", 30.0, 101))
     road_duration_s: float = 5.0
     road_window_s: tuple[float, float] = (1.0, 5.0)
     mu_ref_rad: float = 1e-3
-    w_road: float = 0.2
+    w_road: float = 1.0
     w_tv: float = 0.02
     settle_penalty: float = 5.0
     diverge_error_rad: float = 1.0
@@ -170,21 +183,22 @@ def simulate(preset: Any, spec: Any, controller: str, seed: int = 0,
                completed, plant.end_stop_hits)
 
 
-def cost_from_runs(step: Run, road: Run, tau_max_nm: tuple[float, float],
+def cost_from_runs(step: Run, roads: list[Run], tau_max_nm: tuple[float, float],
                    cs: CostSettings, step_time_s: float = 2.0,
                    step_rad: tuple[float, float] = (0.2, 0.1)) -> dict[str, float]:
     """The tuning cost and its parts (see docs/tuning.md).
 
     J = sum over axes of  ITAE_i / (|step_i| * 1 s^2)            (step, Eq. 16)
-                        + w_road * mu_theta_i / mu_ref            (road, Eq. 17)
-                        + w_tv * TV_i / (tau_max_i * T_total)     (both runs)
+                        + w_road * mean over roads of mu_theta_i / mu_ref   (Eq. 17)
+                        + w_tv * TV_i / (tau_max_i * T_total)     (all runs)
                         + settle_penalty  if the step does not settle (2 % band)
     A run that diverges (|e| > diverge_error_rad, NaN, an end-stop hit) costs
-    DIVERGED_COST + (1 - fraction of the two runs completed) * DIVERGED_COST.
+    DIVERGED_COST + (1 - fraction of the runs' time completed) * DIVERGED_COST.
     """
-    total_s = cs.step_duration_s + cs.road_duration_s
-    if not (step.completed and road.completed):
-        done = (step.t_s[-1] if len(step.t_s) else 0.0) + (road.t_s[-1] if len(road.t_s) else 0.0)
+    runs = [step, *roads]
+    total_s = cs.step_duration_s + cs.road_duration_s * len(roads)
+    if not all(r.completed for r in runs):
+        done = sum(r.t_s[-1] if len(r.t_s) else 0.0 for r in runs)
         j = DIVERGED_COST * (2.0 - min(1.0, done / total_s))
         return {"J": j, "diverged": 1.0}
     dt = float(step.t_s[1] - step.t_s[0])
@@ -197,10 +211,12 @@ def cost_from_runs(step: Run, road: Run, tau_max_nm: tuple[float, float],
         band = 0.02 * abs(step_rad[i])
         outside = np.abs(step.err_rad[:, i]) > band
         settled = not bool(outside[-1]) and bool(after.any())
-        sel = (road.t_s >= cs.road_window_s[0]) & (road.t_s <= cs.road_window_s[1])
-        mu = float(np.mean(np.abs(road.err_rad[sel, i])))
-        tv = float(np.sum(np.abs(np.diff(step.tau_cmd_nm[:, i])))
-                   + np.sum(np.abs(np.diff(road.tau_cmd_nm[:, i]))))
+        mus = []
+        for road in roads:
+            sel = (road.t_s >= cs.road_window_s[0]) & (road.t_s <= cs.road_window_s[1])
+            mus.append(float(np.mean(np.abs(road.err_rad[sel, i]))))
+        mu = float(np.mean(mus))
+        tv = sum(float(np.sum(np.abs(np.diff(r.tau_cmd_nm[:, i])))) for r in runs)
         tv_n = tv / (tau_max_nm[i] * total_s)
         parts[f"itae_{ax}"] = itae
         parts[f"mu_{ax}_rad"] = mu
@@ -216,7 +232,11 @@ def cost_from_runs(step: Run, road: Run, tau_max_nm: tuple[float, float],
 # ------------------------------------------------------------------------ vector <-> gains
 def gains_from_vector(controller: str, x_log10: np.ndarray,
                       tau_max_nm: tuple[float, float]) -> dict[str, Any]:
-    """The gains mapping (as YAML holds it) of a point of ``SPACES[controller]``."""
+    """The gains mapping (as YAML holds it) of a point of ``SPACES[controller]``.
+
+    The PID's (Kp, Ti, Td) become Kp, Ki = Kp/Ti, Kd = Kp·Td; the network's output bound
+    (smc_rbf) and the PID's integral clamp are both COMPENSATION_FRAC·tau_max.
+    """
     g: dict[str, Any] = dict(FIXED[controller])
     pairs: dict[str, list[float]] = {}
     for (name, ax, _, _), v in zip(SPACES[controller], x_log10, strict=True):
@@ -225,9 +245,23 @@ def gains_from_vector(controller: str, x_log10: np.ndarray,
             g[name] = val
         else:
             pairs.setdefault(name, [0.0, 0.0])[ax] = val
+    if controller == "pid":
+        kp, ti, td = pairs.pop("Kp"), pairs.pop("Ti"), pairs.pop("Td")
+        pairs.update(Kp=kp, Ki=[kp[i] / ti[i] for i in (0, 1)],
+                     Kd=[kp[i] * td[i] for i in (0, 1)])
     g.update(pairs)
+    comp = [COMPENSATION_FRAC * tau_max_nm[0], COMPENSATION_FRAC * tau_max_nm[1]]
+    if controller == "pid":
+        g["integral_max_nm"] = comp
+    elif controller == "smc_rbf":
+        g["output_max_nm"] = comp
     g["tau_max_nm"] = [tau_max_nm[0], tau_max_nm[1]]
     return g
+
+
+def ablation_gains(smc_rbf_gains: dict[str, Any]) -> dict[str, Any]:
+    """Plain SMC's gains: smc_rbf's, without the network (the ablation, identical gains)."""
+    return {k: v for k, v in smc_rbf_gains.items() if k in SMC_KEYS}
 
 
 class Objective:
@@ -260,13 +294,22 @@ class Objective:
         preset = dataclasses.replace(base, controllers={**base.controllers,
                                                         self.controller: gains})
         cs = self.cs
-        step = simulate(preset, ScenarioSpec("step", duration_s=cs.step_duration_s),
-                        self.controller, self.seed, cs.diverge_error_rad)
-        road = simulate(preset, ScenarioSpec("road", road_class=cs.road_class,
-                                             speed_kmh=cs.road_speed_kmh,
-                                             duration_s=cs.road_duration_s, seed=self.seed),
-                        self.controller, self.seed, cs.diverge_error_rad)
-        return cost_from_runs(step, road, joint_limits_nm(base.plant), cs)
+        step_seed = cs.road_cases[0][2]  # the gyro noise of the step: a training seed too
+        step = simulate(preset, ScenarioSpec("step", duration_s=cs.step_duration_s,
+                                             seed=step_seed),
+                        self.controller, step_seed, cs.diverge_error_rad)
+        roads = []
+        for cls, kmh, seed in cs.road_cases:
+            if not step.completed:
+                break  # diverged already: no need to drive
+            roads.append(simulate(preset, ScenarioSpec("road", road_class=cls, speed_kmh=kmh,
+                                                       duration_s=cs.road_duration_s,
+                                                       seed=seed),
+                                  self.controller, seed, cs.diverge_error_rad))
+        if len(roads) < len(cs.road_cases):
+            roads += [Run(np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)), False, 0)] * (
+                len(cs.road_cases) - len(roads))
+        return cost_from_runs(step, roads, joint_limits_nm(base.plant), cs)
 
     def __call__(self, x_log10: np.ndarray) -> float:
         gains = gains_from_vector(self.controller, np.asarray(x_log10),
@@ -274,9 +317,10 @@ class Objective:
         return float(self.evaluate_gains(gains)["J"])
 
 
-def tune(controller: str, *, maxiter: int, popsize: int, seed: int, workers: int = 1,
+def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers: int = 1,
          cs: CostSettings | None = None, preset_name: str = "bench") -> dict[str, Any]:
-    """Differential evolution over ``SPACES[controller]``; returns gains, cost and budget."""
+    """Differential evolution over ``SPACES[controller]`` with ``pop_per_dim`` members per
+    dimension; returns gains, cost and budget."""
     from scipy.optimize import differential_evolution
     from scipy.stats import qmc
 
@@ -284,8 +328,9 @@ def tune(controller: str, *, maxiter: int, popsize: int, seed: int, workers: int
     bounds = [(lo, hi) for _, _, lo, hi in space]
     lo = np.array([b[0] for b in bounds])
     hi = np.array([b[1] for b in bounds])
-    # the same population size for every controller (scipy's popsize would scale it by the
-    # dimension), drawn by a seeded Latin hypercube inside the controller's own box
+    # the same population per dimension for every controller, drawn by a seeded Latin
+    # hypercube inside the controller's own box
+    popsize = pop_per_dim * len(space)
     init = lo + qmc.LatinHypercube(d=len(space), seed=seed).random(popsize) * (hi - lo)
     obj = Objective(controller, preset_name, cs, seed=0)
     t0 = time.perf_counter()
@@ -312,7 +357,7 @@ def tune(controller: str, *, maxiter: int, popsize: int, seed: int, workers: int
     gains = gains_from_vector(controller, res.x, tau_max)
     return {"controller": controller, "gains": gains, "x_log10": res.x.tolist(),
             "cost": float(res.fun), "parts": obj.evaluate_gains(gains), "nfev": int(res.nfev),
-            "wall_s": wall}
+            "dims": len(space), "wall_s": wall}
 
 
 # ------------------------------------------------------------------------ bench.yaml
@@ -342,8 +387,10 @@ def controllers_yaml(results: list[dict[str, Any]], command: str) -> str:
              f"#   command: {command}",
              "#   cost J (docs/tuning.md; lower is better): "
              + ", ".join(f"{r['controller']} {r['cost']:.4g}" if math.isfinite(r["cost"])
-                         else f"{r['controller']} (not tuned by this command)"
+                         else f"{r['controller']} ({r.get('note', 'not tuned by this command')})"
                          for r in results),
+             "#   evaluations (dims): " + ", ".join(f"{r['controller']} {r['nfev']} ({r['dims']})"
+                                                   for r in results if "nfev" in r),
              "controllers:"]
     for r in results:
         lines.append(f"  {r['controller']}:")
@@ -360,6 +407,11 @@ def write_bench_yaml(results: list[dict[str, Any]], command: str,
 
     text = path.read_text(encoding="utf-8")
     current = (yaml.safe_load(text) or {}).get("controllers") or {}
+    rbf = next((r for r in results if r["controller"] == "smc_rbf"), None)
+    if rbf is not None:  # the ablation: smc_rbf's gains with the network off
+        results = [r for r in results if r["controller"] != "smc"] + [
+            {"controller": "smc", "gains": ablation_gains(rbf["gains"]), "cost": float("nan"),
+             "note": "smc_rbf's gains, network off"}]
     done = {r["controller"] for r in results}
     keep = [{"controller": c, "gains": g, "cost": float("nan")}
             for c, g in current.items() if c not in done]
@@ -384,11 +436,13 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog="cost and rationale: docs/tuning.md")
-    p.add_argument("--controllers", default=",".join(CONTROLLERS),
-                   help="comma-separated subset of smc_rbf,smc,pid (default: all)")
-    p.add_argument("--maxiter", type=int, default=20, help="DE generations (default: 20)")
-    p.add_argument("--popsize", type=int, default=16,
-                   help="DE population, the same for every controller (default: 16)")
+    p.add_argument("--controllers", default=",".join(TUNED),
+                   help=f"comma-separated subset of {','.join(TUNED)} (default: all; smc is "
+                   "written as smc_rbf's gains with the network off)")
+    p.add_argument("--maxiter", type=int, default=12, help="DE generations (default: 12)")
+    p.add_argument("--pop-per-dim", type=int, default=2,
+                   help="DE population per searched dimension, the same for every "
+                   "controller (default: 2)")
     p.add_argument("--seed", type=int, default=1, help="optimizer seed (default: 1)")
     p.add_argument("--workers", type=int, default=1,
                    help="processes evaluating a generation (default: 1; results do not "
@@ -398,12 +452,12 @@ def main(argv: list[str] | None = None) -> int:
                    "configs/presets/bench.yaml")
     args = p.parse_args(argv)
     names = [c.strip() for c in args.controllers.split(",") if c.strip()]
-    bad = [c for c in names if c not in CONTROLLERS]
+    bad = [c for c in names if c not in TUNED]
     if bad:
-        p.error(f"unknown controller {bad[0]!r} (expected smc_rbf, smc, pid)")
+        p.error(f"unknown controller {bad[0]!r} (expected {', '.join(TUNED)})")
     results = []
     for c in names:
-        r = tune(c, maxiter=args.maxiter, popsize=args.popsize, seed=args.seed,
+        r = tune(c, maxiter=args.maxiter, pop_per_dim=args.pop_per_dim, seed=args.seed,
                  workers=args.workers)
         results.append(r)
         parts = ", ".join(f"{k} {v:.4g}" for k, v in r["parts"].items() if k != "J")

@@ -50,10 +50,11 @@ def synthetic(kind: str, duration_s: float, step: bool, tau_nm: float = 1e4) -> 
 
 def cost(kind_step: str, kind_road: str = "settle", road_tau: np.ndarray | None = None):
     s = synthetic(kind_step, CS.step_duration_s, True)
-    r = synthetic(kind_road, CS.road_duration_s, False)
+    roads = [synthetic(kind_road, CS.road_duration_s, False) for _ in CS.road_cases]
     if road_tau is not None:
-        r.tau_cmd_nm = road_tau
-    return tune.cost_from_runs(s, r, LIM, CS)
+        for r in roads:
+            r.tau_cmd_nm = road_tau
+    return tune.cost_from_runs(s, roads, LIM, CS)
 
 
 def test_diverging_costs_more_than_not_settling_costs_more_than_settling():
@@ -90,22 +91,52 @@ def test_a_real_diverging_run_costs_more_than_the_committed_gains():
 
 
 def test_search_spaces_cover_the_brief():
-    names = {c: {n for n, _, _, _ in tune.SPACES[c]} for c in tune.CONTROLLERS}
-    assert names["smc"] == {"Lambda", "gamma", "nu", "phi"}
-    assert names["smc_rbf"] == names["smc"] | {"Gamma", "kappa"}
-    assert names["pid"] == {"Kp", "Ki", "Kd"}
-    gamma = [(lo, hi) for n, _, lo, hi in tune.SPACES["smc_rbf"] if n == "Gamma"]
+    names = {c: {n for n, _, _, _ in tune.SPACES[c]} for c in tune.TUNED}
+    smc = {"Lambda", "gamma", "nu", "phi"}
+    assert names["smc_rbf_paper"] == smc | {"Gamma", "kappa"}
+    assert names["smc_rbf"] == smc | {"adapt_time_s"}
+    assert names["pid"] == {"Kp", "Ti", "Td"}
+    gamma = [(lo, hi) for n, _, lo, hi in tune.SPACES["smc_rbf_paper"] if n == "Gamma"]
     assert all(lo <= -6 and hi >= 2 for lo, hi in gamma)  # learning rate up to 1e6, down to 1e-2
+    # real integral action for both: the PID's Ti and the network's T_a over the same box
+    ti = {(lo, hi) for n, _, lo, hi in tune.SPACES["pid"] if n == "Ti"}
+    ta = {(lo, hi) for n, _, lo, hi in tune.SPACES["smc_rbf"] if n == "adapt_time_s"}
+    assert ti == ta and len(ti) == 1
+    (lo, hi), = ti
+    assert 10**lo == pytest.approx(0.03, rel=0.06) and 10**hi == pytest.approx(3.0, rel=0.06)
 
 
-def test_gains_from_vector_sets_the_same_limit_for_everyone():
-    for c in tune.CONTROLLERS:
+def test_gains_from_vector_sets_the_same_limits_for_everyone():
+    from hil.controllers import gains_from_dict
+
+    for c in tune.TUNED:
         x = np.array([0.5 * (lo + hi) for _, _, lo, hi in tune.SPACES[c]])
         g = tune.gains_from_vector(c, x, LIM)
         assert g["tau_max_nm"] == list(LIM)
-        from hil.controllers import gains_from_dict
-
         gains_from_dict(c, g)  # validates
+    pid = tune.gains_from_vector("pid", np.log10([1e6, 0.5, 0.1, 2e6, 0.2, 0.05]), LIM)
+    # (Kp, Ti, Td) -> Ki = Kp/Ti, Kd = Kp·Td, per axis
+    np.testing.assert_allclose(pid["Ki"], [2e6, 1e7])
+    np.testing.assert_allclose(pid["Kd"], [1e5, 1e5])
+    rbf = tune.gains_from_vector("smc_rbf", np.zeros(10), LIM)
+    # the network's output bound is the PID's integral clamp: 0.3·tau_max
+    assert rbf["output_max_nm"] == pid["integral_max_nm"] == [0.3 * LIM[0], 0.3 * LIM[1]]
+    smc = tune.ablation_gains(rbf)
+    assert set(smc) == {"switching", "Lambda", "gamma", "nu", "phi", "tau_max_nm"}
+    assert all(smc[k] == rbf[k] for k in smc)
+    gains_from_dict("smc", smc)
+
+
+def test_training_roads_are_not_held_out():
+    """Tuning without peeking: no (class, speed, seed) of the cost is a held-out case."""
+    from hil.campaign.heldout import load_grid
+
+    grid = load_grid()
+    held = {(c, float(v), int(s)) for c in grid["road_class"] for v in grid["speed_kmh"]
+            for s in grid["seed"]}
+    train = {(c, float(v), int(s)) for c, v, s in CS.road_cases}
+    assert train and not (train & held)
+    assert not ({s for _, _, s in CS.road_cases} & {int(s) for s in grid["seed"]})
 
 
 def test_joint_limits_by_hand():
@@ -120,9 +151,10 @@ def test_joint_limits_by_hand():
 
 
 def test_optimizer_is_deterministic_for_a_fixed_seed():
-    cs = tune.CostSettings(step_duration_s=2.3, road_duration_s=0.3, road_window_s=(0.0, 0.3))
-    a = tune.tune("pid", maxiter=1, popsize=5, seed=7, cs=cs)
-    b = tune.tune("pid", maxiter=1, popsize=5, seed=7, cs=cs)
-    assert a["nfev"] == b["nfev"] == 10  # popsize * (maxiter + 1), no polish, no early stop
+    cs = tune.CostSettings(step_duration_s=2.3, road_duration_s=0.3, road_window_s=(0.0, 0.3),
+                           road_cases=(("E", 30.0, 100),))
+    a = tune.tune("pid", maxiter=1, pop_per_dim=1, seed=7, cs=cs)
+    b = tune.tune("pid", maxiter=1, pop_per_dim=1, seed=7, cs=cs)
+    assert a["nfev"] == b["nfev"] == 12  # pop_per_dim·dims·(maxiter + 1), no polish/early stop
     assert a["x_log10"] == b["x_log10"]
     assert a["cost"] == b["cost"]
