@@ -412,13 +412,28 @@ def findings(claims: list[Claim]) -> list[str]:
 # ------------------------------------------------------------------------------- figures
 # ------------------------------------------------------------------------------- command
 def reproduce(out: Path, fig_dir: Path | None, seed: int = 0,
-              presets: tuple[str, ...] = PRESETS) -> tuple[Runs, list[Claim]]:
-    """Run everything, write the markdown to ``out`` and the PNGs to ``fig_dir``."""
+              presets: tuple[str, ...] = PRESETS, robustness: bool = True,
+              workers: int = 2) -> tuple[Runs, list[Claim]]:
+    """Run everything, write the markdown to ``out`` and the PNGs to ``fig_dir``; with
+    ``robustness`` (and the bench preset) also the held-out section (hil/campaign/
+    robustness.py, a few minutes on ``workers`` processes)."""
+    from hil.campaign import robustness as rob
+
     runs = run_all(presets, seed=seed)
     claims = check_claims(runs, presets)
     figures = None
     if fig_dir is not None:
         figures = reproduce_figures.make_figures(runs, fig_dir, rel_to=out.parent)
+    text = render(runs, claims, figures)
+    if robustness and "bench" in presets:
+        r = rob.run_robustness(workers)
+        rob_figs = None
+        if fig_dir is not None:
+            from hil.campaign import robustness_figures
+
+            rob_figs = robustness_figures.make_figures(
+                r, fig_dir, lambda p: reproduce_figures.relative(p, out.parent))
+        text += "\n".join(rob.render(r, rob_figs)).rstrip() + "\n"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(render(runs, claims, figures), encoding="utf-8")
+    out.write_text(text, encoding="utf-8")
     return runs, claims

@@ -20,13 +20,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="seed of the road profiles and gyro noise (default: 0)")
     p.add_argument("--presets", default=",".join(reproduce.PRESETS),
                    help="comma-separated presets (default: paper-literal,bench)")
+    p.add_argument("--no-robustness", action="store_true",
+                   help="skip the robustness section (held-out roads and seeds under plant/"
+                   "model mismatch, configs/sweeps/heldout.yaml: a few minutes)")
+    p.add_argument("--workers", type=int, default=2,
+                   help="processes for the robustness runs (default: 2)")
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     out = Path(args.out)
     fig_dir = None if args.no_figures else (args.figures or out.parent / "figures")
     presets = tuple(x.strip() for x in args.presets.split(",") if x.strip())
-    runs, claims = reproduce.reproduce(out, fig_dir, seed=args.seed, presets=presets)
+    runs, claims = reproduce.reproduce(out, fig_dir, seed=args.seed, presets=presets,
+                                       robustness=not args.no_robustness,
+                                       workers=args.workers)
     held = sum(c.verdict == "holds" for c in claims)
     print(f"reproduce: {len(runs.metrics)} runs in {runs.wall_s:.1f} s; {held} of "
           f"{len(claims)} checks hold; written {out}" + (f" and {fig_dir}/" if fig_dir else ""))
