@@ -47,11 +47,16 @@ COMPENSATION_FRAC = 0.3  # the network's output bound = the PID's integral clamp
 # ------------------------------------------------------------------------ the search space
 # (gain, axis index or None for a scalar, log10 low, log10 high). Units: Lambda, gamma 1/s;
 # nu rad/s^2; phi rad/s; Gamma dimensionless weight (learning rate 1/Gamma); kappa 1/s;
-# adapt_time_s, Ti, Td s; Kp N*m/rad. The PID searches Ti = Kp/Ki and Td = Kd/Kp, and the
-# network its adaptation time T_a, over the same 0.03 ... 3 s: real integral action for both.
+# adapt_time_s, Ti s; Kd_M (= Kd / M(0)), Kp_Kd (= Kp / Kd) 1/s.
+# The PID is searched in the sliding-mode law's own coordinates: inside its boundary layer
+# the SMC is the PD Kd = M·(γ + ν/φ), Kp = Kd·Λ, so the PID's Kd/M(0) spans γ's box and its
+# Kp/Kd spans Λ's (M(0) of the DSP's nominal model), and its integral time Ti = Kp/Ki spans
+# the network's adaptation time T_a (0.03 ... 3 s): the same linear loops are reachable by
+# both, and both have real integral action. (Searched in N·m units over four decades, the
+# PID's DE found a point costing 1.08 where smc_rbf's own linear gains cost it 0.90.)
 _SMC_AXIS = [("Lambda", -0.3, 2.0), ("gamma", -0.3, 2.3), ("nu", -3.0, 1.7), ("phi", -3.0, 0.3)]
 _INTEGRAL_S = (-1.5, 0.5)  # log10 of 0.03 ... 3 s
-_PID_AXIS = [("Kp", 3.0, 7.0), ("Ti", *_INTEGRAL_S), ("Td", -3.0, 0.0)]
+_PID_AXIS = [("Kp_Kd", -0.3, 2.0), ("Kd_M", -0.3, 2.3), ("Ti", *_INTEGRAL_S)]
 
 
 def _per_axis(spec: list[tuple[str, float, float]]) -> list[tuple[str, int | None, float, float]]:
@@ -230,12 +235,13 @@ def cost_from_runs(step: Run, roads: list[Run], tau_max_nm: tuple[float, float],
 
 
 # ------------------------------------------------------------------------ vector <-> gains
-def gains_from_vector(controller: str, x_log10: np.ndarray,
-                      tau_max_nm: tuple[float, float]) -> dict[str, Any]:
+def gains_from_vector(controller: str, x_log10: np.ndarray, tau_max_nm: tuple[float, float],
+                      inertia_kg_m2: tuple[float, float] = (1.0, 1.0)) -> dict[str, Any]:
     """The gains mapping (as YAML holds it) of a point of ``SPACES[controller]``.
 
-    The PID's (Kp, Ti, Td) become Kp, Ki = Kp/Ti, Kd = Kp·Td; the network's output bound
-    (smc_rbf) and the PID's integral clamp are both COMPENSATION_FRAC·tau_max.
+    The PID's (Kp/Kd, Kd/M, Ti) become Kd = M·(Kd/M), Kp = Kd·(Kp/Kd), Ki = Kp/Ti with M
+    the nominal ``inertia_kg_m2`` (M11(0), M22); the network's output bound (smc_rbf) and
+    the PID's integral clamp are both COMPENSATION_FRAC·tau_max.
     """
     g: dict[str, Any] = dict(FIXED[controller])
     pairs: dict[str, list[float]] = {}
@@ -246,9 +252,10 @@ def gains_from_vector(controller: str, x_log10: np.ndarray,
         else:
             pairs.setdefault(name, [0.0, 0.0])[ax] = val
     if controller == "pid":
-        kp, ti, td = pairs.pop("Kp"), pairs.pop("Ti"), pairs.pop("Td")
-        pairs.update(Kp=kp, Ki=[kp[i] / ti[i] for i in (0, 1)],
-                     Kd=[kp[i] * td[i] for i in (0, 1)])
+        kd = [inertia_kg_m2[i] * pairs["Kd_M"][i] for i in (0, 1)]
+        kp = [kd[i] * pairs["Kp_Kd"][i] for i in (0, 1)]
+        ki = [kp[i] / pairs["Ti"][i] for i in (0, 1)]
+        pairs = {"Kp": kp, "Ki": ki, "Kd": kd}
     g.update(pairs)
     comp = [COMPENSATION_FRAC * tau_max_nm[0], COMPENSATION_FRAC * tau_max_nm[1]]
     if controller == "pid":
@@ -312,8 +319,9 @@ class Objective:
         return cost_from_runs(step, roads, joint_limits_nm(base.plant), cs)
 
     def __call__(self, x_log10: np.ndarray) -> float:
+        p = self.preset()
         gains = gains_from_vector(self.controller, np.asarray(x_log10),
-                                  joint_limits_nm(self.preset().plant))
+                                  joint_limits_nm(p.plant), p.model.inertia_at_zero())
         return float(self.evaluate_gains(gains)["J"])
 
 
@@ -354,7 +362,7 @@ def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers:
             pool.join()
     wall = time.perf_counter() - t0
     tau_max = joint_limits_nm(obj.preset().plant)
-    gains = gains_from_vector(controller, res.x, tau_max)
+    gains = gains_from_vector(controller, res.x, tau_max, obj.preset().model.inertia_at_zero())
     return {"controller": controller, "gains": gains, "x_log10": res.x.tolist(),
             "cost": float(res.fun), "parts": obj.evaluate_gains(gains), "nfev": int(res.nfev),
             "dims": len(space), "wall_s": wall}

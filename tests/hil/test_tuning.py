@@ -95,7 +95,7 @@ def test_search_spaces_cover_the_brief():
     smc = {"Lambda", "gamma", "nu", "phi"}
     assert names["smc_rbf_paper"] == smc | {"Gamma", "kappa"}
     assert names["smc_rbf"] == smc | {"adapt_time_s"}
-    assert names["pid"] == {"Kp", "Ti", "Td"}
+    assert names["pid"] == {"Kp_Kd", "Kd_M", "Ti"}
     gamma = [(lo, hi) for n, _, lo, hi in tune.SPACES["smc_rbf_paper"] if n == "Gamma"]
     assert all(lo <= -6 and hi >= 2 for lo, hi in gamma)  # learning rate up to 1e6, down to 1e-2
     # real integral action for both: the PID's Ti and the network's T_a over the same box
@@ -104,6 +104,10 @@ def test_search_spaces_cover_the_brief():
     assert ti == ta and len(ti) == 1
     (lo, hi), = ti
     assert 10**lo == pytest.approx(0.03, rel=0.06) and 10**hi == pytest.approx(3.0, rel=0.06)
+    # the PID's Kp/Kd and Kd/M span the SMC's Λ and γ boxes (its PD inside the boundary layer)
+    box = {c: {n: (lo, hi) for n, ax, lo, hi in tune.SPACES[c] if ax == 0} for c in tune.TUNED}
+    assert box["pid"]["Kp_Kd"] == box["smc_rbf"]["Lambda"]
+    assert box["pid"]["Kd_M"] == box["smc_rbf"]["gamma"]
 
 
 def test_gains_from_vector_sets_the_same_limits_for_everyone():
@@ -114,10 +118,12 @@ def test_gains_from_vector_sets_the_same_limits_for_everyone():
         g = tune.gains_from_vector(c, x, LIM)
         assert g["tau_max_nm"] == list(LIM)
         gains_from_dict(c, g)  # validates
-    pid = tune.gains_from_vector("pid", np.log10([1e6, 0.5, 0.1, 2e6, 0.2, 0.05]), LIM)
-    # (Kp, Ti, Td) -> Ki = Kp/Ti, Kd = Kp·Td, per axis
-    np.testing.assert_allclose(pid["Ki"], [2e6, 1e7])
-    np.testing.assert_allclose(pid["Kd"], [1e5, 1e5])
+    # (Kp/Kd, Kd/M, Ti) per axis -> Kd = M·(Kd/M), Kp = Kd·(Kp/Kd), Ki = Kp/Ti
+    pid = tune.gains_from_vector("pid", np.log10([5.0, 20.0, 0.5, 10.0, 40.0, 0.2]), LIM,
+                                 (1000.0, 500.0))
+    np.testing.assert_allclose(pid["Kd"], [2e4, 2e4])
+    np.testing.assert_allclose(pid["Kp"], [1e5, 2e5])
+    np.testing.assert_allclose(pid["Ki"], [2e5, 1e6])
     rbf = tune.gains_from_vector("smc_rbf", np.zeros(10), LIM)
     # the network's output bound is the PID's integral clamp: 0.3·tau_max
     assert rbf["output_max_nm"] == pid["integral_max_nm"] == [0.3 * LIM[0], 0.3 * LIM[1]]
