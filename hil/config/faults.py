@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from hil.config.files import check_keys, load_yaml
+from hil.config.files import check_keys, key_values, load_yaml
 from hil.errors import ConfigError
 
 DIRECTIONS = ("rx", "tx", "both")
@@ -69,14 +69,7 @@ def parse_faults(text: str | None) -> FaultSpec:
         return _faults_from_yaml(text)
     kwargs: dict[str, Any] = {}
     known = {f.name: f for f in fields(FaultSpec)}
-    for item in text.split(","):
-        item = item.strip()
-        if not item:
-            continue
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or key not in known:
-            raise ConfigError(f"--faults: unknown item {item!r} (known: {', '.join(known)})")
+    for key, value in key_values(text, "--faults", known):
         try:
             if key == "delay_ticks":
                 lo, _, hi = value.partition("-")

@@ -8,6 +8,7 @@ names the file (and the line, for a YAML syntax error).
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -64,3 +65,19 @@ def check_keys(data: dict[str, Any], allowed: set[str], where: str, path: Path) 
         prefix = f"{where}." if where else ""
         expected = ", ".join(sorted(allowed))
         raise ConfigError(f"{path}: unknown key {prefix}{unknown[0]} (expected one of: {expected})")
+
+
+def key_values(text: str, option: str, known: Collection[str]) -> list[tuple[str, str]]:
+    """``key=value,key=value`` (an option's text, e.g. ``--faults``) -> [(key, value)];
+    empty items are skipped, an item that is not ``known=...`` is a one-line error."""
+    out = []
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in known:
+            raise ConfigError(f"{option}: unknown item {item!r} (known: {', '.join(known)})")
+        out.append((key, value))
+    return out

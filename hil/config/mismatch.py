@@ -35,7 +35,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from hil.config.files import check_keys, load_yaml
+from hil.config.files import check_keys, key_values, load_yaml
 from hil.errors import ConfigError
 from plant.params import PlantParams
 
@@ -85,16 +85,8 @@ def parse_mismatch(text: str | None) -> Mismatch:
         if not path.is_file():
             raise ConfigError(f"{path}: no such mismatch file")
         return mismatch_from_dict(load_yaml(path), path)
-    known = [f.name for f in fields(Mismatch)]
     kwargs: dict[str, float] = {}
-    for item in text.split(","):
-        item = item.strip()
-        if not item:
-            continue
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or key not in known:
-            raise ConfigError(f"--mismatch: unknown item {item!r} (known: {', '.join(known)})")
+    for key, value in key_values(text, "--mismatch", [f.name for f in fields(Mismatch)]):
         try:
             kwargs[key] = float(value)
         except ValueError:
