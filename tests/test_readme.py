@@ -27,3 +27,15 @@ def test_readme_numbers_are_the_reproduction_tables():
     for cid, verdict in (("L2", "does not hold"), ("B2", "does not hold"),
                          ("B8", "does not hold")):
         assert claim_row(cid).rstrip(" |").endswith(verdict)
+
+
+def test_readme_robustness_numbers_are_the_reproduction_tables():
+    text = (ROOT / "docs" / "REPRODUCTION.md").read_text(encoding="utf-8")
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    row = re.search(r"^\| inertia=1\.3,friction=2,unbalance=3 \| az \| ([\d.]+) ± [\d.]+ \| "
+                    r"([\d.]+) ± ", text, re.M)
+    assert row and f"({row.group(1)} mrad vs {float(row.group(2)):.2g})" in readme
+    step = re.search(r"inertia=1\.3,friction=2,unbalance=3: ([\d.]+ s) vs ([\d.]+ s)", text)
+    assert step and f"{step.group(1)} vs PID's {step.group(2)}" in readme
+    corr = re.search(r"true friction torque with correlation ([\d.]+)", text)
+    assert corr and f"correlation {corr.group(1)}" in readme
