@@ -9,9 +9,20 @@ from hil.campaign.paper_cases import CONTROLLERS, LABEL, ROAD_CASES, Runs, road_
 
 # one line style per controller, so that equal traces (SMC-RBF = SMC on paper-literal)
 # stay visible: the wide solid one underneath, dashed and dotted over it
-STYLES = {"smc_rbf": {"color": "tab:red", "ls": "-", "lw": 2.4},
+STYLES = {"smc_rbf_paper": {"color": "tab:orange", "ls": "-.", "lw": 1.4},
+          "smc_rbf": {"color": "tab:red", "ls": "-", "lw": 2.4},
           "smc": {"color": "tab:green", "ls": "--", "lw": 1.4},
           "pid": {"color": "tab:blue", "ls": ":", "lw": 1.6}}
+
+
+def relative(path: Path, rel_to: Path | None) -> str:
+    """``path`` relative to ``rel_to`` (the markdown's folder) where it can be."""
+    if rel_to is None:
+        return str(path)
+    try:
+        return str(path.resolve().relative_to(rel_to.resolve()))
+    except ValueError:
+        return str(path.resolve())
 
 
 def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[str, str]:
@@ -23,12 +34,7 @@ def make_figures(runs: Runs, fig_dir: Path, rel_to: Path | None = None) -> dict[
     out: dict[str, str] = {}
 
     def rel(path: Path) -> str:
-        if rel_to is None:
-            return str(path)
-        try:
-            return str(path.resolve().relative_to(rel_to.resolve()))
-        except ValueError:
-            return str(path.resolve())
+        return relative(path, rel_to)
 
     for name, (title, fig) in build_figures(runs).items():
         fig.tight_layout()
@@ -59,7 +65,8 @@ def build_figures(runs: Runs) -> dict[str, tuple[str, Any]]:
                 axs[0].plot(t, sig[f"theta_{ax}_rad"][::5], label=LABEL[c], **STYLES[c])
                 axs[1].plot(t, sig[f"err_{ax}_rad"][::5], **STYLES[c])
                 axs[2].plot(t, sig[f"tau_applied_{ax}_nm"][::5] / 1e3, **STYLES[c])
-            sig0 = runs.step_signals.get((p, CONTROLLERS[0]))
+            sig0 = next((runs.step_signals[(p, c)] for c in CONTROLLERS
+                         if (p, c) in runs.step_signals), None)
             if sig0 is not None:
                 axs[0].plot(sig0["t_s"][::5], sig0[f"ref_{ax}_rad"][::5], color="k", ls="-.",
                             lw=0.8, label="command")
@@ -82,14 +89,16 @@ def build_figures(runs: Runs) -> dict[str, tuple[str, Any]]:
         fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
         cases = [road_label(c, v) for c, v in ROAD_CASES]
         x = np.arange(len(cases))
+        present = [c for c in CONTROLLERS if (p, cases[0], c) in runs.metrics]
+        width = 0.8 / len(present)
         for k, ax in enumerate(("az", "el")):
-            for j, c in enumerate(CONTROLLERS):
+            for j, c in enumerate(present):
                 vals = [runs.mu(p, lab, c, ax) for lab in cases]
                 vals = [np.nan if v is None else 1e3 * v for v in vals]
-                bars = axs[k].bar(x + (j - 1) * 0.27, vals, 0.27, color=STYLES[c]["color"],
-                                  label=LABEL[c])
+                bars = axs[k].bar(x + (j - (len(present) - 1) / 2) * width, vals, width,
+                                  color=STYLES[c]["color"], label=LABEL[c])
                 # the values printed: a linear axis from zero shows the ratio, the label the
-                # number (0.25 vs 0.229 mrad is an 8 % difference, not a visual gulf)
+                # value
                 axs[k].bar_label(bars, labels=["n/a" if v != v else f"{v:.3g}" for v in vals],
                                  fontsize=6, rotation=90, padding=2)
             axs[k].set_xticks(x, [short_case(lab) for lab in cases])

@@ -55,9 +55,16 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
                    help="loop rate (default: the preset's, 1000)")
     g.add_argument("--seed", type=int, default=0,
                    help="seed of the road profile and the gyro noise (default: 0)")
+    g.add_argument("--mismatch", default=None, metavar="SPEC",
+                   help="scale the plant's truth, not the controllers' model: e.g. inertia=1.3,"
+                        "friction=2,unbalance=3 (also lag=K, gyro_bias=K; or a YAML file of "
+                        "these keys; hil/config/mismatch.py says what each means); replaces the "
+                        "preset's mismatch section. The software DSP never sees it (its model "
+                        "is the preset's model section)")
     if controller:
         g.add_argument("--controller", default="smc_rbf", choices=controllers.NAMES,
-                       help="software controller (default: smc_rbf)")
+                       help="software controller (default: smc_rbf; smc_rbf_paper = the "
+                            "paper's network as printed)")
     if out:
         g = p.add_argument_group("run directory")
         g.add_argument("--out", metavar="DIR", default=None,
@@ -98,10 +105,10 @@ def scenario_spec(args: argparse.Namespace) -> Any:
 
 
 def preset_from_args(args: argparse.Namespace) -> Any:
-    """The preset with ``--rate-hz`` applied."""
-    from hil.config.preset import load_preset
+    """The preset with ``--mismatch`` (the plant side's only) and ``--rate-hz`` applied."""
+    from hil.config.preset import load_preset, with_mismatch
 
-    preset = load_preset(args.preset)
+    preset = with_mismatch(load_preset(args.preset), getattr(args, "mismatch", None))
     if args.rate_hz is not None:
         if not 1.0 <= args.rate_hz <= 20_000.0:
             raise ConfigError(f"--rate-hz must be in [1, 20000], got {args.rate_hz:g}")

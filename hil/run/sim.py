@@ -116,6 +116,7 @@ def run_offline(
         commands_at_wire_limit=metrics.commands_at_wire_limit(),
         loop_time_s=loop_s, wall_time_s=wall_s,
         exit_code=EXIT_INTERRUPTED if stop else EXIT_OK,
+        dsp_model=preset.model.as_dict(),
     )
     if run_dir is not None:
         write_json(run_dir / "summary.json", summary)

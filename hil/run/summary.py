@@ -84,6 +84,7 @@ def run_summary(preset: Preset, scenario: Scenario, *, mode: str, metrics: dict[
         "rate_hz": preset.rate_hz,
         "duration_s": scenario.duration_s,
         "window_s": list(scenario.window_s),
+        "mismatch": preset.mismatch.as_dict(),  # the plant's truth vs the DSP's model
     }
     if scenario.step_time_s is not None and scenario.step_rad is not None:
         head["step"] = {"time_s": scenario.step_time_s, "rad": list(scenario.step_rad)}
