@@ -39,11 +39,12 @@ from hil.errors import ConfigError
 
 from .cgen import banner, c_float, c_floats
 
-#: nominal_model(plant_params) -> (mass model with floats(q_az, q_el), gravity or None)
-NominalFactory = Callable[[Any], tuple[Any, Any]]
+#: hil.run.factory.nominal_model: the DSP's own model (DspModel) -> NominalModel
+NominalFactory = Callable[[Any], Any]
 #: The controllers the kit has in C (hil names -> DSPKIT_CTRL_*; ctrl_registry.c).
 C_CONTROLLERS = {"pid": "DSPKIT_CTRL_PID", "smc": "DSPKIT_CTRL_SMC",
-                 "smc_rbf": "DSPKIT_CTRL_SMC_RBF"}
+                 "smc_rbf_paper": "DSPKIT_CTRL_SMC_RBF"}
+# not ported yet: the redesigned smc_rbf (hil/controllers/smc_rbf.py)
 RBF_MAX_NODES = 16  # dspkit_ctrl.h DSPKIT_RBF_MAX_NODES
 NEVER = 0xFFFFFFFF
 
@@ -135,6 +136,7 @@ def _pid_fields(g: PidGains, tracking: tuple[float, float]) -> list[str]:
         f".derivative_tau_s = {c_float(g.derivative_tau_s)}",
         f".tracking_time_s = {c_floats(tracking)}",
         f".tau_max_nm = {c_floats(_limit(g.tau_max_nm))}",
+        f".integral_max_nm = {c_floats(_limit(g.integral_max_nm))}",
         f".derivative = DSPKIT_DERIV_{g.derivative.upper()}",
         f".anti_windup = DSPKIT_AW_{g.anti_windup.upper()}",
     ]
@@ -176,7 +178,8 @@ def _struct(fields: list[str], indent: str) -> str:
 
 def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
     """The C initializer of one dspkit_preset_t."""
-    mass, gravity = nominal(preset.plant)
+    model = nominal(preset.model)  # the DSP's own model, never the plant's parameters
+    mass = model.mass_matrix
     fit = fit_nominal(mass)
     dt_s = preset.dt_s
     ref = tick_reference(StepReference(STEP_TIME_S, STEP_RAD[0], STEP_RAD[1]), dt_s)
@@ -187,11 +190,11 @@ def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
             raise ConfigError(f"{preset.path}: controllers.{name}.gravity_ff: the C kit has "
                               "no gravity model")
         if isinstance(g, PidGains):
-            ctrl = make_controller("pid", g, HoldReference(), mass, dt_s, gravity=gravity)
+            ctrl = make_controller("pid", g, HoldReference(), model, dt_s)
             blocks[name] = _pid_fields(g, ctrl.tracking_time_s)  # type: ignore[attr-defined]
         else:
             assert isinstance(g, SmcGains)
-            blocks[name] = _smc_fields(g, use_rbf=name == "smc_rbf")
+            blocks[name] = _smc_fields(g, use_rbf=name == "smc_rbf_paper")
     b = preset.bridge
     fields = [
         f'.name = "{preset.name}"',
@@ -202,6 +205,7 @@ def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
         f".max_delta_counter = {b.max_delta_counter}u",
         f".model = {{{c_float(fit.m11_a)}, {c_float(fit.m11_b)}, {c_float(fit.m11_c)}, "
         f"{c_float(fit.m22)}}}",
+        f".gyro_bias_rad_s = {c_floats(preset.model.gyro_bias_rad_s)}",
         f".step_reference = {{{ref.step_tick}u, {c_floats(ref.qd_before_rad)}, "
         f"{c_floats(ref.qd_after_rad)}}}",
     ]
@@ -227,7 +231,8 @@ def header() -> str:
         "    uint32_t status_period_ms;      /* bridge.status_period_ms */",
         "    uint32_t status_every_ticks;    /* the same in ticks at rate_hz */",
         "    uint8_t max_delta_counter;      /* bridge.max_delta_counter */",
-        "    dspkit_nominal_t model;         /* hil/run/factory.py NominalMass */",
+        "    dspkit_nominal_t model;         /* the DSP's model (hil.controllers.model) */",
+        "    float gyro_bias_rad_s[2];       /* its drift calibration */",
         "    dspkit_reference_t step_reference;  /* Eq. 16 at rate_hz */",
         *(f"    {'dspkit_pid_gains_t' if n == 'pid' else 'dspkit_smc_gains_t'} {n};"
           for n in C_CONTROLLERS),

@@ -97,12 +97,14 @@ def test_c_dsp_refuses_udp_in_one_line() -> None:
 
 
 def test_hil_loop_dsp_impl_c_realtime_and_killed(built: build.Built, tmp_path: Path) -> None:
-    p = hil("loop", "--dsp-impl", "c", "--duration-s", "1", "--quiet", "--out",
+    p = hil("loop", "--dsp-impl", "c", "--controller", "pid", "--duration-s", "1", "--quiet",
+            "--out",
             str(tmp_path / "rt"))
     assert p.returncode == 0, p.stderr
     s = json.loads((tmp_path / "rt" / "summary.json").read_text())
     assert s["dsp"]["answered"] >= 990 and s["loop"]["safe_state_entries"] == 0
-    p = hil("loop", "--dsp-impl", "c", "--duration-s", "1", "--quiet", "--faults",
+    p = hil("loop", "--dsp-impl", "c", "--controller", "pid", "--duration-s", "1", "--quiet",
+            "--faults",
             "dsp_kill_at_s=0.5", "--out", str(tmp_path / "kill"))
     s = json.loads((tmp_path / "kill" / "summary.json").read_text())
     assert p.returncode == 1 and s["loop"]["first_fault"] == "watchdog", s["loop"]

@@ -48,6 +48,11 @@ static float pid_axis(const dspkit_pid_gains_t *g, dspkit_pid_state_t *st, int i
     } else {
         integ += inc;
     }
+    if (integ > g->integral_max_nm[i]) {  /* PidGains.integral_max_nm */
+        integ = g->integral_max_nm[i];
+    } else if (integ < -g->integral_max_nm[i]) {
+        integ = -g->integral_max_nm[i];
+    }
     st->integral_nm[i] = integ;
     return v_pd + integ;
 }

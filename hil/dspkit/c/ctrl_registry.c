@@ -17,13 +17,19 @@ typedef struct {
 static const dspkit_ctrl_ops_t CONTROLLERS[DSPKIT_N_CONTROLLERS] = {
     {"pid", dspkit_pid_reset, dspkit_pid_step},
     {"smc", dspkit_smc_rbf_reset, dspkit_smc_rbf_step},      /* use_rbf = 0 */
-    {"smc_rbf", dspkit_smc_rbf_reset, dspkit_smc_rbf_step},
+    {"smc_rbf_paper", dspkit_smc_rbf_reset, dspkit_smc_rbf_step},  /* the paper's network */
 };
 
 dspkit_torque_t controller_step(dspkit_controller_t *ctx, const dspkit_meas_t *meas)
 {
-    float dt = dspkit_estimator_update(&ctx->est, ctx->cfg.dt_s, meas);
-    return CONTROLLERS[ctx->cfg.kind].step(ctx, meas, dt);
+    /* every controller's rates are the gyro less the drift calibration's bias (the DSP
+     * model's gyro_bias_rad_s; hil/controllers/base.py InertialEstimator) */
+    dspkit_meas_t m = *meas;
+    float dt;
+    m.omega_az_rad_s -= ctx->cfg.gyro_bias_rad_s[0];
+    m.omega_el_rad_s -= ctx->cfg.gyro_bias_rad_s[1];
+    dt = dspkit_estimator_update(&ctx->est, ctx->cfg.dt_s, &m);
+    return CONTROLLERS[ctx->cfg.kind].step(ctx, &m, dt);
 }
 
 void controller_reset(dspkit_controller_t *ctx)

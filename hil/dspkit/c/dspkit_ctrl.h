@@ -74,6 +74,7 @@ typedef struct {
     float derivative_tau_s;
     float tracking_time_s[2];   /* resolved default (Astrom), INFINITY without integrator */
     float tau_max_nm[2];
+    float integral_max_nm[2];   /* the integral's clamp, INFINITY: none */
     uint8_t derivative;         /* DSPKIT_DERIV_* */
     uint8_t anti_windup;        /* DSPKIT_AW_* */
 } dspkit_pid_gains_t;
@@ -104,6 +105,7 @@ typedef struct {
     float dt_s;                 /* one plant tick, s */
     dspkit_reference_t ref;
     dspkit_nominal_t model;
+    float gyro_bias_rad_s[2];   /* the drift calibration's bias, subtracted from the gyros */
     union {
         dspkit_pid_gains_t pid;
         dspkit_smc_gains_t smc;
@@ -149,7 +151,7 @@ typedef struct {
 dspkit_torque_t controller_step(dspkit_controller_t *ctx, const dspkit_meas_t *meas);
 /* Forget all state (estimator, integrators, weights); the config stays. */
 void controller_reset(dspkit_controller_t *ctx);
-/* DSPKIT_CTRL_* for a hil controller name ("pid", "smc", "smc_rbf"), or -1. */
+/* DSPKIT_CTRL_* for a hil controller name ("pid", "smc", "smc_rbf_paper"), or -1. */
 int dspkit_controller_kind(const char *name);
 const char *dspkit_controller_name(int kind);
 

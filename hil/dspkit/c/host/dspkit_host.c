@@ -29,12 +29,14 @@ int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controlle
     h->cfg.ctrl.dt_s = p->dt_s;
     h->cfg.ctrl.ref = p->step_reference;
     h->cfg.ctrl.model = p->model;
+    h->cfg.ctrl.gyro_bias_rad_s[0] = p->gyro_bias_rad_s[0];
+    h->cfg.ctrl.gyro_bias_rad_s[1] = p->gyro_bias_rad_s[1];
     if (kind == DSPKIT_CTRL_PID) {
         h->cfg.ctrl.gains.pid = p->pid;
     } else if (kind == DSPKIT_CTRL_SMC) {
         h->cfg.ctrl.gains.smc = p->smc;
     } else {
-        h->cfg.ctrl.gains.smc = p->smc_rbf;
+        h->cfg.ctrl.gains.smc = p->smc_rbf_paper;
     }
     h->kill_at_tick = DSPKIT_NEVER;
     h->stall_from_tick = DSPKIT_NEVER;

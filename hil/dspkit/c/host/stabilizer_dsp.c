@@ -111,7 +111,7 @@ static void usage(FILE *out)
         "The stabilizer DSP kit on a SocketCAN bus (the C of docs/dsp-kit.md).\n"
         "  -i, --interface IF          CAN interface (default can0)\n"
         "  -p, --preset NAME           preset compiled into the kit (default bench)\n"
-        "  -c, --controller NAME       pid | smc | smc_rbf (default smc_rbf)\n"
+        "  -c, --controller NAME       pid | smc | smc_rbf_paper (default smc_rbf_paper)\n"
         "      --dt-s S                plant tick, s (default: the preset's)\n"
         "      --status-every N        DSP_Status every N ticks (default: the preset's)\n"
         "      --reference K,A,B,C,D   qd = (A, B) rad before tick K, (C, D) from it on\n"
@@ -174,7 +174,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     uint32_t v;
     o->iface = "can0";
     o->preset = "bench";
-    o->controller = "smc_rbf";
+    o->controller = "smc_rbf_paper";
     o->dt_s = 0.0;
     o->status_every = 0;
     o->has_reference = 0;

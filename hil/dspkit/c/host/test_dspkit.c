@@ -98,7 +98,7 @@ static void test_answer_and_counters(void)
     dspkit_host_t h;
     int32_t cmd[8];
     uint32_t k;
-    start(&h, "smc_rbf");
+    start(&h, "smc_rbf_paper");
     for (k = 0; k < 40; k++) {
         int n = tick(&h, k, cmd);
         CHECK(n == (k % h.cfg.node.status_every_ticks == 0u ? 2 : 1));
