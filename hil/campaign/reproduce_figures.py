@@ -9,7 +9,8 @@ from hil.campaign.paper_cases import CONTROLLERS, LABEL, ROAD_CASES, Runs, road_
 
 # one line style per controller, so that equal traces (SMC-RBF = SMC on paper-literal)
 # stay visible: the wide solid one underneath, dashed and dotted over it
-STYLES = {"smc_rbf_paper": {"color": "tab:orange", "ls": "-.", "lw": 1.4},
+STYLES = {"smc_rbf_paper": {"color": "tab:orange", "ls": "-", "lw": 1.0, "marker": "o",
+                            "markevery": 0.1, "markersize": 3},
           "smc_rbf": {"color": "tab:red", "ls": "-", "lw": 2.4},
           "smc": {"color": "tab:green", "ls": "--", "lw": 1.4},
           "pid": {"color": "tab:blue", "ls": ":", "lw": 1.6}}

@@ -43,10 +43,10 @@ def one_line_exit_2(proc, *texts):
     return lines[0]
 
 
-def _fake(tmp_path, preset="bench", duration_s=1.0, faults=""):
+def _fake(tmp_path, preset="bench", duration_s=1.0, faults="", controller="smc_rbf"):
     p = load_preset(preset)
     sc = scenarios.build(scenarios.ScenarioSpec("step", duration_s=duration_s), p.dt_s)
-    summary, _ = run_fake(p, sc, tmp_path, faults=parse_faults(faults))
+    summary, _ = run_fake(p, sc, tmp_path, faults=parse_faults(faults), controller=controller)
     return summary
 
 
@@ -70,7 +70,8 @@ def test_hil_loop_prints_the_watchdog_trip(tmp_path):
 
 
 def test_clipped_commands_are_named(tmp_path, capsys):
-    summary = _fake(tmp_path, preset="paper-literal", duration_s=0.3)
+    # the paper-literal preset's controller is the paper's network
+    summary = _fake(tmp_path, preset="paper-literal", duration_s=0.3, controller="smc_rbf_paper")
     assert summary["dsp"]["clipped"] > 0
     text = "\n".join(summary_lines(summary, tmp_path))
     assert f"CLIPPED by the DSP to the wire's range: {summary['dsp']['clipped']} commands" in text
@@ -107,9 +108,16 @@ def test_saturation_time_is_named(tmp_path):
 
 
 def test_the_gyro_drift_floor_is_named_where_it_sets_the_figures(tmp_path):
-    proc = hil("sim", "--duration-s", "90", "--out", str(tmp_path / "long"))
+    # the DSP's drift calibration removes the nominal bias; gyro_bias=2 leaves one bias
+    # uncompensated, which the estimate integrates: bias * 90 s by the end of the run
+    from plant.params import BENCH
+
+    proc = hil("sim", "--duration-s", "90", "--mismatch", "gyro_bias=2",
+               "--out", str(tmp_path / "long"))
     assert proc.returncode == 0, proc.stderr
-    assert "el: settling n/a with a gyro drift of 2.16 mrad" in proc.stdout, proc.stdout
+    drift_mrad = abs(BENCH.sensors.el.gyro_bias_rad_s) * 90.0 * 1e3
+    assert f"el: settling n/a with a gyro drift of {drift_mrad:.3g} mrad" in proc.stdout, \
+        proc.stdout
     assert "gyro bias" in proc.stdout
 
 

@@ -137,7 +137,7 @@ def test_reproduction_figures_bars_linear_from_zero_with_values_and_distinct_tra
     for ax in ("az", "el"):
         for col in ("theta", "err", "tau_applied"):
             sig[f"{col}_{ax}_rad" if col != "tau_applied" else f"{col}_{ax}_nm"] = 0 * t
-    mu = {"smc_rbf": 0.25e-3, "smc": 0.229e-3, "pid": 0.3e-3}
+    mu = {"smc_rbf": 0.25e-3, "smc": 0.229e-3, "pid": 0.3e-3, "smc_rbf_paper": 0.271e-3}
     for c in CONTROLLERS:
         runs.step_signals[("bench", c)] = sig  # identical traces: must still be told apart
         for road, v in ROAD_CASES:
@@ -150,8 +150,9 @@ def test_reproduction_figures_bars_linear_from_zero_with_values_and_distinct_tra
         texts = {tx.get_text() for tx in ax.texts}
         assert {"0.25", "0.229", "0.3"} <= texts, texts
     step = figs["bench_step_el.png"]
-    for ax in step.axes:  # one line style each: equal traces stay visible
-        styles = [ln.get_linestyle() for ln in ax.get_lines()]
+    for ax in step.axes:  # one line style (dashes, marker, width) each: equal traces stay visible
+        styles = [(ln.get_linestyle(), ln.get_marker(), ln.get_linewidth())
+                  for ln in ax.get_lines()]
         assert len(set(styles)) == len(styles) >= 3, styles
 
 
