@@ -106,8 +106,11 @@ FACTORS: Mapping[str, tuple[Callable[[Any], Any], Any]] = {
     "excitation": (_text, None),
     "excitation_scale": (_number(0.0, True), 1.0),
     "gyro_noise_scale": (_number(0.0, False), 1.0),
-    **{f"mismatch.{k}": (_number(None, False), 0.0 if k == "gyro_bias" else 1.0)
-       for k in MISMATCH_KEYS},
+    "mismatch.inertia": (_number(0.0, True), 1.0),
+    "mismatch.friction": (_number(0.0, False), 1.0),
+    "mismatch.unbalance": (_number(0.0, False), 1.0),
+    "mismatch.lag": (_number(0.0, False), 1.0),
+    "mismatch.gyro_bias": (_number(None, False), 0.0),
 }
 
 

@@ -33,13 +33,14 @@ from hil.run import factory
 from plant import Plant
 from plant.batch import HullMotionBatch, road_hull_motions
 
+from . import ENGINES
 from .batched_loop import run_batch
 from .batched_registry import make_batch_controller
 from .cases import Case
 
-__all__ = ["AXIS_METRICS", "ENGINES", "METRICS", "group_key", "run_case_scalar", "run_chunk"]
+__all__ = ["AXIS_METRICS", "ENGINES", "METRICS", "group_key", "run_case_scalar", "run_chunk",
+           "scalar_run"]
 
-ENGINES = ("batched", "scalar")
 #: per axis (``az.<name>``, ``el.<name>``): summary.json's metrics of hil.record.metrics
 AXIS_METRICS = ("settling_time_s", "overshoot", "peak_torque_nm", "peak_torque_cmd_nm",
                 "mean_abs_error_rad", "max_abs_error_rad", "diverged")
@@ -101,6 +102,11 @@ def run_group(cases: Sequence[Case]) -> list[dict[str, Any]]:
 
 def run_case_scalar(case: Case) -> dict[str, Any]:
     """The reference run of one case (``hil sim``'s loop and metrics); its result row."""
+    return scalar_run(case)[0]
+
+
+def scalar_run(case: Case) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The reference run of one case: its result row and its signals.csv columns."""
     preset = case.run_preset()
     dt = preset.dt_s
     scenario = scenarios.build(case.scenario_spec(), dt)
@@ -123,7 +129,8 @@ def run_case_scalar(case: Case) -> dict[str, Any]:
         rows.append(loop.record(k, meas, tau))
         loop.step(tau)
     data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
-    metrics = run_metrics({name: data[:, i] for i, name in enumerate(COLUMNS)}, scenario)
+    signals = {name: data[:, i] for i, name in enumerate(COLUMNS)}
+    metrics = run_metrics(signals, scenario)
     row: dict[str, Any] = {f"{ax}.{m}": metrics[ax][m] for ax in AXES for m in AXIS_METRICS}
     diverged = metrics["az"]["diverged"] or metrics["el"]["diverged"]
     row.update({
@@ -135,7 +142,7 @@ def run_case_scalar(case: Case) -> dict[str, Any]:
         "safe_state_entries": int(failed),
         "ended": "controller_failed" if failed else ("diverged" if diverged else "completed"),
     })
-    return _rows([case], [row])[0]
+    return _rows([case], [row])[0], signals
 
 
 def run_chunk(cases: Sequence[Case], engine: str = "batched") -> dict[str, Any]:
