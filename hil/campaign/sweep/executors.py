@@ -25,6 +25,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
@@ -191,9 +192,11 @@ class DaskExecutor(Executor):
             n = int(workers) if workers else cores()
             if n < 1:
                 raise ConfigError(f"--workers must be >= 1, got {workers!r}")
-            self._cluster = distributed.LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                scheduler_port=0, dashboard_address=None, silence_logs=40)
+            with warnings.catch_warnings():  # "port 8787 in use": another cluster's, fine
+                warnings.simplefilter("ignore", UserWarning)
+                self._cluster = distributed.LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    scheduler_port=0, dashboard_address=None, silence_logs=40)
             self.client = distributed.Client(self._cluster)
         else:
             if not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
