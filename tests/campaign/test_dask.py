@@ -97,3 +97,28 @@ def test_a_bad_scheduler_address_is_one_line():
     assert r.returncode == 2
     assert r.stderr.strip().splitlines() == [
         "hil: error: --scheduler must be an address like tcp://HOST:PORT, got 'localhost:1'"]
+
+
+TUNE_BOTH_WAYS = textwrap.dedent("""
+    import importlib.util, sys
+    from pathlib import Path
+    from hil.campaign.sweep.executors import DaskExecutor, LocalExecutor
+
+    spec = importlib.util.spec_from_file_location("tune", Path("tools/tune.py"))
+    tune = importlib.util.module_from_spec(spec)
+    sys.modules["tune"] = tune  # a module the workers cannot import: sent by value
+    spec.loader.exec_module(tune)
+    cs = tune.CostSettings(step_duration_s=2.2, road_duration_s=0.2, road_window_s=(0.0, 0.2))
+    with LocalExecutor(1) as ex:
+        a = tune.tune("pid", maxiter=1, popsize=5, seed=5, cs=cs, executor=ex)
+    with DaskExecutor(workers=2) as ex:
+        b = tune.tune("pid", maxiter=1, popsize=5, seed=5, cs=cs, executor=ex)
+    print("same" if (a["x_log10"], a["cost"]) == (b["x_log10"], b["cost"]) else "differ",
+          a["nfev"], b["nfev"])
+""")
+
+
+def test_tuning_on_dask_gives_the_local_result():
+    r = run([sys.executable, "-c", TUNE_BOTH_WAYS], timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert r.stdout.split() == ["same", "10", "10"], r.stdout

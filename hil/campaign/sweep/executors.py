@@ -20,13 +20,12 @@ from __future__ import annotations
 
 import abc
 import functools
-import importlib.util
 import multiprocessing
 import os
 import signal
-import sys
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from types import ModuleType
 from typing import Any
 
 from hil.errors import ConfigError
@@ -69,6 +68,11 @@ class Executor(abc.ABC):
 
     def close(self) -> None:  # noqa: B027 - a hook: executors without workers hold nothing
         """Release the workers (idempotent)."""
+
+    def send_by_value(self, module: ModuleType) -> None:  # noqa: B027 - as close
+        """Make ``module``'s functions and classes travel by value to the workers: for a
+        module they cannot import (a script loaded by path, as tools/tune.py). Forked local
+        workers inherit it; nothing to do here."""
 
     def describe(self) -> str:
         return f"{self.kind}, {self.workers} worker{'s' * (self.workers != 1)}"
@@ -146,23 +150,11 @@ class LocalExecutor(Executor):
             self._pool = None
 
 
-def _by_value_if_not_importable(fn: Any) -> None:
-    """A callable from a module the workers cannot import (a script loaded by path, as
-    tools/tune.py's ``tune``) travels by value (cloudpickle), not by reference."""
-    name = getattr(fn, "__module__", None) or getattr(type(fn), "__module__", None)
-    if isinstance(fn, functools.partial):
-        name = getattr(fn.func, "__module__", name)
-    mod = sys.modules.get(name or "")
-    if mod is None or name in ("__main__", "builtins"):
-        return
-    try:
-        importable = importlib.util.find_spec(name) is not None  # type: ignore[arg-type]
-    except (ImportError, ValueError):
-        importable = False
-    if not importable:
-        import cloudpickle
+def _call_pickled(fn_blob: bytes, item: Any) -> Any:
+    """On a Dask worker: the callable sent by :meth:`DaskExecutor.as_completed`, called."""
+    import cloudpickle
 
-        cloudpickle.register_pickle_by_value(mod)
+    return cloudpickle.loads(fn_blob)(item)
 
 
 class DaskExecutor(Executor):
@@ -192,11 +184,13 @@ class DaskExecutor(Executor):
             n = int(workers) if workers else cores()
             if n < 1:
                 raise ConfigError(f"--workers must be >= 1, got {workers!r}")
+            # silence_logs: the cluster's own log (a heartbeat cut by the teardown) is noise
+            # here; a task's error still reaches this client as its exception
             with warnings.catch_warnings():  # "port 8787 in use": another cluster's, fine
                 warnings.simplefilter("ignore", UserWarning)
                 self._cluster = distributed.LocalCluster(
                     n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                    scheduler_port=0, dashboard_address=None, silence_logs=40)
+                    scheduler_port=0, dashboard_address=None, silence_logs=50)
             self.client = distributed.Client(self._cluster)
         else:
             if not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
@@ -208,17 +202,27 @@ class DaskExecutor(Executor):
                 raise ConfigError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
+    def send_by_value(self, module: ModuleType) -> None:
+        if module.__name__ != "__main__":  # __main__ goes by value anyway
+            import cloudpickle
+
+            cloudpickle.register_pickle_by_value(module)
+
     def worker_pids(self) -> dict[str, int]:
         """Worker address -> process id (what a fault-tolerance test kills)."""
         return self.client.run(os.getpid)  # type: ignore[no-any-return]
 
     def as_completed(self, fn: Callable[[Any], Any], items: Sequence[Any]
                      ) -> Iterator[tuple[int, Any]]:
+        import cloudpickle
         import distributed
 
-        _by_value_if_not_importable(fn)
-        futures = [self.client.submit(fn, x, pure=False, retries=self.retries)
-                   for x in items]
+        # cloudpickle all the way down: Dask pickles a task's callable by reference unless
+        # its own module is registered by value, not what it wraps (scipy's wrapper around
+        # tools/tune.py's objective)
+        blob = cloudpickle.dumps(fn)
+        futures = [self.client.submit(_call_pickled, blob, x, pure=False,
+                                      retries=self.retries) for x in items]
         index = {f.key: i for i, f in enumerate(futures)}
         try:
             for fut, result in distributed.as_completed(futures, with_results=True):
