@@ -16,6 +16,7 @@ Tick k, for every run at once, in :class:`hil.loop.closed_loop.ClosedLoop`'s ord
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -76,13 +77,16 @@ class BatchClosedLoop:
 
 def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Scenario,
               hull: HullMotionBatch | None, controller: BatchController, dt_s: float,
-              quantize_wire: bool = False) -> list[dict[str, Any]]:
+              quantize_wire: bool = False, timings: dict[str, float] | None = None
+              ) -> list[dict[str, Any]]:
     """Run every member of the batch for ``scenario.duration_s``; one result dict each.
 
     ``params`` and ``seeds`` are the runs' plants and plant seeds (as ``plant.Plant``
     takes them), ``hull`` their excitation (one per run) or None for the scenario's own
-    (shared by all: a still hull, or a replayed file).
+    (shared by all: a still hull, or a replayed file). ``timings`` (when given) receives
+    ``setup_s`` and ``loop_s``, s.
     """
+    t0 = time.perf_counter()
     n = len(params)
     excitation: Any = hull if hull is not None else scenario.excitation
     plant = BatchPlant([noise_free(p) for p in params], dt_s=dt_s, excitation=excitation)
@@ -94,6 +98,7 @@ def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Sce
     acc = [AxisAccumulator(n, dt_s, scenario.window_s, scenario.step_time_s, steps[i])
            for i in range(2)]
     n_ticks = int(round(scenario.duration_s / dt_s))
+    t1 = time.perf_counter()
     with np.errstate(invalid="ignore", over="ignore"):
         for k in range(n_ticks):
             tau1, tau2 = loop.control(k)
@@ -102,6 +107,8 @@ def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Sce
             acc[0].add(k, ref[0] - tr.theta_az_rad, tr.tau_az_nm, tau1)
             acc[1].add(k, ref[1] - tr.theta_el_rad, tr.tau_el_nm, tau2)
             plant.step(tau1, tau2)
+    if timings is not None:
+        timings.update(setup_s=t1 - t0, loop_s=time.perf_counter() - t1)
     per_axis = [a.result() for a in acc]
     failed = controller.failed
     out = []

@@ -23,8 +23,10 @@ from .batched_model import BatchNominalMass
 __all__ = ["BatchSmcRbf", "batch_rbf_layer"]
 
 
-def batch_rbf_layer(x: tuple[np.ndarray, ...], centres: np.ndarray, b: float) -> np.ndarray:
-    """:func:`hil.controllers.smc_rbf.rbf_layer` for N runs: σ, shape (nodes, N).
+def batch_rbf_layer(x: tuple[np.ndarray, ...], centres: np.ndarray, b: float,
+                    out: np.ndarray | None = None) -> np.ndarray:
+    """:func:`hil.controllers.smc_rbf.rbf_layer` for N runs: σ, shape (nodes, N) (into
+    ``out`` when given).
 
     ``centres`` has shape (nodes, 1). The squared distance to the centre c·[1, …, 1] is
     expanded, ‖x − c·1‖² = Σxᵢ² − 2c·Σxᵢ + m·c² (m inputs), so the (nodes, N) work is two
@@ -40,7 +42,7 @@ def batch_rbf_layer(x: tuple[np.ndarray, ...], centres: np.ndarray, b: float) ->
         sx += xi
         sxx += xi * xi
     sxx *= k
-    d2 = (-2.0 * k * centres) * sx  # k·‖x − c·1‖², (nodes, N)
+    d2 = np.multiply(-2.0 * k * centres, sx, out=out)  # k·‖x − c·1‖², (nodes, N)
     d2 += sxx
     d2 += (len(x) * k) * (centres * centres)
     return np.exp(d2, out=d2)
@@ -87,6 +89,9 @@ class BatchSmcRbf(BatchController):
         self._w1 = np.zeros(shape)  # column 1 of Ŵ (az output), one column per run
         self._w2 = np.zeros(shape)
         self._sig_prev: np.ndarray | None = None
+        # σ of this tick and of the last one, alternately; and a product's scratch
+        self._sig_buf = (np.empty(shape), np.empty(shape))
+        self._tmp = np.empty(shape)
         z = np.zeros(self.n)
         self._s_prev = (z, z)
         self._s = (z, z)
@@ -116,8 +121,8 @@ class BatchSmcRbf(BatchController):
             f = 1.0 - dt * k
             w1 *= f
             w2 *= f
-        w1 += a1 * sig
-        w2 += a2 * sig
+        w1 += np.multiply(sig, a1, out=self._tmp)
+        w2 += np.multiply(sig, a2, out=self._tmp)
         wmax = self._wmax
         if wmax is not None:
             nrm = np.sqrt((w1 * w1).sum(axis=0) + (w2 * w2).sum(axis=0))
@@ -152,7 +157,9 @@ class BatchSmcRbf(BatchController):
             tau2 = tau2 + self._r2 * sw2
         if self.use_rbf:
             self._adapt(dt)
-            sig = batch_rbf_layer((e1, e2, q1, q2), self._centres, self._b)
+            buf = self._sig_buf[0] if self._sig_prev is not self._sig_buf[0] else \
+                self._sig_buf[1]
+            sig = batch_rbf_layer((e1, e2, q1, q2), self._centres, self._b, out=buf)
             tau1 = tau1 + np.einsum("jn,jn->n", self._w1, sig)  # P̂ = Ŵᵀσ(x), Eq. 9
             tau2 = tau2 + np.einsum("jn,jn->n", self._w2, sig)
             self._sig_prev = sig

@@ -85,18 +85,27 @@ def _rows(cases: Sequence[Case], results: Sequence[dict[str, Any]]) -> list[dict
             for c, r in zip(cases, results, strict=True)]
 
 
-def run_group(cases: Sequence[Case]) -> list[dict[str, Any]]:
-    """Cases of one group (see :func:`group_key`) as one batch; result rows in their order."""
+def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None
+              ) -> list[dict[str, Any]]:
+    """Cases of one group (see :func:`group_key`) as one batch; result rows in their order.
+
+    ``timings`` (when given) receives ``roads_s``, ``setup_s`` and ``loop_s``, s.
+    """
     first = cases[0]
     if any(group_key(c) != group_key(first) for c in cases):
         raise ValueError("run_group needs cases of one group")
     preset = first.run_preset()
     dt = preset.dt_s
     scenario = scenarios.build(first.scenario_spec(), dt)  # its road: the first case's only
+    t0 = time.perf_counter()
     hull = road_hulls(cases, dt, first.duration_s) if first.scenario == "road" else None
+    roads_s = time.perf_counter() - t0
     controller = make_batch_controller(preset, scenario, first.controller, len(cases))
     results = run_batch([c.plant_params() for c in cases], [c.seed for c in cases],
-                        scenario, hull, controller, dt, quantize_wire=first.quantize_wire)
+                        scenario, hull, controller, dt, quantize_wire=first.quantize_wire,
+                        timings=timings)
+    if timings is not None:
+        timings["roads_s"] = roads_s
     return _rows(cases, results)
 
 
@@ -105,11 +114,17 @@ def run_case_scalar(case: Case) -> dict[str, Any]:
     return scalar_run(case)[0]
 
 
-def scalar_run(case: Case) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """The reference run of one case: its result row and its signals.csv columns."""
+def scalar_run(case: Case, timings: dict[str, float] | None = None
+               ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The reference run of one case: its result row and its signals.csv columns.
+
+    ``timings`` (when given) receives ``roads_s`` (building the scenario) and ``loop_s``.
+    """
+    t0 = time.perf_counter()
     preset = case.run_preset()
     dt = preset.dt_s
     scenario = scenarios.build(case.scenario_spec(), dt)
+    t1 = time.perf_counter()
     plant = Plant(case.plant_params(), dt_s=dt, excitation=scenario.excitation, seed=case.seed)
     controller = factory.make_controller(preset, scenario, case.controller)
     controller.reset()
@@ -128,6 +143,8 @@ def scalar_run(case: Case) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
             meas, tau = plant.measure(), (0.0, 0.0)
         rows.append(loop.record(k, meas, tau))
         loop.step(tau)
+    if timings is not None:
+        timings.update(roads_s=t1 - t0, loop_s=time.perf_counter() - t1)
     data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
     signals = {name: data[:, i] for i, name in enumerate(COLUMNS)}
     metrics = run_metrics(signals, scenario)
@@ -146,12 +163,15 @@ def scalar_run(case: Case) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
 
 
 def run_chunk(cases: Sequence[Case], engine: str = "batched") -> dict[str, Any]:
-    """Run a chunk of cases; ``{"rows": [...], "compute_s": float, "cases": int}``.
+    """Run a chunk of cases; ``{"rows": [...], "cases", "plant_steps", "compute_s",
+    "loop_s", "roads_s"}``.
 
     The rows are in the chunk's order. ``compute_s`` is this call's wall time on the worker
-    (the executors' per-chunk overhead is measured against it).
+    (the executors' per-chunk overhead is measured against it), ``loop_s`` and ``roads_s``
+    the batched loops' and the road generation's part of it (0 with the scalar engine).
     """
     t0 = time.perf_counter()
+    loop_s = roads_s = 0.0
     if engine == "scalar":
         rows = [run_case_scalar(c) for c in cases]
     elif engine == "batched":
@@ -160,9 +180,13 @@ def run_chunk(cases: Sequence[Case], engine: str = "batched") -> dict[str, Any]:
             groups[group_key(c)].append(i)
         rows_at: list[dict[str, Any] | None] = [None] * len(cases)
         for idx in groups.values():
-            for i, row in zip(idx, run_group([cases[i] for i in idx]), strict=True):
+            tm: dict[str, float] = {}
+            for i, row in zip(idx, run_group([cases[i] for i in idx], tm), strict=True):
                 rows_at[i] = row
+            loop_s += tm["loop_s"]
+            roads_s += tm["roads_s"]
         rows = rows_at  # type: ignore[assignment]
     else:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    return {"rows": rows, "compute_s": time.perf_counter() - t0, "cases": len(cases)}
+    return {"rows": rows, "cases": len(cases), "plant_steps": sum(c.ticks for c in cases),
+            "compute_s": time.perf_counter() - t0, "loop_s": loop_s, "roads_s": roads_s}
