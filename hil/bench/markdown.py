@@ -176,8 +176,9 @@ def _sweep(s: dict[str, Any]) -> list[str]:
         out += ["### A campaign at scale", "",
                 f"`hil sweep` as a child process, local executor ({sc['workers']} workers), "
                 f"{sc['duration_s']:g} s runs: the three controllers on roads D/E at 20/30 km/h, "
-                "random plants and seeds; peak RSS of the largest process (wait4) and of the "
-                "whole process tree (sampled every 0.25 s).", ""]
+                f"random plants and seeds, chunks of {sc.get('chunk_size')} cases in both; "
+                "peak RSS of the largest process (wait4) and of the whole process tree "
+                "(sampled every 0.25 s).", ""]
         out += _table(["cases", "plant-steps", "wall", "plant-steps/s", "largest process RSS",
                        "process tree peak RSS", "exit"], [
             [c["cases"], _f(c["plant_steps"], ".3g"), _f(c["wall_s"], ".1f", " s"),

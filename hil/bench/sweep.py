@@ -29,7 +29,8 @@ REPO = Path(__file__).resolve().parents[2]
 def sweep_spec_text(name: str, n_cases: int, duration_s: float, chunk_size: int = 500,
                     mixed: bool = False) -> str:
     """A campaign file: road cases with random plants and seeds (``mixed``: the three
-    controllers on roads D/E at 20/30 km/h, else SMC-RBF on road E at 30 km/h)."""
+    controllers on roads D/E at 20/30 km/h, n_cases / 12 draws each, else SMC-RBF on road
+    E at 30 km/h)."""
     if mixed:
         grid = ("grid:\n  controller: [smc_rbf, smc, pid]\n  road_class: [D, E]\n"
                 "  speed_kmh: [20, 30]\n")
@@ -164,11 +165,16 @@ def scale_campaign(n_cases: int = 10_000, duration_s: float = 10.0, workers: int
     from hil.campaign.sweep.spec import load_spec
 
     workers = workers or cores()
-    out: dict[str, Any] = {"duration_s": duration_s, "workers": workers, "campaigns": []}
+    # chunks of one size in both campaigns (a controller's cases in 2 chunks in the small
+    # one, 10 in the large one), so the comparison is of the number of cases alone
+    per_controller_small = 4 * -(-max(12, n_cases // 5) // 12)
+    chunk = -(-per_controller_small // 2)
+    out: dict[str, Any] = {"duration_s": duration_s, "workers": workers, "chunk_size": chunk,
+                           "campaigns": []}
     with tempfile.TemporaryDirectory(prefix="bench-scale-") as tmp:
-        for n in (max(1, n_cases // 5), n_cases):
+        for n in (max(12, n_cases // 5), n_cases):
             path = Path(tmp) / f"scale-{n}.yaml"
-            path.write_text(sweep_spec_text(f"scale-{n}", n, duration_s, mixed=True),
+            path.write_text(sweep_spec_text(f"scale-{n}", n, duration_s, chunk, mixed=True),
                             encoding="utf-8")
             spec = load_spec(path)
             cases = spec.cases()

@@ -32,7 +32,8 @@ from .progress import Progress
 from .results import Journal, finalize
 from .spec import SweepSpec, load_spec
 
-__all__ = ["SweepResult", "estimate", "plan_chunks", "run_sweep", "spec_of_directory"]
+__all__ = ["SweepResult", "estimate", "plan_chunks", "run_spec_file", "run_sweep",
+           "spec_of_directory"]
 
 SPEC_COPY = "spec.yaml"
 META = "campaign.json"
@@ -40,12 +41,15 @@ META = "campaign.json"
 
 def plan_chunks(cases: Sequence[Case], chunk_size: int) -> list[list[Case]]:
     """Chunks of at most ``chunk_size`` cases, each within one group (one batch each),
-    nearly equal in size; groups in order of their first case."""
+    nearly equal in size; groups in order of their first case. Within a group the road
+    cases are taken road by road (class, speed), so a chunk generates few kinds of road
+    (each costs a fixed ~0.5 s for 10 s runs besides ~4 ms per case)."""
     groups: dict[tuple[Any, ...], list[Case]] = defaultdict(list)
     for c in cases:
         groups[group_key(c)].append(c)
     out = []
     for members in groups.values():
+        members.sort(key=lambda c: (c.road_class, c.speed_kmh, c.index))
         k = math.ceil(len(members) / chunk_size)
         size = math.ceil(len(members) / k)
         out += [members[i:i + size] for i in range(0, len(members), size)]
@@ -143,6 +147,17 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
                                        "ran": len(todo), "chunks": len(chunks),
                                        "executor": executor.describe()})
     return res
+
+
+def run_spec_file(path: str | Path, out_dir: Path, *, workers: int | None = None,
+                  figures: bool = True, progress: Progress | None = None) -> SweepResult:
+    """A committed campaign file run start to finish on this machine's cores (what a
+    caller such as ``hil reproduce`` needs: the rows are then in ``out_dir``/results.csv)."""
+    from .executors import LocalExecutor
+
+    with LocalExecutor(workers) as ex:
+        return run_sweep(load_spec(path), Path(out_dir), ex, figures=figures,
+                         progress=progress)
 
 
 def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60) -> dict[str, Any]:
