@@ -228,8 +228,10 @@ class InertialEstimator:
             if dt < 0.0:
                 raise ValueError(f"time ran backwards: t_s={t_s!r} after {self._t_prev_s!r}")
             half = 0.5 * dt
-            self.theta_az_rad += half * (self._w_az_prev + omega_az_rad_s)
-            self.theta_el_rad += half * (self._w_el_prev + omega_el_rad_s)
+            # rebound, not +=: the same code runs on numpy arrays of N runs (the batched
+            # controllers of hil.campaign.sweep), where += would write into arrays others hold
+            self.theta_az_rad = self.theta_az_rad + half * (self._w_az_prev + omega_az_rad_s)
+            self.theta_el_rad = self.theta_el_rad + half * (self._w_el_prev + omega_el_rad_s)
             nom = self.nominal_dt_s
             if nom is not None and abs(dt - nom) > 0.5 * nom:
                 self.dt_anomaly_count += 1

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from hil.campaign.sweep.batched_base import BatchInertialEstimator
 from hil.campaign.sweep.batched_model import BatchNominalMass
 from hil.campaign.sweep.batched_registry import BATCHED, make_batch_controller
 from hil.config import scenarios
@@ -121,15 +120,17 @@ def test_a_non_finite_torque_fails_that_run_only():
     assert tau1[1] == tau2[1] == 0.0 and tau1[0] != 0.0
 
 
-def test_estimator_equals_the_scalar_one():
+def test_the_estimator_on_arrays_equals_it_on_floats():
     rng = np.random.default_rng(5)
-    est = BatchInertialEstimator(3, 1e-3)
+    est = InertialEstimator(1e-3)  # what the batched controllers feed arrays
     ref = [InertialEstimator(1e-3) for _ in range(3)]
     t = 0.0
     for k in range(200):
         t += 1e-3 if k != 50 else 3e-3  # one overrun
         m = rng.normal(size=(4, 3))
+        held = m.copy()
         est.update(t, *m)
+        assert np.array_equal(m, held)  # it never writes into the arrays it is given
         for j, e in enumerate(ref):
             e.update(t, *(float(x) for x in m[:, j]))
     assert est.theta_az_rad.tolist() == [e.theta_az_rad for e in ref]

@@ -15,71 +15,21 @@ commands zero torque from then on (the safe state of the plant side), for good.
 
 The gains and the reference are one for the whole batch (the runs of a batch differ in
 their plant and excitation, not in their controller); the reference is sampled once per
-tick as plain floats.
+tick as plain floats. The inertial estimate is :class:`hil.controllers.InertialEstimator`
+itself, fed (N,) arrays (its trapezoid runs unchanged on them; dt is one float per tick).
 """
 
 from __future__ import annotations
 
 import abc
-import math
 
 import numpy as np
 
-from hil.controllers import Controller, Reference
+from hil.controllers import Controller, InertialEstimator, Reference
 
-__all__ = ["BatchController", "BatchInertialEstimator", "BatchTorques", "batch_switch"]
+__all__ = ["BatchController", "BatchTorques", "batch_switch"]
 
 BatchTorques = tuple[np.ndarray, np.ndarray]
-
-
-class BatchInertialEstimator:
-    """:class:`hil.controllers.InertialEstimator` for N runs that share the time grid.
-
-    ``theta = q_enc(first update) + ∫ omega_gyro dt`` (trapezoidal), per run; ``dt`` comes
-    from successive ``t_s`` (one float for the whole batch), as in the scalar estimator.
-    """
-
-    def __init__(self, n: int, nominal_dt_s: float | None = None) -> None:
-        if nominal_dt_s is not None and not (nominal_dt_s > 0 and math.isfinite(nominal_dt_s)):
-            raise ValueError(f"dt_s must be > 0, got {nominal_dt_s!r}")
-        self.n = n
-        self.nominal_dt_s = nominal_dt_s
-        self.reset()
-
-    def reset(self) -> None:
-        z = np.zeros(self.n)
-        self.theta_az_rad = z
-        self.theta_el_rad = z
-        self.dt_s = 0.0
-        self.dt_anomaly_count = 0
-        self._t_prev_s = 0.0
-        self._w_az_prev = z
-        self._w_el_prev = z
-        self._started = False
-
-    def update(self, t_s: float, q_az_rad: np.ndarray, q_el_rad: np.ndarray,
-               omega_az_rad_s: np.ndarray, omega_el_rad_s: np.ndarray) -> float:
-        """Advance every run to ``t_s``; returns the ``dt_s`` used (0 on the first update)."""
-        if not self._started:
-            self._started = True
-            self.theta_az_rad = np.array(q_az_rad, dtype=float)
-            self.theta_el_rad = np.array(q_el_rad, dtype=float)
-            dt = 0.0
-        else:
-            dt = t_s - self._t_prev_s
-            if dt < 0.0:
-                raise ValueError(f"time ran backwards: t_s={t_s!r} after {self._t_prev_s!r}")
-            half = 0.5 * dt
-            self.theta_az_rad = self.theta_az_rad + half * (self._w_az_prev + omega_az_rad_s)
-            self.theta_el_rad = self.theta_el_rad + half * (self._w_el_prev + omega_el_rad_s)
-            nom = self.nominal_dt_s
-            if nom is not None and abs(dt - nom) > 0.5 * nom:
-                self.dt_anomaly_count += 1
-        self._t_prev_s = t_s
-        self._w_az_prev = omega_az_rad_s
-        self._w_el_prev = omega_el_rad_s
-        self.dt_s = dt
-        return dt
 
 
 def batch_switch(kind: str, s: np.ndarray, phi: float) -> np.ndarray:
@@ -114,6 +64,11 @@ class BatchController(abc.ABC):
     def __init__(self, scalar: Controller, n: int) -> None:
         if n < 1:
             raise ValueError(f"a batch needs n >= 1 runs, got {n!r}")
+        self.gains = scalar.gains  # type: ignore[attr-defined]
+        if self.gains.gravity_ff:  # pragma: no cover - the nominal model has no gravity today
+            raise NotImplementedError("batched gravity feed-forward")
+        self.estimator = InertialEstimator(
+            scalar.estimator.nominal_dt_s)  # type: ignore[attr-defined]
         self.scalar = scalar
         self.n = n
         self.tau_max_nm = scalar.tau_max_nm

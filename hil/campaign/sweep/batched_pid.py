@@ -16,7 +16,7 @@ import numpy as np
 
 from hil.controllers import PidController
 
-from .batched_base import BatchController, BatchInertialEstimator, BatchTorques
+from .batched_base import BatchController, BatchTorques
 
 __all__ = ["BatchPid"]
 
@@ -25,12 +25,8 @@ class BatchPid(BatchController):
     """Two PIDs (az, el) per run on θ̂, D on the gyro rate, anti-windup on the limit."""
 
     def __init__(self, scalar: PidController, n: int) -> None:
-        gains = scalar.gains
-        if gains.gravity_ff:  # pragma: no cover - the nominal model has no gravity today
-            raise NotImplementedError("batched gravity feed-forward")
         super().__init__(scalar, n)
-        self.gains = gains
-        self.estimator = BatchInertialEstimator(n, scalar.estimator.nominal_dt_s)
+        gains = scalar.gains
         self._kp, self._ki, self._kd = gains.Kp, gains.Ki, gains.Kd
         self._filtered = gains.derivative == "filtered"
         self._tf = gains.derivative_tau_s

@@ -17,7 +17,7 @@ import numpy as np
 
 from hil.controllers import SmcRbfController, SmcRbfGains
 
-from .batched_base import BatchController, BatchInertialEstimator, BatchTorques, batch_switch
+from .batched_base import BatchController, BatchTorques, batch_switch
 from .batched_model import BatchNominalMass
 
 __all__ = ["BatchSmcRbf", "batch_rbf_layer"]
@@ -56,13 +56,9 @@ class BatchSmcRbf(BatchController):
     """
 
     def __init__(self, scalar: SmcRbfController, n: int, mass: BatchNominalMass) -> None:
-        gains = scalar.gains
-        if gains.gravity_ff:  # pragma: no cover - the nominal model has no gravity today
-            raise NotImplementedError("batched gravity feed-forward")
         super().__init__(scalar, n)
-        self.gains = gains
+        gains = scalar.gains
         self.use_rbf = scalar.use_rbf
-        self.estimator = BatchInertialEstimator(n, scalar.estimator.nominal_dt_s)
         self._mass = mass.masses
         self._sw = gains.switching
         self._l1, self._l2 = gains.Lambda
