@@ -9,6 +9,7 @@ same plant parameters, the same roads, the same noise seeds) and agree within 1e
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,3 +140,36 @@ def test_the_scalar_reference_is_hil_sim():
     for ax in ("az", "el"):
         for key, v in res.summary["metrics"][ax].items():
             assert row[f"{ax}.{key}"] == v
+
+
+def assert_rows_equal(cases):
+    for case, row in zip(cases, run_chunk(cases)["rows"], strict=True):
+        ref = run_case_scalar(case)
+        for key in METRICS:
+            a, b = row[key], ref[key]
+            if isinstance(b, float) and a is not None:
+                assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=f"{case.label()}: {key}")
+            else:
+                assert a == b, f"{case.label()}: {key}: {a!r} != {b!r}"
+
+
+def test_a_replayed_hull_motion_both_ways():
+    csv = str(Path(__file__).resolve().parents[2] / "configs/excitation/road_E_30kmh.csv")
+    assert_rows_equal([case_from_factors(i, {
+        "controller": c, "scenario": "replay", "excitation": csv, "excitation_scale": 1.5,
+        "duration_s": 1.0, "seed": i}) for i, c in enumerate(("smc", "pid"))])
+
+
+def test_a_failing_controller_goes_to_safe_state_both_ways(tmp_path):
+    # the paper's plant (no actuator limits) and a learning rate of 1e300: the weights and
+    # the torque explode, the plant's state goes non-finite, the law returns NaN
+    preset = tmp_path / "explode.yaml"
+    preset.write_text("plant_base: paper\ncontrollers:\n  smc_rbf: {switching: sgn, "
+                      "Gamma: [1.0e-300, 1.0e-300]}\n", encoding="utf-8")
+    cases = [case_from_factors(0, {"controller": "smc_rbf", "preset": str(preset),
+                                   "duration_s": 3.0}),
+             case_from_factors(1, {"controller": "smc_rbf", "duration_s": 3.0})]
+    assert_rows_equal(cases)
+    rows = run_chunk(cases)["rows"]  # the campaign goes on: the chunk's other case completes
+    assert [r["ended"] for r in rows] == ["controller_failed", "completed"]
+    assert [r["safe_state_entries"] for r in rows] == [1, 0]
