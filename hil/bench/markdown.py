@@ -170,6 +170,10 @@ def _sweep(s: dict[str, Any]) -> list[str]:
                               if kind == "dask" else ""))
         if ex.get("dask_skipped"):
             out.append(f"- dask: skipped, {ex['dask_skipped']}")
+        if "machine_parallel_capacity" in ex:
+            cap = " / ".join(_f(c, ".2f", "x") for c in ex["machine_parallel_capacity"])
+            out.append(f"- what the machine gave, before / after: 2 processes of pure Python "
+                       f"ran {cap} as fast as 1 (2x on two free cores)")
         out.append("")
     sc = s.get("scale")
     if sc and "campaigns" in sc:

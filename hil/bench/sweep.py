@@ -3,7 +3,9 @@
 - :func:`executor_scaling`: one campaign of ``n_cases`` road cases on 1 and on 2 workers,
   with the local pool and (if dask[distributed] is installed) a Dask LocalCluster; the
   ratio of the wall times (the cluster's start excluded) and the per-chunk overhead,
-  ``(wall × workers − Σ chunk compute) / chunks``.
+  ``(wall × workers − Σ chunk compute) / chunks``; beside them what the machine could give
+  (:func:`parallel_capacity`: two processes of pure Python against one), since on a
+  shared machine the second core is not always free.
 - :func:`scale_campaign`: ``hil sweep`` as a child process on campaigns of two sizes (the
   second five times the first), 10 s runs: wall time, the largest process's peak RSS
   (``wait4``) and the whole process tree's peak RSS, sampled. Memory must not grow with
@@ -49,6 +51,28 @@ def sweep_spec_text(name: str, n_cases: int, duration_s: float, chunk_size: int 
             "    gyro_noise_scale: {choice: [1, 2]}\n")
 
 
+def _spin(n: int) -> float:
+    t0 = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i * i
+    return time.perf_counter() - t0
+
+
+def parallel_capacity(n: int = 5_000_000) -> float:
+    """How much faster 2 processes get through 2 equal pure-Python loops than 1 process
+    (2.0 on two free cores): what this machine had to give while the executors ran."""
+    import multiprocessing
+
+    alone = _spin(n)
+    ctx = multiprocessing.get_context("fork" if "fork" in
+                                      multiprocessing.get_all_start_methods() else "spawn")
+    t0 = time.perf_counter()
+    with ctx.Pool(2) as pool:
+        pool.map(_spin, [n, n])
+    return 2.0 * alone / (time.perf_counter() - t0)
+
+
 def executor_scaling(n_cases: int = 2000, duration_s: float = 2.0, chunk_size: int = 250,
                      dask: bool = True) -> dict[str, Any]:
     """Wall time of one campaign on 1 and 2 workers, local pool and (``dask``) Dask."""
@@ -72,6 +96,8 @@ def executor_scaling(n_cases: int = 2000, duration_s: float = 2.0, chunk_size: i
         except ImportError:
             out["dask_skipped"] = ("dask[distributed] is not installed "
                                    "(pip install -e '.[cluster]')")
+    spin = max(200_000, 2500 * n_cases)
+    out["_capacity_before"] = parallel_capacity(spin)
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         path = Path(tmp) / "scaling.yaml"
         path.write_text(sweep_spec_text("scaling", n_cases, duration_s, chunk_size),
@@ -90,6 +116,8 @@ def executor_scaling(n_cases: int = 2000, duration_s: float = 2.0, chunk_size: i
                     "wall_s": res.wall_s, "compute_s": res.compute_s,
                     "overhead_per_chunk_s": (res.wall_s * workers - res.compute_s)
                     / res.chunks}
+    cap = [out.pop("_capacity_before"), parallel_capacity(spin)]
+    out["machine_parallel_capacity"] = cap  # before and after the runs
     for kind in kinds:
         one, two = out["runs"][f"{kind}-1"], out["runs"][f"{kind}-2"]
         out[f"{kind}_speedup_2_over_1"] = one["wall_s"] / two["wall_s"]
