@@ -54,6 +54,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"  estimated time: about {format_duration(est['estimated_s'])} on "
               f"{est['workers']} worker{'s' * (est['workers'] != 1)}")
         return 0
+    cases = spec.cases()  # every case valid before anything starts
     with executors.make_executor(args.executor, scheduler=args.scheduler,
                                  workers=args.workers) as ex:
         print(f"sweep {spec.name}: {spec.n_cases} cases -> {out} ({ex.describe()})",
@@ -61,7 +62,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         try:
             res = campaign.run_sweep(spec, out, ex, resume=args.resume is not None,
                                      engine=args.engine, chunk_size=args.chunk_size,
-                                     figures=not args.no_figures)
+                                     figures=not args.no_figures, cases=cases)
         except KeyboardInterrupt:
             print(f"hil: interrupted; the finished cases are in {out}/journal.csv, "
                   f"hil sweep --resume {out} continues", file=sys.stderr)

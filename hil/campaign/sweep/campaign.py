@@ -99,15 +99,17 @@ def _start_directory(spec: SweepSpec, out_dir: Path, resume: bool) -> None:
 def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: bool = False,
               engine: str | None = None, chunk_size: int | None = None,
               progress: Progress | None = None, figures: bool = True,
-              on_chunk: Callable[[int, dict[str, Any]], None] | None = None) -> SweepResult:
+              on_chunk: Callable[[int, dict[str, Any]], None] | None = None,
+              cases: Sequence[Case] | None = None) -> SweepResult:
     """Run (or resume) ``spec``'s campaign in ``out_dir`` on ``executor``.
 
+    ``cases`` are ``spec.cases()`` when the caller has expanded them already.
     ``on_chunk(i, result)`` is called after chunk ``i``'s rows are on disk (tests use it to
     interrupt or to kill a worker). Raises KeyboardInterrupt through, after the workers
     are stopped and the journal closed.
     """
     out_dir = Path(out_dir)
-    cases = spec.cases()
+    cases = list(cases) if cases is not None else spec.cases()
     _start_directory(spec, out_dir, resume)
     journal = Journal(out_dir)
     done = journal.done()
@@ -184,7 +186,7 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60) -> dict[s
                                      scenario="step" if c.scenario == "road" else c.scenario)
                  for i in range(n)]
         t0 = time.perf_counter()
-        run_chunk(probe)
+        run_chunk(probe, spec.engine)
         rate = n * calibrate_ticks / (time.perf_counter() - t0)
         rates[name] = rate
         seconds += steps[name] / rate

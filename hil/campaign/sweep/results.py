@@ -29,6 +29,8 @@ from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+from hil.errors import ConfigError
+
 from .cases import FACTORS
 from .engine import METRICS
 
@@ -136,7 +138,8 @@ def _scan(path: Path) -> Iterator[tuple[dict[str, Any], int, int]]:
     with open(path, "rb") as fh:
         header = fh.readline()
         if header.decode("utf-8").rstrip("\n").split(",") != list(COLUMNS):
-            raise ValueError(f"{path}: not a journal of this version (other columns)")
+            raise ConfigError(f"{path}: written by another version of hil sweep (other "
+                              "columns); start a new campaign directory")
         offset = len(header)
         for raw in fh:
             length = len(raw)
