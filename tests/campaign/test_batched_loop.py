@@ -116,17 +116,8 @@ def cases_both_ways():
 
 def test_batched_cases_equal_the_scalar_reference():
     cases = cases_both_ways()
-    batched = run_chunk(cases)["rows"]
-    for case, row in zip(cases, batched, strict=True):
-        ref = run_case_scalar(case)
-        assert row["case"] == ref["case"] == case.key
-        for key in METRICS:
-            a, b = row[key], ref[key]
-            if isinstance(b, float) and a is not None:
-                assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=f"{case.label()}: {key}")
-            else:
-                assert a == b, f"{case.label()}: {key}: {a!r} != {b!r}"
-        assert row["ended"] == "completed"
+    assert_rows_equal(cases)
+    assert all(r["ended"] == "completed" for r in run_chunk(cases)["rows"])
 
 
 def test_the_scalar_reference_is_hil_sim():
@@ -143,8 +134,10 @@ def test_the_scalar_reference_is_hil_sim():
 
 
 def assert_rows_equal(cases):
+    """Each case's row batched (one chunk) equals its scalar reference row within 1e-9."""
     for case, row in zip(cases, run_chunk(cases)["rows"], strict=True):
         ref = run_case_scalar(case)
+        assert row["case"] == ref["case"] == case.key
         for key in METRICS:
             a, b = row[key], ref[key]
             if isinstance(b, float) and a is not None:
