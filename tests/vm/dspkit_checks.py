@@ -22,7 +22,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bridge_checks as bc  # noqa: E402
 
-C_DSP = ["--impl", "c"]
+# pid: the C kit has no port of the redesigned smc_rbf yet (docs/dsp-kit.md)
+C_DSP = ["--impl", "c", "--controller", "pid"]
 LOCKSTEP_S = "10"
 
 
