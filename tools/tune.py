@@ -17,6 +17,12 @@ Usage::
     python tools/tune.py --workers 2          # tune smc_rbf_paper, smc_rbf, pid; print
     python tools/tune.py --workers 2 --write  # ... and update configs/presets/bench.yaml
     python tools/tune.py --controllers pid --maxiter 2 --pop-per-dim 1   # a quick look
+    python tools/tune.py --executor dask --scheduler tcp://HOST:8786   # on a Dask cluster
+
+A generation's cost evaluations go through the executor of ``hil sweep``
+(hil.campaign.sweep.executors: the local process pool, or Dask), passed to scipy as its
+map-like ``workers``; each evaluation runs the closed loop of hil.loop.closed_loop, the tick
+``hil sim`` runs. The result does not depend on the executor or the number of workers.
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from hil.campaign.sweep.executors import EXECUTORS
 from hil.controllers import ControllerError
 from hil.controllers.registry import NAMES
 
@@ -326,11 +333,19 @@ class Objective:
 
 
 def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers: int = 1,
-         cs: CostSettings | None = None, preset_name: str = "bench") -> dict[str, Any]:
+         cs: CostSettings | None = None, preset_name: str = "bench",
+         executor: Any = None) -> dict[str, Any]:
     """Differential evolution over ``SPACES[controller]`` with ``pop_per_dim`` members per
-    dimension; returns gains, cost and budget."""
+    dimension; returns gains, cost and budget.
+
+    The cost evaluations of a generation go through ``executor`` (a
+    hil.campaign.sweep.executors.Executor: any map-like), or a local pool of ``workers``
+    processes when it is None (1: in this process).
+    """
     from scipy.optimize import differential_evolution
     from scipy.stats import qmc
+
+    from hil.campaign.sweep.executors import LocalExecutor
 
     space = SPACES[controller]
     bounds = [(lo, hi) for _, _, lo, hi in space]
@@ -342,24 +357,18 @@ def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers:
     init = lo + qmc.LatinHypercube(d=len(space), seed=seed).random(popsize) * (hi - lo)
     obj = Objective(controller, preset_name, cs, seed=0)
     t0 = time.perf_counter()
-    pool = None
-    mapper: Any = 1
-    if workers > 1:
-        import multiprocessing
-
-        # fork: the workers inherit the imported modules (and work from a script or stdin)
-        pool = multiprocessing.get_context("fork").Pool(workers)
-        mapper = pool.map
+    own = executor is None
+    ex = LocalExecutor(workers) if own else executor
+    ex.send_by_value(sys.modules[Objective.__module__])  # this script: workers cannot import it
     try:
         res = differential_evolution(
             obj, bounds, init=init, maxiter=maxiter, seed=seed, polish=False, tol=0.0,
             atol=0.0, mutation=(0.5, 1.0), recombination=0.7, updating="deferred",
-            workers=mapper,
+            workers=ex.map,
         )
     finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
+        if own:
+            ex.close()
     wall = time.perf_counter() - t0
     tau_max = joint_limits_nm(obj.preset().plant)
     gains = gains_from_vector(controller, res.x, tau_max, obj.preset().model.inertia_at_zero())
@@ -455,6 +464,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=1,
                    help="processes evaluating a generation (default: 1; results do not "
                    "depend on it)")
+    p.add_argument("--executor", choices=EXECUTORS, default="local",
+                   help="where a generation's evaluations run: local processes (default) "
+                   "or a Dask cluster (hil sweep's executors)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help="Dask scheduler (default with --executor dask: a LocalCluster of "
+                   "--workers processes)")
     p.add_argument("--write", action="store_true",
                    help="write the tuned gains into the controllers section of "
                    "configs/presets/bench.yaml")
@@ -463,14 +478,24 @@ def main(argv: list[str] | None = None) -> int:
     bad = [c for c in names if c not in TUNED]
     if bad:
         p.error(f"unknown controller {bad[0]!r} (expected {', '.join(TUNED)})")
+    from hil.campaign.sweep.executors import make_executor
+    from hil.errors import HilError
+
+    try:
+        executor = make_executor(args.executor, scheduler=args.scheduler,
+                                 workers=args.workers)
+    except HilError as exc:
+        p.error(str(exc))
     results = []
-    for c in names:
-        r = tune(c, maxiter=args.maxiter, pop_per_dim=args.pop_per_dim, seed=args.seed,
-                 workers=args.workers)
-        results.append(r)
-        parts = ", ".join(f"{k} {v:.4g}" for k, v in r["parts"].items() if k != "J")
-        print(f"{c}: J = {r['cost']:.4g} after {r['nfev']} evaluations, {r['wall_s']:.0f} s "
-              f"wall\n  {parts}\n  gains: {r['gains']}", flush=True)
+    with executor:
+        for c in names:
+            r = tune(c, maxiter=args.maxiter, pop_per_dim=args.pop_per_dim, seed=args.seed,
+                     executor=executor)
+            results.append(r)
+            parts = ", ".join(f"{k} {v:.4g}" for k, v in r["parts"].items() if k != "J")
+            print(f"{c}: J = {r['cost']:.4g} after {r['nfev']} evaluations, {r['wall_s']:.0f} "
+                  f"s wall on {executor.describe()}\n  {parts}\n  gains: {r['gains']}",
+                  flush=True)
     if args.write:
         cmd = "python tools/tune.py " + " ".join(argv if argv is not None else sys.argv[1:])
         write_bench_yaml(results, cmd.strip())

@@ -1,13 +1,16 @@
 """Many road runs at once: one vectorised state array (plant.batch.BatchPlant).
 
+Two figures. :func:`measure_batch` is the plant's: BatchPlant under a vectorised PD (below).
+:func:`measure_closed_loop` is the campaign engine's (``hil sweep``): the real controllers'
+batched twins (hil/campaign/sweep/batched_*.py) driving BatchPlant with per-run roads,
+parameters and gyro noise, against the scalar path (``hil sim``'s loop) on a subset of the
+same cases, per controller; then the same runs split over every core by the local executor.
+
 Each run is a :class:`RunSpec` (road seed, parameter set); an *executor* is any callable
 ``executor(specs, settings, timings=None) -> list[RunResult]``. :func:`local_executor`
 generates the runs' roads (:func:`plant.batch.road_hull_motions`, one per road seed) and
-steps them all as one BatchPlant with per-plant excitation in this process. The seam is the
-function signature and the settings are small (road class, speed, duration; no arrays), so
-a Dask or Ray executor would split ``specs`` into chunks, call :func:`local_executor` on
-each chunk on a worker (each worker generating its own roads) and concatenate the results
-(nothing here imports either).
+steps them all as one BatchPlant with per-plant excitation in this process. (Campaigns of
+real cases go out in chunks through hil.campaign.sweep.executors: hil/bench/sweep.py.)
 
 The closed loop is a vectorised PD holding zero relative angle (numpy, in this module):
 no software controller of hil.controllers runs on arrays, and the figure is about the
@@ -200,5 +203,91 @@ def batch_scaling(sizes: Sequence[int] = (1000, 10000), n_ticks: int = 200) -> l
     return out
 
 
+def closed_loop_cases(controller: str, n_runs: int, duration_s: float, seed: int = 0,
+                      rel: float = 0.3) -> list[Any]:
+    """``n_runs`` sweep cases: road E at 30 km/h, road and noise seed = run seed, the plant's
+    inertia and friction each x U[1 - rel, 1 + rel] (hil.campaign.sweep.mismatch)."""
+    from hil.campaign.sweep.cases import case_from_factors
+
+    rng = np.random.default_rng(seed)
+    return [case_from_factors(i, {
+        "controller": controller, "scenario": "road", "road_class": "E", "speed_kmh": 30.0,
+        "seed": seed + i, "duration_s": duration_s,
+        "mismatch.inertia": float(rng.uniform(1 - rel, 1 + rel)),
+        "mismatch.friction": float(rng.uniform(1 - rel, 1 + rel))}) for i in range(n_runs)]
+
+
+def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int = 5,
+                        repeats: int = 3, controllers: Sequence[str] | None = None,
+                        workers: int | None = None) -> dict[str, Any]:
+    """Plant-steps/s of the batched closed loop per controller, and the scalar path's.
+
+    Per controller: ``n_runs`` cases as one batch in this process (the loop alone: roads
+    and set-up timed apart), median of ``repeats``; the first ``subset`` cases through the
+    scalar reference (hil.campaign.sweep.engine.scalar_run: plant.Plant, the scalar
+    controller, hil.loop.closed_loop's tick with its signals row, hil.record.metrics), the
+    loop alone; the largest relative difference of their μθ. Then the ``n_runs`` cases in
+    ``workers`` chunks on the local executor (all cores): the sum of the concurrent loops'
+    rates and the end-to-end rate (roads, set-up and the pool included).
+    """
+    from hil.campaign.sweep.engine import run_chunk, run_group, scalar_run
+    from hil.campaign.sweep.executors import LocalExecutor, cores
+    from hil.controllers import registry
+
+    names = tuple(controllers or registry.NAMES)
+    workers = workers or cores()
+    out: dict[str, Any] = {"runs": n_runs, "duration_s": duration_s, "subset": subset,
+                           "repeats": repeats, "workers": workers, "controllers": {}}
+    for name in names:
+        cases = closed_loop_cases(name, n_runs, duration_s)
+        ticks = cases[0].ticks
+        runs = []
+        rows: list[dict[str, Any]] = []
+        for _ in range(repeats):
+            tm: dict[str, float] = {}
+            rows = run_group(cases, tm)
+            runs.append(tm)
+        loop_s = statistics.median(r["loop_s"] for r in runs)
+        sub = []
+        diff = 0.0
+        for case, row in zip(cases[:subset], rows, strict=False):
+            tm = {}
+            ref, _ = scalar_run(case, tm)
+            sub.append(tm)
+            for key in ("az.mean_abs_error_rad", "el.mean_abs_error_rad"):
+                diff = max(diff, abs(row[key] - ref[key]) / abs(ref[key]))
+        scalar_loop_s = sum(r["loop_s"] for r in sub)
+        batch_rate = n_runs * ticks / loop_s
+        scalar_rate = len(sub) * ticks / scalar_loop_s
+        per = -(-n_runs // workers)
+        chunks = [cases[i:i + per] for i in range(0, n_runs, per)]
+        t0 = time.perf_counter()
+        with LocalExecutor(workers) as ex:
+            parts = [r for _, r in ex.as_completed(run_chunk, chunks)]
+        wall = time.perf_counter() - t0
+        out["controllers"][name] = {
+            "ticks_per_run": ticks,
+            "batch_loop_s": loop_s,
+            "batch_roads_s": statistics.median(r["roads_s"] for r in runs),
+            "batch_setup_s": statistics.median(r["setup_s"] for r in runs),
+            "batch_plant_steps_per_s": batch_rate,
+            "scalar_plant_steps_per_s": scalar_rate,
+            "ratio_batch_over_scalar": batch_rate / scalar_rate,
+            "max_rel_mu_difference_vs_scalar": diff,
+            "all_cores_chunks": len(chunks),
+            "all_cores_loop_plant_steps_per_s": sum(p["plant_steps"] / p["loop_s"]
+                                                    for p in parts),
+            "all_cores_end_to_end_plant_steps_per_s": n_runs * ticks / wall,
+            "all_cores_wall_s": wall,
+        }
+    rbf = out["controllers"].get("smc_rbf")
+    if rbf is not None:
+        best = max(rbf["batch_plant_steps_per_s"], rbf["all_cores_loop_plant_steps_per_s"])
+        out["target_plant_steps_per_s"] = 3e6
+        out["target_met"] = best >= 3e6
+    return out
+
+
 __all__ = ["BatchSettings", "Executor", "RunResult", "RunSpec", "batch_scaling",
-           "local_executor", "measure_batch", "one_by_one"]
+           "closed_loop_cases", "local_executor", "measure_batch", "measure_closed_loop",
+           "one_by_one"]

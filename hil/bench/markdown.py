@@ -113,15 +113,85 @@ def _batch(s: dict[str, Any]) -> list[str]:
     out += [sc.get("what", "") + ":", ""]
     out += _table(["runs", "plant-steps/s"], [[x["runs"], _f(x["plant_steps_per_s"], ".3g")]
                                                for x in sc.get("sizes", [])])
-    out += ["Executor seam: hil.bench.batch.Executor = (specs, settings) -> results; "
-            "local_executor runs one BatchPlant; a Dask/Ray executor would map chunks of "
-            "specs to local_executor on workers. Each run drives on its own road (per-plant "
-            f"excitation); generating the {b['runs']} roads took "
-            f"{_f(b.get('batch_roads_s'), '.2f', ' s')} batched (not in plant-steps/s).", ""]
+    out += [f"Each run drives on its own road (per-plant excitation); generating the "
+            f"{b['runs']} roads took {_f(b.get('batch_roads_s'), '.2f', ' s')} batched (not "
+            "in plant-steps/s). The campaign engine's executors (hil.campaign.sweep."
+            "executors: local pool, Dask) are measured below.", ""]
     if not b["target_met"]:
         out += ["Missed at this batch size: numpy's per-call overhead (~60 array operations "
                 "per RK4 stage on 1000-element arrays) dominates; the bare step is faster at "
                 "larger N (table above).", ""]
+    return out + _sweep(s)
+
+
+def _sweep(s: dict[str, Any]) -> list[str]:
+    """The campaign engine (hil sweep): batched closed loop, executors, a campaign at scale."""
+    out: list[str] = []
+    cl = s.get("closed_loop")
+    if cl:
+        out += ["### Batched closed loop with the real controllers (hil sweep's engine)", "",
+                f"{cl['runs']} runs per controller, each on its own ISO 8608 road E at 30 km/h "
+                f"with its own gyro-noise stream (plant.Plant's), plant inertia and friction "
+                f"each x U[0.7, 1.3], {cl['duration_s']:g} s at 1 kHz: the batched twins of the "
+                "controllers on BatchPlant, in one process (the loop alone; roads and set-up "
+                f"apart; median of {cl['repeats']}), vs the scalar path (hil sim's loop, "
+                f"plant.Plant + the scalar controller) on the first {cl['subset']} cases; then "
+                f"the same runs in {cl['workers']} chunks on the local executor (all cores).",
+                ""]
+        rows = []
+        for name, c in cl["controllers"].items():
+            rows.append([name, _f(c["batch_plant_steps_per_s"], ".3g"),
+                         _f(c["scalar_plant_steps_per_s"], ".3g"),
+                         _f(c["ratio_batch_over_scalar"], ".1f", "x"),
+                         _f(c["all_cores_loop_plant_steps_per_s"], ".3g"),
+                         _f(c["all_cores_end_to_end_plant_steps_per_s"], ".3g"),
+                         _f(c["max_rel_mu_difference_vs_scalar"], ".1e")])
+        out += _table(["controller", "batched, 1 process", "scalar", "ratio",
+                       f"batched, {cl['workers']} processes (loops)",
+                       "end to end (roads, pool)", "μθ vs scalar (rel.)"], rows)
+        if "target_met" in cl:
+            out += [f"Target (issue 12): SMC-RBF >= 3e6 plant-steps/s at {cl['runs']} runs: "
+                    f"{_met(cl['target_met'])}.", ""]
+    ex = s.get("executors")
+    if ex:
+        out += ["### Executors", "",
+                f"One campaign of {ex['cases']} road cases ({ex['duration_s']:g} s each, chunks "
+                f"of {ex['chunk_size']}) through hil.campaign.sweep.run_sweep on 1 and 2 "
+                "workers (the cluster's start excluded); per-chunk overhead = (wall x workers "
+                "- the chunks' own compute) / chunks.", ""]
+        out += _table(["executor", "chunks", "wall", "overhead per chunk"], [
+            [r["executor"], r["chunks"], _f(r["wall_s"], ".2f", " s"),
+             _f(r["overhead_per_chunk_s"], ".3f", " s")] for r in ex["runs"].values()])
+        for kind in ("local", "dask"):
+            if f"{kind}_speedup_2_over_1" in ex:
+                out.append(f"- {kind}: 2 workers / 1 worker = "
+                           f"{_f(ex[f'{kind}_speedup_2_over_1'], '.2f', 'x')}"
+                           + (f" (target >= 1.7x: {_met(ex['target_met'])})"
+                              if kind == "dask" else ""))
+        if ex.get("dask_skipped"):
+            out.append(f"- dask: skipped, {ex['dask_skipped']}")
+        if "machine_parallel_capacity" in ex:
+            cap = " / ".join(_f(c, ".2f", "x") for c in ex["machine_parallel_capacity"])
+            out.append(f"- what the machine gave, before / after: 2 processes of pure Python "
+                       f"ran {cap} as fast as 1 (2x on two free cores)")
+        out.append("")
+    sc = s.get("scale")
+    if sc and "campaigns" in sc:
+        out += ["### A campaign at scale", "",
+                f"`hil sweep` as a child process, local executor ({sc['workers']} workers), "
+                f"{sc['duration_s']:g} s runs: the three controllers on roads D/E at 20/30 km/h, "
+                f"random plants and seeds, chunks of {sc.get('chunk_size')} cases in both; "
+                "peak RSS of the largest process (wait4) and of the whole process tree "
+                "(sampled every 0.25 s).", ""]
+        out += _table(["cases", "plant-steps", "wall", "plant-steps/s", "largest process RSS",
+                       "process tree peak RSS", "exit"], [
+            [c["cases"], _f(c["plant_steps"], ".3g"), _f(c["wall_s"], ".1f", " s"),
+             _f(c["plant_steps_per_s"], ".3g"), f"{c['max_process_rss_kib'] // 1024} MiB",
+             f"{c['peak_tree_rss_kib'] // 1024} MiB", c["exit_code"]]
+            for c in sc["campaigns"]])
+        out += [f"Memory, large over small campaign: "
+                f"{_f(sc.get('rss_ratio_big_over_small'), '.2f', 'x')} (results stream to "
+                "disk; no signals are kept).", ""]
     return out
 
 

@@ -55,15 +55,24 @@ class Sizes:
     memory_sim_long_s: float
     memory_loop_s: float
     memory_format_s: float
+    # hil sweep (batch section): the executors on one campaign, then the scale campaigns
+    sweep_cases: int = 2000
+    sweep_duration_s: float = 2.0
+    sweep_dask: bool = True  # off only in TINY: its LocalClusters are tested in tests/campaign
+    scale_cases: int = 10_000  # 0: skip (and one fifth of it first, for the memory)
+    scale_duration_s: float = 10.0
 
 
 FULL = Sizes(10.0, 5, 10.0, 3, 1000, 2.0, 20, 3, 7, 20_000, 60.0, 10.0, 10.0, 100_000, 600.0,
              100_000, 60.0, 3600.0, 60.0, 60.0)
 QUICK = Sizes(3.0, 3, 1.0, 1, 1000, 0.2, 5, 1, 3, 5_000, 10.0, 2.0, 2.0, 10_000, 60.0,
-              20_000, 10.0, 100.0, 10.0, 10.0)
+              20_000, 10.0, 100.0, 10.0, 10.0,
+              sweep_cases=400, sweep_duration_s=0.5, scale_cases=0)
 # the smallest sizes that still exercise every code path (tests/hil/test_bench.py)
 TINY = Sizes(0.3, 1, 0.05, 1, 50, 0.02, 2, 1, 1, 200, 0.3, 0.2, 0.5, 900, 0.5,
-             200, 0.2, 2.0, 0.3, 0.2)
+             200, 0.2, 2.0, 0.3, 0.2,
+             sweep_cases=8, sweep_duration_s=0.02, sweep_dask=False, scale_cases=10,
+             scale_duration_s=0.02)
 
 
 def run_sections(out: Path, sizes: Sizes, sections: tuple[str, ...],
@@ -101,7 +110,7 @@ def _offline(out: Path, s: Sizes) -> dict[str, Any]:
 
 
 def _batch(out: Path, s: Sizes) -> dict[str, Any]:
-    from hil.bench import batch
+    from hil.bench import batch, sweep
 
     sizes = (s.batch_runs, 10 * s.batch_runs)
     return {"road_runs": batch.measure_batch(s.batch_runs, s.batch_duration_s, s.batch_subset,
@@ -109,7 +118,13 @@ def _batch(out: Path, s: Sizes) -> dict[str, Any]:
             "bare_step_scaling": {
                 "what": "BatchPlant.step alone (fixed torques, no controller, no measure), "
                         "plant-steps/s by batch size", "sizes": batch.batch_scaling(
-                            sizes, max(10, int(200 * s.batch_duration_s)))}}
+                            sizes, max(10, int(200 * s.batch_duration_s)))},
+            "closed_loop": batch.measure_closed_loop(s.batch_runs, s.batch_duration_s,
+                                                     s.batch_subset, s.batch_repeats),
+            "executors": sweep.executor_scaling(s.sweep_cases, s.sweep_duration_s,
+                                                max(2, s.sweep_cases // 8), s.sweep_dask),
+            "scale": (sweep.scale_campaign(s.scale_cases, s.scale_duration_s)
+                      if s.scale_cases else {"skipped": "not in these sizes"})}
 
 
 def _codec(out: Path, s: Sizes) -> dict[str, Any]:

@@ -20,6 +20,7 @@ examples:
   hil sim --preset bench --scenario step --controller pid --out runs/pid
   hil sim --scenario road --road-class E --speed-kmh 30 --out runs/e30
   hil sim --scenario replay --excitation configs/excitation/road_E_30kmh.csv
+  hil sweep configs/sweeps/smoke.yaml        a campaign of cases, batched, on all cores
   hil dsp --bus udp   and, in another shell,   hil run --bus udp
 presets are in configs/presets/, bus profiles in configs/buses/ (or give a path to a YAML).
 """
@@ -43,10 +44,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
     """The sub-commands, one module each (imported here, not at start-up cost)."""
-    from hil.cli import bench, bridge, doctor, dspkit, report, reproduce, sim
+    from hil.cli import bench, bridge, doctor, dspkit, report, reproduce, sim, sweep
 
-    return [sim.register, bridge.register, report.register, reproduce.register, bench.register,
-            dspkit.register, doctor.register]
+    return [sim.register, bridge.register, report.register, reproduce.register, sweep.register,
+            bench.register, dspkit.register, doctor.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

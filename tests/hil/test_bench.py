@@ -69,7 +69,8 @@ def test_bench_json_has_every_section_and_no_errors(tiny_run):
         assert run["floor"]["tick_late_us"]["count"] == run["floor"]["ticks"]
     assert on_disk["machine"]["cores"] and on_disk["machine"]["git_commit"]
     text = markdown.render(on_disk, quick=True)
-    for heading in ("Offline closed loop", "Batch", "Codec", "Realtime loop", "floor", "bus load",
+    for heading in ("Offline closed loop", "Batch", "Batched closed loop", "Executors",
+                    "A campaign at scale", "Codec", "Realtime loop", "floor", "bus load",
                     "Lock-step", "Fault matrix", "fuzz", "Soak", "Bad configuration"):
         assert heading in text, heading
 

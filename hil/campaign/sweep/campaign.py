@@ -1,0 +1,209 @@
+"""A whole campaign: expand the spec, skip what is done, run the rest in chunks, write up.
+
+:func:`run_sweep` plans the chunks (the cases that share a batch together, split into
+nearly equal chunks of at most ``chunk_size``), sends them to an executor, appends each
+chunk's rows to the journal as it returns, and when every case is done writes
+results.csv / results.parquet, summary.md and the figures. Interrupted (Ctrl-C), it stops
+the workers and leaves the journal as it is: ``hil sweep --resume DIR`` runs only the
+cases that are not in it. :func:`estimate` is ``--dry-run``'s count and time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import functools
+import json
+import math
+import shutil
+import time
+from collections import Counter, defaultdict
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hil.errors import ConfigError
+
+from .cases import Case
+from .engine import group_key, run_chunk
+from .executors import Executor
+from .progress import Progress
+from .results import Journal, finalize
+from .spec import SweepSpec, load_spec
+
+__all__ = ["SweepResult", "estimate", "plan_chunks", "run_spec_file", "run_sweep",
+           "spec_of_directory"]
+
+SPEC_COPY = "spec.yaml"
+META = "campaign.json"
+
+
+def plan_chunks(cases: Sequence[Case], chunk_size: int) -> list[list[Case]]:
+    """Chunks of at most ``chunk_size`` cases, each within one group (one batch each),
+    nearly equal in size; groups in order of their first case. Within a group the road
+    cases are taken road by road (class, speed), so a chunk generates few kinds of road
+    (each costs a fixed ~0.5 s for 10 s runs besides ~4 ms per case)."""
+    groups: dict[tuple[Any, ...], list[Case]] = defaultdict(list)
+    for c in cases:
+        groups[group_key(c)].append(c)
+    out = []
+    for members in groups.values():
+        members.sort(key=lambda c: (c.road_class, c.speed_kmh, c.index))
+        k = math.ceil(len(members) / chunk_size)
+        size = math.ceil(len(members) / k)
+        out += [members[i:i + size] for i in range(0, len(members), size)]
+    return out
+
+
+@dataclass
+class SweepResult:
+    """What a finished (or resumed) campaign did."""
+
+    out_dir: Path
+    cases: int
+    skipped: int
+    ran: int
+    chunks: int
+    wall_s: float
+    compute_s: float
+    files: list[str] = field(default_factory=list)
+    note: str | None = None
+
+
+def spec_of_directory(out_dir: Path) -> SweepSpec:
+    """The spec a campaign directory was started with (its copy)."""
+    path = Path(out_dir) / SPEC_COPY
+    if not path.is_file():
+        raise ConfigError(f"{out_dir}: not a sweep directory (no {SPEC_COPY})")
+    return load_spec(path)
+
+
+def _start_directory(spec: SweepSpec, out_dir: Path, resume: bool) -> None:
+    """Check ``out_dir`` is a fresh directory (or, resuming, this spec's) and copy the spec."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    copy = out_dir / SPEC_COPY
+    if resume:
+        if not copy.is_file():
+            raise ConfigError(f"{out_dir}: nothing to resume (no {SPEC_COPY})")
+        if copy.read_bytes() != spec.path.read_bytes():
+            raise ConfigError(f"{out_dir}: was started with another spec ({copy}); resume "
+                              "without SPEC, or start a new directory")
+    elif Journal(out_dir).exists():
+        raise ConfigError(f"{out_dir}: holds a campaign already; hil sweep --resume "
+                          f"{out_dir} continues it")
+    if not (copy.exists() and copy.resolve() == spec.path.resolve()):
+        shutil.copyfile(spec.path, copy)
+
+
+def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: bool = False,
+              engine: str | None = None, chunk_size: int | None = None,
+              progress: Progress | None = None, figures: bool = True,
+              on_chunk: Callable[[int, dict[str, Any]], None] | None = None,
+              cases: Sequence[Case] | None = None) -> SweepResult:
+    """Run (or resume) ``spec``'s campaign in ``out_dir`` on ``executor``.
+
+    ``cases`` are ``spec.cases()`` when the caller has expanded them already.
+    ``on_chunk(i, result)`` is called after chunk ``i``'s rows are on disk (tests use it to
+    interrupt or to kill a worker). Raises KeyboardInterrupt through, after the workers
+    are stopped and the journal closed.
+    """
+    out_dir = Path(out_dir)
+    cases = list(cases) if cases is not None else spec.cases()
+    _start_directory(spec, out_dir, resume)
+    journal = Journal(out_dir)
+    done = journal.done()
+    todo = [c for c in cases if c.key not in done]
+    chunks = plan_chunks(todo, chunk_size or spec.chunk_size)
+    engine = engine or spec.engine
+    meta = {"sweep": spec.name, "spec": str(spec.path), "spec_digest": spec.digest,
+            "cases": len(cases), "engine": engine, "executor": executor.describe(),
+            "chunk_size": chunk_size or spec.chunk_size,
+            "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                timespec="seconds"), "resumed_with_done": len(cases) - len(todo)}
+    (out_dir / META).write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+    prog = progress or Progress(len(cases), len(cases) - len(todo))
+    t0 = time.perf_counter()
+    compute = 0.0
+    try:
+        fn = functools.partial(run_chunk, engine=engine)
+        for i, result in executor.as_completed(fn, chunks):
+            journal.append(result["rows"])
+            compute += result["compute_s"]
+            prog.update(result["cases"])
+            if on_chunk is not None:
+                on_chunk(i, result)
+    finally:
+        journal.close()
+        prog.finish()
+    wall = time.perf_counter() - t0
+    written = finalize(out_dir, [c.key for c in cases])
+    res = SweepResult(out_dir, len(cases), len(cases) - len(todo), len(todo), len(chunks),
+                      wall, compute, list(written["files"]), written["note"])
+    if written["missing"]:  # pragma: no cover - every chunk returned its rows
+        raise RuntimeError(f"{written['missing']} cases have no result in {out_dir}")
+    from .summary import write_summary
+
+    res.files += write_summary(spec, cases, out_dir, figures=figures,
+                               timing={"wall_s": wall, "compute_s": compute,
+                                       "ran": len(todo), "chunks": len(chunks),
+                                       "executor": executor.describe()})
+    return res
+
+
+def run_spec_file(path: str | Path, out_dir: Path, *, workers: int | None = None,
+                  figures: bool = True, progress: Progress | None = None) -> SweepResult:
+    """A committed campaign file run start to finish on this machine's cores (what a
+    caller such as ``hil reproduce`` needs: the rows are then in ``out_dir``/results.csv)."""
+    from .executors import LocalExecutor
+
+    with LocalExecutor(workers) as ex:
+        return run_sweep(load_spec(path), Path(out_dir), ex, figures=figures,
+                         progress=progress)
+
+
+def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60) -> dict[str, Any]:
+    """The dry run: how many cases, chunks and plant-steps, and about how long.
+
+    The loop's rate is measured here, for each controller, on one chunk-sized batch of the
+    spec's first case of that controller for ``calibrate_ticks`` ticks (roads: their
+    generation for one chunk, timed apart and scaled by the run length).
+    """
+    cases = spec.cases()
+    chunks = plan_chunks(cases, spec.chunk_size)
+    steps = Counter()
+    for c in cases:
+        steps[c.controller] += c.ticks
+    first: dict[str, Case] = {}
+    for c in cases:
+        first.setdefault(c.controller, c)
+    seconds = 0.0
+    rates = {}
+    for name, c in first.items():
+        n = min(spec.chunk_size, sum(1 for x in cases if x.controller == name))
+        probe = [dataclasses.replace(c, index=i, seed=c.seed + i,
+                                     duration_s=calibrate_ticks / c.rate_hz,
+                                     scenario="step" if c.scenario == "road" else c.scenario)
+                 for i in range(n)]
+        t0 = time.perf_counter()
+        run_chunk(probe, spec.engine)
+        rate = n * calibrate_ticks / (time.perf_counter() - t0)
+        rates[name] = rate
+        seconds += steps[name] / rate
+    roads = [c for c in cases if c.scenario == "road"]
+    road_s = 0.0
+    if roads:
+        from .engine import road_hulls
+
+        c = roads[0]
+        n = min(spec.chunk_size, len(roads))
+        probe_s = min(c.duration_s, 1.0)
+        t0 = time.perf_counter()
+        road_hulls([dataclasses.replace(c, seed=i) for i in range(n)], 1.0 / c.rate_hz,
+                   probe_s)
+        road_s = (time.perf_counter() - t0) / n * (c.duration_s / probe_s) * len(roads)
+    parallel = max(1, min(workers, len(chunks)))
+    return {"cases": len(cases), "chunks": len(chunks), "plant_steps": sum(steps.values()),
+            "by_controller": dict(Counter(c.controller for c in cases)),
+            "rates_plant_steps_per_s": rates, "loop_s": seconds, "roads_s": road_s,
+            "estimated_s": (seconds + road_s) / parallel, "workers": workers}

@@ -1,0 +1,248 @@
+"""One case of a sweep: the value of every factor, its key, and the pieces of its run.
+
+A :class:`Case` is plain data (strings and numbers, no arrays), small enough to ship to a
+worker; everything heavy (the road, the plant, the controller) is built where the case
+runs. Its :attr:`Case.key` is a hash of every factor and of the contents of the files it
+reads (preset, replayed excitation), so ``hil sweep --resume`` can tell a finished case
+from a changed one.
+
+The factors (spec keys, also the result columns), with their defaults:
+
+========================  ==========  =====================================================
+factor                    default     meaning
+========================  ==========  =====================================================
+controller                smc_rbf     hil/controllers/registry.py name
+preset                    bench       configs/presets/ name or YAML path
+scenario                  step        step | road | replay (hil/config/scenarios.py)
+road_class                D           ISO 8608 class A-H (road)
+speed_kmh                 20          vehicle speed, km/h (road)
+seed                      0           road seed and gyro-noise seed (as ``hil sim --seed``)
+rate_hz                   preset's    loop (and plant) rate, Hz
+duration_s                scenario's  run length, s (10 s; a replay: its file's length)
+quantize_wire             false       round measurements and commands as the CAN frames do
+excitation                -           hull-motion CSV (replay)
+excitation_scale          1           scale of the replayed hull motion
+gyro_noise_scale          1           times the preset's gyro noise (0 = ideal gyros)
+mismatch.inertia ...      1 (bias 0)  the plant-parameter hook, :mod:`.mismatch`
+========================  ==========  =====================================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from hil.config import scenarios
+from hil.config.preset import Preset, load_preset
+from hil.controllers import registry
+from plant.params import PlantParams
+
+from .mismatch import MISMATCH_KEYS, Mismatch, mismatched_params, sensor_scaled_params
+
+__all__ = ["FACTORS", "Case", "case_from_factors", "check_factor", "load_case_preset"]
+
+
+def _choice(options: tuple[str, ...]) -> Callable[[Any], Any]:
+    def check(v: Any) -> Any:
+        if not isinstance(v, str) or v not in options:
+            raise ValueError(f"must be one of {', '.join(options)}, got {v!r}")
+        return v
+    return check
+
+
+def _number(low: float | None, strict: bool, *, none: bool = False,
+            top: float | None = None) -> Callable[[Any], Any]:
+    def check(v: Any) -> Any:
+        if v is None and none:
+            return None
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"must be a finite number, got {v!r}")
+        if low is not None and (v <= low if strict else v < low):
+            raise ValueError(f"must be {'>' if strict else '>='} {low:g}, got {v!r}")
+        if top is not None and v > top:
+            raise ValueError(f"must be <= {top:g}, got {v!r}")
+        return float(v)
+    return check
+
+
+def _seed(v: Any) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        if isinstance(v, float) and v.is_integer() and v >= 0:
+            return int(v)
+        raise ValueError(f"must be an integer >= 0, got {v!r}")
+    return v
+
+
+def _flag(v: Any) -> bool:
+    if not isinstance(v, bool):
+        raise ValueError(f"must be true or false, got {v!r}")
+    return v
+
+
+def _text(v: Any) -> str | None:
+    if v is None or isinstance(v, str) and v:
+        return v
+    raise ValueError(f"must be a file name, got {v!r}")
+
+
+#: factor name -> (check returning the normalised value, default)
+FACTORS: Mapping[str, tuple[Callable[[Any], Any], Any]] = {
+    "controller": (_choice(registry.NAMES), "smc_rbf"),
+    "preset": (_text, "bench"),
+    "scenario": (_choice(scenarios.SCENARIOS), "step"),
+    "road_class": (_choice(scenarios.ROAD_CLASSES), "D"),
+    "speed_kmh": (_number(0.0, True, top=120.0), 20.0),
+    "seed": (_seed, 0),
+    "rate_hz": (_number(0.0, True, none=True), None),
+    "duration_s": (_number(0.0, True, none=True), None),
+    "quantize_wire": (_flag, False),
+    "excitation": (_text, None),
+    "excitation_scale": (_number(0.0, True), 1.0),
+    "gyro_noise_scale": (_number(0.0, False), 1.0),
+    "mismatch.inertia": (_number(0.0, True), 1.0),
+    "mismatch.friction": (_number(0.0, False), 1.0),
+    "mismatch.unbalance": (_number(0.0, False), 1.0),
+    "mismatch.lag": (_number(0.0, False), 1.0),
+    "mismatch.gyro_bias": (_number(None, False), 0.0),
+}
+
+
+def check_factor(name: str, value: Any) -> Any:
+    """``value`` normalised for factor ``name``; ``ValueError("must be ..., got ...")``."""
+    return FACTORS[name][0](value)
+
+
+@lru_cache(maxsize=64)
+def load_case_preset(name: str, rate_hz: float | None = None) -> Preset:
+    """The preset ``name`` (cached per process), at ``rate_hz`` when given."""
+    preset = load_preset(name)
+    if rate_hz is not None and rate_hz != preset.rate_hz:
+        preset = dataclasses.replace(preset, rate_hz=float(rate_hz))
+    return preset
+
+
+@lru_cache(maxsize=64)
+def _digest(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+
+
+@lru_cache(maxsize=64)
+def _default_duration(scenario: str, excitation: str | None, scale: float,
+                      rate_hz: float) -> float:
+    """The scenario's own run length (hil.config.scenarios.build decides it)."""
+    spec = scenarios.ScenarioSpec(scenario, excitation_path=excitation, excitation_scale=scale)
+    return scenarios.build(spec, 1.0 / rate_hz).duration_s
+
+
+@dataclass(frozen=True)
+class Case:
+    """Every factor of one closed-loop run (see the module docstring), resolved.
+
+    ``index`` is the case's place in its spec's list (results are sorted by it); it is not
+    part of the key.
+    """
+
+    index: int
+    controller: str
+    preset: str
+    scenario: str
+    road_class: str
+    speed_kmh: float
+    seed: int
+    rate_hz: float
+    duration_s: float
+    quantize_wire: bool
+    excitation: str | None
+    excitation_scale: float
+    gyro_noise_scale: float
+    mismatch: Mismatch = field(default_factory=Mismatch)
+    files_digest: str = ""  # of the preset (and replay) files: part of the key
+
+    def factors(self) -> dict[str, Any]:
+        """Factor name -> value (the result columns), in :data:`FACTORS` order."""
+        out = {k: getattr(self, k) for k in FACTORS if not k.startswith("mismatch.")}
+        out.update({f"mismatch.{k}": getattr(self.mismatch, k) for k in MISMATCH_KEYS})
+        return {k: out[k] for k in FACTORS}
+
+    @property
+    def key(self) -> str:
+        """A hash of every factor and of the files read: equal keys, equal results."""
+        text = json.dumps([self.factors(), self.files_digest], sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def ticks(self) -> int:
+        return int(round(self.duration_s * self.rate_hz))
+
+    def label(self) -> str:
+        """A short readable name (for tables and figures)."""
+        f = self.factors()
+        parts = [self.controller, self.preset, self.scenario_spec().label, f"seed {self.seed}"]
+        parts += [f"{k}={v:g}" for k, v in f.items()
+                  if k.startswith("mismatch.") and v != FACTORS[k][1]]
+        if self.gyro_noise_scale != 1.0:
+            parts.append(f"noise x{self.gyro_noise_scale:g}")
+        if self.quantize_wire:
+            parts.append("wire")
+        return ", ".join(parts)
+
+    # ------------------------------------------------------------- the pieces of its run
+    def run_preset(self) -> Preset:
+        return load_case_preset(self.preset, self.rate_hz)
+
+    def scenario_spec(self) -> scenarios.ScenarioSpec:
+        return scenarios.ScenarioSpec(
+            self.scenario, road_class=self.road_class, speed_kmh=self.speed_kmh,
+            excitation_path=self.excitation, excitation_scale=self.excitation_scale,
+            duration_s=self.duration_s, seed=self.seed)
+
+    def plant_params(self) -> PlantParams:
+        """The simulated plant: the preset's with the mismatch and the noise scale."""
+        base = self.run_preset().plant
+        return sensor_scaled_params(mismatched_params(base, self.mismatch),
+                                    self.gyro_noise_scale)
+
+
+def case_from_factors(index: int, values: Mapping[str, Any]) -> Case:
+    """A resolved :class:`Case` from factor values (missing ones take their defaults).
+
+    Raises ``ValueError`` (message ``<factor> must be ...``) or the ConfigError of a preset
+    or excitation file that cannot be read.
+    """
+    v: dict[str, Any] = {k: d for k, (_, d) in FACTORS.items()}
+    for k, x in values.items():
+        try:
+            v[k] = check_factor(k, x)
+        except ValueError as exc:
+            raise ValueError(f"{k} {exc}") from None
+    preset = load_case_preset(v["preset"])
+    rate = v["rate_hz"] if v["rate_hz"] is not None else preset.rate_hz
+    files = [str(preset.path)]
+    if v["scenario"] == "replay":
+        if v["excitation"] is None:
+            raise ValueError("excitation must be a hull-motion CSV for scenario replay")
+        files.append(v["excitation"])
+    duration = v["duration_s"]
+    if duration is None:
+        duration = _default_duration(v["scenario"], v["excitation"], v["excitation_scale"],
+                                     rate)
+    mm = {k.split(".", 1)[1]: v.pop(k) for k in list(v) if k.startswith("mismatch.")}
+    try:
+        mismatch = Mismatch(**mm)
+    except ValueError as exc:
+        raise ValueError(str(exc)) from None
+    try:
+        digest = "/".join(_digest(f) for f in files)
+    except OSError as exc:
+        raise ValueError(f"excitation cannot be read: {exc.strerror or exc}") from None
+    case = Case(index=index, mismatch=mismatch, files_digest=digest,
+                **{**v, "rate_hz": float(rate), "duration_s": float(duration)})
+    case.plant_params()  # a mismatch that makes an invalid plant fails here, not on a worker
+    return case

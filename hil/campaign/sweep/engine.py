@@ -1,0 +1,192 @@
+"""Running cases: batched (the fast path) or one by one (the scalar reference).
+
+:func:`run_chunk` is what an executor ships to a worker: a list of :class:`.cases.Case`
+(plain data) in, one result row per case out. Within a chunk the cases that can share a
+BatchPlant (same controller, preset, scenario, rate, length and wire setting: a *group*)
+run as one batch, each with its own plant parameters, road, seeds and gyro noise
+(:func:`.batched_loop.run_batch`). A case's result depends on nothing but the case: not on
+the chunk, the group or the worker it ran in (tests/campaign/test_engine.py).
+
+:func:`run_case_scalar` is the reference: plant.Plant, the scalar controller and the one
+closed-loop tick of hil.loop.closed_loop, scored by hil.record.metrics from the recorded
+signals, exactly as ``hil sim`` runs a case. Where a controller fails (a non-finite
+torque), both paths put that run's plant in safe state (zero torque) to the end and count
+one safe-state entry, instead of stopping the campaign.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+import protocol
+from hil.config import scenarios
+from hil.controllers import ControllerError
+from hil.loop.closed_loop import ClosedLoop
+from hil.record.metrics import AXES, run_metrics
+from hil.record.signals_file import COLUMNS
+from hil.run import factory
+from plant import Plant
+from plant.batch import HullMotionBatch, road_hull_motions
+
+from . import ENGINES
+from .batched_loop import run_batch
+from .batched_registry import make_batch_controller
+from .cases import Case
+
+__all__ = ["AXIS_METRICS", "ENGINES", "METRICS", "group_key", "run_case_scalar", "run_chunk",
+           "scalar_run"]
+
+#: per axis (``az.<name>``, ``el.<name>``): summary.json's metrics of hil.record.metrics
+AXIS_METRICS = ("settling_time_s", "overshoot", "peak_torque_nm", "peak_torque_cmd_nm",
+                "mean_abs_error_rad", "max_abs_error_rad", "diverged")
+#: every metric column of a result row, in order
+METRICS = tuple(f"{ax}.{m}" for ax in AXES for m in AXIS_METRICS) + (
+    "saturated_time_az_s", "saturated_time_el_s", "end_stop_hits", "controller_clipped_ticks",
+    "wire_clipped_commands", "safe_state_entries", "ended")
+
+
+def group_key(case: Case) -> tuple[Any, ...]:
+    """What the runs of one BatchPlant must share."""
+    return (case.controller, case.preset, case.scenario, case.rate_hz, case.duration_s,
+            case.quantize_wire, case.excitation, case.excitation_scale, case.files_digest)
+
+
+def road_hulls(cases: Sequence[Case], dt_s: float, duration_s: float) -> HullMotionBatch:
+    """Each case's road (hil.config.scenarios' hull for scenario road, rebased), stacked.
+
+    One :func:`plant.batch.road_hull_motions` per road class and speed among the cases.
+    """
+    by: dict[tuple[str, float], list[int]] = defaultdict(list)
+    for i, c in enumerate(cases):
+        by[(c.road_class, c.speed_kmh)].append(i)
+    samples: np.ndarray | None = None
+    t_s: np.ndarray | None = None
+    for (road_class, speed), idx in by.items():
+        hb = road_hull_motions(road_class, speed, duration_s + 2 * dt_s, dt_s,
+                               [cases[i].seed for i in idx])
+        if samples is None:
+            t_s = hb.t_s
+            samples = np.empty((t_s.size, 7, len(cases)))
+        samples[:, :, idx] = hb.samples
+        del hb
+    assert samples is not None and t_s is not None
+    for ch in (0, 3):  # HullMotion.rebased: yaw and pitch zero at t = 0
+        samples[:, ch, :] -= samples[0, ch, :].copy()
+    return HullMotionBatch(t_s, samples)
+
+
+def _rows(cases: Sequence[Case], results: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [{"index": c.index, "case": c.key, **c.factors(), **r}
+            for c, r in zip(cases, results, strict=True)]
+
+
+def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None
+              ) -> list[dict[str, Any]]:
+    """Cases of one group (see :func:`group_key`) as one batch; result rows in their order.
+
+    ``timings`` (when given) receives ``roads_s``, ``setup_s`` and ``loop_s``, s.
+    """
+    first = cases[0]
+    if any(group_key(c) != group_key(first) for c in cases):
+        raise ValueError("run_group needs cases of one group")
+    preset = first.run_preset()
+    dt = preset.dt_s
+    scenario = scenarios.build(first.scenario_spec(), dt)  # its road: the first case's only
+    t0 = time.perf_counter()
+    hull = road_hulls(cases, dt, first.duration_s) if first.scenario == "road" else None
+    roads_s = time.perf_counter() - t0
+    controller = make_batch_controller(preset, scenario, first.controller, len(cases))
+    results = run_batch([c.plant_params() for c in cases], [c.seed for c in cases],
+                        scenario, hull, controller, dt, quantize_wire=first.quantize_wire,
+                        timings=timings)
+    if timings is not None:
+        timings["roads_s"] = roads_s
+    return _rows(cases, results)
+
+
+def run_case_scalar(case: Case) -> dict[str, Any]:
+    """The reference run of one case (``hil sim``'s loop and metrics); its result row."""
+    return scalar_run(case)[0]
+
+
+def scalar_run(case: Case, timings: dict[str, float] | None = None
+               ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The reference run of one case: its result row and its signals.csv columns.
+
+    ``timings`` (when given) receives ``roads_s`` (building the scenario) and ``loop_s``.
+    """
+    t0 = time.perf_counter()
+    preset = case.run_preset()
+    dt = preset.dt_s
+    scenario = scenarios.build(case.scenario_spec(), dt)
+    t1 = time.perf_counter()
+    plant = Plant(case.plant_params(), dt_s=dt, excitation=scenario.excitation, seed=case.seed)
+    controller = factory.make_controller(preset, scenario, case.controller)
+    controller.reset()
+    loop = ClosedLoop(plant, controller, scenario.reference, dt,
+                      quantize_wire=case.quantize_wire)
+    n_ticks = int(round(scenario.duration_s / dt))
+    rows = []
+    failed = False
+    for k in range(n_ticks):
+        if not failed:
+            try:
+                meas, tau = loop.control(k)
+            except (ControllerError, protocol.NonFiniteError):
+                failed = True
+        if failed:  # safe state: zero torque to the end
+            meas, tau = plant.measure(), (0.0, 0.0)
+        rows.append(loop.record(k, meas, tau))
+        loop.step(tau)
+    if timings is not None:
+        timings.update(roads_s=t1 - t0, loop_s=time.perf_counter() - t1)
+    data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    signals = {name: data[:, i] for i, name in enumerate(COLUMNS)}
+    metrics = run_metrics(signals, scenario)
+    row: dict[str, Any] = {f"{ax}.{m}": metrics[ax][m] for ax in AXES for m in AXIS_METRICS}
+    diverged = metrics["az"]["diverged"] or metrics["el"]["diverged"]
+    row.update({
+        "saturated_time_az_s": plant.saturations_az * dt,
+        "saturated_time_el_s": plant.saturations_el * dt,
+        "end_stop_hits": plant.end_stop_hits,
+        "controller_clipped_ticks": controller.saturation_count,
+        "wire_clipped_commands": loop.clipped,
+        "safe_state_entries": int(failed),
+        "ended": "controller_failed" if failed else ("diverged" if diverged else "completed"),
+    })
+    return _rows([case], [row])[0], signals
+
+
+def run_chunk(cases: Sequence[Case], engine: str = "batched") -> dict[str, Any]:
+    """Run a chunk of cases; ``{"rows": [...], "cases", "plant_steps", "compute_s",
+    "loop_s", "roads_s"}``.
+
+    The rows are in the chunk's order. ``compute_s`` is this call's wall time on the worker
+    (the executors' per-chunk overhead is measured against it), ``loop_s`` and ``roads_s``
+    the batched loops' and the road generation's part of it (0 with the scalar engine).
+    """
+    t0 = time.perf_counter()
+    loop_s = roads_s = 0.0
+    if engine == "scalar":
+        rows = [run_case_scalar(c) for c in cases]
+    elif engine == "batched":
+        groups: dict[tuple[Any, ...], list[int]] = defaultdict(list)
+        for i, c in enumerate(cases):
+            groups[group_key(c)].append(i)
+        rows_at: list[dict[str, Any] | None] = [None] * len(cases)
+        for idx in groups.values():
+            tm: dict[str, float] = {}
+            for i, row in zip(idx, run_group([cases[i] for i in idx], tm), strict=True):
+                rows_at[i] = row
+            loop_s += tm["loop_s"]
+            roads_s += tm["roads_s"]
+        rows = rows_at  # type: ignore[assignment]
+    else:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    return {"rows": rows, "cases": len(cases), "plant_steps": sum(c.ticks for c in cases),
+            "compute_s": time.perf_counter() - t0, "loop_s": loop_s, "roads_s": roads_s}

@@ -1,0 +1,108 @@
+"""The gyro noise of plant.Plant for N runs: the very numbers a scalar Plant draws.
+
+:class:`plant.batch.BatchPlant` draws its gyro noise from one numpy generator for the whole
+batch, so a run's noise would depend on which runs share its batch (and it is not the
+scalar Plant's sequence). A sweep needs neither: a case must give the same result in any
+chunk, on any worker, and equal the scalar reference. So the batched loop hands BatchPlant
+noise-free gyros and adds this noise itself, per run, from that run's own stream.
+
+The stream is :meth:`plant.Plant._draw_noise`'s: ``random.Random(f"{sensors.seed}:{seed}")``
+and two ``gauss`` calls per tick (azimuth first, an axis with zero noise makes no call).
+CPython's ``random`` is MT19937 seeded by ``init_by_array`` with the key ``str`` + its
+SHA-512 as one big integer, ``random()`` is the 53-bit ``genrand_res53`` and ``gauss`` is
+Box-Muller on two ``random()`` with the second value of each pair kept for the next call;
+numpy's legacy :class:`numpy.random.RandomState` has the same generator, the same
+``init_by_array`` and the same 53-bit doubles, so the uniforms are bit-identical and the
+normals differ from ``math``'s by the last bit of ``cos``/``sin``/``log`` at most
+(tests/campaign/test_batched_loop.py compares them with a scalar Plant's).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from plant.params import PlantParams
+
+__all__ = ["GyroNoise", "python_random_state"]
+
+TWOPI = 2.0 * math.pi
+
+
+def python_random_state(key: str) -> np.random.RandomState:
+    """A RandomState whose ``random_sample`` equals ``random.Random(key).random()``."""
+    a = key.encode()
+    big = int.from_bytes(a + hashlib.sha512(a).digest(), "big")
+    words = []
+    while big:
+        words.append(big & 0xFFFFFFFF)
+        big >>= 32
+    return np.random.RandomState(np.array(words or [0], dtype=np.uint32))
+
+
+class GyroNoise:
+    """Per-run gyro noise (bias + white noise, rad/s) of N runs, in blocks of ticks.
+
+    Parameters
+    ----------
+    params : one PlantParams per run (their ``sensors``: bias, noise std, seed)
+    seeds : the runs' plant seeds (``plant.Plant(seed=...)``)
+    block_ticks : ticks drawn at once (even; memory 16·N·block_ticks bytes)
+    """
+
+    def __init__(self, params: Sequence[PlantParams], seeds: Sequence[int],
+                 block_ticks: int = 512) -> None:
+        if len(params) != len(seeds):
+            raise ValueError(f"{len(params)} parameter sets for {len(seeds)} seeds")
+        self.n = len(params)
+        self.block_ticks = block_ticks + block_ticks % 2
+        s = [p.sensors for p in params]
+        self._bias = (np.array([x.az.gyro_bias_rad_s for x in s])[None, :],
+                      np.array([x.el.gyro_bias_rad_s for x in s])[None, :])
+        self._std = (np.array([x.az.gyro_noise_std_rad_s for x in s]),
+                     np.array([x.el.gyro_noise_std_rad_s for x in s]))
+        self._calls = (self._std[0] > 0).astype(int) + (self._std[1] > 0)
+        self._states = [python_random_state(f"{x.seed}:{seed}") if c else None
+                        for x, seed, c in zip(s, seeds, self._calls, strict=True)]
+        self.tick = 0
+        self._fill()
+
+    def _fill(self) -> None:
+        """Draw the next block: ``self.az[j]``, ``self.el[j]`` are tick ``tick0 + j``'s."""
+        B, N = self.block_ticks, self.n
+        z = (np.zeros((B, N)), np.zeros((B, N)))
+        for calls in (1, 2):
+            runs = np.flatnonzero(self._calls == calls)
+            if runs.size == 0:
+                continue
+            pairs = calls * B // 2
+            u = np.empty((runs.size, 2 * pairs))
+            for row, i in enumerate(runs):
+                u[row] = self._states[i].random_sample(2 * pairs)  # type: ignore[union-attr]
+            u = u.reshape(runs.size, pairs, 2).transpose(2, 1, 0).copy()  # (2, pairs, runs)
+            x2pi = u[0] * TWOPI  # random.gauss: Box-Muller, the cos value first, sin kept
+            g2rad = np.sqrt(-2.0 * np.log(1.0 - u[1]))
+            first, second = np.cos(x2pi) * g2rad, np.sin(x2pi) * g2rad
+            if calls == 2:  # azimuth takes the first call of each tick, elevation the second
+                z[0][:, runs], z[1][:, runs] = first, second
+                continue
+            stream = np.stack([first, second], axis=1).reshape(B, runs.size)
+            on_az = self._std[0][runs] > 0
+            z[0][:, runs[on_az]] = stream[:, on_az]
+            z[1][:, runs[~on_az]] = stream[:, ~on_az]
+        self.tick0 = self.tick
+        # Plant: b + (0.0 + z·σ); the 0.0 + changes at most the sign of a zero
+        self.az = self._bias[0] + z[0] * self._std[0][None, :]
+        self.el = self._bias[1] + z[1] * self._std[1][None, :]
+
+    def at(self, tick: int) -> tuple[np.ndarray, np.ndarray]:
+        """The noise (az, el) of tick ``tick`` of every run; ticks must come in order."""
+        j = tick - self.tick0
+        if j >= self.block_ticks:
+            self.tick = tick
+            self._fill()
+            j = 0
+        return self.az[j], self.el[j]
