@@ -60,8 +60,8 @@ class GyroNoise:
         self.n = len(params)
         self.block_ticks = block_ticks + block_ticks % 2
         s = [p.sensors for p in params]
-        self._bias = (np.array([x.az.gyro_bias_rad_s for x in s])[None, :],
-                      np.array([x.el.gyro_bias_rad_s for x in s])[None, :])
+        self._bias = (np.array([x.az.gyro_bias_rad_s for x in s]),
+                      np.array([x.el.gyro_bias_rad_s for x in s]))
         self._std = (np.array([x.az.gyro_noise_std_rad_s for x in s]),
                      np.array([x.el.gyro_noise_std_rad_s for x in s]))
         self._calls = (self._std[0] > 0).astype(int) + (self._std[1] > 0)
@@ -71,9 +71,10 @@ class GyroNoise:
         self._fill()
 
     def _fill(self) -> None:
-        """Draw the next block: ``self.az[j]``, ``self.el[j]`` are tick ``tick0 + j``'s."""
+        """Draw the next block: ``self.az[:, j]``, ``self.el[:, j]`` are tick
+        ``tick0 + j``'s (runs × ticks: each run's stream stays contiguous, no transpose)."""
         B, N = self.block_ticks, self.n
-        z = (np.zeros((B, N)), np.zeros((B, N)))
+        z: list[np.ndarray | None] = [None, None]
         for calls in (1, 2):
             runs = np.flatnonzero(self._calls == calls)
             if runs.size == 0:
@@ -82,21 +83,39 @@ class GyroNoise:
             u = np.empty((runs.size, 2 * pairs))
             for row, i in enumerate(runs):
                 u[row] = self._states[i].random_sample(2 * pairs)  # type: ignore[union-attr]
-            u = u.reshape(runs.size, pairs, 2).transpose(2, 1, 0).copy()  # (2, pairs, runs)
-            x2pi = u[0] * TWOPI  # random.gauss: Box-Muller, the cos value first, sin kept
-            g2rad = np.sqrt(-2.0 * np.log(1.0 - u[1]))
-            first, second = np.cos(x2pi) * g2rad, np.sin(x2pi) * g2rad
-            if calls == 2:  # azimuth takes the first call of each tick, elevation the second
-                z[0][:, runs], z[1][:, runs] = first, second
-                continue
-            stream = np.stack([first, second], axis=1).reshape(B, runs.size)
-            on_az = self._std[0][runs] > 0
-            z[0][:, runs[on_az]] = stream[:, on_az]
-            z[1][:, runs[~on_az]] = stream[:, ~on_az]
+            # random.gauss: Box-Muller on (u1, u2), the cos value first, the sin one kept
+            g2rad = np.subtract(1.0, u[:, 1::2])
+            np.log(g2rad, out=g2rad)
+            g2rad *= -2.0
+            np.sqrt(g2rad, out=g2rad)
+            x2pi = u[:, 0::2] * TWOPI
+            first = np.cos(x2pi)
+            first *= g2rad
+            second = np.sin(x2pi, out=x2pi)
+            second *= g2rad
+            if calls == 1:  # one call a tick: the stream cos, sin, cos, ... feeds one axis
+                stream = np.empty((runs.size, B))
+                stream[:, 0::2], stream[:, 1::2] = first, second
+                on_az = self._std[0][runs] > 0
+                parts = ((runs[on_az], stream[on_az]), (runs[~on_az], stream[~on_az]))
+            else:  # azimuth takes the first call of each tick, elevation the second
+                parts = ((runs, first), (runs, second))
+            for ax, (who, values) in enumerate(parts):
+                if who.size == N:
+                    z[ax] = values
+                    continue
+                if z[ax] is None:
+                    z[ax] = np.zeros((N, B))
+                z[ax][who] = values  # type: ignore[index]
         self.tick0 = self.tick
         # Plant: b + (0.0 + z·σ); the 0.0 + changes at most the sign of a zero
-        self.az = self._bias[0] + z[0] * self._std[0][None, :]
-        self.el = self._bias[1] + z[1] * self._std[1][None, :]
+        out = []
+        for ax in (0, 1):
+            v = z[ax] if z[ax] is not None else np.zeros((N, B))
+            v *= self._std[ax][:, None]  # type: ignore[operator]
+            v += self._bias[ax][:, None]  # type: ignore[operator]
+            out.append(v)
+        self.az, self.el = out
 
     def at(self, tick: int) -> tuple[np.ndarray, np.ndarray]:
         """The noise (az, el) of tick ``tick`` of every run; ticks must come in order."""
@@ -105,4 +124,4 @@ class GyroNoise:
             self.tick = tick
             self._fill()
             j = 0
-        return self.az[j], self.el[j]
+        return self.az[:, j], self.el[:, j]
