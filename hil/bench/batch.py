@@ -206,7 +206,7 @@ def batch_scaling(sizes: Sequence[int] = (1000, 10000), n_ticks: int = 200) -> l
 def closed_loop_cases(controller: str, n_runs: int, duration_s: float, seed: int = 0,
                       rel: float = 0.3) -> list[Any]:
     """``n_runs`` sweep cases: road E at 30 km/h, road and noise seed = run seed, the plant's
-    inertia and friction each x U[1 - rel, 1 + rel] (hil.campaign.sweep.mismatch)."""
+    inertia and friction each x U[1 - rel, 1 + rel] (hil.config.mismatch)."""
     from hil.campaign.sweep.cases import case_from_factors
 
     rng = np.random.default_rng(seed)

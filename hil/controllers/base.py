@@ -220,6 +220,11 @@ class InertialEstimator:
         self._b_az, self._b_el = (float(gyro_bias_rad_s[0]), float(gyro_bias_rad_s[1]))
         self.reset()
 
+    @property
+    def gyro_bias_rad_s(self) -> tuple[float, float]:
+        """The ``(az, el)`` bias subtracted from the gyro rates, rad/s."""
+        return (self._b_az, self._b_el)
+
     def reset(self) -> None:
         self.theta_az_rad = 0.0
         self.theta_el_rad = 0.0

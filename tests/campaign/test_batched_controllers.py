@@ -20,7 +20,6 @@ from hil.config import scenarios
 from hil.config.preset import load_preset
 from hil.controllers import InertialEstimator, registry
 from hil.run import factory
-from plant.params import BENCH
 
 N_RUNS = 5
 
@@ -67,14 +66,24 @@ def compare(preset, scenario, name: str, meas: np.ndarray) -> tuple:
 def variants():
     """(label, controller, gains overrides): every structural option of each law."""
     rbf = {"switching": "sat", "weight_bound": "sigma", "kappa": 0.3, "Gamma": [0.01, 0.2]}
-    yield "smc_rbf bench", "smc_rbf", None
-    yield "smc_rbf e-mod, norm clip", "smc_rbf", {**rbf, "weight_bound": "e", "kappa": 2.0,
-                                                  "w_norm_max": 300.0}
-    yield "smc_rbf no leakage, sgn, robust", "smc_rbf", {
+    yield "smc_rbf_paper bench", "smc_rbf_paper", None
+    yield "smc_rbf_paper e-mod, norm clip", "smc_rbf_paper", {
+        **rbf, "weight_bound": "e", "kappa": 2.0, "w_norm_max": 300.0}
+    yield "smc_rbf_paper no leakage, sgn, robust", "smc_rbf_paper", {
         **rbf, "weight_bound": "none", "switching": "sgn", "eps_N": [50.0, 20.0],
         "tau_dN": [10.0, 5.0]}
-    yield "smc_rbf tanh, unlimited", "smc_rbf", {**rbf, "switching": "tanh",
-                                                 "tau_max_nm": None}
+    yield "smc_rbf_paper tanh, unlimited", "smc_rbf_paper", {**rbf, "switching": "tanh",
+                                                             "tau_max_nm": None}
+    yield "smc_rbf bench", "smc_rbf", None
+    # a tight limit: the anti-windup freeze; a small bound and fast learning: the projection
+    yield "smc_rbf frozen, projected", "smc_rbf", {"tau_max_nm": [3e3, 2e3],
+                                                   "output_max_nm": [100.0, 80.0],
+                                                   "adapt_time_s": [0.002, 0.002]}
+    yield "smc_rbf sgn, robust, other nodes", "smc_rbf", {
+        "switching": "sgn", "eps_N": [50.0, 20.0], "tau_dN": [10.0, 5.0],
+        "centres": [-0.5, 0.0, 0.5], "width": 0.4, "rate_filter_s": 0.02}
+    yield "smc_rbf tanh", "smc_rbf", {"switching": "tanh", "tau_max_nm": None,
+                                      "output_max_nm": [2e3, 2e3]}
     yield "smc bench", "smc", None
     yield "smc sgn", "smc", {"switching": "sgn", "tau_max_nm": [2e4, 1e4]}
     yield "pid bench", "pid", None
@@ -83,6 +92,8 @@ def variants():
                                                     "Ki": [4e6, 2e6]}
     yield "pid no anti-windup, tight limit", "pid", {"anti_windup": "none",
                                                      "tau_max_nm": [5e3, 5e3], "Ki": [1e6, 1e6]}
+    yield "pid tight integral clamp", "pid", {"integral_max_nm": [50.0, 40.0],
+                                              "Ki": [4e7, 4e7]}
 
 
 @pytest.mark.parametrize("label,name,over", list(variants()), ids=[v[0] for v in variants()])
@@ -93,22 +104,33 @@ def test_batched_equals_scalar_on_the_same_measurements(label, name, over, kind)
         gains = {**preset.controllers[name], **over}
         preset = dataclasses.replace(preset, controllers={**preset.controllers, name: gains})
     scenario = scenarios.build(scenarios.ScenarioSpec(kind, duration_s=1.0), preset.dt_s)
-    batch, _ = compare(preset, scenario, name, sequences(2600, seed=len(label)))
+    batch, scal = compare(preset, scenario, name, sequences(2600, seed=len(label)))
+    assert scal[0].estimator.gyro_bias_rad_s != (0.0, 0.0)  # the bench's drift calibration
     if name != "pid" and over and over.get("tau_max_nm", 1) is not None:
         assert batch.saturation_count.sum() > 0  # the limit was exercised
+    if label == "smc_rbf frozen, projected":  # both the freeze and the projection happened
+        for bn, sn in zip(batch.networks, scal[0].networks, strict=True):
+            assert bn.frozen_ticks[0] == sn.frozen_ticks > 0
+            assert bn.updates[0] == sn.updates > 0
+            assert np.abs(bn.w).max() == pytest.approx(sn.p_max)
+    if label == "pid tight integral clamp":
+        assert np.abs(batch.integral_nm[0]).max() == pytest.approx(50.0)
 
 
 def test_paper_literal_gains_too():
     preset = load_preset("paper-literal")
     scenario = scenarios.build(scenarios.ScenarioSpec("step", duration_s=1.0), preset.dt_s)
-    for name in registry.NAMES:
+    names = [n for n in registry.NAMES if n in preset.controllers]  # smc_rbf: none there
+    assert names == ["smc_rbf_paper", "smc", "pid"]
+    for name in names:
         compare(preset, scenario, name, sequences(2300, seed=3, scale=0.2))
 
 
-def test_a_non_finite_torque_fails_that_run_only():
+@pytest.mark.parametrize("name", ["smc_rbf", "smc_rbf_paper", "pid"])
+def test_a_non_finite_torque_fails_that_run_only(name):
     preset = load_preset("bench")
     scenario = scenarios.build(scenarios.ScenarioSpec("step", duration_s=1.0), preset.dt_s)
-    batch = make_batch_controller(preset, scenario, "smc_rbf", N_RUNS)
+    batch = make_batch_controller(preset, scenario, name, N_RUNS)
     batch.reset()
     meas = sequences(50, seed=1)
     meas[20, 2, 1] = np.inf  # run 1's gyro reads inf at tick 20
@@ -138,16 +160,32 @@ def test_the_estimator_on_arrays_equals_it_on_floats():
     assert est.dt_anomaly_count == ref[0].dt_anomaly_count == 1
 
 
-def test_batched_nominal_mass_is_the_scalar_model():
-    mass = BatchNominalMass(BENCH)
-    nominal = factory.NominalMass(BENCH)
+def test_batched_nominal_mass_is_the_dsp_model():
+    model = load_preset("bench").model
+    mass = BatchNominalMass(model)
     q = np.random.default_rng(2).uniform(-0.3, 0.4, (2, 50))
     m11, m12, m21, m22 = mass.masses(q[0], q[1])
     assert m12 is None and m21 is None
     for j in range(50):
-        s11, s12, s21, s22 = nominal.floats(float(q[0, j]), float(q[1, j]))
+        s11, s12, s21, s22 = model.mass_floats(float(q[0, j]), float(q[1, j]))
         assert s12 == s21 == 0.0
         assert_allclose([m11[j], m22], [s11, s22], rtol=1e-15)
+    # by hand at q2 = 0: every term of M11 at cos = 1, and the rotors
+    m11_0, _, _, m22_0 = mass.masses(np.zeros(1), np.zeros(1))
+    assert m11_0[0] == pytest.approx(model.m11_0_kg_m2 + model.m11_cos_kg_m2
+                                     + model.m11_cos2_kg_m2 + model.rotor_az_kg_m2, rel=1e-15)
+    assert m22_0 == pytest.approx(model.m22_kg_m2 + model.rotor_el_kg_m2, rel=1e-15)
+
+
+def test_a_mismatch_changes_the_plant_not_the_batched_model():
+    preset = load_preset("bench")
+    scenario = scenarios.build(scenarios.ScenarioSpec("step", duration_s=1.0), preset.dt_s)
+    from hil.config.preset import with_mismatch
+
+    a = make_batch_controller(preset, scenario, "smc_rbf", 2)
+    b = make_batch_controller(with_mismatch(preset, "inertia=1.5"), scenario, "smc_rbf", 2)
+    q = np.array([0.1, -0.2])
+    assert np.array_equal(a._mass(q, q)[0], b._mass(q, q)[0])
 
 
 def test_every_controller_has_a_batched_twin():

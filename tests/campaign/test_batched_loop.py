@@ -22,7 +22,8 @@ from hil.campaign.sweep.engine import METRICS, run_case_scalar, run_chunk
 from hil.campaign.sweep.noise import GyroNoise
 from hil.config import scenarios
 from hil.loop import wire
-from hil.record.metrics import axis_metrics
+from hil.record.metrics import AxisMetrics
+from hil.record.rows import INDEX
 from hil.run import sim
 from plant import Plant
 from plant.params import BENCH, params_from_dict
@@ -67,6 +68,20 @@ def test_gyro_noise_is_the_scalar_plants(block):
             p.step(1e3 * math.sin(k), 0.0)
 
 
+def axis_metrics(t, theta, ref, tau, cmd, window, step_time_s, step_rad):
+    """hil.record.metrics' figures of one axis (what summary.json reports), from the rows
+    a recording of these signals would have."""
+    m = AxisMetrics("az", window, step_time_s, step_rad, None)
+    row = [0.0] * len(INDEX)
+    for k in range(t.size):
+        row[m.i_theta] = theta[k]
+        row[m.i_err] = ref[k] - theta[k]
+        row[m.i_tau] = tau[k]
+        row[m.i_cmd] = cmd[k]
+        m.add(row, float(t[k]))
+    return m.result(t.size)
+
+
 def test_streamed_metrics_are_the_recorded_ones():
     rng = np.random.default_rng(4)
     n, dt = 6, 1e-3
@@ -100,15 +115,16 @@ def test_streamed_metrics_are_the_recorded_ones():
 def cases_both_ways():
     """Every controller, step and road, mismatch, noise scale and wire rounding."""
     out = []
-    for ctrl in ("pid", "smc", "smc_rbf"):
+    for ctrl in ("pid", "smc", "smc_rbf", "smc_rbf_paper"):
         for i, extra in enumerate((
                 {"scenario": "step"},
                 {"scenario": "road", "road_class": "E", "speed_kmh": 30.0, "seed": 4},
                 {"scenario": "road", "road_class": "D", "speed_kmh": 20.0, "seed": 2,
                  "mismatch.inertia": 1.2, "mismatch.friction": 1.5,
-                 "mismatch.unbalance": 2.0, "mismatch.lag": 1.3, "mismatch.gyro_bias": 1e-4,
+                 "mismatch.unbalance": 2.0, "mismatch.lag": 1.3, "mismatch.gyro_bias": 3.0,
                  "gyro_noise_scale": 3.0, "quantize_wire": True},
-                {"scenario": "step", "quantize_wire": True, "rate_hz": 500.0})):
+                {"scenario": "step", "quantize_wire": True, "rate_hz": 500.0,
+                 "mismatch": "inertia=1.3,friction=2,unbalance=3"})):
             out.append({"controller": ctrl, "duration_s": 3.0, **extra,
                         "seed": extra.get("seed", i)})
     return [case_from_factors(i, f) for i, f in enumerate(out)]
@@ -157,11 +173,11 @@ def test_a_failing_controller_goes_to_safe_state_both_ways(tmp_path):
     # the paper's plant (no actuator limits) and a learning rate of 1e300: the weights and
     # the torque explode, the plant's state goes non-finite, the law returns NaN
     preset = tmp_path / "explode.yaml"
-    preset.write_text("plant_base: paper\ncontrollers:\n  smc_rbf: {switching: sgn, "
+    preset.write_text("plant_base: paper\ncontrollers:\n  smc_rbf_paper: {switching: sgn, "
                       "Gamma: [1.0e-300, 1.0e-300]}\n", encoding="utf-8")
-    cases = [case_from_factors(0, {"controller": "smc_rbf", "preset": str(preset),
+    cases = [case_from_factors(0, {"controller": "smc_rbf_paper", "preset": str(preset),
                                    "duration_s": 3.0}),
-             case_from_factors(1, {"controller": "smc_rbf", "duration_s": 3.0})]
+             case_from_factors(1, {"controller": "smc_rbf_paper", "duration_s": 3.0})]
     assert_rows_equal(cases)
     rows = run_chunk(cases)["rows"]  # the campaign goes on: the chunk's other case completes
     assert [r["ended"] for r in rows] == ["controller_failed", "completed"]

@@ -110,15 +110,16 @@ TUNE_BOTH_WAYS = textwrap.dedent("""
     spec.loader.exec_module(tune)
     cs = tune.CostSettings(step_duration_s=2.2, road_duration_s=0.2, road_window_s=(0.0, 0.2))
     with LocalExecutor(1) as ex:
-        a = tune.tune("pid", maxiter=1, popsize=5, seed=5, cs=cs, executor=ex)
+        a = tune.tune("pid", maxiter=1, pop_per_dim=1, seed=5, cs=cs, executor=ex)
     with DaskExecutor(workers=2) as ex:
-        b = tune.tune("pid", maxiter=1, popsize=5, seed=5, cs=cs, executor=ex)
+        b = tune.tune("pid", maxiter=1, pop_per_dim=1, seed=5, cs=cs, executor=ex)
     print("same" if (a["x_log10"], a["cost"]) == (b["x_log10"], b["cost"]) else "differ",
-          a["nfev"], b["nfev"])
+          a["nfev"], b["nfev"], 2 * len(tune.SPACES["pid"]))
 """)
 
 
 def test_tuning_on_dask_gives_the_local_result():
     r = run([sys.executable, "-c", TUNE_BOTH_WAYS], timeout=300)
     assert r.returncode == 0, r.stderr[-3000:]
-    assert r.stdout.split() == ["same", "10", "10"], r.stdout
+    same, na, nb, want = r.stdout.split()
+    assert same == "same" and na == nb == want, r.stdout  # a first population and one more

@@ -16,7 +16,8 @@ commands zero torque from then on (the safe state of the plant side), for good.
 The gains and the reference are one for the whole batch (the runs of a batch differ in
 their plant and excitation, not in their controller); the reference is sampled once per
 tick as plain floats. The inertial estimate is :class:`hil.controllers.InertialEstimator`
-itself, fed (N,) arrays (its trapezoid runs unchanged on them; dt is one float per tick).
+itself, with the scalar's gyro biases, fed (N,) arrays (its trapezoid and its bias
+subtraction run unchanged on them; dt is one float per tick).
 """
 
 from __future__ import annotations
@@ -67,8 +68,8 @@ class BatchController(abc.ABC):
         self.gains = scalar.gains  # type: ignore[attr-defined]
         if self.gains.gravity_ff:  # pragma: no cover - the nominal model has no gravity today
             raise NotImplementedError("batched gravity feed-forward")
-        self.estimator = InertialEstimator(
-            scalar.estimator.nominal_dt_s)  # type: ignore[attr-defined]
+        est = scalar.estimator  # type: ignore[attr-defined]
+        self.estimator = InertialEstimator(est.nominal_dt_s, est.gyro_bias_rad_s)
         self.scalar = scalar
         self.n = n
         self.tau_max_nm = scalar.tau_max_nm

@@ -1,7 +1,8 @@
 """The PID of hil/controllers/pid.py for N runs at once (numpy, one array per state).
 
 A vectorised copy of :class:`hil.controllers.PidController` (``_axis`` and ``_compute``):
-the same per-axis law, the same anti-windup variants and the same order of operations;
+the same per-axis law, the same anti-windup variants and integral clamp, the same order
+of operations;
 held equal to it by tests/campaign/test_batched_controllers.py (1e-9 on the same
 measurement sequences). It is built from a scalar controller (the one hil.run.factory
 builds), so the gains are validated once and the derived constants (the back-calculation
@@ -33,6 +34,7 @@ class BatchPid(BatchController):
         self._aw = gains.anti_windup
         lim = gains.tau_max_nm
         self._lim = lim if lim is not None else (math.inf, math.inf)
+        self._imax = gains.integral_max_nm or (math.inf, math.inf)
         self.tracking_time_s = scalar.tracking_time_s
         self.reset()
 
@@ -72,6 +74,8 @@ class BatchPid(BatchController):
             integ = integ + (inc + dt * (v_sat - v_pre) / self.tracking_time_s[i])
         else:
             integ = integ + inc
+        imax = self._imax[i]
+        integ = np.minimum(np.maximum(integ, -imax), imax)  # the clamp of the scalar law
         self._i[i] = integ
         return v_pd + integ
 
@@ -82,6 +86,6 @@ class BatchPid(BatchController):
         qd1, qd2, _, _, _, _ = self._sample(t_s)
         th1 = est.theta_az_rad
         th2 = est.theta_el_rad
-        v1 = self._axis(0, dt, qd1 - th1, th1, omega_az_rad_s)
-        v2 = self._axis(1, dt, qd2 - th2, th2, omega_el_rad_s)
+        v1 = self._axis(0, dt, qd1 - th1, th1, est.omega_az_rad_s)  # gyro − b̂
+        v2 = self._axis(1, dt, qd2 - th2, th2, est.omega_el_rad_s)
         return v1, v2

@@ -1,9 +1,10 @@
 """The batched twin of every controller of hil/controllers/registry.py, by the same name.
 
 hil/controllers/registry.py stays the one list of controller names; this maps each name to
-the class that runs it on N runs at once. A controller without a batched twin runs in a
-sweep only with ``engine: scalar`` (tests/campaign/test_batched_controllers.py checks that
-every registered name has one). Adding a controller is one module and one entry here.
+the class that runs it on N runs at once. A controller without a batched twin would run in
+a sweep through the scalar reference (hil/campaign/sweep/engine.py falls back to it, case by
+case); tests/campaign/test_batched_controllers.py checks that every registered name has
+one today. Adding a controller is one module and one entry here.
 """
 
 from __future__ import annotations
@@ -19,15 +20,24 @@ from hil.errors import ConfigError
 from hil.run import factory
 
 from .batched_base import BatchController
-from .batched_model import batch_nominal_model
+from .batched_model import BatchNominalMass
 from .batched_pid import BatchPid
-from .batched_smc import BatchSmcRbf
+from .batched_smc import BatchPlainSmc
+from .batched_smc_rbf import BatchSmcRbfNet
+from .batched_smc_rbf_paper import BatchPaperSmcRbf
 
-__all__ = ["BATCHED", "make_batch_controller"]
+__all__ = ["BATCHED", "has_batched_twin", "make_batch_controller"]
 
 
-def _smc(scalar: Any, n: int, preset: Preset) -> BatchController:
-    return BatchSmcRbf(scalar, n, batch_nominal_model(preset.plant))
+def has_batched_twin(name: str) -> bool:
+    """Whether controller ``name`` runs in the batched engine (else: the scalar one)."""
+    return name in BATCHED
+
+
+def _sliding(cls: type) -> Callable[[Any, int, Preset], BatchController]:
+    def build(scalar: Any, n: int, preset: Preset) -> BatchController:
+        return cls(scalar, n, BatchNominalMass(preset.model))  # the DSP's model, not the plant
+    return build
 
 
 def _pid(scalar: Any, n: int, preset: Preset) -> BatchController:
@@ -36,8 +46,9 @@ def _pid(scalar: Any, n: int, preset: Preset) -> BatchController:
 
 #: name -> (scalar controller of that name, runs, preset) -> its batched twin
 BATCHED: Mapping[str, Callable[[Any, int, Preset], BatchController]] = MappingProxyType({
-    "smc_rbf": _smc,
-    "smc": _smc,
+    "smc_rbf_paper": _sliding(BatchPaperSmcRbf),
+    "smc_rbf": _sliding(BatchSmcRbfNet),
+    "smc": _sliding(BatchPlainSmc),
     "pid": _pid,
 })
 

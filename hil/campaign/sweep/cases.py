@@ -23,8 +23,18 @@ quantize_wire             false       round measurements and commands as the CAN
 excitation                -           hull-motion CSV (replay)
 excitation_scale          1           scale of the replayed hull motion
 gyro_noise_scale          1           times the preset's gyro noise (0 = ideal gyros)
-mismatch.inertia ...      1 (bias 0)  the plant-parameter hook, :mod:`.mismatch`
+mismatch                  preset's    a ``--mismatch`` text (``inertia=1.3,friction=2``) or
+                                      ``nominal``; default: the preset's ``mismatch:``
+mismatch.inertia ...      1           one factor of hil/config/mismatch.py, multiplying the
+                                      text's (inertia, friction, unbalance, lag, gyro_bias)
 ========================  ==========  =====================================================
+
+The mismatch is :mod:`hil.config.mismatch`'s, as ``hil sim --mismatch`` applies it: it
+changes the simulated plant (the truth) and never the controllers' model (the preset's
+``model:``, hil/config/model.py). The ``mismatch`` text replaces the preset's own section
+as ``--mismatch`` does; the ``mismatch.<key>`` factors (numbers, for sampling) multiply
+the factor of the same key on top of it. So ``mismatch: inertia=1.3`` with
+``mismatch.inertia: 1.1`` is an inertia factor of 1.43.
 """
 
 from __future__ import annotations
@@ -34,19 +44,23 @@ import hashlib
 import json
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from hil.config import scenarios
+from hil.config.mismatch import Mismatch, apply_mismatch, parse_mismatch
 from hil.config.preset import Preset, load_preset
 from hil.controllers import registry
+from hil.errors import ConfigError
 from plant.params import PlantParams
 
-from .mismatch import MISMATCH_KEYS, Mismatch, mismatched_params, sensor_scaled_params
+__all__ = ["FACTORS", "MISMATCH_KEYS", "Case", "case_from_factors", "check_factor",
+           "load_case_preset", "sensor_scaled_params"]
 
-__all__ = ["FACTORS", "Case", "case_from_factors", "check_factor", "load_case_preset"]
+#: the factors of hil.config.mismatch.Mismatch, one sweep factor ``mismatch.<key>`` each
+MISMATCH_KEYS = tuple(f.name for f in dataclasses.fields(Mismatch))
 
 
 def _choice(options: tuple[str, ...]) -> Callable[[Any], Any]:
@@ -92,6 +106,20 @@ def _text(v: Any) -> str | None:
     raise ValueError(f"must be a file name, got {v!r}")
 
 
+def _mismatch_text(v: Any) -> str | None:
+    """A ``--mismatch`` text, normalised (``nominal`` for none; None: the preset's)."""
+    if v is None:
+        return None
+    if not isinstance(v, str) or not v:
+        raise ValueError(f"must be nominal or key=value,... as --mismatch, got {v!r}")
+    if v == "nominal":
+        return v
+    try:
+        return parse_mismatch(v).label()
+    except ConfigError as exc:
+        raise ValueError(f"({v!r}): {str(exc).removeprefix('--mismatch ')}") from None
+
+
 #: factor name -> (check returning the normalised value, default)
 FACTORS: Mapping[str, tuple[Callable[[Any], Any], Any]] = {
     "controller": (_choice(registry.NAMES), "smc_rbf"),
@@ -106,11 +134,8 @@ FACTORS: Mapping[str, tuple[Callable[[Any], Any], Any]] = {
     "excitation": (_text, None),
     "excitation_scale": (_number(0.0, True), 1.0),
     "gyro_noise_scale": (_number(0.0, False), 1.0),
-    "mismatch.inertia": (_number(0.0, True), 1.0),
-    "mismatch.friction": (_number(0.0, False), 1.0),
-    "mismatch.unbalance": (_number(0.0, False), 1.0),
-    "mismatch.lag": (_number(0.0, False), 1.0),
-    "mismatch.gyro_bias": (_number(None, False), 0.0),
+    "mismatch": (_mismatch_text, None),
+    **{f"mismatch.{k}": (_number(0.0, True), 1.0) for k in MISMATCH_KEYS},
 }
 
 
@@ -162,14 +187,31 @@ class Case:
     excitation: str | None
     excitation_scale: float
     gyro_noise_scale: float
-    mismatch: Mismatch = field(default_factory=Mismatch)
+    mismatch_text: str | None = None  # the ``mismatch`` factor
+    scales: tuple[float, ...] = (1.0,) * len(MISMATCH_KEYS)  # the ``mismatch.<key>`` ones
     files_digest: str = ""  # of the preset (and replay) files: part of the key
 
     def factors(self) -> dict[str, Any]:
         """Factor name -> value (the result columns), in :data:`FACTORS` order."""
-        out = {k: getattr(self, k) for k in FACTORS if not k.startswith("mismatch.")}
-        out.update({f"mismatch.{k}": getattr(self.mismatch, k) for k in MISMATCH_KEYS})
+        out = {k: getattr(self, k) for k in FACTORS if not k.startswith("mismatch")}
+        out["mismatch"] = self.mismatch_text
+        out.update({f"mismatch.{k}": v for k, v in zip(MISMATCH_KEYS, self.scales,
+                                                         strict=True)})
         return {k: out[k] for k in FACTORS}
+
+    @property
+    def mismatch(self) -> Mismatch:
+        """The plant's mismatch of this case (module docstring: the text, or the preset's
+        own section, times the ``mismatch.<key>`` factors)."""
+        if self.mismatch_text is None:
+            base = self.run_preset().mismatch
+        else:
+            base = parse_mismatch(None if self.mismatch_text == "nominal"
+                                  else self.mismatch_text)
+        if all(v == 1.0 for v in self.scales):
+            return base
+        return Mismatch(**{k: getattr(base, k) * v
+                           for k, v in zip(MISMATCH_KEYS, self.scales, strict=True)})
 
     @property
     def key(self) -> str:
@@ -185,8 +227,8 @@ class Case:
         """A short readable name (for tables and figures)."""
         f = self.factors()
         parts = [self.controller, self.preset, self.scenario_spec().label, f"seed {self.seed}"]
-        parts += [f"{k}={v:g}" for k, v in f.items()
-                  if k.startswith("mismatch.") and v != FACTORS[k][1]]
+        if self.mismatch_text is not None or any(v != 1.0 for v in self.scales):
+            parts.append(self.mismatch.label())
         if self.gyro_noise_scale != 1.0:
             parts.append(f"noise x{self.gyro_noise_scale:g}")
         if self.quantize_wire:
@@ -204,9 +246,10 @@ class Case:
             duration_s=self.duration_s, seed=self.seed)
 
     def plant_params(self) -> PlantParams:
-        """The simulated plant: the preset's with the mismatch and the noise scale."""
+        """The simulated plant: the preset's with the mismatch and the noise scale (as
+        hil.run.factory.make_plant, then the noise)."""
         base = self.run_preset().plant
-        return sensor_scaled_params(mismatched_params(base, self.mismatch),
+        return sensor_scaled_params(apply_mismatch(base, self.mismatch),
                                     self.gyro_noise_scale)
 
 
@@ -233,16 +276,27 @@ def case_from_factors(index: int, values: Mapping[str, Any]) -> Case:
     if duration is None:
         duration = _default_duration(v["scenario"], v["excitation"], v["excitation_scale"],
                                      rate)
-    mm = {k.split(".", 1)[1]: v.pop(k) for k in list(v) if k.startswith("mismatch.")}
-    try:
-        mismatch = Mismatch(**mm)
-    except ValueError as exc:
-        raise ValueError(str(exc)) from None
+    text = v.pop("mismatch")
+    scales = tuple(float(v.pop(f"mismatch.{k}")) for k in MISMATCH_KEYS)
     try:
         digest = "/".join(_digest(f) for f in files)
     except OSError as exc:
         raise ValueError(f"excitation cannot be read: {exc.strerror or exc}") from None
-    case = Case(index=index, mismatch=mismatch, files_digest=digest,
+    case = Case(index=index, mismatch_text=text, scales=scales, files_digest=digest,
                 **{**v, "rate_hz": float(rate), "duration_s": float(duration)})
-    case.plant_params()  # a mismatch that makes an invalid plant fails here, not on a worker
+    try:
+        case.plant_params()  # a mismatch that makes an invalid plant fails here, not later
+    except ConfigError as exc:
+        raise ValueError(str(exc).removeprefix("--")) from None
     return case
+
+
+def sensor_scaled_params(base: PlantParams, gyro_noise_scale: float) -> PlantParams:
+    """``base`` with both gyros' noise standard deviations times ``gyro_noise_scale``."""
+    if gyro_noise_scale == 1.0:
+        return base
+    r = dataclasses.replace
+    s = base.sensors
+    return r(base, sensors=r(
+        s, az=r(s.az, gyro_noise_std_rad_s=s.az.gyro_noise_std_rad_s * gyro_noise_scale),
+        el=r(s.el, gyro_noise_std_rad_s=s.el.gyro_noise_std_rad_s * gyro_noise_scale)))

@@ -3,7 +3,7 @@
 :func:`run_chunk` is what an executor ships to a worker: a list of :class:`.cases.Case`
 (plain data) in, one result row per case out. Within a chunk the cases that can share a
 BatchPlant (same controller, preset, scenario, rate, length and wire setting: a *group*)
-run as one batch, each with its own plant parameters, road, seeds and gyro noise
+run as one batch (a controller without a batched twin runs through the scalar reference), each with its own plant parameters, road, seeds and gyro noise
 (:func:`.batched_loop.run_batch`). A case's result depends on nothing but the case: not on
 the chunk, the group or the worker it ran in (tests/campaign/test_engine.py).
 
@@ -35,7 +35,7 @@ from plant.batch import HullMotionBatch, road_hull_motions
 
 from . import ENGINES
 from .batched_loop import run_batch
-from .batched_registry import make_batch_controller
+from .batched_registry import has_batched_twin, make_batch_controller
 from .cases import Case
 
 __all__ = ["AXIS_METRICS", "ENGINES", "METRICS", "group_key", "run_case_scalar", "run_chunk",
@@ -176,9 +176,12 @@ def run_chunk(cases: Sequence[Case], engine: str = "batched") -> dict[str, Any]:
         rows = [run_case_scalar(c) for c in cases]
     elif engine == "batched":
         groups: dict[tuple[Any, ...], list[int]] = defaultdict(list)
-        for i, c in enumerate(cases):
-            groups[group_key(c)].append(i)
         rows_at: list[dict[str, Any] | None] = [None] * len(cases)
+        for i, c in enumerate(cases):
+            if has_batched_twin(c.controller):
+                groups[group_key(c)].append(i)
+            else:  # no batched twin: the scalar reference, case by case
+                rows_at[i] = run_case_scalar(c)
         for idx in groups.values():
             tm: dict[str, float] = {}
             for i, row in zip(idx, run_group([cases[i] for i in idx], tm), strict=True):

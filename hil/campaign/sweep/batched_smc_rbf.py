@@ -1,0 +1,139 @@
+"""The redesigned SMC-RBF (hil/controllers/smc_rbf.py, ``smc_rbf``) for N runs.
+
+A vectorised copy of :class:`hil.controllers.SmcRbfController` (``_rates``,
+``_compensate``) and of its per-axis :class:`hil.controllers.smc_rbf.AxisNetwork`
+(``learn``, ``output``, ``hold``) on :class:`.batched_smc.BatchSlidingMode`: each axis'
+weights are one (nodes + 1, N) array (row 0 the bias node), σ the same shape, and the
+relative-rate filter, the projection and the anti-windup freeze (N,) arrays. The
+equations, their order and the departures from the paper are the scalar module's (see its
+docstring); held equal to it by tests/campaign/test_batched_controllers.py (1e-9 on the
+same measurement sequences).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hil.controllers import SmcRbfController
+from hil.controllers.smc_rbf import AxisNetwork
+
+from .batched_model import BatchNominalMass
+from .batched_smc import BatchSlidingMode
+
+__all__ = ["BatchAxisNetwork", "BatchSmcRbfNet"]
+
+
+class BatchAxisNetwork:
+    """One axis' network (:class:`AxisNetwork`) for N runs, built from the scalar one."""
+
+    def __init__(self, scalar: AxisNetwork, n: int) -> None:
+        self.centres = np.array(scalar.centres, dtype=float)[:, None]  # (nodes, 1)
+        self.k_exp = scalar.k_exp
+        self.gain = scalar.gain
+        self.p_max = scalar.p_max
+        self.n = n
+        self.reset()
+
+    def reset(self) -> None:
+        shape = (self.centres.shape[0] + 1, self.n)
+        self.w = np.zeros(shape)  # w[0]: the bias node's weight
+        self.sig = np.zeros(shape)
+        self.sig[0] = 1.0
+        self.p_raw = np.zeros(self.n)
+        self.frozen = np.ones(self.n, dtype=bool)  # nothing to learn before the first tick
+        self.s = np.zeros(self.n)
+        self.norm2 = np.ones(self.n)
+        self.updates = np.zeros(self.n, dtype=np.int64)
+        self.frozen_ticks = np.zeros(self.n, dtype=np.int64)
+
+    def learn(self, dt: float) -> None:
+        """The update with the previous tick's σ and s, in the runs not frozen then."""
+        if dt <= 0.0:
+            return
+        live = ~self.frozen
+        if not live.any():
+            return
+        a = np.where(live, dt * self.gain * self.s / self.norm2, 0.0)
+        lim = self.p_max
+        v = self.w + a * self.sig
+        np.clip(v, -lim, lim, out=v)  # projection onto the box
+        self.w = np.where(live, v, self.w)
+        self.updates += live
+
+    def output(self, x: np.ndarray) -> np.ndarray:
+        """σ(x) and the projected output P̂ (N·m) of every run; remembers σ."""
+        d = x - self.centres  # (nodes, N)
+        sj = np.exp(self.k_exp * d * d)
+        self.sig[1:] = sj
+        w = self.w
+        p = w[0].copy()
+        n2 = np.ones(self.n)
+        for j in range(sj.shape[0]):  # the scalar's order of summation, node by node
+            p += w[j + 1] * sj[j]
+            n2 += sj[j] * sj[j]
+        self.norm2 = n2
+        self.p_raw = p
+        return np.clip(p, -self.p_max, self.p_max)
+
+    def hold(self, s: np.ndarray, torque_clipped: np.ndarray) -> None:
+        """Whether each run's next update runs (anti-windup and output projection)."""
+        p, lim = self.p_raw, self.p_max
+        self.s = s
+        self.frozen = torque_clipped | ((p >= lim) & (s > 0.0)) | ((p <= -lim) & (s < 0.0))
+        self.frozen_ticks += self.frozen
+
+
+class BatchSmcRbfNet(BatchSlidingMode):
+    """SMC (Eq. 14) with the per-axis relative-rate network for N runs."""
+
+    def __init__(self, scalar: SmcRbfController, n: int, mass: BatchNominalMass) -> None:
+        super().__init__(scalar, n, mass)
+        self.use_network = scalar.use_network
+        self.networks = tuple(BatchAxisNetwork(net, n) for net in scalar.networks)
+        self._tv = scalar.gains.rate_filter_s
+        self._v0 = scalar.gains.rate_scale_rad_s
+        self._tlim = scalar.gains.tau_max_nm or (math.inf, math.inf)
+        self.reset()
+
+    def _reset_network(self) -> None:
+        for net in getattr(self, "networks", ()):
+            net.reset()
+        z = np.zeros(self.n)
+        self.p_hat_nm = (z, z)
+        self.rate_hat_rad_s = (z, z)
+        self._q_prev: tuple[np.ndarray, np.ndarray] | None = None
+
+    def _rates(self, dt: float, q1: np.ndarray, q2: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+        prev = self._q_prev
+        self._q_prev = (q1, q2)
+        if prev is None:
+            z = np.zeros(self.n)
+            return z, z
+        v1, v2 = self.rate_hat_rad_s
+        tv = self._tv
+        den = tv + dt
+        return (tv * v1 + (q1 - prev[0])) / den, (tv * v2 + (q2 - prev[1])) / den
+
+    def _compensate(self, dt: float, e1: np.ndarray, e2: np.ndarray, q1: np.ndarray,
+                    q2: np.ndarray, s1: np.ndarray, s2: np.ndarray, u1: np.ndarray,
+                    u2: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        v1, v2 = self._rates(dt, q1, q2)
+        self.rate_hat_rad_s = (v1, v2)
+        if not self.use_network:
+            return None
+        n1, n2 = self.networks
+        n1.learn(dt)
+        n2.learn(dt)
+        v0 = self._v0
+        p1 = n1.output(v1 / (np.abs(v1) + v0))  # hil.controllers.smc_rbf.scaled_rate
+        p2 = n2.output(v2 / (np.abs(v2) + v0))
+        l1, l2 = self._tlim
+        t1 = u1 + p1
+        t2 = u2 + p2
+        n1.hold(s1, (t1 > l1) | (t1 < -l1))  # anti-windup: update() will clip these
+        n2.hold(s2, (t2 > l2) | (t2 < -l2))
+        self.p_hat_nm = (p1, p2)
+        return p1, p2
