@@ -32,7 +32,6 @@ import dataclasses
 import datetime
 import math
 import re
-import subprocess
 import sys
 import time
 from dataclasses import dataclass
@@ -378,16 +377,9 @@ def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers:
 
 
 # ------------------------------------------------------------------------ bench.yaml
-def _round(v: Any) -> Any:
-    if isinstance(v, float):
-        return float(f"{v:.6g}")
-    if isinstance(v, list):
-        return [_round(x) for x in v]
-    return v
-
-
 def _yaml_value(v: Any) -> str:
-    v = _round(v)
+    if isinstance(v, float):
+        v = float(f"{v:.6g}")  # 6 significant digits in the preset
     if isinstance(v, list):
         return "[" + ", ".join(_yaml_value(x) for x in v) + "]"
     if isinstance(v, bool):
@@ -457,22 +449,19 @@ def main(argv: list[str] | None = None) -> int:
                    help=f"comma-separated subset of {','.join(TUNED)} (default: all; smc is "
                    "written as smc_rbf's gains with the network off)")
     p.add_argument("--maxiter", type=int, default=12, help="DE generations (default: 12)")
-    p.add_argument("--pop-per-dim", type=int, default=2,
-                   help="DE population per searched dimension, the same for every "
-                   "controller (default: 2)")
+    p.add_argument("--pop-per-dim", type=int, default=2, help="DE population per searched "
+                   "dimension, the same for every controller (default: 2)")
     p.add_argument("--seed", type=int, default=1, help="optimizer seed (default: 1)")
-    p.add_argument("--workers", type=int, default=1,
-                   help="processes evaluating a generation (default: 1; results do not "
-                   "depend on it)")
+    p.add_argument("--workers", type=int, default=1, help="processes evaluating a "
+                   "generation (default: 1; results do not depend on it)")
     p.add_argument("--executor", choices=EXECUTORS, default="local",
                    help="where a generation's evaluations run: local processes (default) "
                    "or a Dask cluster (hil sweep's executors)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="Dask scheduler (default with --executor dask: a LocalCluster of "
                    "--workers processes)")
-    p.add_argument("--write", action="store_true",
-                   help="write the tuned gains into the controllers section of "
-                   "configs/presets/bench.yaml")
+    p.add_argument("--write", action="store_true", help="write the tuned gains into the "
+                   "controllers section of configs/presets/bench.yaml")
     args = p.parse_args(argv)
     names = [c.strip() for c in args.controllers.split(",") if c.strip()]
     bad = [c for c in names if c not in TUNED]
@@ -501,14 +490,6 @@ def main(argv: list[str] | None = None) -> int:
         write_bench_yaml(results, cmd.strip())
         print(f"written: {BENCH_YAML.relative_to(REPO)}")
     return 0
-
-
-def git_commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO,
-                              capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 if __name__ == "__main__":

@@ -1,10 +1,12 @@
 """The held-out evaluation: cases (controller, scenario, road, seed, mismatch) -> metrics rows.
 
-The cases are a grid of factors (configs/sweeps/heldout.yaml: each factor a list of levels,
-the cases their Cartesian product); :func:`run_cases` runs any list of them, each with
-:func:`hil.run.sim.run_offline` on the preset named in the case, with the case's mismatch
-on the plant and the preset's own DSP model in the controllers. Nothing here depends on how
-the cases were chosen, so a sweep engine can run the same function on its own list.
+The cases are the ``hil sweep`` campaign configs/sweeps/heldout.yaml (its ``grid`` and
+``fixed`` factors, :mod:`hil.campaign.sweep.spec`); :func:`run_cases` runs any list of them
+through the sweep's engine (:func:`hil.campaign.sweep.engine.run_chunk`: the batched closed
+loop, held to the scalar reference ``hil sim`` runs by tests/campaign) on the local
+executor, with the case's mismatch on the plant and the preset's own DSP model in the
+controllers. ``hil sweep configs/sweeps/heldout.yaml`` gives the same rows in its results
+table (with every other column of a sweep).
 
 The road seeds of this grid are never used by tools/tune.py (its training roads are
 others: tests/hil/test_tuning.py checks it); the seed draws the road profile and the gyro
@@ -25,8 +27,6 @@ One row per case (SI units; ``None`` where a figure does not apply)::
 from __future__ import annotations
 
 import dataclasses
-import functools
-import itertools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -35,10 +35,15 @@ from typing import Any
 
 import numpy as np
 
+from hil.campaign.sweep.batched_metrics import time_at_limit_s
+
 REPO = Path(__file__).resolve().parents[2]
 GRID_PATH = REPO / "configs" / "sweeps" / "heldout.yaml"
 FACTORS = ("controller", "scenario", "road_class", "speed_kmh", "seed", "mismatch")
 NOMINAL = "nominal"
+
+__all__ = ["FACTORS", "GRID_PATH", "NOMINAL", "Case", "grid_cases", "load_grid",
+           "run_case", "run_cases", "select", "stats", "time_at_limit_s"]
 
 
 @dataclass(frozen=True)
@@ -57,32 +62,42 @@ class Case:
     def key(self) -> tuple[Any, ...]:
         return tuple(getattr(self, f) for f in FACTORS)
 
+    def factors(self) -> dict[str, Any]:
+        """The case as sweep factors (hil/campaign/sweep/cases.py)."""
+        return {f: getattr(self, f) for f in (*FACTORS, "preset", "duration_s")}
+
 
 def load_grid(path: Path = GRID_PATH) -> dict[str, Any]:
-    """The factors of a grid file (``factors:`` mapping factor -> levels), validated."""
-    from hil.config.files import load_yaml
+    """The levels of each factor of the campaign file (a ``hil sweep`` spec), plus its
+    ``preset`` and ``duration_s``; one-line ``ConfigError`` naming file and key."""
+    from hil.campaign.sweep.spec import load_spec
     from hil.errors import ConfigError
 
-    data = load_yaml(path)
-    factors = data.get("factors")
-    if not isinstance(factors, dict) or not factors:
-        raise ConfigError(f"{path}: factors must be a mapping of factor -> list of levels")
-    unknown = sorted(set(factors) - set(FACTORS))
-    if unknown:
-        raise ConfigError(f"{path}: unknown factor factors.{unknown[0]} (expected one of: "
-                          f"{', '.join(FACTORS)})")
-    for name, levels in factors.items():
-        if not isinstance(levels, list) or not levels:
-            raise ConfigError(f"{path}: factors.{name} must be a non-empty list of levels")
-    out = dict(factors)
-    out["preset"] = data.get("preset", "bench")
-    out["duration_s"] = float(data.get("duration_s", 10.0))
+    spec = load_spec(path)
+    if spec.sample is not None:
+        raise ConfigError(f"{path}: sample: the held-out evaluation is a grid (grid and "
+                          "fixed factors only)")
+    out: dict[str, Any] = {}
+    for name in (*FACTORS, "preset", "duration_s"):
+        if name in spec.grid:
+            out[name] = list(spec.grid[name])
+        elif name in spec.fixed:
+            out[name] = [spec.fixed[name]]
+        else:
+            raise ConfigError(f"{path}: grid.{name} must be given (the held-out evaluation "
+                              f"needs the levels of: {', '.join(FACTORS)})")
+    for name in ("preset", "duration_s"):
+        if len(out[name]) != 1:
+            raise ConfigError(f"{path}: {name} must be one value (fixed.{name})")
+        out[name] = out[name][0]
     return out
 
 
 def grid_cases(grid: Mapping[str, Any], **fixed: Any) -> list[Case]:
     """The Cartesian product of the grid's factors (``fixed`` overrides a factor by one
-    level), in the order the factors are listed."""
+    level), in the order of :data:`FACTORS`."""
+    import itertools
+
     names = [f for f in FACTORS if f in grid or f in fixed]
     levels = [[fixed[f]] if f in fixed else list(grid[f]) for f in names]
     common = {"preset": grid.get("preset", "bench"), "duration_s": grid.get("duration_s", 10.0)}
@@ -95,9 +110,8 @@ def grid_cases(grid: Mapping[str, Any], **fixed: Any) -> list[Case]:
     return out
 
 
-@functools.lru_cache(maxsize=8)
 def preset_for(name: str, mismatch: str) -> Any:
-    """The preset ``name`` with ``mismatch`` (a ``--mismatch`` text or "nominal"); cached."""
+    """The preset ``name`` with ``mismatch`` (a ``--mismatch`` text or "nominal")."""
     from hil.config.preset import load_preset, with_mismatch
 
     return with_mismatch(load_preset(name), None if mismatch == NOMINAL else mismatch)
@@ -112,49 +126,46 @@ def scenario_of(case: Case, dt_s: float) -> Any:
     return scenarios.build(spec, dt_s)
 
 
-def run_case(case: Case) -> dict[str, Any]:
-    """Run one case offline and return its metrics row (module docstring)."""
-    from hil.run import sim
-
-    preset = preset_for(case.preset, case.mismatch)
-    res = sim.run_offline(preset, scenario_of(case, preset.dt_s), case.controller, None,
-                          seed=case.seed)
-    m = res.summary["metrics"]
-    lim = preset.controllers.get(case.controller, {}).get("tau_max_nm")
+def row_of(case: Case, sweep_row: Mapping[str, Any]) -> dict[str, Any]:
+    """The evaluation's row (module docstring) from the sweep's result row of ``case``."""
     row: dict[str, Any] = dict(zip(FACTORS, case.key(), strict=True))
-    for i, ax in enumerate(("az", "el")):
-        a = m[ax]
-        row[f"mu_{ax}_rad"] = a["mean_abs_error_rad"]
-        row[f"settling_{ax}_s"] = a["settling_time_s"]
-        row[f"overshoot_{ax}"] = a["overshoot"]
-        row[f"peak_torque_{ax}_nm"] = a["peak_torque_nm"]
-        row[f"at_limit_{ax}_s"] = time_at_limit_s(res.signals[f"tau_cmd_{ax}_nm"],
-                                                  None if lim is None else _axis(lim, i),
-                                                  preset.dt_s)
-    row["end_stop_hits"] = res.summary["plant"]["end_stop_hits"]
-    row["completed"] = not any(m[ax]["diverged"] for ax in ("az", "el"))
+    for ax in ("az", "el"):
+        row[f"mu_{ax}_rad"] = sweep_row[f"{ax}.mean_abs_error_rad"]
+        row[f"settling_{ax}_s"] = sweep_row[f"{ax}.settling_time_s"]
+        row[f"overshoot_{ax}"] = sweep_row[f"{ax}.overshoot"]
+        row[f"peak_torque_{ax}_nm"] = sweep_row[f"{ax}.peak_torque_nm"]
+        row[f"at_limit_{ax}_s"] = sweep_row[f"at_limit_{ax}_s"]
+    row["end_stop_hits"] = sweep_row["end_stop_hits"]
+    row["completed"] = sweep_row["ended"] == "completed"
     return row
 
 
-def _axis(v: Any, i: int) -> float:
-    return float(v[i]) if isinstance(v, (list, tuple)) else float(v)
+def run_case(case: Case) -> dict[str, Any]:
+    """Run one case through the sweep's scalar reference (``hil sim``'s loop); its row."""
+    from hil.campaign.sweep.cases import case_from_factors
+    from hil.campaign.sweep.engine import run_case_scalar
 
-
-def time_at_limit_s(tau_cmd_nm: np.ndarray, limit_nm: float | None, dt_s: float) -> float:
-    """Time the command sat at ±limit (within 1e-9 relative), s; 0 without a limit."""
-    if limit_nm is None or not math.isfinite(limit_nm):
-        return 0.0
-    return float(np.count_nonzero(np.abs(tau_cmd_nm) >= limit_nm * (1 - 1e-9)) * dt_s)
+    return row_of(case, run_case_scalar(case_from_factors(0, case.factors())))
 
 
 def run_cases(cases: Sequence[Case], workers: int = 2) -> list[dict[str, Any]]:
-    """Every case's row, in the order of ``cases``; ``workers`` processes (fork) share them."""
-    if workers <= 1 or len(cases) <= 1:
-        return [run_case(c) for c in cases]
-    import multiprocessing
+    """Every case's row, in the order of ``cases``: the sweep engine (batched) on
+    ``workers`` local processes, in chunks of one batch each."""
+    from hil.campaign.sweep.campaign import plan_chunks
+    from hil.campaign.sweep.cases import case_from_factors
+    from hil.campaign.sweep.engine import run_chunk
+    from hil.campaign.sweep.executors import LocalExecutor
 
-    with multiprocessing.get_context("fork").Pool(workers) as pool:
-        return pool.map(run_case, cases, chunksize=max(1, len(cases) // (8 * workers)))
+    sweep_cases = [case_from_factors(i, c.factors()) for i, c in enumerate(cases)]
+    # one batch per chunk, at least one chunk per worker
+    size = max(1, min(500, math.ceil(len(sweep_cases) / max(1, 2 * workers))))
+    chunks = plan_chunks(sweep_cases, size)
+    by_index: dict[int, Mapping[str, Any]] = {}
+    with LocalExecutor(max(1, workers)) as ex:
+        for out in ex.map(run_chunk, chunks):
+            for r in out["rows"]:
+                by_index[r["index"]] = r
+    return [row_of(c, by_index[i]) for i, c in enumerate(cases)]
 
 
 # ------------------------------------------------------------------------------ summaries

@@ -86,7 +86,8 @@ BAD = {
     "engine": ("engine: gpu", "engine must be one of batched, scalar, got 'gpu'"),
     "no preset": ("fixed: {preset: no_such}", "fixed.preset: "),
     "impossible case": ("fixed: {mismatch.unbalance: 30}",
-                        "case 0 (mismatch.unbalance=30.0): mismatch.unbalance 30 makes"),
+                        "case 0 (mismatch.unbalance=30.0): mismatch unbalance / inertia = 30 / 1 "
+                        "leaves a residual unbalance fraction 1.5"),
     "replay without file": ("fixed: {scenario: replay}",
                             "excitation must be a hull-motion CSV for scenario replay"),
     "yaml": ("grid: {seed: [1, 2}", "not valid YAML"),

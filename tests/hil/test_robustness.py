@@ -31,18 +31,46 @@ def test_the_grid_is_the_issues_evaluation():
 
 def test_grid_errors_name_the_factor(tmp_path):
     bad = tmp_path / "g.yaml"
-    bad.write_text("factors: {controller: [pid], colour: [red]}\n", encoding="utf-8")
-    with pytest.raises(ConfigError, match=r"unknown factor factors\.colour"):
+    bad.write_text("grid: {controller: [pid], colour: [red]}\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"unknown factor grid\.colour"):
         heldout.load_grid(bad)
-    bad.write_text("factors: {controller: []}\n", encoding="utf-8")
-    with pytest.raises(ConfigError, match=r"factors\.controller must be a non-empty list"):
+    bad.write_text("grid: {controller: []}\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"grid\.controller must have at least one level"):
+        heldout.load_grid(bad)
+    bad.write_text("grid: {controller: [pid], seed: [0]}\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"g\.yaml: grid\.scenario must be given"):
+        heldout.load_grid(bad)
+    bad.write_text("fixed: {scenario: road, road_class: E, speed_kmh: 30, mismatch: nominal}\n"
+                   "grid: {controller: [pid], seed: [0]}\n"
+                   "sample: {n: 2, factors: {mismatch.inertia: {uniform: [0.9, 1.1]}}}\n",
+                   encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"sample: the held-out evaluation is a grid"):
         heldout.load_grid(bad)
 
 
-def test_time_at_limit_by_hand():
-    tau = np.array([0.0, 100.0, -100.0, 99.0, 100.0 * (1 - 1e-12)])
-    assert heldout.time_at_limit_s(tau, 100.0, 1e-3) == pytest.approx(3e-3)
-    assert heldout.time_at_limit_s(tau, None, 1e-3) == 0.0
+def test_the_grid_is_a_sweep_spec_with_the_same_cases():
+    from hil.campaign.sweep.spec import load_spec
+
+    spec = load_spec(heldout.GRID_PATH)
+    key = ("controller", "scenario", "road_class", "speed_kmh", "seed", "mismatch")
+    sweep = sorted(tuple(c.factors()[k] for k in key) for c in spec.cases())
+    ours = sorted(c.key() for c in heldout.grid_cases(heldout.load_grid()))
+    assert sweep == ours and len(ours) == spec.n_cases
+
+
+def test_rows_through_the_engine_are_the_scalar_reference():
+    cases = [heldout.Case(c, "road", "E", 30.0, 2, mm, duration_s=1.0)
+             for c in ("smc_rbf", "pid") for mm in ("nominal", "inertia=1.3,friction=2")]
+    rows = heldout.run_cases(cases, workers=2)
+    for case, row in zip(cases, rows, strict=True):
+        ref = heldout.run_case(case)
+        assert row.keys() == ref.keys()
+        for k, v in ref.items():
+            if isinstance(v, float):
+                assert row[k] == pytest.approx(v, rel=1e-9, abs=1e-12), (case, k)
+            else:
+                assert row[k] == v, (case, k)
+    assert rows[0]["mu_az_rad"] != rows[1]["mu_az_rad"]  # the mismatch reached the plant
 
 
 def test_a_row_is_the_sim_summary():

@@ -16,6 +16,7 @@ Tick k, for every run at once, in :class:`hil.loop.closed_loop.ClosedLoop`'s ord
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -28,7 +29,7 @@ from plant.params import PlantParams
 
 from . import batched_wire
 from .batched_base import BatchController
-from .batched_metrics import AxisAccumulator
+from .batched_metrics import AT_LIMIT_RTOL, AxisAccumulator
 from .noise import GyroNoise
 
 __all__ = ["BatchClosedLoop", "noise_free", "run_batch"]
@@ -98,10 +99,16 @@ def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Sce
     acc = [AxisAccumulator(n, dt_s, scenario.window_s, scenario.step_time_s, steps[i])
            for i in range(2)]
     n_ticks = int(round(scenario.duration_s / dt_s))
+    lim = controller.tau_max_nm or (math.inf, math.inf)
+    thr1, thr2 = (x * (1 - AT_LIMIT_RTOL) for x in lim)  # engine.time_at_limit_s's test
+    at1 = np.zeros(n, dtype=np.int64)
+    at2 = np.zeros(n, dtype=np.int64)
     t1 = time.perf_counter()
     with np.errstate(invalid="ignore", over="ignore"):
         for k in range(n_ticks):
             tau1, tau2 = loop.control(k)
+            at1 += np.abs(tau1) >= thr1
+            at2 += np.abs(tau2) >= thr2
             tr = plant.truth()
             ref = sample(k * dt_s)
             acc[0].add(k, ref[0] - tr.theta_az_rad, tr.tau_az_nm, tau1)
@@ -119,6 +126,8 @@ def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Sce
         row.update({
             "saturated_time_az_s": int(plant.saturations_az[i]) * dt_s,
             "saturated_time_el_s": int(plant.saturations_el[i]) * dt_s,
+            "at_limit_az_s": float(int(at1[i]) * dt_s),
+            "at_limit_el_s": float(int(at2[i]) * dt_s),
             "end_stop_hits": int(plant.end_stop_hits[i]),
             "controller_clipped_ticks": int(controller.saturation_count[i]),
             "wire_clipped_commands": int(loop.clipped[i]),

@@ -3,7 +3,7 @@
 A batch of 10 s runs cannot keep its signals (1000 runs × 10 000 ticks × the columns of
 signals.csv is gigabytes), so :class:`AxisAccumulator` folds each tick into running sums,
 maxima and indices and :meth:`AxisAccumulator.result` gives what
-:func:`hil.record.metrics.axis_metrics` computes from the recorded columns: the same
+:class:`hil.record.metrics.AxisMetrics` computes from the recorded rows: the same
 definitions, the same window (inclusive, ±1e-12 s), the same None for a run that did not
 stay finite. Held equal to it by tests/campaign/test_batched_loop.py (the mean of Eq. 17 is
 summed tick by tick here, pairwise by numpy there: equal to rounding).
@@ -20,7 +20,22 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["AxisAccumulator"]
+__all__ = ["AT_LIMIT_RTOL", "AxisAccumulator", "time_at_limit_s"]
+
+#: a command within this fraction of the controller's torque limit counts as at the limit
+AT_LIMIT_RTOL = 1e-9
+
+
+def time_at_limit_s(tau_cmd_nm: np.ndarray, limit_nm: float | None, dt_s: float) -> float:
+    """Time the command sat at ±limit (within :data:`AT_LIMIT_RTOL`), s; 0 without one.
+
+    The ``at_limit_<axis>_s`` column: how long the controller's own clip
+    (``tau_max_nm``) held the command, not the plant's actuator saturation
+    (``saturated_time_<axis>_s``)."""
+    if limit_nm is None or not math.isfinite(limit_nm):
+        return 0.0
+    return float(np.count_nonzero(np.abs(tau_cmd_nm) >= limit_nm * (1 - AT_LIMIT_RTOL))
+                 * dt_s)
 
 
 class AxisAccumulator:

@@ -35,18 +35,20 @@ from plant.batch import HullMotionBatch, road_hull_motions
 
 from . import ENGINES
 from .batched_loop import run_batch
+from .batched_metrics import AT_LIMIT_RTOL, time_at_limit_s
 from .batched_registry import has_batched_twin, make_batch_controller
 from .cases import Case
 
-__all__ = ["AXIS_METRICS", "ENGINES", "METRICS", "group_key", "run_case_scalar", "run_chunk",
-           "scalar_run"]
+__all__ = ["AT_LIMIT_RTOL", "AXIS_METRICS", "ENGINES", "METRICS", "group_key",
+           "run_case_scalar", "run_chunk", "scalar_run", "time_at_limit_s"]
 
 #: per axis (``az.<name>``, ``el.<name>``): summary.json's metrics of hil.record.metrics
 AXIS_METRICS = ("settling_time_s", "overshoot", "peak_torque_nm", "peak_torque_cmd_nm",
                 "mean_abs_error_rad", "max_abs_error_rad", "diverged")
 #: every metric column of a result row, in order
 METRICS = tuple(f"{ax}.{m}" for ax in AXES for m in AXIS_METRICS) + (
-    "saturated_time_az_s", "saturated_time_el_s", "end_stop_hits", "controller_clipped_ticks",
+    "saturated_time_az_s", "saturated_time_el_s", "at_limit_az_s", "at_limit_el_s",
+    "end_stop_hits", "controller_clipped_ticks",
     "wire_clipped_commands", "safe_state_entries", "ended")
 
 
@@ -150,9 +152,12 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None
     metrics = run_metrics(signals, scenario)
     row: dict[str, Any] = {f"{ax}.{m}": metrics[ax][m] for ax in AXES for m in AXIS_METRICS}
     diverged = metrics["az"]["diverged"] or metrics["el"]["diverged"]
+    lim = controller.tau_max_nm or (None, None)
     row.update({
         "saturated_time_az_s": plant.saturations_az * dt,
         "saturated_time_el_s": plant.saturations_el * dt,
+        "at_limit_az_s": time_at_limit_s(signals["tau_cmd_az_nm"], lim[0], dt),
+        "at_limit_el_s": time_at_limit_s(signals["tau_cmd_el_nm"], lim[1], dt),
         "end_stop_hits": plant.end_stop_hits,
         "controller_clipped_ticks": controller.saturation_count,
         "wire_clipped_commands": loop.clipped,
