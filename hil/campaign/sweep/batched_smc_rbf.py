@@ -55,25 +55,27 @@ class BatchAxisNetwork:
         live = ~self.frozen
         if not live.any():
             return
-        a = np.where(live, dt * self.gain * self.s / self.norm2, 0.0)
-        lim = self.p_max
-        v = self.w + a * self.sig
-        np.clip(v, -lim, lim, out=v)  # projection onto the box
-        self.w = np.where(live, v, self.w)
+        a = dt * self.gain * self.s / self.norm2
+        a[self.frozen] = 0.0  # a frozen run's weights stay (clipping them again is a no-op)
+        w = self.w
+        w += a * self.sig
+        np.clip(w, -self.p_max, self.p_max, out=w)  # projection onto the box
         self.updates += live
 
     def output(self, x: np.ndarray) -> np.ndarray:
-        """σ(x) and the projected output P̂ (N·m) of every run; remembers σ."""
-        d = x - self.centres  # (nodes, N)
-        sj = np.exp(self.k_exp * d * d)
-        self.sig[1:] = sj
+        """σ(x) and the projected output P̂ (N·m) of every run; remembers σ.
+
+        The sums over the nodes are numpy's (pairwise), the scalar's are node by node:
+        equal to rounding (1e-16 of the sum), far inside the tests' 1e-9."""
+        sig = self.sig
+        sj = sig[1:]
+        np.subtract(x, self.centres, out=sj)  # (nodes, N)
+        np.multiply(sj, sj, out=sj)
+        sj *= self.k_exp
+        np.exp(sj, out=sj)
         w = self.w
-        p = w[0].copy()
-        n2 = np.ones(self.n)
-        for j in range(sj.shape[0]):  # the scalar's order of summation, node by node
-            p += w[j + 1] * sj[j]
-            n2 += sj[j] * sj[j]
-        self.norm2 = n2
+        p = np.einsum("jn,jn->n", w, sig)  # w[0]·1 + Σ w_j σ_j
+        self.norm2 = np.einsum("jn,jn->n", sig, sig)  # 1 + Σ σ_j²
         self.p_raw = p
         return np.clip(p, -self.p_max, self.p_max)
 
