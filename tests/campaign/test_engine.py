@@ -6,6 +6,8 @@ left differently) and still write the same result file.
 
 from __future__ import annotations
 
+import pytest
+
 from hil.campaign.sweep.cases import case_from_factors
 from hil.campaign.sweep.engine import group_key, run_chunk
 
@@ -16,11 +18,13 @@ def make(i: int, **f):
     return case_from_factors(i, {**base, **f})
 
 
-def test_a_case_gives_the_same_row_in_any_chunk():
-    probe = make(7, **{"mismatch.inertia": 1.1})
-    others = [make(i) for i in range(5)] + [make(9, road_class="D", speed_kmh=20.0),
-                                            make(10, **{"mismatch.friction": 0.5}),
-                                            make(11, controller="pid")]
+@pytest.mark.parametrize("controller", ["smc_rbf", "smc_rbf_paper", "smc", "pid"])
+def test_a_case_gives_the_same_row_in_any_chunk(controller):
+    probe = make(7, controller=controller, **{"mismatch.inertia": 1.1})
+    others = [make(i, controller=controller) for i in range(5)] + [
+        make(9, controller=controller, road_class="D", speed_kmh=20.0),
+        make(10, controller=controller, **{"mismatch.friction": 0.5}),
+        make(11, controller="pid" if controller != "pid" else "smc")]
     alone = run_chunk([probe])["rows"][0]
     first = run_chunk([probe] + others)["rows"][0]
     middle = run_chunk(others[:3] + [probe] + others[3:])["rows"][3]
@@ -40,5 +44,6 @@ def test_the_key_names_every_factor_and_not_the_index():
     a = make(0)
     assert make(0).key == a.key
     assert case_from_factors(99, {**{k: v for k, v in a.factors().items()}}).key == a.key
-    assert make(0, **{"mismatch.gyro_bias": 1e-6}).key != a.key
+    assert make(0, **{"mismatch.gyro_bias": 1.5}).key != a.key
+    assert make(0, mismatch="friction=2").key != a.key
     assert make(1).key != a.key  # seed 1

@@ -41,6 +41,7 @@ class BatchAxisNetwork:
         self.w = np.zeros(shape)  # w[0]: the bias node's weight
         self.sig = np.zeros(shape)
         self.sig[0] = 1.0
+        self._tmp = np.empty(shape)
         self.p_raw = np.zeros(self.n)
         self.frozen = np.ones(self.n, dtype=bool)  # nothing to learn before the first tick
         self.s = np.zeros(self.n)
@@ -65,17 +66,20 @@ class BatchAxisNetwork:
     def output(self, x: np.ndarray) -> np.ndarray:
         """σ(x) and the projected output P̂ (N·m) of every run; remembers σ.
 
-        The sums over the nodes are numpy's (pairwise), the scalar's are node by node:
-        equal to rounding (1e-16 of the sum), far inside the tests' 1e-9."""
+        The exponential is numpy's, the scalar's ``math.exp``: equal to rounding, far
+        inside the tests' 1e-9."""
         sig = self.sig
         sj = sig[1:]
         np.subtract(x, self.centres, out=sj)  # (nodes, N)
         np.multiply(sj, sj, out=sj)
         sj *= self.k_exp
         np.exp(sj, out=sj)
-        w = self.w
-        p = np.einsum("jn,jn->n", w, sig)  # w[0]·1 + Σ w_j σ_j
-        self.norm2 = np.einsum("jn,jn->n", sig, sig)  # 1 + Σ σ_j²
+        tmp = self._tmp
+        # sums over axis 0 of a C-ordered block: row after row, the scalar's order, and the
+        # same in every column whatever the batch size (einsum's is not: a case's result
+        # must not depend on its chunk)
+        p = np.multiply(self.w, sig, out=tmp).sum(axis=0)  # w[0]·1 + Σ w_j σ_j
+        self.norm2 = np.multiply(sig, sig, out=tmp).sum(axis=0)  # 1 + Σ σ_j²
         self.p_raw = p
         return np.clip(p, -self.p_max, self.p_max)
 

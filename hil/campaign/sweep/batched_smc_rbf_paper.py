@@ -108,8 +108,10 @@ class BatchPaperSmcRbf(BatchSlidingMode):
         self._adapt(dt)
         buf = self._sig_buf[0] if self._sig_prev is not self._sig_buf[0] else self._sig_buf[1]
         sig = batch_rbf_layer((e1, e2, q1, q2), self._centres, self._b, out=buf)
-        p1 = np.einsum("jn,jn->n", self._w1, sig)  # P̂ = Ŵᵀσ(x), Eq. 9
-        p2 = np.einsum("jn,jn->n", self._w2, sig)
+        # P̂ = Ŵᵀσ(x), Eq. 9: sums over axis 0 of a C-ordered block, row after row, the same
+        # in every column whatever the batch size (a case's result must not depend on it)
+        p1 = np.multiply(self._w1, sig, out=self._tmp).sum(axis=0)
+        p2 = np.multiply(self._w2, sig, out=self._tmp).sum(axis=0)
         self._sig_prev = sig
         self._s_prev = (s1, s2)
         return p1, p2
