@@ -48,6 +48,12 @@ def test_grid_errors_name_the_factor(tmp_path):
         heldout.load_grid(bad)
 
 
+def test_time_at_limit_by_hand():
+    tau = np.array([0.0, 100.0, -100.0, 99.0, 100.0 * (1 - 1e-12)])
+    assert heldout.time_at_limit_s(tau, 100.0, 1e-3) == pytest.approx(3e-3)
+    assert heldout.time_at_limit_s(tau, None, 1e-3) == 0.0
+
+
 def test_the_grid_is_a_sweep_spec_with_the_same_cases():
     from hil.campaign.sweep.spec import load_spec
 

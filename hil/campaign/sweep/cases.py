@@ -225,7 +225,6 @@ class Case:
 
     def label(self) -> str:
         """A short readable name (for tables and figures)."""
-        f = self.factors()
         parts = [self.controller, self.preset, self.scenario_spec().label, f"seed {self.seed}"]
         if self.mismatch_text is not None or any(v != 1.0 for v in self.scales):
             parts.append(self.mismatch.label())

@@ -3,8 +3,9 @@
 :func:`run_chunk` is what an executor ships to a worker: a list of :class:`.cases.Case`
 (plain data) in, one result row per case out. Within a chunk the cases that can share a
 BatchPlant (same controller, preset, scenario, rate, length and wire setting: a *group*)
-run as one batch (a controller without a batched twin runs through the scalar reference), each with its own plant parameters, road, seeds and gyro noise
-(:func:`.batched_loop.run_batch`). A case's result depends on nothing but the case: not on
+run as one batch, each with its own plant parameters, road, seeds and gyro noise
+(:func:`.batched_loop.run_batch`); a controller without a batched twin runs through the
+scalar reference. A case's result depends on nothing but the case: not on
 the chunk, the group or the worker it ran in (tests/campaign/test_engine.py).
 
 :func:`run_case_scalar` is the reference: plant.Plant, the scalar controller and the one
