@@ -28,6 +28,7 @@ from hil.config.scenarios import STEP_RAD, STEP_TIME_S
 from hil.controllers import (
     CONTROLLER_NAMES,
     HoldReference,
+    PaperSmcRbfGains,
     PidGains,
     SmcGains,
     SmcRbfGains,
@@ -152,7 +153,7 @@ def _smc_fields(g: SmcGains, use_rbf: bool) -> list[str]:
         f".switching = DSPKIT_SW_{g.switching.upper()}",
         f".use_rbf = {1 if use_rbf else 0}u",
     ]
-    if isinstance(g, SmcRbfGains) and use_rbf:
+    if isinstance(g, PaperSmcRbfGains) and use_rbf:
         if len(g.centres) > RBF_MAX_NODES:
             raise ConfigError(f"{g.KEY}.centres: the C kit takes at most {RBF_MAX_NODES} "
                               f"nodes, got {len(g.centres)}")

@@ -31,6 +31,9 @@ from hil.run import factory, sim
 #: (paper-literal) would jump a whole switching step where float32 and float64 disagree on
 #: the sign of an s within rounding of 0; these sequences never put s there.
 TOL_FRACTION = 1e-5
+#: where each network's output is large against TOL_FRACTION, so the comparison tests it
+#: (paper-literal's Gamma = 100 leaves the paper's network inert on this plant)
+NETWORK_MATTERS = {"smc_rbf_paper": ("bench",)}
 #: A lock-step run with the C DSP stays this close to the one with the Python DSP (both
 #: axes, inertial angle, every tick). Measured: 3.7e-8 rad az, 3.4e-8 rad el (0.1 LSB).
 LOCKSTEP_BOUND_RAD = 1e-6
@@ -81,15 +84,8 @@ class _Meas:
 @pytest.mark.parametrize("preset_name", ["bench", "paper-literal"])
 @pytest.mark.parametrize("scen", ["step", "road"])
 @pytest.mark.parametrize("controller", ["pid", "smc", "smc_rbf_paper"])
-def test_c_controller_equals_python(request: pytest.FixtureRequest, kit: native.Native,
-                                    recordings: dict, scen: str, controller: str,
+def test_c_controller_equals_python(kit: native.Native, recordings: dict, scen: str, controller: str,
                                     preset_name: str) -> None:
-    if controller == "smc_rbf_paper" and preset_name == "bench":
-        # a known defect, kept visible (strict: it fails the run once it passes): after the
-        # DSP-model merge the C network and the Python one part on the bench preset (its
-        # calibrated gyro bias; the paper preset has none and agrees). Not yet understood.
-        request.applymarker(pytest.mark.xfail(strict=True, reason="C smc_rbf_paper differs "
-                                              "from Python on bench since the DSP model"))
     preset = load_preset(preset_name)
     sc = _scenario(scen, preset.dt_s)
     ticks, raw, meas = _raw_counts(recordings[scen])
@@ -105,6 +101,24 @@ def test_c_controller_equals_python(request: pytest.FixtureRequest, kit: native.
     rel = np.abs(got - want).max(axis=0) / scale
     print(f"{preset_name} {controller} {scen}: max |dtau| / scale = {rel}")
     assert (rel <= TOL_FRACTION).all(), rel
+    if controller in NETWORK_MATTERS and preset_name in NETWORK_MATTERS[controller]:
+        # the agreement says something about the network only where the network moves the
+        # torque by much more than the tolerance (a C network that never learns, as the
+        # kit's smc_rbf_paper before its gains reached the C, passes where it is inert)
+        plain = _ablation(preset, sc, controller)
+        off = np.array([plain.update(int(k) * preset.dt_s, m) for k, m in zip(ticks, meas,
+                                                                              strict=True)])
+        net = np.abs(off - want).max(axis=0) / scale
+        print(f"  the network's share: max |tau - tau_network_off| / scale = {net}")
+        assert net.max() >= 100 * TOL_FRACTION, net
+
+
+def _ablation(preset: object, sc: scenarios.Scenario, controller: str) -> object:
+    """The controller with its own gains and the network off (plain SMC's law)."""
+    from hil.controllers import PlainSmcController
+
+    py = factory.make_controller(preset, sc, controller)  # type: ignore[arg-type]
+    return PlainSmcController(py.gains, sc.reference, py.model, preset.dt_s)  # type: ignore
 
 
 def test_lockstep_c_dsp_equals_python_dsp(tmp_path: Path) -> None:

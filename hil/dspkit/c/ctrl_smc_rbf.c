@@ -48,12 +48,15 @@ static void adapt(const dspkit_smc_gains_t *g, dspkit_smc_state_t *st, float dt)
     a1 = dt * s1 * g->inv_Gamma[0];    /* sigma s^T Gamma^-1: Gamma on the right */
     a2 = dt * s2 * g->inv_Gamma[1];
     if (g->kappa != 0.0f) {
-        /* sigma-mod: -kappa W; e-mod: -kappa ||s|| W */
+        /* sigma-mod: -kappa W; e-mod: -kappa ||s|| W. Python writes W = (1 - dt k) W + a sig;
+         * float32 departure: the leak is added as its own small increment -(dt k) W, because
+         * 1 - dt k rounded to float32 is a different leak (bench: dt k = 4.3e-5, rounded
+         * 1 - f = 4.3035e-5, kappa 4.9e-4 too large: 1 N*m of el torque after 8 s). */
         float k = g->weight_bound == DSPKIT_WB_SIGMA ? g->kappa : g->kappa * hypotf(s1, s2);
-        float f = 1.0f - dt * k;
+        float leak = dt * k;
         for (j = 0; j < g->n_nodes; j++) {
-            st->w1[j] = f * st->w1[j] + a1 * st->sig_prev[j];
-            st->w2[j] = f * st->w2[j] + a2 * st->sig_prev[j];
+            st->w1[j] += a1 * st->sig_prev[j] - leak * st->w1[j];
+            st->w2[j] += a2 * st->sig_prev[j] - leak * st->w2[j];
         }
     } else {
         for (j = 0; j < g->n_nodes; j++) {
