@@ -96,7 +96,7 @@ def per_tick(n_ticks: int, repeats: int = 3) -> dict[str, Any]:
             "controller_us": ctrl_s / n_ticks * 1e6,
             "python_controller_update_us": py_us,
         }
-    rbf = out["per_controller"]["smc_rbf_paper"]["wire_and_controller_us"]
+    rbf = out["per_controller"]["smc_rbf"]["wire_and_controller_us"]
     out["target_smc_rbf_us"] = TARGET_SMC_RBF_US
     out["target_met"] = rbf <= TARGET_SMC_RBF_US
     return out

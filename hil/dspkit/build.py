@@ -31,7 +31,8 @@ SANITIZE = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g",
             "-fno-sanitize-recover=all")
 FIRMWARE = ("generated/stabilizer.c", "generated/dspkit_proto.c", "generated/dspkit_presets.c",
             "src/dspkit_node.c", "src/dspkit_units.c", "src/dspkit_control.c",
-            "src/ctrl_common.c", "src/ctrl_pid.c", "src/ctrl_smc_rbf.c", "src/ctrl_registry.c")
+            "src/ctrl_common.c", "src/ctrl_pid.c", "src/ctrl_smc.c", "src/ctrl_smc_rbf_paper.c",
+            "src/ctrl_smc_rbf.c", "src/ctrl_registry.c")
 HOST = ("host/dspkit_host.c",)
 
 

@@ -6,6 +6,8 @@ import math
 import re
 from collections.abc import Iterable
 
+import numpy as np
+
 
 def c_float(x: float) -> str:
     """A float32 literal: the float64 value as written by repr, rounded once by the compiler."""
@@ -18,6 +20,12 @@ def c_float(x: float) -> str:
     if "e" not in text and "." not in text:
         text += ".0"
     return f"{text}f" if x >= 0 else f"({text}f)"
+
+
+def float32_remainder(x: float) -> float:
+    """lo of the float32 pair x = hi + lo, hi = float32(x): the part a float32 constant
+    loses (a scale or a reference angle carried as two floats)."""
+    return float(x) - float(np.float32(x))
 
 
 def c_floats(values: Iterable[float]) -> str:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import ctypes
 from collections import Counter
-from ctypes import POINTER, c_char_p, c_float, c_int, c_size_t, c_uint8, c_uint32
+from ctypes import POINTER, c_char_p, c_double, c_float, c_int, c_size_t, c_uint8, c_uint32
 from functools import cache
 from pathlib import Path
 
@@ -56,7 +56,8 @@ class Native:
             "dspkit_host_size": (c_size_t, []),
             "dspkit_host_init": (c_int, [vp, c_char_p, c_char_p]),
             "dspkit_host_timing": (None, [vp, c_float, c_uint32]),
-            "dspkit_host_reference": (None, [vp, c_uint32, c_float, c_float, c_float, c_float]),
+            "dspkit_host_reference": (None, [vp, c_uint32, c_double, c_double, c_double,
+                                             c_double]),
             "dspkit_host_reenable": (None, [vp, c_uint32]),
             "dspkit_host_faults": (None, [vp, c_uint32, c_uint32, c_uint32]),
             "dspkit_host_start": (None, [vp]),
@@ -123,6 +124,9 @@ class Host:
         self._buf = ctypes.create_string_buffer(lib.dspkit_host_size())
         self.h = ctypes.cast(self._buf, ctypes.c_void_p)
         rc = lib.dspkit_host_init(self.h, preset.encode(), controller.encode())
+        if rc == -3:
+            raise ValueError(f"the C kit {native.path}: preset {preset} has no gains for "
+                             f"controller {controller!r}")
         if rc != 0:
             what = "preset" if rc == -1 else "controller"
             raise ValueError(f"the C kit {native.path} has no {what} "

@@ -1,6 +1,6 @@
 """Generate the presets header of the kit (dspkit_presets.h / .c) from configs/presets.
 
-Each preset becomes one ``dspkit_preset_t``: its three controllers' gains exactly as
+Each preset becomes one ``dspkit_preset_t``: its controllers' gains exactly as
 ``hil.controllers.gains_from_dict`` validates them (with the Python controllers' derived
 constants computed here in float64, as their ``__init__`` computes them), its bridge
 settings, its nominal mass matrix and the Eq. 16 step reference at its own rate.
@@ -27,6 +27,7 @@ from hil.config.preset import Preset
 from hil.config.scenarios import STEP_RAD, STEP_TIME_S
 from hil.controllers import (
     CONTROLLER_NAMES,
+    REGISTRY,
     HoldReference,
     PaperSmcRbfGains,
     PidGains,
@@ -38,14 +39,18 @@ from hil.controllers import (
 )
 from hil.errors import ConfigError
 
-from .cgen import banner, c_float, c_floats
+from .cgen import banner, c_float, c_floats, float32_remainder
 
 #: hil.run.factory.nominal_model: the DSP's own model (DspModel) -> NominalModel
 NominalFactory = Callable[[Any], Any]
-#: The controllers the kit has in C (hil names -> DSPKIT_CTRL_*; ctrl_registry.c).
+#: The controllers the kit has in C (hil names -> DSPKIT_CTRL_*; ctrl_registry.c): all of
+#: hil.controllers' (tests/dspkit/test_dspkit_kit.py checks both lists).
 C_CONTROLLERS = {"pid": "DSPKIT_CTRL_PID", "smc": "DSPKIT_CTRL_SMC",
-                 "smc_rbf_paper": "DSPKIT_CTRL_SMC_RBF"}
-# not ported yet: the redesigned smc_rbf (hil/controllers/smc_rbf.py)
+                 "smc_rbf_paper": "DSPKIT_CTRL_SMC_RBF_PAPER", "smc_rbf": "DSPKIT_CTRL_SMC_RBF"}
+#: Each one's gains struct (dspkit_ctrl.h), by the Python gains type.
+C_GAINS_TYPES = {"PidGains": "dspkit_pid_gains_t", "SmcGains": "dspkit_smc_gains_t",
+                 "PaperSmcRbfGains": "dspkit_smc_rbf_paper_gains_t",
+                 "SmcRbfGains": "dspkit_smc_rbf_gains_t"}
 RBF_MAX_NODES = 16  # dspkit_ctrl.h DSPKIT_RBF_MAX_NODES
 NEVER = 0xFFFFFFFF
 
@@ -143,33 +148,74 @@ def _pid_fields(g: PidGains, tracking: tuple[float, float]) -> list[str]:
     ]
 
 
-def _smc_fields(g: SmcGains, use_rbf: bool) -> list[str]:
-    fields = [
+def _smc_fields(g: SmcGains) -> list[str]:
+    """The sliding-mode part's fields (dspkit_smc_gains_t)."""
+    return [
         f".Lambda = {c_floats(g.Lambda)}", f".gamma = {c_floats(g.gamma)}",
         f".nu = {c_floats(g.nu)}", f".phi = {c_floats(g.phi)}",
-        # SmcRbfController.__init__: _r = eps_N + tau_dN (the magnitude of Eq. 13's beta)
+        # SlidingModeController.__init__: _r = eps_N + tau_dN (the magnitude of Eq. 13's beta)
         f".robust = {c_floats(e + t for e, t in zip(g.eps_N, g.tau_dN, strict=True))}",
         f".tau_max_nm = {c_floats(_limit(g.tau_max_nm))}",
         f".switching = DSPKIT_SW_{g.switching.upper()}",
-        f".use_rbf = {1 if use_rbf else 0}u",
     ]
-    if isinstance(g, PaperSmcRbfGains) and use_rbf:
-        if len(g.centres) > RBF_MAX_NODES:
-            raise ConfigError(f"{g.KEY}.centres: the C kit takes at most {RBF_MAX_NODES} "
-                              f"nodes, got {len(g.centres)}")
-        kappa = g.kappa if g.weight_bound != "none" else 0.0
-        wmax = math.inf if g.w_norm_max is None else g.w_norm_max
-        fields += [
-            f".centres = {c_floats(g.centres)}",
-            f".rbf_k = {c_float(-0.5 / (g.b * g.b))}",  # rbf_layer's k
-            f".inv_Gamma = {c_floats(1.0 / x for x in g.Gamma)}",
-            f".kappa = {c_float(kappa)}", f".w_norm_max = {c_float(wmax)}",
-            f".weight_bound = DSPKIT_WB_{g.weight_bound.upper()}",
-            f".n_nodes = {len(g.centres)}u",
-        ]
-    else:
-        fields += [".w_norm_max = INFINITY"]
-    return fields
+
+
+def _centres(g: PaperSmcRbfGains | SmcRbfGains) -> str:
+    if len(g.centres) > RBF_MAX_NODES:
+        raise ConfigError(f"{g.KEY}.centres: the C kit takes at most {RBF_MAX_NODES} "
+                          f"nodes, got {len(g.centres)}")
+    return c_floats(g.centres)
+
+
+def _paper_fields(g: PaperSmcRbfGains) -> list[str]:
+    """dspkit_smc_rbf_paper_gains_t: PaperSmcRbfController.__init__'s constants."""
+    kappa = g.kappa if g.weight_bound != "none" else 0.0
+    wmax = math.inf if g.w_norm_max is None else g.w_norm_max
+    return [
+        f".smc = {_struct(_smc_fields(g), '            ')}",
+        f".centres = {_centres(g)}",
+        f".rbf_k = {c_float(-0.5 / (g.b * g.b))}",  # rbf_layer's k
+        f".inv_Gamma = {c_floats(1.0 / x for x in g.Gamma)}",
+        f".kappa = {c_float(kappa)}", f".w_norm_max = {c_float(wmax)}",
+        f".weight_bound = DSPKIT_WB_{g.weight_bound.upper()}",
+        f".n_nodes = {len(g.centres)}u",
+    ]
+
+
+def _smc_rbf_fields(g: SmcRbfGains, ctrl: Any) -> list[str]:
+    """dspkit_smc_rbf_gains_t, the derived constants read off the Python controller
+    (SmcRbfController.networks: gain = M_ii(0) k_i / T_a, k_exp, p_max), not recomputed."""
+    az, el = ctrl.networks
+    return [
+        f".smc = {_struct(_smc_fields(g), '            ')}",
+        f".centres = {_centres(g)}",
+        f".k_exp = {c_float(az.k_exp)}",
+        f".gain = {c_floats((az.gain, el.gain))}",
+        f".p_max_nm = {c_floats((az.p_max, el.p_max))}",
+        f".rate_filter_s = {c_float(g.rate_filter_s)}",
+        f".rate_scale_rad_s = {c_float(g.rate_scale_rad_s)}",
+        f".n_centres = {len(g.centres)}u",
+    ]
+
+
+def _fields(name: str, g: Any, model: Any, dt_s: float) -> list[str]:
+    """The C initializer's fields of controller ``name``'s gains, by their type."""
+    ctrl = make_controller(name, g, HoldReference(), model, dt_s)
+    if isinstance(g, PidGains):
+        return _pid_fields(g, ctrl.tracking_time_s)
+    if isinstance(g, PaperSmcRbfGains):
+        return _paper_fields(g)
+    if isinstance(g, SmcRbfGains):
+        return _smc_rbf_fields(g, ctrl)
+    if type(g) is SmcGains:
+        return _smc_fields(g)
+    raise ConfigError(f"controllers.{name}: the C kit has no gains struct for "
+                      f"{type(g).__name__}")
+
+
+def gains_type(name: str) -> str:
+    """The C type of controller ``name``'s gains (the registry's gains type, mapped)."""
+    return C_GAINS_TYPES[REGISTRY[name].gains.__name__]
 
 
 def _struct(fields: list[str], indent: str) -> str:
@@ -185,17 +231,17 @@ def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
     dt_s = preset.dt_s
     ref = tick_reference(StepReference(STEP_TIME_S, STEP_RAD[0], STEP_RAD[1]), dt_s)
     blocks = {}
+    have = []
     for name in C_CONTROLLERS:
-        g = gains_from_dict(name, preset.controllers.get(name, {}))
+        try:
+            g = gains_from_dict(name, preset.controllers.get(name, {}))
+        except ValueError:
+            continue  # the preset cannot build it in Python either (check_controller says so)
+        have.append(name)
         if getattr(g, "gravity_ff", False):
             raise ConfigError(f"{preset.path}: controllers.{name}.gravity_ff: the C kit has "
                               "no gravity model")
-        if isinstance(g, PidGains):
-            ctrl = make_controller("pid", g, HoldReference(), model, dt_s)
-            blocks[name] = _pid_fields(g, ctrl.tracking_time_s)  # type: ignore[attr-defined]
-        else:
-            assert isinstance(g, SmcGains)
-            blocks[name] = _smc_fields(g, use_rbf=name == "smc_rbf_paper")
+        blocks[name] = _fields(name, g, model, dt_s)
     b = preset.bridge
     fields = [
         f'.name = "{preset.name}"',
@@ -207,8 +253,10 @@ def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
         f".model = {{{c_float(fit.m11_a)}, {c_float(fit.m11_b)}, {c_float(fit.m11_c)}, "
         f"{c_float(fit.m22)}}}",
         f".gyro_bias_rad_s = {c_floats(preset.model.gyro_bias_rad_s)}",
+        ".controllers = " + (" | ".join(f"(1u << {C_CONTROLLERS[n]})" for n in have) or "0u"),
         f".step_reference = {{{ref.step_tick}u, {c_floats(ref.qd_before_rad)}, "
-        f"{c_floats(ref.qd_after_rad)}}}",
+        f"{c_floats(ref.qd_after_rad)}, {c_floats(map(float32_remainder, ref.qd_before_rad))}, "
+        f"{c_floats(map(float32_remainder, ref.qd_after_rad))}}}",
     ]
     fields += [f".{name} = {_struct(block, '        ')}" for name, block in blocks.items()]
     return _struct(fields, "    ")
@@ -234,9 +282,9 @@ def header() -> str:
         "    uint8_t max_delta_counter;      /* bridge.max_delta_counter */",
         "    dspkit_nominal_t model;         /* the DSP's model (hil.controllers.model) */",
         "    float gyro_bias_rad_s[2];       /* its drift calibration */",
+        "    uint32_t controllers;           /* 1 << DSPKIT_CTRL_*: those with gains here */",
         "    dspkit_reference_t step_reference;  /* Eq. 16 at rate_hz */",
-        *(f"    {'dspkit_pid_gains_t' if n == 'pid' else 'dspkit_smc_gains_t'} {n};"
-          for n in C_CONTROLLERS),
+        *(f"    {gains_type(n)} {n};" for n in C_CONTROLLERS),
         "} dspkit_preset_t;",
         "",
         "extern const dspkit_preset_t dspkit_presets[];",
@@ -284,16 +332,22 @@ def source(presets: Sequence[Preset], nominal: NominalFactory) -> str:
     ])
 
 
-def check_controller(name: str) -> None:
-    """One line when the C kit has no port of controller ``name``."""
+def check_controller(name: str, preset: Preset | None = None) -> None:
+    """One line when the C kit has no port of controller ``name``, or (given ``preset``)
+    when the preset has no valid gains for it (the Python factory's refusal)."""
     if name not in C_CONTROLLERS:
         have = ", ".join(C_CONTROLLERS)
         raise ConfigError(f"--controller {name}: the C DSP kit has {have}"
                           + ("" if name in CONTROLLER_NAMES else f" (and {name} is unknown)"))
+    if preset is not None:
+        try:
+            gains_from_dict(name, preset.controllers.get(name, {}))
+        except ValueError as exc:
+            raise ConfigError(f"{preset.path}: {exc}") from None
 
 
 __all__ = [
-    "C_CONTROLLERS", "NEVER", "NominalFactory", "TickReference", "check_controller",
-    "fit_nominal", "header", "preset_entry", "reenable_after_ticks", "source",
-    "status_every_ticks", "tick_reference", "ticks_at",
+    "C_CONTROLLERS", "C_GAINS_TYPES", "NEVER", "NominalFactory", "TickReference",
+    "check_controller", "fit_nominal", "gains_type", "header", "preset_entry",
+    "reenable_after_ticks", "source", "status_every_ticks", "tick_reference", "ticks_at",
 ]

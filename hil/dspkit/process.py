@@ -58,7 +58,7 @@ def c_dsp_argv(profile: BusProfile, preset: Preset, reference: object, controlle
                nominal: pc.NominalFactory, **kwargs: object) -> list[str]:
     """Check the bus and controller, build the kit for the preset, return the argv."""
     check_bus(profile)
-    pc.check_controller(controller)
+    pc.check_controller(controller, preset)
     built = ensure_built(nominal, kit_presets(preset))
     return stabilizer_dsp_argv(built.exe, profile, preset, reference, controller,
                                **kwargs)  # type: ignore[arg-type]

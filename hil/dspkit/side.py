@@ -57,7 +57,7 @@ def make_host(preset: Preset, reference: object, controller_name: str, nominal: 
               *, faults: FaultSpec | None = None, reenable_after_ms: float | None = None
               ) -> tuple[native.Host, Path]:
     """A C DSP node for this run, and the build it came from."""
-    check_controller(controller_name)
+    check_controller(controller_name, preset)
     built = ensure_built(nominal, kit_presets(preset))
     dt_s = preset.dt_s
     kill, stall = fault_ticks(faults or FaultSpec(), dt_s)

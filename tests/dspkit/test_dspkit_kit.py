@@ -64,7 +64,7 @@ def test_hand_written_c_has_no_wire_constants_and_no_float_in_the_wire_code(
 
 
 def test_c_controller_names_are_hil_controllers() -> None:
-    assert set(presets_c.C_CONTROLLERS) <= set(CONTROLLER_NAMES)
+    assert set(presets_c.C_CONTROLLERS) == set(CONTROLLER_NAMES)  # every one is ported
     src = (Path(build.__file__).parent / "c" / "ctrl_registry.c").read_text()
     assert re.findall(r'\{"(\w+)", dspkit_', src) == list(presets_c.C_CONTROLLERS)
 

@@ -22,7 +22,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bridge_checks as bc  # noqa: E402
 
-# pid: the C kit has no port of the redesigned smc_rbf yet (docs/dsp-kit.md)
+# pid here; the kit ports every controller, and tests/dspkit/test_dspkit_controllers.py
+# compares smc_rbf and smc_rbf_paper in lock-step in-process (ctypes)
 C_DSP = ["--impl", "c", "--controller", "pid"]
 LOCKSTEP_S = "10"
 

@@ -51,6 +51,25 @@ void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, float qd_
     qd_rad[1] = qd[1];
 }
 
+/* Eq. 2 on the inertial estimate, e = qd - theta_hat. Float32 departure: both are carried
+ * as hi + lo (the reference's remainder, the Kahan sum's lost part: true sum = theta - comp),
+ * and e = (qd_hi - theta) + (qd_lo + comp). qd_hi - theta is exact when they are close
+ * (Sterbenz), so e keeps float32's relative precision however large theta is: a plain
+ * qd - theta is off by up to half an ulp of theta (3.7e-9 rad at 0.1 rad), quasi-constant
+ * while theta moves slowly, and smc_rbf's network integrates Lambda * that with a gain of
+ * 1.4e7 N*m per rad/s per s (bench el): 0.8 N*m/s of drift. */
+void dspkit_tracking_error(const dspkit_controller_t *c, uint32_t tick, float e_rad[2])
+{
+    const dspkit_reference_t *ref = &c->cfg.ref;
+    int after = tick >= ref->step_tick;
+    const float *hi = after ? ref->qd_after_rad : ref->qd_before_rad;
+    const float *lo = after ? ref->qd_after_lo_rad : ref->qd_before_lo_rad;
+    int i;
+    for (i = 0; i < 2; i++) {
+        e_rad[i] = (hi[i] - c->est.theta_rad[i]) + (lo[i] + c->est.comp_rad[i]);
+    }
+}
+
 /* clip_pair: each torque to +/- its limit; 1 when either was clipped. */
 int dspkit_clip_pair(float *v1, float *v2, const float lim[2])
 {

@@ -61,13 +61,13 @@ static float pid_axis(const dspkit_pid_gains_t *g, dspkit_pid_state_t *st, int i
 dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s)
 {
     const dspkit_pid_gains_t *g = &c->cfg.gains.pid;
-    float qd[2];
+    float e[2];
     float th1 = c->est.theta_rad[0];
     float th2 = c->est.theta_rad[1];
     dspkit_torque_t tau;
-    dspkit_reference_qd(&c->cfg.ref, m->tick, qd);
-    tau.tau_az_nm = pid_axis(g, &c->st.pid, 0, dt_s, qd[0] - th1, th1, m->omega_az_rad_s);
-    tau.tau_el_nm = pid_axis(g, &c->st.pid, 1, dt_s, qd[1] - th2, th2, m->omega_el_rad_s);
+    dspkit_tracking_error(c, m->tick, e);
+    tau.tau_az_nm = pid_axis(g, &c->st.pid, 0, dt_s, e[0], th1, m->omega_az_rad_s);
+    tau.tau_el_nm = pid_axis(g, &c->st.pid, 1, dt_s, e[1], th2, m->omega_el_rad_s);
     if (dspkit_clip_pair(&tau.tau_az_nm, &tau.tau_el_nm, g->tau_max_nm)) {
         c->saturation_count++;
     }

@@ -16,8 +16,9 @@ typedef struct {
 
 static const dspkit_ctrl_ops_t CONTROLLERS[DSPKIT_N_CONTROLLERS] = {
     {"pid", dspkit_pid_reset, dspkit_pid_step},
-    {"smc", dspkit_smc_rbf_reset, dspkit_smc_rbf_step},      /* use_rbf = 0 */
-    {"smc_rbf_paper", dspkit_smc_rbf_reset, dspkit_smc_rbf_step},  /* the paper's network */
+    {"smc", dspkit_smc_reset, dspkit_smc_step},                     /* no network */
+    {"smc_rbf_paper", dspkit_smc_rbf_paper_reset, dspkit_smc_rbf_paper_step},  /* the paper's */
+    {"smc_rbf", dspkit_smc_rbf_reset, dspkit_smc_rbf_step},         /* the redesigned one */
 };
 
 dspkit_torque_t controller_step(dspkit_controller_t *ctx, const dspkit_meas_t *meas)

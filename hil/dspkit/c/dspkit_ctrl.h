@@ -1,7 +1,8 @@
 /*
  * dspkit_ctrl.h - the reference controllers of the DSP kit, float32.
  *
- * Hand-written once. C ports of hil/controllers (PID: pid.py, plain SMC and SMC-RBF:
+ * Hand-written once. C ports of hil/controllers (PID: pid.py, the sliding-mode part and
+ * plain SMC: smc.py, the paper's SMC-RBF: smc_rbf_paper.py, the redesigned SMC-RBF:
  * smc_rbf.py) with the same equations, parameters and departures from the paper; each
  * function says which Python function it copies. tests/dspkit/test_dspkit_controllers.py
  * holds them equal on recorded measurement sequences.
@@ -18,7 +19,8 @@
 
 #include <stdint.h>
 
-/* Largest number of RBF nodes a preset may ask for (the generator checks). */
+/* Largest number of RBF centres a preset may ask for (the generator checks); smc_rbf
+ * adds its bias node to them. */
 #define DSPKIT_RBF_MAX_NODES 16u
 
 /* One measurement pair in SI units, as the two plant frames of one tick carry it. */
@@ -37,11 +39,16 @@ typedef struct {
 } dspkit_torque_t;
 
 /* The inertial reference: qd_before until step_tick, qd_after from it on; dqd = ddqd = 0
- * (StepReference of Eq. 16, and HoldReference with step_tick = 0). */
+ * (StepReference of Eq. 16, and HoldReference with step_tick = 0). Float32 departure: each
+ * angle is a pair, qd = hi + lo, lo the float32 remainder (0.1 rad as float32 is 1.5e-9 rad
+ * off, which smc_rbf's network would integrate: see dspkit_tracking_error). lo = 0 is fine
+ * for a reference of your own; it costs only that offset. */
 typedef struct {
     uint32_t step_tick;
     float qd_before_rad[2];
     float qd_after_rad[2];
+    float qd_before_lo_rad[2];
+    float qd_after_lo_rad[2];
 } dspkit_reference_t;
 
 /* Nominal mass matrix (hil/run/factory.py NominalMass.floats, with the reflected rotor
@@ -57,8 +64,9 @@ typedef struct {
 typedef enum {
     DSPKIT_CTRL_PID = 0,
     DSPKIT_CTRL_SMC = 1,
-    DSPKIT_CTRL_SMC_RBF = 2,
-    DSPKIT_N_CONTROLLERS = 3
+    DSPKIT_CTRL_SMC_RBF_PAPER = 2,
+    DSPKIT_CTRL_SMC_RBF = 3,
+    DSPKIT_N_CONTROLLERS = 4
 } dspkit_ctrl_kind_t;
 
 enum { DSPKIT_DERIV_GYRO = 0, DSPKIT_DERIV_FILTERED = 1 };
@@ -79,9 +87,8 @@ typedef struct {
     uint8_t anti_windup;        /* DSPKIT_AW_* */
 } dspkit_pid_gains_t;
 
-/* hil.controllers.gains.SmcGains / SmcRbfGains, with the Python controller's derived
- * constants (robust = eps_N + tau_dN, inv_Gamma = 1/Gamma, rbf_k = -0.5/b^2) precomputed
- * in float64 by the generator, as SmcRbfController.__init__ computes them. */
+/* hil.controllers.gains.SmcGains: the sliding-mode part every SMC shares (smc.py), with
+ * the Python controller's derived constant robust = eps_N + tau_dN. */
 typedef struct {
     float Lambda[2];
     float gamma[2];
@@ -89,16 +96,36 @@ typedef struct {
     float phi[2];
     float robust[2];
     float tau_max_nm[2];        /* INFINITY: no limit */
+    uint8_t switching;          /* DSPKIT_SW_* */
+} dspkit_smc_gains_t;
+
+/* hil.controllers.gains.PaperSmcRbfGains (smc_rbf_paper.py), with the Python controller's
+ * derived constants (inv_Gamma = 1/Gamma, rbf_k = -0.5/b^2) computed by the generator in
+ * float64, as PaperSmcRbfController.__init__ and rbf_layer compute them. */
+typedef struct {
+    dspkit_smc_gains_t smc;
     float centres[DSPKIT_RBF_MAX_NODES];
     float rbf_k;
     float inv_Gamma[2];
     float kappa;                /* 0 when weight_bound is none */
     float w_norm_max;           /* INFINITY: no clip */
-    uint8_t switching;          /* DSPKIT_SW_* */
-    uint8_t use_rbf;
     uint8_t weight_bound;       /* DSPKIT_WB_* */
     uint8_t n_nodes;
-} dspkit_smc_gains_t;
+} dspkit_smc_rbf_paper_gains_t;
+
+/* hil.controllers.gains.SmcRbfGains (smc_rbf.py), with SmcRbfController's derived constants
+ * (its AxisNetwork's gain = M_ii(0) k_i / T_a, k_exp = -0.5/width^2, p_max) taken by the
+ * generator from the Python controller itself, in float64. */
+typedef struct {
+    dspkit_smc_gains_t smc;
+    float centres[DSPKIT_RBF_MAX_NODES];    /* on the scaled input x, in (-1, 1) */
+    float k_exp;
+    float gain[2];              /* N*m*s/rad per s: dP/dt = gain * s */
+    float p_max_nm[2];          /* projection bound of every weight and of P */
+    float rate_filter_s;        /* T_v of the relative-rate estimate */
+    float rate_scale_rad_s;     /* v0 of x = v / (|v| + v0) */
+    uint8_t n_centres;          /* the Gaussian nodes; node 0 is the bias */
+} dspkit_smc_rbf_gains_t;
 
 typedef struct {
     uint8_t kind;               /* dspkit_ctrl_kind_t */
@@ -109,6 +136,8 @@ typedef struct {
     union {
         dspkit_pid_gains_t pid;
         dspkit_smc_gains_t smc;
+        dspkit_smc_rbf_paper_gains_t smc_rbf_paper;
+        dspkit_smc_rbf_gains_t smc_rbf;
     } gains;
 } dspkit_ctrl_config_t;
 
@@ -135,14 +164,32 @@ typedef struct {
     float sig_prev[DSPKIT_RBF_MAX_NODES];
     float s_prev[2];
     uint8_t has_prev;
-} dspkit_smc_state_t;
+} dspkit_smc_rbf_paper_state_t;
+
+/* smc_rbf.py AxisNetwork: one axis' network (node 0 the bias) and its rate estimate. */
+typedef struct {
+    float w[DSPKIT_RBF_MAX_NODES + 1u];     /* weights, N*m */
+    float sig[DSPKIT_RBF_MAX_NODES + 1u];   /* sigma of the last tick, sig[0] = 1 */
+    float p_raw_nm;             /* sum w sig of the last tick, before the projection */
+    float s;                    /* s of the last tick, rad/s */
+    float norm2;                /* S = sum sig^2 of the last tick */
+    float v_hat_rad_s;          /* the relative-rate estimate */
+    float q_prev_rad;           /* the encoder angle of the last tick */
+    uint8_t frozen;             /* the next update is skipped */
+} dspkit_rbf_axis_t;
+
+typedef struct {
+    dspkit_rbf_axis_t axis[2];
+    uint8_t has_q_prev;
+} dspkit_smc_rbf_state_t;
 
 typedef struct {
     dspkit_ctrl_config_t cfg;
     dspkit_estimator_t est;
     union {
         dspkit_pid_state_t pid;
-        dspkit_smc_state_t smc;
+        dspkit_smc_rbf_paper_state_t smc_rbf_paper;
+        dspkit_smc_rbf_state_t smc_rbf;
     } st;
     uint32_t saturation_count;  /* ticks in which an axis was clipped to tau_max_nm */
 } dspkit_controller_t;
@@ -151,19 +198,40 @@ typedef struct {
 dspkit_torque_t controller_step(dspkit_controller_t *ctx, const dspkit_meas_t *meas);
 /* Forget all state (estimator, integrators, weights); the config stays. */
 void controller_reset(dspkit_controller_t *ctx);
-/* DSPKIT_CTRL_* for a hil controller name ("pid", "smc", "smc_rbf_paper"), or -1. */
+/* DSPKIT_CTRL_* for a hil controller name ("pid", "smc", "smc_rbf_paper", "smc_rbf"),
+ * or -1. */
 int dspkit_controller_kind(const char *name);
 const char *dspkit_controller_name(int kind);
 
 /* Shared pieces (ctrl_common.c). */
 float dspkit_estimator_update(dspkit_estimator_t *est, float dt_s, const dspkit_meas_t *m);
 void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, float qd_rad[2]);
+/* e = qd - theta_hat (Eq. 2) of both axes, compensated: (qd_hi - theta) + (qd_lo - theta_lo),
+ * with the estimator's Kahan remainder as theta_lo. */
+void dspkit_tracking_error(const dspkit_controller_t *c, uint32_t tick, float e_rad[2]);
 /* clip_pair of hil/controllers/base.py: returns 1 when either axis was clipped. */
 int dspkit_clip_pair(float *v1, float *v2, const float lim[2]);
 
 /* The controllers (one file each). */
 void dspkit_pid_reset(dspkit_controller_t *c);
 dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
+/* The sliding-mode part (ctrl_smc.c, SlidingModeController._compute without the hook):
+ * e (Eq. 2), s (Eq. 3) and u (Eq. 14 without P_hat) of this tick. */
+typedef struct {
+    float e_rad[2];
+    float s_rad_s[2];
+    float u_nm[2];
+} dspkit_smc_part_t;
+void dspkit_smc_part(const dspkit_controller_t *c, const dspkit_smc_gains_t *g,
+                     const dspkit_meas_t *m, dspkit_smc_part_t *out);
+/* u + P_hat, clipped to tau_max_nm (Controller.update), counted. */
+dspkit_torque_t dspkit_smc_finish(dspkit_controller_t *c, const dspkit_smc_gains_t *g,
+                                  const dspkit_smc_part_t *part, float p_az_nm, float p_el_nm);
+void dspkit_smc_reset(dspkit_controller_t *c);
+dspkit_torque_t dspkit_smc_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
+void dspkit_smc_rbf_paper_reset(dspkit_controller_t *c);
+dspkit_torque_t dspkit_smc_rbf_paper_step(dspkit_controller_t *c, const dspkit_meas_t *m,
+                                          float dt_s);
 void dspkit_smc_rbf_reset(dspkit_controller_t *c);
 dspkit_torque_t dspkit_smc_rbf_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
 

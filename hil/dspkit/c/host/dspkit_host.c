@@ -21,6 +21,9 @@ int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controlle
     if (kind < 0) {
         return -2;
     }
+    if (!(p->controllers & (1ul << kind))) {
+        return -3;      /* the preset has no (valid) gains for it */
+    }
     h->cfg.node.status_every_ticks = p->status_every_ticks;
     h->cfg.node.status_period_ms = p->status_period_ms;
     h->cfg.node.reenable_after_ticks = DSPKIT_NEVER;
@@ -31,12 +34,11 @@ int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controlle
     h->cfg.ctrl.model = p->model;
     h->cfg.ctrl.gyro_bias_rad_s[0] = p->gyro_bias_rad_s[0];
     h->cfg.ctrl.gyro_bias_rad_s[1] = p->gyro_bias_rad_s[1];
-    if (kind == DSPKIT_CTRL_PID) {
-        h->cfg.ctrl.gains.pid = p->pid;
-    } else if (kind == DSPKIT_CTRL_SMC) {
-        h->cfg.ctrl.gains.smc = p->smc;
-    } else {
-        h->cfg.ctrl.gains.smc = p->smc_rbf_paper;
+    switch (kind) {
+    case DSPKIT_CTRL_PID: h->cfg.ctrl.gains.pid = p->pid; break;
+    case DSPKIT_CTRL_SMC: h->cfg.ctrl.gains.smc = p->smc; break;
+    case DSPKIT_CTRL_SMC_RBF_PAPER: h->cfg.ctrl.gains.smc_rbf_paper = p->smc_rbf_paper; break;
+    default: h->cfg.ctrl.gains.smc_rbf = p->smc_rbf; break;
     }
     h->kill_at_tick = DSPKIT_NEVER;
     h->stall_from_tick = DSPKIT_NEVER;
@@ -50,14 +52,22 @@ void dspkit_host_timing(dspkit_host_t *h, float dt_s, uint32_t status_every_tick
     h->cfg.node.status_every_ticks = status_every_ticks;
 }
 
-void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, float before_az,
-                           float before_el, float after_az, float after_el)
+/* a float64 angle as the float32 pair hi + lo of dspkit_reference_t */
+static void split(double x, float *hi, float *lo)
 {
-    h->cfg.ctrl.ref.step_tick = step_tick;
-    h->cfg.ctrl.ref.qd_before_rad[0] = before_az;
-    h->cfg.ctrl.ref.qd_before_rad[1] = before_el;
-    h->cfg.ctrl.ref.qd_after_rad[0] = after_az;
-    h->cfg.ctrl.ref.qd_after_rad[1] = after_el;
+    *hi = (float)x;
+    *lo = (float)(x - (double)*hi);
+}
+
+void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, double before_az,
+                           double before_el, double after_az, double after_el)
+{
+    dspkit_reference_t *r = &h->cfg.ctrl.ref;
+    r->step_tick = step_tick;
+    split(before_az, &r->qd_before_rad[0], &r->qd_before_lo_rad[0]);
+    split(before_el, &r->qd_before_rad[1], &r->qd_before_lo_rad[1]);
+    split(after_az, &r->qd_after_rad[0], &r->qd_after_lo_rad[0]);
+    split(after_el, &r->qd_after_rad[1], &r->qd_after_lo_rad[1]);
 }
 
 void dspkit_host_reenable(dspkit_host_t *h, uint32_t after_ticks)

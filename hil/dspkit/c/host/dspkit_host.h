@@ -32,11 +32,12 @@ enum {
 };
 
 size_t dspkit_host_size(void);
-/* 0, -1 unknown preset, -2 unknown controller. Then adjust, then dspkit_host_start. */
+/* 0, -1 unknown preset, -2 unknown controller, -3 the preset has no gains for it.
+ * Then adjust, then dspkit_host_start. */
 int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controller);
 void dspkit_host_timing(dspkit_host_t *h, float dt_s, uint32_t status_every_ticks);
-void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, float before_az,
-                           float before_el, float after_az, float after_el);
+void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, double before_az,
+                           double before_el, double after_az, double after_el);
 void dspkit_host_reenable(dspkit_host_t *h, uint32_t after_ticks);
 void dspkit_host_faults(dspkit_host_t *h, uint32_t kill_at_tick, uint32_t stall_from_tick,
                         uint32_t stall_until_tick);

@@ -111,7 +111,7 @@ static void usage(FILE *out)
         "The stabilizer DSP kit on a SocketCAN bus (the C of docs/dsp-kit.md).\n"
         "  -i, --interface IF          CAN interface (default can0)\n"
         "  -p, --preset NAME           preset compiled into the kit (default bench)\n"
-        "  -c, --controller NAME       pid | smc | smc_rbf_paper (default smc_rbf_paper)\n"
+        "  -c, --controller NAME       pid | smc | smc_rbf_paper | smc_rbf (default smc_rbf)\n"
         "      --dt-s S                plant tick, s (default: the preset's)\n"
         "      --status-every N        DSP_Status every N ticks (default: the preset's)\n"
         "      --reference K,A,B,C,D   qd = (A, B) rad before tick K, (C, D) from it on\n"
@@ -174,7 +174,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     uint32_t v;
     o->iface = "can0";
     o->preset = "bench";
-    o->controller = "smc_rbf_paper";
+    o->controller = "smc_rbf";
     o->dt_s = 0.0;
     o->status_every = 0;
     o->has_reference = 0;
@@ -257,6 +257,11 @@ int main(int argc, char **argv)
         return 2;
     }
     rc = dspkit_host_init(&host, o.preset, o.controller);
+    if (rc == -3) {
+        fprintf(stderr, "stabilizer-dsp: error: preset %s has no gains for controller %s\n",
+                o.preset, o.controller);
+        return 2;
+    }
     if (rc != 0) {
         fprintf(stderr, "stabilizer-dsp: error: unknown %s %s (see --help)\n",
                 rc == -1 ? "preset" : "controller", rc == -1 ? o.preset : o.controller);
@@ -268,8 +273,8 @@ int main(int argc, char **argv)
                                               : host.cfg.node.status_every_ticks);
     }
     if (o.has_reference) {
-        dspkit_host_reference(&host, (uint32_t)o.ref_tick, (float)o.ref[0], (float)o.ref[1],
-                              (float)o.ref[2], (float)o.ref[3]);
+        dspkit_host_reference(&host, (uint32_t)o.ref_tick, o.ref[0], o.ref[1], o.ref[2],
+                              o.ref[3]);
     }
     dspkit_host_reenable(&host, o.reenable_after);
     dspkit_host_faults(&host, o.kill_at, o.stall_from, o.stall_until);

@@ -95,19 +95,34 @@ static void test_crc_check_value(void)
 
 static void test_answer_and_counters(void)
 {
-    dspkit_host_t h;
-    int32_t cmd[8];
-    uint32_t k;
-    start(&h, "smc_rbf_paper");
-    for (k = 0; k < 40; k++) {
-        int n = tick(&h, k, cmd);
-        CHECK(n == (k % h.cfg.node.status_every_ticks == 0u ? 2 : 1));
-        CHECK(cmd[1] == (int32_t)(k & 15u));        /* the command's own counter */
-        CHECK(cmd[2] == DSPKIT_MODE_ENABLE);
-        CHECK(cmd[5] == (int32_t)k);                /* tick_echo */
+    /* every controller of the registry answers every pair */
+    static const char *const names[] = {"pid", "smc", "smc_rbf_paper", "smc_rbf"};
+    unsigned c;
+    for (c = 0; c < sizeof names / sizeof names[0]; c++) {
+        dspkit_host_t h;
+        int32_t cmd[8];
+        uint32_t k;
+        CHECK(dspkit_controller_kind(names[c]) == (int)c);
+        start(&h, names[c]);
+        for (k = 0; k < 40; k++) {
+            int n = tick(&h, k, cmd);
+            CHECK(n == (k % h.cfg.node.status_every_ticks == 0u ? 2 : 1));
+            CHECK(cmd[1] == (int32_t)(k & 15u));        /* the command's own counter */
+            CHECK(cmd[2] == DSPKIT_MODE_ENABLE);
+            CHECK(cmd[5] == (int32_t)k);                /* tick_echo */
+        }
+        CHECK(dspkit_host_stat(&h, DSPKIT_STAT_ANSWERED) == 40u);
+        CHECK(dspkit_host_stat(&h, DSPKIT_STAT_STATE) == DSPKIT_STATE_RUNNING);
     }
-    CHECK(dspkit_host_stat(&h, DSPKIT_STAT_ANSWERED) == 40u);
-    CHECK(dspkit_host_stat(&h, DSPKIT_STAT_STATE) == DSPKIT_STATE_RUNNING);
+}
+
+static void test_preset_without_gains(void)
+{
+    dspkit_host_t h;
+    CHECK(dspkit_host_init(&h, "paper-literal", "smc_rbf") == -3);  /* no output bound */
+    CHECK(dspkit_host_init(&h, "paper-literal", "smc_rbf_paper") == 0);
+    CHECK(dspkit_host_init(&h, "bench", "lqr") == -2);
+    CHECK(dspkit_host_init(&h, "nope", "pid") == -1);
 }
 
 static void test_rejections(void)
@@ -299,6 +314,7 @@ int main(void)
 {
     test_crc_check_value();
     test_answer_and_counters();
+    test_preset_without_gains();
     test_rejections();
     test_unwrap();
     test_reenable();

@@ -1,0 +1,107 @@
+/*
+ * ctrl_smc_rbf_paper.c - the paper's RBF compensation (Eqs. 9, 10, 14, 15, smc_rbf_paper),
+ * float32, on the sliding-mode part of ctrl_smc.c.
+ *
+ * Copies hil/controllers/smc_rbf_paper.py (PaperSmcRbfController._compensate, _adapt,
+ * rbf_layer) with its departures from the paper, each marked there and here: Eq. 15 with
+ * exp(-...) (the paper prints exp(+...)); Eq. 10 as W_dot = sigma s^T Gamma^-1 (Gamma on
+ * the right); centres c_j = j*[1,1,1,1]; the network input [e1, e2, q1, q2] from the
+ * inertial estimate and the encoders; W_hat integrated by explicit Euler with the previous
+ * tick's sigma and s.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "dspkit_ctrl.h"
+
+void dspkit_smc_rbf_paper_reset(dspkit_controller_t *c)
+{
+    memset(&c->st.smc_rbf_paper, 0, sizeof c->st.smc_rbf_paper);
+}
+
+/* _adapt: explicit Euler step of Eq. 10 (+ leakage) with the previous tick's sigma, s. */
+static void adapt(const dspkit_smc_rbf_paper_gains_t *g, dspkit_smc_rbf_paper_state_t *st,
+                  float dt)
+{
+    float s1 = st->s_prev[0];
+    float s2 = st->s_prev[1];
+    float a1;
+    float a2;
+    uint8_t j;
+    if (!st->has_prev || dt == 0.0f) {
+        return;
+    }
+    a1 = dt * s1 * g->inv_Gamma[0];    /* sigma s^T Gamma^-1: Gamma on the right */
+    a2 = dt * s2 * g->inv_Gamma[1];
+    if (g->kappa != 0.0f) {
+        /* sigma-mod: -kappa W; e-mod: -kappa ||s|| W. Python writes W = (1 - dt k) W + a sig;
+         * float32 departure: the leak is added as its own small increment -(dt k) W, because
+         * 1 - dt k rounded to float32 is a different leak (bench: dt k = 4.3e-5, rounded
+         * 1 - f = 4.3035e-5, kappa 4.9e-4 too large: 1 N*m of el torque after 8 s). */
+        float k = g->weight_bound == DSPKIT_WB_SIGMA ? g->kappa : g->kappa * hypotf(s1, s2);
+        float leak = dt * k;
+        for (j = 0; j < g->n_nodes; j++) {
+            st->w1[j] += a1 * st->sig_prev[j] - leak * st->w1[j];
+            st->w2[j] += a2 * st->sig_prev[j] - leak * st->w2[j];
+        }
+    } else {
+        for (j = 0; j < g->n_nodes; j++) {
+            st->w1[j] += a1 * st->sig_prev[j];
+            st->w2[j] += a2 * st->sig_prev[j];
+        }
+    }
+    if (g->w_norm_max < INFINITY) {
+        float n1 = 0.0f;
+        float n2 = 0.0f;
+        float nrm;
+        for (j = 0; j < g->n_nodes; j++) {
+            n1 += st->w1[j] * st->w1[j];
+            n2 += st->w2[j] * st->w2[j];
+        }
+        nrm = sqrtf(n1 + n2);
+        if (nrm > g->w_norm_max) {
+            float f = g->w_norm_max / nrm;
+            for (j = 0; j < g->n_nodes; j++) {
+                st->w1[j] *= f;
+                st->w2[j] *= f;
+            }
+        }
+    }
+}
+
+/* PaperSmcRbfController._compute: the sliding-mode part plus _compensate. */
+dspkit_torque_t dspkit_smc_rbf_paper_step(dspkit_controller_t *c, const dspkit_meas_t *m,
+                                          float dt_s)
+{
+    const dspkit_smc_rbf_paper_gains_t *g = &c->cfg.gains.smc_rbf_paper;
+    dspkit_smc_rbf_paper_state_t *st = &c->st.smc_rbf_paper;
+    dspkit_smc_part_t part;
+    float x[4];
+    float p1 = 0.0f;
+    float p2 = 0.0f;
+    uint8_t j;
+    dspkit_smc_part(c, &g->smc, m, &part);
+    x[0] = part.e_rad[0];
+    x[1] = part.e_rad[1];
+    x[2] = m->q_az_rad;
+    x[3] = m->q_el_rad;
+    adapt(g, st, dt_s);
+    for (j = 0; j < g->n_nodes; j++) {
+        /* Eq. 15, sign fixed: sigma_j = exp(-||x - c_j 1||^2 / (2 b^2)) */
+        float d2 = 0.0f;
+        float sj;
+        int i;
+        for (i = 0; i < 4; i++) {
+            float d = x[i] - g->centres[j];
+            d2 += d * d;
+        }
+        sj = expf(g->rbf_k * d2);
+        p1 += st->w1[j] * sj;                  /* P_hat = W_hat^T sigma(x), Eq. 9 */
+        p2 += st->w2[j] * sj;
+        st->sig_prev[j] = sj;
+    }
+    st->s_prev[0] = part.s_rad_s[0];
+    st->s_prev[1] = part.s_rad_s[1];
+    st->has_prev = 1u;
+    return dspkit_smc_finish(c, &g->smc, &part, p1, p2);
+}
