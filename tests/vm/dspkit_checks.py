@@ -22,15 +22,20 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bridge_checks as bc  # noqa: E402
 
-# pid here; the kit ports every controller, and tests/dspkit/test_dspkit_controllers.py
-# compares smc_rbf and smc_rbf_paper in lock-step in-process (ctypes)
+# the lock-step run is the bench's default controller, smc_rbf, at the bench's 1 kHz (the
+# physics is compared with the host's runs, tests/vm/test_vm_dspkit.py); the realtime and
+# watchdog checks run at 50 Hz (a TCG guest's pace), where no gains were tuned: pid there,
+# for the wire and the watchdog only. tests/dspkit/test_dspkit_controllers.py compares
+# every controller in lock-step in-process (ctypes).
+LOCKSTEP_CONTROLLER = "smc_rbf"
 C_DSP = ["--impl", "c", "--controller", "pid"]
+C_DSP_LOCKSTEP = ["--impl", "c", "--controller", LOCKSTEP_CONTROLLER]
 LOCKSTEP_S = "10"
 
 
 def check_lockstep(work: Path, dest: Path, inputs: Path) -> dict:
     return bc.two_process_run(work, dest, str(inputs / "bench.yaml"), LOCKSTEP_S,
-                              ["--mode", "lockstep"], C_DSP)
+                              ["--mode", "lockstep"], C_DSP_LOCKSTEP)
 
 
 def check_realtime(work: Path, dest: Path, inputs: Path) -> dict:

@@ -76,7 +76,8 @@ def guest(vm_run, tmp_path_factory):
     for impl in ("c", "python"):
         out = share / f"host-{impl}"
         proc = subprocess.Popen(
-            hil("loop", "--mode", "lockstep", "--dsp-impl", impl, "--controller", "pid",
+            hil("loop", "--mode", "lockstep", "--dsp-impl", impl,
+                "--controller", dspkit_checks.LOCKSTEP_CONTROLLER,
                 "--preset", str(bench),
                 "--duration-s", dspkit_checks.LOCKSTEP_S, "--quiet", "--out", str(out)),
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=REPO,
