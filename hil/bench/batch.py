@@ -280,11 +280,16 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
             "all_cores_end_to_end_plant_steps_per_s": n_runs * ticks / wall,
             "all_cores_wall_s": wall,
         }
-    rbf = out["controllers"].get("smc_rbf")
-    if rbf is not None:
-        best = max(rbf["batch_plant_steps_per_s"], rbf["all_cores_loop_plant_steps_per_s"])
+    met = {}
+    for name in ("smc_rbf", "smc_rbf_paper"):  # both SMC-RBF variants
+        rbf = out["controllers"].get(name)
+        if rbf is not None:
+            best = max(rbf["batch_plant_steps_per_s"], rbf["all_cores_loop_plant_steps_per_s"])
+            met[name] = best >= 3e6
+    if met:
         out["target_plant_steps_per_s"] = 3e6
-        out["target_met"] = best >= 3e6
+        out["targets_met"] = met
+        out["target_met"] = all(met.values())
     return out
 
 

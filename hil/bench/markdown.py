@@ -149,9 +149,12 @@ def _sweep(s: dict[str, Any]) -> list[str]:
         out += _table(["controller", "batched, 1 process", "scalar", "ratio",
                        f"batched, {cl['workers']} processes (loops)",
                        "end to end (roads, pool)", "μθ vs scalar (rel.)"], rows)
-        if "target_met" in cl:
-            out += [f"Target (issue 12): SMC-RBF >= 3e6 plant-steps/s at {cl['runs']} runs: "
-                    f"{_met(cl['target_met'])}.", ""]
+        for name, met in cl.get("targets_met", {}).items():
+            c = cl["controllers"][name]
+            best = max(c["batch_plant_steps_per_s"], c["all_cores_loop_plant_steps_per_s"])
+            out += [f"Target (issue 12): SMC-RBF ({name}) >= 3e6 plant-steps/s at "
+                    f"{cl['runs']} runs: {_met(met)} ({best:.3g})."]
+        out.append("")
     ex = s.get("executors")
     if ex:
         out += ["### Executors", "",
@@ -179,7 +182,7 @@ def _sweep(s: dict[str, Any]) -> list[str]:
     if sc and "campaigns" in sc:
         out += ["### A campaign at scale", "",
                 f"`hil sweep` as a child process, local executor ({sc['workers']} workers), "
-                f"{sc['duration_s']:g} s runs: the three controllers on roads D/E at 20/30 km/h, "
+                f"{sc['duration_s']:g} s runs: the four controllers on roads D/E at 20/30 km/h, "
                 f"random plants and seeds, chunks of {sc.get('chunk_size')} cases in both; "
                 "peak RSS of the largest process (wait4) and of the whole process tree "
                 "(sampled every 0.25 s).", ""]

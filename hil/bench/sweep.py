@@ -30,13 +30,13 @@ REPO = Path(__file__).resolve().parents[2]
 
 def sweep_spec_text(name: str, n_cases: int, duration_s: float, chunk_size: int = 500,
                     mixed: bool = False) -> str:
-    """A campaign file: road cases with random plants and seeds (``mixed``: the three
-    controllers on roads D/E at 20/30 km/h, n_cases / 12 draws each, else SMC-RBF on road
+    """A campaign file: road cases with random plants and seeds (``mixed``: the four
+    controllers on roads D/E at 20/30 km/h, n_cases / 16 draws each, else SMC-RBF on road
     E at 30 km/h)."""
     if mixed:
-        grid = ("grid:\n  controller: [smc_rbf, smc, pid]\n  road_class: [D, E]\n"
-                "  speed_kmh: [20, 30]\n")
-        n = -(-n_cases // 12)
+        grid = ("grid:\n  controller: [smc_rbf, smc, pid, smc_rbf_paper]\n"
+                "  road_class: [D, E]\n  speed_kmh: [20, 30]\n")
+        n = -(-n_cases // 16)
         fixed = f"fixed: {{scenario: road, duration_s: {duration_s}}}\n"
     else:
         grid = ""
