@@ -93,13 +93,17 @@ class _Meas:
         self.omega_el_rad_s = sig["omega_gyro_el_rad_s"][i]
 
 
-@pytest.mark.parametrize("preset_name", ["bench", "paper-literal"])
+# every controller on both presets, except smc_rbf on paper-literal, which has no gains
+# for it (test_no_gains_is_refused checks that C refuses it as Python does)
+CASES = [(c, p) for p in ("bench", "paper-literal")
+         for c in ("pid", "smc", "smc_rbf_paper", "smc_rbf")
+         if not (c == "smc_rbf" and p == "paper-literal")]
+
+
 @pytest.mark.parametrize("scen", ["step", "road"])
-@pytest.mark.parametrize("controller", ["pid", "smc", "smc_rbf_paper", "smc_rbf"])
+@pytest.mark.parametrize("controller,preset_name", CASES)
 def test_c_controller_equals_python(kit: native.Native, recordings: dict, scen: str,
                                     controller: str, preset_name: str) -> None:
-    if controller == "smc_rbf" and preset_name == "paper-literal":
-        pytest.skip("paper-literal has no smc_rbf gains (test_no_gains_is_refused)")
     preset = load_preset(preset_name)
     sc = _scenario(scen, preset.dt_s)
     ticks, raw, meas = _raw_counts(recordings[scen])
