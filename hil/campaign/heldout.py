@@ -27,6 +27,7 @@ One row per case (SI units; ``None`` where a figure does not apply)::
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -96,8 +97,6 @@ def load_grid(path: Path = GRID_PATH) -> dict[str, Any]:
 def grid_cases(grid: Mapping[str, Any], **fixed: Any) -> list[Case]:
     """The Cartesian product of the grid's factors (``fixed`` overrides a factor by one
     level), in the order of :data:`FACTORS`."""
-    import itertools
-
     names = [f for f in FACTORS if f in grid or f in fixed]
     levels = [[fixed[f]] if f in fixed else list(grid[f]) for f in names]
     common = {"preset": grid.get("preset", "bench"), "duration_s": grid.get("duration_s", 10.0)}

@@ -109,6 +109,11 @@ class SmcGains(Gains):
         self._set_pair("tau_max_nm", optional=True)
         flag(self._k("gravity_ff"), self.gravity_ff)
 
+    @property
+    def beta_nm(self) -> Pair:
+        """The magnitude of Eq. 13's robust term β per axis, ε_N + τ_dN, N·m."""
+        return (self.eps_N[0] + self.tau_dN[0], self.eps_N[1] + self.tau_dN[1])
+
 
 @dataclass(frozen=True)
 class PaperSmcRbfGains(SmcGains):

@@ -96,8 +96,7 @@ class SlidingModeController(Controller):
         self._g1, self._g2 = gains.gamma
         self._n1, self._n2 = gains.nu
         self._p1, self._p2 = gains.phi
-        self._r1 = gains.eps_N[0] + gains.tau_dN[0]
-        self._r2 = gains.eps_N[1] + gains.tau_dN[1]
+        self._r1, self._r2 = gains.beta_nm
         self._robust = self._r1 > 0.0 or self._r2 > 0.0
         self.tau_max_nm = gains.tau_max_nm  # applied by Controller.update
         self._s = (0.0, 0.0)

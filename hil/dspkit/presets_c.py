@@ -153,8 +153,7 @@ def _smc_fields(g: SmcGains) -> list[str]:
     return [
         f".Lambda = {c_floats(g.Lambda)}", f".gamma = {c_floats(g.gamma)}",
         f".nu = {c_floats(g.nu)}", f".phi = {c_floats(g.phi)}",
-        # SlidingModeController.__init__: _r = eps_N + tau_dN (the magnitude of Eq. 13's beta)
-        f".robust = {c_floats(e + t for e, t in zip(g.eps_N, g.tau_dN, strict=True))}",
+        f".robust = {c_floats(g.beta_nm)}",  # SmcGains.beta_nm: |Eq. 13's beta|
         f".tau_max_nm = {c_floats(_limit(g.tau_max_nm))}",
         f".switching = DSPKIT_SW_{g.switching.upper()}",
     ]

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from hil.controllers import SmcRbfController
-from hil.controllers.smc_rbf import AxisNetwork
+from hil.controllers.smc_rbf import AxisNetwork, scaled_rate
 
 from .batched_model import BatchNominalMass
 from .batched_smc import BatchSlidingMode
@@ -133,9 +133,8 @@ class BatchSmcRbfNet(BatchSlidingMode):
         n1, n2 = self.networks
         n1.learn(dt)
         n2.learn(dt)
-        v0 = self._v0
-        p1 = n1.output(v1 / (np.abs(v1) + v0))  # hil.controllers.smc_rbf.scaled_rate
-        p2 = n2.output(v2 / (np.abs(v2) + v0))
+        p1 = n1.output(scaled_rate(v1, self._v0))  # the scalar's function (abs is numpy's)
+        p2 = n2.output(scaled_rate(v2, self._v0))
         l1, l2 = self._tlim
         t1 = u1 + p1
         t2 = u2 + p2
