@@ -28,6 +28,7 @@ import numpy as np
 from plant.actuators import az_demand, el_demand, lag_decay, lag_stages
 from plant.batch.hull import HullMotionBatch
 from plant.batch.kernel import Rk4Kernel, uniform
+from plant.batch.native import NativePlantStep, native_available
 from plant.dynamics import Coefficients, applied_torques, coefficients, end_stop, flags
 from plant.excitation import HullMotion
 from plant.params import PlantParams
@@ -75,6 +76,10 @@ class BatchTruth:
     motor_az_rad: np.ndarray  # joint-referred azimuth motor angle
 
 
+#: the values of BatchPlant's ``kernel``
+KERNELS = ("numpy", "c", "c-scalar", "auto")
+
+
 class BatchPlant:
     """``N`` plants, one numpy state array for q1, q2, q̇1, q̇2 (and the motor side).
 
@@ -87,12 +92,20 @@ class BatchPlant:
     dt_s, seed : as for :class:`plant.Plant`.
     excitation : HullMotion, sequence of N HullMotion, HullMotionBatch or None
         One hull motion shared by all plants, or one per plant (same start and step).
+    kernel : "numpy", "c", "c-scalar" or "auto"
+        How a tick is computed: "numpy", the fused numpy :class:`Rk4Kernel` with the
+        shared functions on arrays; "c", :class:`plant.batch.native.NativePlantStep` (the C
+        copy of ``Plant.step``), four plants per AVX2 vector where the CPU has it, else one
+        at a time; "c-scalar", that C one plant at a time (bit-identical to the scalar
+        plant). "auto" is "c" where a C compiler builds it, else "numpy".
     """
 
     def __init__(self, params: PlantParams | Sequence[PlantParams], n: int | None = None,
                  dt_s: float = 1e-3,
                  excitation: HullMotion | Sequence[HullMotion] | HullMotionBatch | None = None,
-                 seed: int = 0) -> None:
+                 seed: int = 0, kernel: str = "numpy") -> None:
+        if kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
         plist = [params] * (n or 1) if isinstance(params, PlantParams) else list(params)
         if not plist or (n is not None and len(plist) != n):
             raise ValueError(f"need n >= 1 plants matching the params, got n={n!r}, "
@@ -134,6 +147,16 @@ class BatchPlant:
                       per_plant(lambda p: p.sensors.el.gyro_bias_rad_s),
                       per_plant(lambda p: p.sensors.el.gyro_noise_std_rad_s))
         self._noise_draw = np.empty((2, N))
+        # no gyro noise anywhere (e.g. hil sweep adds its own): no draw per tick (b + 0·e = b)
+        self._noisy = any(np.any(np.asarray(self._gyro[j]) > 0.0) for j in (1, 3))
+        self._native: NativePlantStep | None = None
+        if kernel in ("c", "c-scalar") or (kernel == "auto" and native_available()):
+            act = dict(tmax1=self._tmax1, tmax2=self._tmax2, fmax2=self._fmax2,
+                       d1h=self._d1[0], d1f=self._d1[1], d2h=self._d2[0], d2f=self._d2[1],
+                       el_min=self._el_min, el_max=self._el_max)
+            self._native = NativePlantStep(k, fl, act, 1 if kernel == "c-scalar" else None)
+        self.kernel = "numpy" if self._native is None else (
+            "c-scalar" if self._native.lanes == 1 else "c")
         # hull motion: HullSampler (floats, shared) or HullMotionBatch ((7, N), per plant)
         self._hull: HullSampler | HullMotionBatch
         if excitation is None or isinstance(excitation, HullMotion):
@@ -174,6 +197,7 @@ class BatchPlant:
         self._rng = np.random.default_rng([self.seed, 0x5EED])
         self._hull_now = self._hull.at(0.0)
         self._P_now = self._kernel.hull_terms(self._hull_now)
+        self._tau: tuple[np.ndarray, np.ndarray] | None = None  # C kernel: τ of the state
         self._draw_noise()
 
     @property
@@ -182,12 +206,16 @@ class BatchPlant:
         return self.saturations_az + self.saturations_el
 
     def _draw_noise(self) -> None:
-        self._rng.standard_normal(out=self._noise_draw)
+        if self._noisy or self.tick == 0:
+            self._rng.standard_normal(out=self._noise_draw)
         self._noise = None  # b + σ·e formed when measured
 
     # ---------------------------------------------------------------------------------------
     def step(self, tau_cmd_az_nm: float | np.ndarray, tau_cmd_el_nm: float | np.ndarray) -> None:
         """Advance all plants one tick; commands are scalars or arrays of shape (N,)."""
+        if self._native is not None:
+            self._step_native(tau_cmd_az_nm, tau_cmd_el_nm)
+            return
         kern, u, h, m = self._kernel, self._kernel.u, self.dt_s, self._m
         cmd1, cmd2 = np.empty(self.n), np.empty(self.n)
         cmd1[...], cmd2[...] = tau_cmd_az_nm, tau_cmd_el_nm  # copies (the caller may reuse)
@@ -215,6 +243,28 @@ class BatchPlant:
         self._tm1, self._tm2 = tm1[2], tm2[2]
         self._hull_now = Hf
         self._P_now = Pf
+        self.tick += 1
+        self.t_s = self.tick * h
+        self._draw_noise()
+
+    def _step_native(self, tau_cmd_az_nm: float | np.ndarray,
+                     tau_cmd_el_nm: float | np.ndarray) -> None:
+        """:meth:`step` on the C kernel: the same tick, one call for all plants."""
+        assert self._native is not None
+        h = self.dt_s
+        cmd = np.empty((2, self.n))
+        cmd[0], cmd[1] = tau_cmd_az_nm, tau_cmd_el_nm  # copies (the caller may reuse)
+        Hf = self._hull.at(self.t_s + h)
+        Y, out, fl = self._native.step(
+            h, self._Y, self._tm1, self._tm2, cmd, self._hull_now,
+            self._hull.at(self.t_s + 0.5 * h), Hf, self._stop,
+            (self.saturations_az, self.saturations_el, self.end_stop_hits))
+        self._cmd = (cmd[0], cmd[1])
+        self._sat1, self._sat2, self._stop = fl[0], fl[1], fl[2]
+        self._Y = Y
+        self._tm1, self._tm2 = out[0], out[1]
+        self._tau = (out[2], out[3])
+        self._hull_now = Hf
         self.tick += 1
         self.t_s = self.tick * h
         self._draw_noise()
@@ -263,6 +313,8 @@ class BatchPlant:
 
     def applied_torques(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint torques the actuators apply now, N·m (as Plant.applied_torques)."""
+        if self._tau is not None:  # the C kernel's, of this state
+            return self._tau
         return applied_torques(np, self._k, self._fl, self._q1, self._q2, self._w1, self._qm,
                                self._wm, self._tm1, self._tm2)
 

@@ -13,11 +13,14 @@ from plant import BENCH, PAPER, Plant, params_from_dict
 from plant.batch import BatchPlant, HullMotionBatch, road_hull_motions, spread_params
 from plant.road import hull_motion
 
+KERNELS = ["numpy", "c", "c-scalar"]
 
+
+@pytest.mark.parametrize("kernel", KERNELS)
 @pytest.mark.parametrize("per_plant", [False, True], ids=["shared-hull", "own-hull"])
 @pytest.mark.parametrize("base", [BENCH, PAPER, params_from_dict(
     {"actuator": {"az": {"backlash": {"enabled": True}}}})], ids=["bench", "paper", "backlash"])
-def test_batch_equals_scalar_plants(base, per_plant):
+def test_batch_equals_scalar_plants(base, per_plant, kernel):
     n, dt = 6, 1e-3
     plist = spread_params(base, n, rel=0.3, seed=11)
     assert len({p.body.m2_kg for p in plist}) == n
@@ -25,10 +28,10 @@ def test_batch_equals_scalar_plants(base, per_plant):
         hulls = [sine_pitch(0.02 * (1 + 0.3 * j), 0.7 + 0.2 * j, 0.45 if j == 2 else 1.0, dt,
                             yaw_amp_rad=0.01 * (j - 2), accel_z_amp=1.5 - 0.4 * j)
                  for j in range(n)]
-        batch = BatchPlant(plist, dt_s=dt, excitation=hulls)
+        batch = BatchPlant(plist, dt_s=dt, excitation=hulls, kernel=kernel)
     else:
         hulls = [sine_pitch(0.02, 1.1, 1.0, dt, yaw_amp_rad=0.01, accel_z_amp=1.5)] * n
-        batch = BatchPlant(plist, dt_s=dt, excitation=hulls[0])
+        batch = BatchPlant(plist, dt_s=dt, excitation=hulls[0], kernel=kernel)
     plants = [Plant(p, dt_s=dt, excitation=hl) for p, hl in zip(plist, hulls, strict=True)]
     rng = np.random.default_rng(0)
     for i in range(600):
@@ -46,6 +49,8 @@ def test_batch_equals_scalar_plants(base, per_plant):
                      "tau_el_nm", "motor_az_rad"):
             assert_allclose(getattr(bt, name)[j], getattr(tr, name), rtol=1e-9, atol=1e-9,
                             err_msg=name)
+            if kernel == "c-scalar":  # the same operations on the same libm as math's
+                assert getattr(bt, name)[j] == getattr(tr, name), name
         assert bt.saturated_az[j] == tr.saturated_az and bt.at_end_stop[j] == tr.at_end_stop
         assert batch.saturations_az[j] == p.saturations_az
         assert batch.saturations_el[j] == p.saturations_el
@@ -70,12 +75,14 @@ def test_batch_gyro_statistics():
     assert_allclose(m.omega_az_rad_s.std(), 1e-3, rtol=0.05)
 
 
-def test_batch_hull_at_odd_stage_times_matches_scalar():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_batch_hull_at_odd_stage_times_matches_scalar(kernel):
     """Hull sampled coarser than the plant step (interpolation inside samples), per plant."""
     n, dt = 4, 1e-3
     plist = spread_params(BENCH, n, rel=0.3, seed=3)
     hulls = [sine_pitch(0.03, 1.0 + 0.5 * j, 0.5, 7e-3, accel_z_amp=1.0) for j in range(n)]
-    batch = BatchPlant(plist, dt_s=dt, excitation=HullMotionBatch.from_motions(hulls))
+    batch = BatchPlant(plist, dt_s=dt, excitation=HullMotionBatch.from_motions(hulls),
+                       kernel=kernel)
     plants = [Plant(p, dt_s=dt, excitation=hl) for p, hl in zip(plist, hulls, strict=True)]
     for _ in range(300):
         batch.step(1e3, -2e3)
@@ -119,7 +126,8 @@ def test_road_hull_motions_equal_hull_motion_per_seed(speed):
         assert np.abs(hb.pitch_rad[0] - hb.pitch_rad[1]).max() > 1e-4  # the roads differ
 
 
-def test_batch_truth_has_the_fields_of_plant_truth_and_their_values():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_batch_truth_has_the_fields_of_plant_truth_and_their_values(kernel):
     """BatchTruth is PlantTruth with arrays: same field names, same order, same values."""
     from dataclasses import fields
 
@@ -133,7 +141,8 @@ def test_batch_truth_has_the_fields_of_plant_truth_and_their_values():
     plist = spread_params(BENCH, n, rel=0.2, seed=2)
     for own in (False, True):
         hulls = [sine_pitch(0.02, 1.0 + 0.3 * j, 0.3, dt, yaw_amp_rad=0.01) for j in range(n)]
-        batch = BatchPlant(plist, dt_s=dt, excitation=hulls if own else hulls[0])
+        batch = BatchPlant(plist, dt_s=dt, excitation=hulls if own else hulls[0],
+                           kernel=kernel)
         plants = [Plant(p, dt_s=dt, excitation=hulls[j] if own else hulls[0])
                   for j, p in enumerate(plist)]
         cmd = np.array([1e3, -6e4, 2e4])
@@ -154,7 +163,8 @@ def test_batch_truth_has_the_fields_of_plant_truth_and_their_values():
                                 err_msg=f.name)
 
 
-def test_batch_with_per_plant_lag_travel_and_encoders_equals_scalar_plants():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_batch_with_per_plant_lag_travel_and_encoders_equals_scalar_plants(kernel):
     """Per-plant lags (some none), travel limits and encoder resolutions (some ideal): the
     elementwise branches of the shared functions, against one scalar Plant each."""
     n, dt = 6, 1e-3
@@ -165,7 +175,7 @@ def test_batch_with_per_plant_lag_travel_and_encoders_equals_scalar_plants():
         "sensors": {"az": {"encoder_bits": [0, 12, 20][j % 3]},
                     "el": {"encoder_bits": [16, 0, 20][j % 3]}},
     }, base=p) for j, p in enumerate(spread_params(BENCH, n, rel=0.2, seed=4))]
-    batch = BatchPlant(plist, dt_s=dt)
+    batch = BatchPlant(plist, dt_s=dt, kernel=kernel)
     plants = [Plant(p, dt_s=dt) for p in plist]
     rng = np.random.default_rng(5)
     for i in range(600):

@@ -1,0 +1,93 @@
+/* The arithmetic type of the batch kernels, built two ways from one source:
+ *
+ *   LANES 1 (default): `real` is double and the functions are the C library's, the ones
+ *     Python's math module calls, so a plant's tick is the scalar plant's to the last bit;
+ *   LANES 4 (-DLANES=4 -mavx2, linked with -lmvec): `real` is a GCC vector of 4 doubles
+ *     (four plants at once, each lane the same operations in the same order) and exp, tanh,
+ *     sin, cos are glibc's vector math library (libmvec, within 4 ulp of libm); sqrt and
+ *     fabs are exact either way.
+ *
+ * Every lane is one plant and no lane reads another, so a plant's numbers do not depend on
+ * the batch it is in or its place in it: a short last block repeats the last plant in its
+ * unused lanes and stores only the used ones.
+ *
+ * Masks: a comparison gives `mask` (int 0/1, or a vector of 0/-1); combine them with | and
+ * &, choose with sel(m, a, b), read lane j with LANE(x, j).
+ */
+#ifndef LANES_H
+#define LANES_H
+
+#include <math.h>
+#include <string.h>
+
+#ifndef LANES
+#define LANES 1
+#endif
+
+#if LANES == 4
+#include <immintrin.h>
+typedef double real __attribute__((vector_size(32)));
+typedef long long mask __attribute__((vector_size(32)));
+extern __m256d _ZGVdN4v_exp(__m256d);
+extern __m256d _ZGVdN4v_tanh(__m256d);
+extern __m256d _ZGVdN4v_sin(__m256d);
+extern __m256d _ZGVdN4v_cos(__m256d);
+static inline real r_exp(real x) { return (real)_ZGVdN4v_exp((__m256d)x); }
+static inline real r_tanh(real x) { return (real)_ZGVdN4v_tanh((__m256d)x); }
+static inline real r_sin(real x) { return (real)_ZGVdN4v_sin((__m256d)x); }
+static inline real r_cos(real x) { return (real)_ZGVdN4v_cos((__m256d)x); }
+static inline real r_sqrt(real x) { return (real)_mm256_sqrt_pd((__m256d)x); }
+static inline real r_fabs(real x)
+{
+    const long long mag = 0x7fffffffffffffffLL;
+    return (real)((mask)x & (mask){mag, mag, mag, mag});
+}
+static inline real splat(double x) { return (real){x, x, x, x}; }
+static inline real sel(mask m, real a, real b)
+{
+    return (real)(((mask)a & m) | ((mask)b & ~m));
+}
+#define LANE(x, j) ((x)[j])
+#elif LANES == 1
+typedef double real;
+typedef int mask;
+#define r_exp exp
+#define r_tanh tanh
+#define r_sin sin
+#define r_cos cos
+#define r_sqrt sqrt
+#define r_fabs fabs
+static inline real splat(double x) { return x; }
+static inline real sel(mask m, real a, real b) { return m ? a : b; }
+#define LANE(x, j) ((void)(j), (x))
+#else
+#error "LANES must be 1 or 4"
+#endif
+
+/* lanes i0 .. i0+LANES-1 of a row of n doubles (past the end: the last one again) */
+static inline real ld(const double *row, long i0, long n)
+{
+#if LANES == 1
+    (void)n;
+    return row[i0];
+#else
+    real v;
+    if (i0 + LANES <= n) {
+        memcpy(&v, row + i0, sizeof v);
+    } else {
+        for (int j = 0; j < LANES; j++) v[j] = row[i0 + j < n ? i0 + j : n - 1];
+    }
+    return v;
+#endif
+}
+
+/* the used lanes of v into row */
+static inline void st(double *row, long i0, long n, real v)
+{
+    for (int j = 0; j < LANES && i0 + j < n; j++) row[i0 + j] = LANE(v, j);
+}
+
+/* lane j of a mask as 0/1 */
+#define ON(m, j) (LANE(m, j) != 0)
+
+#endif

@@ -1,0 +1,90 @@
+"""BatchPlant's C kernel (plant/batch/c/batch_plant.c): equal to the scalar Plant (the
+parametrised tests of test_plant_batch.py), independent of the batch a plant is in, and a
+one-line error where it cannot be built."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from plant_helpers import sine_pitch
+
+from plant import BENCH, params_from_dict
+from plant.batch import BatchPlant, native, spread_params
+from plant.batch import batch_plant as batch_plant_module
+
+
+def _run(plist, hulls, kernel, ticks=800):
+    batch = BatchPlant(plist, dt_s=1e-3, excitation=hulls, kernel=kernel)
+    n = len(plist)
+    idx = np.array([p.body.m2_kg for p in plist])  # commands are a function of the plant
+    for i in range(ticks):
+        t1 = 3e4 * np.sin(i / 37.0 + idx)
+        t2 = 2e4 * np.cos(i / 23.0 + idx) - 8e4 * (i > 150)
+        batch.step(t1, t2)
+    tr = batch.truth()
+    assert tr.q_az_rad.shape == (n,)
+    return np.stack([tr.q_az_rad, tr.q_el_rad, tr.dq_az_rad_s, tr.dq_el_rad_s, tr.tau_az_nm,
+                     tr.tau_el_nm, tr.motor_az_rad]), batch
+
+
+@pytest.mark.parametrize("kernel", ["c", "c-scalar"])
+@pytest.mark.parametrize("backlash", [False, True])
+def test_a_plant_gives_the_same_bits_in_any_batch(kernel, backlash):
+    """Lanes never mix: plant j's numbers are the same alone, in a short last block, or at
+    another place of a bigger batch (a sweep case must not depend on its chunk)."""
+    base = params_from_dict({"actuator": {"az": {"backlash": {"enabled": backlash}}}})
+    plist = spread_params(base, 7, rel=0.3, seed=5)
+    hulls = [sine_pitch(0.02 * (1 + 0.2 * j), 0.6 + 0.3 * j, 0.5, 1e-3, yaw_amp_rad=0.01,
+                        accel_z_amp=1.0) for j in range(7)]
+    full, batch = _run(plist, hulls, kernel)
+    assert batch.saturations_el.sum() > 0 and batch.end_stop_hits.sum() > 0
+    for order in ([3], [6, 5], [2, 0, 1, 4, 3], [5, 6, 0, 1, 2, 3, 4]):
+        part, _ = _run([plist[j] for j in order], [hulls[j] for j in order], kernel)
+        np.testing.assert_array_equal(part, full[:, order])
+
+
+def test_the_vector_build_runs_on_this_machine():
+    """This machine has AVX2 and glibc's libmvec: kernel "c" is the 4-lane build here (the
+    figures of BENCHMARKS.md are of that build)."""
+    if not native.cpu_has_avx2():
+        pytest.skip("this CPU has no AVX2: kernel c is the one-lane build")
+    assert native.best_lanes() == 4
+    assert BatchPlant(BENCH, n=3, kernel="c").kernel == "c"
+    assert BatchPlant(BENCH, n=3, kernel="c-scalar").kernel == "c-scalar"
+
+
+def test_no_compiler_is_one_line_and_auto_falls_back_to_numpy(monkeypatch, tmp_path):
+    monkeypatch.setattr(native, "find_compiler", lambda: None)
+    src = tmp_path / "k.c"
+    src.write_text("int k(void) { return 1; }\n")
+    with pytest.raises(native.NativeUnavailable, match="no C compiler") as exc:
+        native.load_library(src)
+    assert "\n" not in str(exc.value)
+    monkeypatch.setattr(batch_plant_module, "native_available", lambda: False)
+    assert BatchPlant(BENCH, n=2, kernel="auto").kernel == "numpy"
+
+
+def test_a_compiler_error_is_one_line(tmp_path, monkeypatch):
+    monkeypatch.setenv("STABILIZER_NATIVE_BUILD", str(tmp_path / "build"))
+    src = tmp_path / "broken.c"
+    src.write_text("int broken(void) { return }\n")
+    with pytest.raises(native.NativeUnavailable, match="failed building broken.c") as exc:
+        native.load_library(src)
+    assert "\n" not in str(exc.value)
+    assert not list((tmp_path / "build").rglob("*.so"))  # no half-written library left
+
+
+def test_builds_are_cached_by_content(tmp_path, monkeypatch):
+    monkeypatch.setenv("STABILIZER_NATIVE_BUILD", str(tmp_path / "build"))
+    src = tmp_path / "one.c"
+    src.write_text("int one(void) { return 1; }\n")
+    assert native.load_library(src).one() == 1
+    src.write_text("int one(void) { return 2; }\n")
+    native.load_library.cache_clear()
+    assert native.load_library(src).one() == 2
+    assert len(list((tmp_path / "build").rglob("one.so"))) == 2  # one per content
+
+
+def test_bad_kernel_name_is_refused():
+    with pytest.raises(ValueError, match="kernel must be one of"):
+        BatchPlant(BENCH, n=2, kernel="fortran")
