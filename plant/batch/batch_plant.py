@@ -183,21 +183,30 @@ class BatchPlant:
         Y[0], Y[1], Y[m], Y[m + 1] = q_az_rad, q_el_rad, dq_az_rad_s, dq_el_rad_s
         if m == 3:
             Y[2], Y[5] = Y[0], Y[3]
-        self._Y = Y
-        self._tm1, self._tm2 = np.zeros(N), np.zeros(N)
-        no = np.zeros(N, dtype=bool)
-        no.setflags(write=False)
-        self._sat1 = self._sat2 = self._stop = no
         zero = np.zeros(N)
         zero.setflags(write=False)
         self._cmd = (zero, zero)
-        self.saturations_az = np.zeros(N, dtype=np.int64)
-        self.saturations_el = np.zeros(N, dtype=np.int64)
-        self.end_stop_hits = np.zeros(N, dtype=np.int64)
+        if self._native is not None:  # the C kernel's blocks: state + torques, flags
+            self._S, self._F, counts = self._native.blocks(Y)
+            self._Y = self._S[:2 * m]
+            self._tm1, self._tm2 = self._S[2 * m], self._S[2 * m + 1]
+            self._sat1, self._sat2, self._stop = self._F
+            self.saturations_az, self.saturations_el, self.end_stop_hits = counts
+        else:
+            self._Y = Y
+            self._tm1, self._tm2 = np.zeros(N), np.zeros(N)
+            no = np.zeros(N, dtype=bool)
+            no.setflags(write=False)
+            self._sat1 = self._sat2 = self._stop = no
+            self.saturations_az = np.zeros(N, dtype=np.int64)
+            self.saturations_el = np.zeros(N, dtype=np.int64)
+            self.end_stop_hits = np.zeros(N, dtype=np.int64)
         self._rng = np.random.default_rng([self.seed, 0x5EED])
         self._hull_now = self._hull.at(0.0)
         self._P_now = self._kernel.hull_terms(self._hull_now)
         self._tau: tuple[np.ndarray, np.ndarray] | None = None  # C kernel: τ of the state
+        self._hull_now_c = (self._hull_now if isinstance(self._hull_now, np.ndarray)
+                            else np.array(self._hull_now))
         self._draw_noise()
 
     @property
@@ -251,23 +260,27 @@ class BatchPlant:
                      tau_cmd_el_nm: float | np.ndarray) -> None:
         """:meth:`step` on the C kernel: the same tick, one call for all plants."""
         assert self._native is not None
-        h = self.dt_s
+        h, rows = self.dt_s, 2 * self._m
         cmd = np.empty((2, self.n))
         cmd[0], cmd[1] = tau_cmd_az_nm, tau_cmd_el_nm  # copies (the caller may reuse)
-        Hf = self._hull.at(self.t_s + h)
-        Y, out, fl = self._native.step(
-            h, self._Y, self._tm1, self._tm2, cmd, self._hull_now,
-            self._hull.at(self.t_s + 0.5 * h), Hf, self._stop,
-            (self.saturations_az, self.saturations_el, self.end_stop_hits))
+        Hf = self._hull_array(self.t_s + h)
+        S, F = self._native.step(h, self._S, self._F, cmd, self._hull_now_c,
+                                 self._hull_array(self.t_s + 0.5 * h), Hf)
+        self._S, self._F = S, F
         self._cmd = (cmd[0], cmd[1])
-        self._sat1, self._sat2, self._stop = fl[0], fl[1], fl[2]
-        self._Y = Y
-        self._tm1, self._tm2 = out[0], out[1]
-        self._tau = (out[2], out[3])
-        self._hull_now = Hf
+        self._sat1, self._sat2, self._stop = F
+        self._Y = S[:rows]
+        self._tm1, self._tm2 = S[rows], S[rows + 1]
+        self._tau = (S[rows + 2], S[rows + 3])
+        self._hull_now = self._hull_now_c = Hf
         self.tick += 1
         self.t_s = self.tick * h
         self._draw_noise()
+
+    def _hull_array(self, t_s: float) -> np.ndarray:
+        """The hull inputs at ``t_s`` as the C kernel takes them: (7, N) or (7,) floats."""
+        H = self._hull.at(t_s)
+        return H if isinstance(H, np.ndarray) else np.array(H)
 
     # ---------------------------------------------------------------------------------------
     @property
@@ -293,6 +306,11 @@ class BatchPlant:
     @property
     def _wm(self) -> np.ndarray:
         return self._Y[5] if self._fl.backlash else self._Y[self._m]
+
+    @property
+    def theta_az_rad(self) -> np.ndarray:
+        """Inertial azimuth q1 + ψ of every plant now (cheap: no full :meth:`truth`)."""
+        return self._Y[0] + self._hull_now[0]
 
     @property
     def theta_el_rad(self) -> np.ndarray:

@@ -9,10 +9,12 @@ file and rename it into place, so a pool of workers needs no lock.
 
 :class:`NativePlantStep` is plant/batch/c/batch_plant.c, the C copy of
 :meth:`plant.Plant.step` that :class:`plant.batch.BatchPlant` runs with ``kernel="c"``, in
-one of two builds of the same source (plant/batch/c/lanes.h): ``lanes=4``, four plants per
-AVX2 vector with glibc's vector math (libmvec), where the CPU has AVX2 and libmvec links;
-``lanes=1``, one plant at a time on the C library's functions, bit-identical to the scalar
-plant on this machine (Python's math calls the same libm).
+one of the builds of the same source (plant/batch/c/lanes.h): ``lanes=8`` or ``4``, eight
+(AVX-512) or four (AVX2) plants per vector with glibc's vector math (libmvec), where the
+CPU has it and libmvec links; ``lanes=1``, one plant at a time on the C library's
+functions, bit-identical to the scalar plant on this machine (Python's math calls the same
+libm). The vector builds differ from it by a few ulp per call, and from each other: runs
+that must agree to the bit (a campaign and its resume) should run on one kind of CPU.
 
 Why C: at 1000 plants a numpy tick is ~45 array operations per RK4 stage, each ~0.8 µs of
 which most is numpy's per-call overhead; the C loop does the same arithmetic per plant
@@ -36,7 +38,8 @@ import numpy as np
 from plant.dynamics import Coefficients, Flags
 
 __all__ = ["CFLAGS", "NativePlantStep", "NativeUnavailable", "best_lanes", "build_root",
-           "cpu_has_avx2", "find_compiler", "load_library", "native_available"]
+           "cpu_has_avx2", "find_compiler", "load_lanes", "load_library", "native_available",
+           "ptr"]
 
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off",
           "-fPIC", "-shared")
@@ -66,27 +69,31 @@ def build_root() -> Path:
 
 
 @cache
-def load_library(source: Path, extra: tuple[str, ...] = (), libs: tuple[str, ...] = ()
-                 ) -> ctypes.CDLL:
+def load_library(source: Path, extra: tuple[str, ...] = (), libs: tuple[str, ...] = (),
+                 includes: tuple[Path, ...] = ()) -> ctypes.CDLL:
     """``source`` compiled (once per content, compiler and flags) and loaded; ``extra`` are
-    more compiler flags, ``libs`` more libraries (``-lNAME``)."""
+    more compiler flags, ``libs`` more libraries (``-lNAME``), ``includes`` more header
+    folders (their headers are part of the content hash)."""
     cc = find_compiler()
     if cc is None:
         raise NativeUnavailable("no C compiler (gcc or cc, or set CC) for the C batch kernel; "
                                 "install one, e.g. apt-get install gcc, or use kernel numpy")
     source = Path(source)
-    text = b"".join(f.read_bytes() for f in sorted(source.parent.glob("*.[ch]")))
-    key = hashlib.sha256(text + repr((cc, CFLAGS, extra, libs)).encode()).hexdigest()[:16]
+    dirs = (source.parent, *(Path(d) for d in includes))
+    text = b"".join(f.read_bytes() for d in dirs for f in sorted(d.glob("*.[ch]")))
+    flags = (*CFLAGS, *extra, *(f"-I{d}" for d in includes))
+    key = hashlib.sha256(text + repr((cc, flags, libs)).encode()).hexdigest()[:16]
     lib = build_root() / key / (source.stem + ".so")
     if not lib.is_file():
         lib.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib.parent)
         os.close(fd)
-        argv = [*cc.split(), *CFLAGS, *extra, str(source), "-o", tmp, *libs, "-lm"]
+        argv = [*cc.split(), *flags, str(source), "-o", tmp, *libs, "-lm"]
         p = subprocess.run(argv, capture_output=True, text=True)
         if p.returncode != 0:
             os.unlink(tmp)
-            first = (p.stderr.strip().splitlines() or ["(no output)"])[0]
+            lines = p.stderr.strip().splitlines() or ["(no output)"]
+            first = next((ln for ln in lines if "error" in ln), lines[0])
             raise NativeUnavailable(f"{cc} failed building {Path(source).name}: {first}")
         os.replace(tmp, lib)
     try:
@@ -104,37 +111,60 @@ def native_available() -> bool:
     return True
 
 
-def cpu_has_avx2() -> bool:
-    """Whether this CPU reports AVX2 (Linux: /proc/cpuinfo's flags)."""
+def cpu_flags() -> frozenset[str]:
+    """This CPU's feature flags (Linux: /proc/cpuinfo), empty where unknown."""
     try:
         text = Path("/proc/cpuinfo").read_text()
     except OSError:
-        return False
-    return any(line.startswith("flags") and " avx2" in line for line in text.splitlines())
+        return frozenset()
+    for line in text.splitlines():
+        if line.startswith("flags"):
+            return frozenset(line.partition(":")[2].split())
+    return frozenset()
+
+
+def cpu_has_avx2() -> bool:
+    """Whether this CPU reports AVX2."""
+    return "avx2" in cpu_flags()
+
+
+#: lanes -> (CPU flag it needs, compiler flags, libraries)
+BUILDS = {1: (None, (), ()), 4: ("avx2", ("-DLANES=4", "-mavx2"), ("-lmvec",)),
+          8: ("avx512f", ("-DLANES=8", "-mavx512f"), ("-lmvec",))}
 
 
 @cache
 def best_lanes() -> int:
-    """4 where the vector build runs here (AVX2 and libmvec), else 1."""
-    if cpu_has_avx2():
-        try:
-            _plant_fn(4)
-            return 4
-        except NativeUnavailable:
-            pass
+    """The widest build that runs here: 8 (AVX-512), 4 (AVX2), both on glibc's libmvec,
+    else 1. ``STABILIZER_NATIVE_LANES`` (1, 4 or 8) caps it."""
+    cap = int(os.environ.get("STABILIZER_NATIVE_LANES", "8"))
+    flags = cpu_flags()
+    for lanes in (8, 4):
+        if lanes <= cap and BUILDS[lanes][0] in flags:
+            try:
+                _plant_fn(lanes)
+                return lanes
+            except NativeUnavailable:
+                pass
     return 1
 
 
-def _ptr(a: np.ndarray) -> int:
+def load_lanes(source: Path, lanes: int, includes: tuple[Path, ...] = ()) -> ctypes.CDLL:
+    """``source`` built on plant/batch/c/lanes.h with ``lanes`` runs per vector (1, 4, 8)."""
+    if lanes not in BUILDS:
+        raise ValueError(f"lanes must be 1, 4 or 8, got {lanes!r}")
+    _, extra, libs = BUILDS[lanes]
+    return load_library(Path(source), extra, libs, (C_DIR, *includes))
+
+
+def ptr(a: np.ndarray) -> int:
+    """The address of ``a``'s data, for a ctypes call."""
     return a.ctypes.data
 
 
 @cache
 def _plant_fn(lanes: int) -> Any:
-    if lanes not in (1, 4):
-        raise ValueError(f"lanes must be 1 or 4, got {lanes!r}")
-    extra, libs = (("-DLANES=4", "-mavx2"), ("-lmvec",)) if lanes == 4 else ((), ())
-    lib = load_library(C_DIR / "batch_plant.c", extra, libs)
+    lib = load_lanes(C_DIR / "batch_plant.c", lanes)
     if lib.batch_plant_lanes() != lanes:  # pragma: no cover - a stale or foreign build
         raise NativeUnavailable(f"{lib._name} is not the {lanes}-lane build")
     fn = lib.batch_plant_step
@@ -153,12 +183,19 @@ ACTUATOR_ROWS = ("tmax1", "tmax2", "fmax2", "d1h", "d1f", "d2h", "d2f", "el_min"
 class NativePlantStep:
     """plant/batch/c/batch_plant.c for one batch: its coefficient blocks, and :meth:`step`.
 
+    The state lives in one float block per tick, ``S`` (rows: the 2m state rows q1, q2,
+    [qm], q̇1, q̇2, [q̇m], then tm1, tm2, τ1, τ2: the lagged motor torques and the applied
+    joint torques), and one bool block ``F`` (saturated az, saturated el, at an end stop);
+    each :meth:`step` returns fresh ones (the old ones may be held by a caller). The
+    counters (saturations az, el, end-stop hits) are one (3, N) int64 block added to in
+    place.
+
     Parameters
     ----------
     k : Coefficients of every plant, each field an (N,) array
     fl : the batch's model structure
     actuator : the rows of :data:`ACTUATOR_ROWS`, each a float or an (N,) array
-    lanes : 1, 4, or None for :func:`best_lanes`
+    lanes : 1, 4, 8, or None for :func:`best_lanes`
     """
 
     def __init__(self, k: Coefficients, fl: Flags, actuator: dict[str, Any],
@@ -168,38 +205,49 @@ class NativePlantStep:
         self.n = n = int(np.asarray(k.m11_0).size)
         self.flags = fl
         self.m = 3 if fl.backlash else 2
+        self.rows = 2 * self.m
         self._K = np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(c, float), (n,))
                                                  for c in k]))
         self._A = np.ascontiguousarray(np.stack([
             np.broadcast_to(np.asarray(actuator[name], float), (n,)) for name in ACTUATOR_ROWS]))
         if self._K.shape != (len(k), n):
             raise ValueError(f"coefficients of {n} plants expected, got {self._K.shape}")
+        self._consts = (n, int(fl.backlash), int(fl.linkage))
+        self._aK, self._aA = ptr(self._K), ptr(self._A)
+        self._last: tuple[Any, ...] = (None, 0, None, 0, None, 0)  # S, F, Hf and addresses
 
-    def step(self, h: float, Y0: np.ndarray, tm1: np.ndarray, tm2: np.ndarray,
-             cmd: np.ndarray, H0: Any, Hh: Any, Hf: Any, stop0: np.ndarray,
-             counters: tuple[np.ndarray, np.ndarray, np.ndarray],
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One tick: (Y1, out, flags), fresh arrays. ``out`` rows: tm1, tm2 at t + h, the
-        applied torques τ1, τ2 at the new state; ``flags`` rows (bool): saturated az,
-        saturated el, at an end stop. ``counters`` (saturations az, el, end-stop hits;
-        int64) are added to in place. ``H*`` are (7, N) arrays or 7 floats (one hull)."""
-        n, rows = self.n, 2 * self.m
-        Hs = [np.ascontiguousarray(H, dtype=float) for H in (H0, Hh, Hf)]
-        shared = Hs[0].ndim == 1
-        if any((H.shape != (7,)) if shared else (H.shape != (7, n)) for H in Hs):
-            raise ValueError("hull inputs must all be 7 floats or all (7, N) arrays")
-        Y1 = np.empty((rows, n))
-        out = np.empty((4, n))
-        flags = np.empty((3, n), dtype=bool)
-        for a, dt in ((Y0, float), (tm1, float), (tm2, float), (cmd, float), (stop0, bool)):
-            if a.dtype != dt or not a.flags.c_contiguous:
-                raise ValueError("C kernel inputs must be C-contiguous float64/bool arrays")
-        for c in counters:
-            if c.dtype != np.int64 or c.shape != (n,):
-                raise ValueError("counters must be (N,) int64 arrays")
-        fl = self.flags
-        self._fn(n, int(fl.backlash), int(fl.linkage), h, _ptr(self._K), _ptr(self._A),
-                 _ptr(Y0), _ptr(tm1), _ptr(tm2), _ptr(cmd), _ptr(Hs[0]), _ptr(Hs[1]),
-                 _ptr(Hs[2]), 1 if shared else n, 0 if shared else 1, _ptr(stop0), _ptr(Y1),
-                 _ptr(out), _ptr(flags), *(_ptr(c) for c in counters))
-        return Y1, out, flags
+    def blocks(self, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The first (S, F) blocks, at state ``Y`` (rows × N) with zero motor torques, and
+        a zero (3, N) counters block; the counters block is the one :meth:`step` adds to."""
+        n, rows = self.n, self.rows
+        if Y.shape != (rows, n):
+            raise ValueError(f"state of shape {(rows, n)} expected, got {Y.shape}")
+        S = np.zeros((rows + 4, n))
+        S[:rows] = Y
+        counters = np.zeros((3, n), dtype=np.int64)
+        self._counters = counters
+        self._aC = ptr(counters)
+        return S, np.zeros((3, n), dtype=bool), counters
+
+    def step(self, h: float, S0: np.ndarray, F0: np.ndarray, cmd: np.ndarray, H0: np.ndarray,
+             Hh: np.ndarray, Hf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One tick from (S0, F0), the blocks of :meth:`blocks` or of the last step: the new
+        (S, F). ``cmd`` is the (2, N) float block of joint torque commands; ``H*`` the hull
+        inputs at t, t + h/2, t + h, all (7, N) float arrays or all (7,) (one hull)."""
+        n, rows = self.n, self.rows
+        lS, aS, lF, aF, lH, aH = self._last
+        aS0 = aS if S0 is lS else ptr(S0)
+        aF0 = aF if F0 is lF else ptr(F0)
+        aH0 = aH if H0 is lH else ptr(H0)
+        S1 = np.empty((rows + 4, n))
+        F1 = np.empty((3, n), dtype=bool)
+        aS1, aF1, aHf = ptr(S1), ptr(F1), ptr(Hf)
+        row = 8 * n
+        shared = Hf.ndim == 1
+        aC = self._aC
+        self._fn(*self._consts, h, self._aK, self._aA, aS0, aS0 + rows * row,
+                 aS0 + (rows + 1) * row, ptr(cmd), aH0, ptr(Hh), aHf, 1 if shared else n,
+                 0 if shared else 1, aF0 + 2 * n, aS1, aS1 + rows * row, aF1, aC, aC + row,
+                 aC + 2 * row)
+        self._last = (S1, aS1, F1, aF1, Hf, aHf)
+        return S1, F1
