@@ -187,20 +187,32 @@ def measure_batch(n_runs: int = 1000, duration_s: float = 1.0, subset: int = 10,
     }
 
 
-def batch_scaling(sizes: Sequence[int] = (1000, 10000), n_ticks: int = 200) -> list[dict]:
-    """Bare BatchPlant.step rate (fixed commands, no controller) for a few batch sizes."""
-    from plant.batch import BatchPlant
+def batch_scaling(sizes: Sequence[int] = (1000, 10000), n_ticks: int = 200,
+                  kernels: Sequence[str] = ("numpy", "c")) -> list[dict]:
+    """Bare BatchPlant.step rate (fixed commands, no controller) for a few batch sizes, per
+    kernel (plant.batch.KERNELS; "c" is skipped where it does not build)."""
+    from plant.batch import BatchPlant, native
 
     out = []
-    for n in sizes:
-        specs = make_specs(n)
-        plant = BatchPlant([s.params for s in specs], dt_s=1e-3)
-        t0 = time.perf_counter()
-        for _ in range(n_ticks):
-            plant.step(1000.0, 500.0)
-        wall = time.perf_counter() - t0
-        out.append({"runs": n, "ticks": n_ticks, "plant_steps_per_s": n * n_ticks / wall})
+    for kernel in kernels:
+        if kernel != "numpy" and not native.native_available():
+            continue
+        for n in sizes:
+            specs = make_specs(n)
+            plant = BatchPlant([s.params for s in specs], dt_s=1e-3, kernel=kernel)
+            t0 = time.perf_counter()
+            for _ in range(n_ticks):
+                plant.step(1000.0, 500.0)
+            wall = time.perf_counter() - t0
+            out.append({"runs": n, "ticks": n_ticks, "kernel": kernel_label(plant),
+                        "plant_steps_per_s": n * n_ticks / wall})
     return out
+
+
+def kernel_label(plant: Any) -> str:
+    """"numpy", or "c, N lanes" for BatchPlant's C kernel."""
+    nat = getattr(plant, "_native", None)
+    return "numpy" if nat is None else f"c, {nat.lanes} lane{'s' if nat.lanes > 1 else ''}"
 
 
 def closed_loop_cases(controller: str, n_runs: int, duration_s: float, seed: int = 0,
@@ -223,7 +235,8 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
     """Plant-steps/s of the batched closed loop per controller, and the scalar path's.
 
     Per controller: ``n_runs`` cases as one batch in this process (the loop alone: roads
-    and set-up timed apart), median of ``repeats``; the first ``subset`` cases through the
+    and set-up timed apart), median of ``repeats``, on the engine's kernels (the C plant
+    and C law where they build) and on numpy alone; the first ``subset`` cases through the
     scalar reference (hil.campaign.sweep.engine.scalar_run: plant.Plant, the scalar
     controller, hil.loop.closed_loop's tick with its signals row, hil.record.metrics), the
     loop alone; the largest relative difference of their μθ. Then the ``n_runs`` cases in
@@ -233,6 +246,7 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
     from hil.campaign.sweep.engine import run_chunk, run_group, scalar_run
     from hil.campaign.sweep.executors import LocalExecutor, cores
     from hil.controllers import registry
+    from plant.batch import native
 
     names = tuple(controllers or registry.NAMES)
     workers = workers or cores()
@@ -248,6 +262,12 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
             rows = run_group(cases, tm)
             runs.append(tm)
         loop_s = statistics.median(r["loop_s"] for r in runs)
+        numpy_runs = []
+        for _ in range(repeats):
+            tm = {}
+            run_group(cases, tm, kernel="numpy")
+            numpy_runs.append(tm["loop_s"])
+        numpy_loop_s = statistics.median(numpy_runs)
         sub = []
         diff = 0.0
         for case, row in zip(cases[:subset], rows, strict=False):
@@ -271,6 +291,9 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
             "batch_roads_s": statistics.median(r["roads_s"] for r in runs),
             "batch_setup_s": statistics.median(r["setup_s"] for r in runs),
             "batch_plant_steps_per_s": batch_rate,
+            "kernel": (f"c, {native.best_lanes()} lanes" if native.native_available()
+                       else "numpy"),
+            "numpy_kernel_plant_steps_per_s": n_runs * ticks / numpy_loop_s,
             "scalar_plant_steps_per_s": scalar_rate,
             "ratio_batch_over_scalar": batch_rate / scalar_rate,
             "max_rel_mu_difference_vs_scalar": diff,
@@ -294,5 +317,6 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
 
 
 __all__ = ["BatchSettings", "Executor", "RunResult", "RunSpec", "batch_scaling",
-           "closed_loop_cases", "local_executor", "measure_batch", "measure_closed_loop",
+           "closed_loop_cases", "kernel_label", "local_executor", "measure_batch",
+           "measure_closed_loop",
            "one_by_one"]

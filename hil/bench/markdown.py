@@ -111,8 +111,9 @@ def _batch(s: dict[str, Any]) -> list[str]:
         ["batch wall time", _f(b["batch_wall_s"], ".2f", " s"), "", ""]])
     sc = s.get("bare_step_scaling", {})
     out += [sc.get("what", "") + ":", ""]
-    out += _table(["runs", "plant-steps/s"], [[x["runs"], _f(x["plant_steps_per_s"], ".3g")]
-                                               for x in sc.get("sizes", [])])
+    out += _table(["runs", "kernel", "plant-steps/s"], [
+        [x["runs"], x.get("kernel", "numpy"), _f(x["plant_steps_per_s"], ".3g")]
+        for x in sc.get("sizes", [])])
     out += [f"Each run drives on its own road (per-plant excitation); generating the "
             f"{b['runs']} roads took {_f(b.get('batch_roads_s'), '.2f', ' s')} batched (not "
             "in plant-steps/s). The campaign engine's executors (hil.campaign.sweep."
@@ -138,15 +139,20 @@ def _sweep(s: dict[str, Any]) -> list[str]:
                 f"plant.Plant + the scalar controller) on the first {cl['subset']} cases; then "
                 f"the same runs in {cl['workers']} chunks on the local executor (all cores).",
                 ""]
+        kernels = {c.get("kernel", "numpy") for c in cl["controllers"].values()}
+        out += [f"Kernel: {', '.join(sorted(kernels))} (the plant's tick, plant/batch/c, and "
+                "the SMC laws, hil/campaign/sweep/c; the paper's network and PID stay on "
+                "numpy); the numpy column is the same loop with kernel numpy.", ""]
         rows = []
         for name, c in cl["controllers"].items():
             rows.append([name, _f(c["batch_plant_steps_per_s"], ".3g"),
+                         _f(c.get("numpy_kernel_plant_steps_per_s"), ".3g"),
                          _f(c["scalar_plant_steps_per_s"], ".3g"),
                          _f(c["ratio_batch_over_scalar"], ".1f", "x"),
                          _f(c["all_cores_loop_plant_steps_per_s"], ".3g"),
                          _f(c["all_cores_end_to_end_plant_steps_per_s"], ".3g"),
                          _f(c["max_rel_mu_difference_vs_scalar"], ".1e")])
-        out += _table(["controller", "batched, 1 process", "scalar", "ratio",
+        out += _table(["controller", "batched, 1 process", "numpy kernel", "scalar", "ratio",
                        f"batched, {cl['workers']} processes (loops)",
                        "end to end (roads, pool)", "μθ vs scalar (rel.)"], rows)
         for name, met in cl.get("targets_met", {}).items():

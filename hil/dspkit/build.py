@@ -13,7 +13,6 @@ or C file builds anew and an unchanged one costs nothing.
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -22,6 +21,7 @@ from pathlib import Path
 
 from hil.config.preset import Preset
 from hil.errors import HilError
+from plant.batch import native
 
 from .kit import builtin_presets, content_hash, kit_files, write_kit
 from .presets_c import NominalFactory
@@ -54,10 +54,11 @@ class Built:
 
 
 def find_compiler() -> str:
-    """The C compiler: $CC, else gcc, else cc; one line when there is none."""
-    for name in (os.environ.get("CC"), "gcc", "cc"):
-        if name and shutil.which(name.split()[0]):
-            return name
+    """The C compiler: $CC, else gcc, else cc (plant.batch.native's search); one line when
+    there is none."""
+    cc = native.find_compiler()
+    if cc is not None:
+        return cc
     raise DspKitError("no C compiler found (gcc or cc, or set CC): the DSP kit is C; "
                       "install one, e.g. apt-get install gcc")
 

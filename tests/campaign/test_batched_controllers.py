@@ -45,8 +45,10 @@ def sequences(n_ticks: int, seed: int, scale: float = 1.0) -> np.ndarray:
     return m + rng.normal(0.0, 1e-3 * scale, m.shape)
 
 
-def compare(preset, scenario, name: str, meas: np.ndarray) -> tuple:
-    batch = make_batch_controller(preset, scenario, name, N_RUNS)
+def compare(preset, scenario, name: str, meas: np.ndarray, kernel: str = "auto") -> tuple:
+    batch = make_batch_controller(preset, scenario, name, N_RUNS, kernel)
+    if kernel == "c" and name in ("smc", "smc_rbf"):
+        assert batch.kernel == "c"  # the C law (batched_native), not its numpy fallback
     batch.reset()
     scal = [factory.make_controller(preset, scenario, name) for _ in range(N_RUNS)]
     for c in scal:
@@ -96,15 +98,16 @@ def variants():
                                               "Ki": [4e7, 4e7]}
 
 
+@pytest.mark.parametrize("kernel", ["numpy", "c"])
 @pytest.mark.parametrize("label,name,over", list(variants()), ids=[v[0] for v in variants()])
 @pytest.mark.parametrize("kind", ["step", "road"])
-def test_batched_equals_scalar_on_the_same_measurements(label, name, over, kind):
+def test_batched_equals_scalar_on_the_same_measurements(label, name, over, kind, kernel):
     preset = load_preset("bench")
     if over is not None:
         gains = {**preset.controllers[name], **over}
         preset = dataclasses.replace(preset, controllers={**preset.controllers, name: gains})
     scenario = scenarios.build(scenarios.ScenarioSpec(kind, duration_s=1.0), preset.dt_s)
-    batch, scal = compare(preset, scenario, name, sequences(2600, seed=len(label)))
+    batch, scal = compare(preset, scenario, name, sequences(2600, seed=len(label)), kernel)
     assert scal[0].estimator.gyro_bias_rad_s != (0.0, 0.0)  # the bench's drift calibration
     if name != "pid" and over and over.get("tau_max_nm", 1) is not None:
         assert batch.saturation_count.sum() > 0  # the limit was exercised
@@ -191,3 +194,24 @@ def test_a_mismatch_changes_the_plant_not_the_batched_model():
 def test_every_controller_has_a_batched_twin():
     # when a controller joins hil/controllers/registry.py, its batched copy joins BATCHED
     assert set(BATCHED) == set(registry.NAMES)
+
+
+@pytest.mark.parametrize("lanes", [1, 4])
+@pytest.mark.parametrize("name", ["smc", "smc_rbf"])
+def test_the_c_law_in_narrower_builds_too(name, lanes, monkeypatch):
+    """The one-lane (libm) and AVX2 builds of the C law equal the scalar controllers as the
+    widest one does (STABILIZER_NATIVE_LANES caps the build)."""
+    from plant.batch import native
+
+    need = native.BUILDS[lanes][0]
+    if need is not None and need not in native.cpu_flags():
+        pytest.skip(f"this CPU has no {need}")
+    monkeypatch.setenv("STABILIZER_NATIVE_LANES", str(lanes))
+    native.best_lanes.cache_clear()
+    try:
+        preset = load_preset("bench")
+        scenario = scenarios.build(scenarios.ScenarioSpec("road", duration_s=1.0), preset.dt_s)
+        batch, _ = compare(preset, scenario, name, sequences(1200, seed=2), "c")
+        assert batch._native.lanes == lanes
+    finally:
+        native.best_lanes.cache_clear()

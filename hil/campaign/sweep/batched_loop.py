@@ -6,7 +6,8 @@ Tick k, for every run at once, in :class:`hil.loop.closed_loop.ClosedLoop`'s ord
    noise (:class:`.noise.GyroNoise`, the scalar Plant's numbers); with ``quantize_wire``
    round as the frames do (:mod:`.batched_wire`);
 2. the controller's update; with ``quantize_wire`` saturate and round the command;
-3. score tick k from the plant's truth before the step (:mod:`.batched_metrics`);
+3. score tick k from the plant's truth before the step (:mod:`.batched_metrics`: the
+   inertial angles and the applied torques, read without building the whole truth);
 4. one BatchPlant step with that torque.
 
 :func:`run_batch` runs it to the end and returns one result dict per run: the metrics of
@@ -78,8 +79,8 @@ class BatchClosedLoop:
 
 def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Scenario,
               hull: HullMotionBatch | None, controller: BatchController, dt_s: float,
-              quantize_wire: bool = False, timings: dict[str, float] | None = None
-              ) -> list[dict[str, Any]]:
+              quantize_wire: bool = False, timings: dict[str, float] | None = None,
+              kernel: str = "auto") -> list[dict[str, Any]]:
     """Run every member of the batch for ``scenario.duration_s``; one result dict each.
 
     ``params`` and ``seeds`` are the runs' plants and plant seeds (as ``plant.Plant``
@@ -90,7 +91,8 @@ def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Sce
     t0 = time.perf_counter()
     n = len(params)
     excitation: Any = hull if hull is not None else scenario.excitation
-    plant = BatchPlant([noise_free(p) for p in params], dt_s=dt_s, excitation=excitation)
+    plant = BatchPlant([noise_free(p) for p in params], dt_s=dt_s, excitation=excitation,
+                       kernel=kernel)
     controller.reset()
     loop = BatchClosedLoop(plant, controller, GyroNoise(params, seeds), dt_s,
                            quantize_wire=quantize_wire)
@@ -109,10 +111,10 @@ def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Sce
             tau1, tau2 = loop.control(k)
             at1 += np.abs(tau1) >= thr1
             at2 += np.abs(tau2) >= thr2
-            tr = plant.truth()
             ref = sample(k * dt_s)
-            acc[0].add(k, ref[0] - tr.theta_az_rad, tr.tau_az_nm, tau1)
-            acc[1].add(k, ref[1] - tr.theta_el_rad, tr.tau_el_nm, tau2)
+            applied = plant.applied_torques()  # the truth's τ, without the rest of truth()
+            acc[0].add(k, ref[0] - plant.theta_az_rad, applied[0], tau1)
+            acc[1].add(k, ref[1] - plant.theta_el_rad, applied[1], tau2)
             plant.step(tau1, tau2)
     if timings is not None:
         timings.update(setup_s=t1 - t0, loop_s=time.perf_counter() - t1)

@@ -34,18 +34,19 @@ def has_batched_twin(name: str) -> bool:
     return name in BATCHED
 
 
-def _sliding(cls: type) -> Callable[[Any, int, Preset], BatchController]:
-    def build(scalar: Any, n: int, preset: Preset) -> BatchController:
-        return cls(scalar, n, BatchNominalMass(preset.model))  # the DSP's model, not the plant
+def _sliding(cls: type) -> Callable[[Any, int, Preset, str], BatchController]:
+    def build(scalar: Any, n: int, preset: Preset, kernel: str) -> BatchController:
+        # the DSP's model, not the plant
+        return cls(scalar, n, BatchNominalMass(preset.model), kernel)
     return build
 
 
-def _pid(scalar: Any, n: int, preset: Preset) -> BatchController:
-    return BatchPid(scalar, n)
+def _pid(scalar: Any, n: int, preset: Preset, kernel: str) -> BatchController:
+    return BatchPid(scalar, n)  # numpy: a handful of operations a tick
 
 
-#: name -> (scalar controller of that name, runs, preset) -> its batched twin
-BATCHED: Mapping[str, Callable[[Any, int, Preset], BatchController]] = MappingProxyType({
+#: name -> (scalar controller of that name, runs, preset, kernel) -> its batched twin
+BATCHED: Mapping[str, Callable[[Any, int, Preset, str], BatchController]] = MappingProxyType({
     "smc_rbf_paper": _sliding(BatchPaperSmcRbf),
     "smc_rbf": _sliding(BatchSmcRbfNet),
     "smc": _sliding(BatchPlainSmc),
@@ -54,8 +55,9 @@ BATCHED: Mapping[str, Callable[[Any, int, Preset], BatchController]] = MappingPr
 
 
 def make_batch_controller(preset: Preset, scenario: Scenario, name: str,
-                          n: int) -> BatchController:
-    """Controller ``name`` with the preset's gains for this scenario, for ``n`` runs.
+                          n: int, kernel: str = "auto") -> BatchController:
+    """Controller ``name`` with the preset's gains for this scenario, for ``n`` runs;
+    ``kernel`` "numpy", "c" or "auto" (smc and smc_rbf have a C law, .batched_native).
 
     The scalar controller is built by :func:`hil.run.factory.make_controller` (the one
     ``hil sim`` runs); the batched twin copies it.
@@ -65,4 +67,4 @@ def make_batch_controller(preset: Preset, scenario: Scenario, name: str,
         known = ", ".join(n for n in registry.NAMES if n in BATCHED)
         raise ConfigError(f"controller {name!r} has no batched twin (batched: {known}); "
                           "run it with engine: scalar")
-    return build(factory.make_controller(preset, scenario, name), n, preset)
+    return build(factory.make_controller(preset, scenario, name), n, preset, kernel)

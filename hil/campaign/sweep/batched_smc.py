@@ -11,6 +11,10 @@ measurement sequences).
 
 It is built from a scalar controller (the one hil.run.factory builds): the gains and the
 model are validated once, by the reference.
+
+With ``kernel`` "c" (or "auto" where a C compiler builds it) plain SMC and smc_rbf run the
+law after the estimator in C, :class:`.batched_native.NativeSmcLaw` (the same equations,
+held to the scalar controllers by the same tests); the paper's network stays on numpy.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import numpy as np
 
 from hil.controllers.smc import SlidingModeController
 
+from . import batched_native
 from .batched_base import BatchController, BatchTorques, batch_switch
 from .batched_model import BatchNominalMass
 
@@ -29,12 +34,22 @@ class BatchSlidingMode(BatchController):
     """Eq. 14's sliding-mode torque u for N runs, plus the P̂ of :meth:`_compensate`.
 
     Built from the scalar controller ``scalar`` (its gains, reference, nominal period and
-    gyro biases), for ``n`` runs, with ``mass`` the batched twin of its nominal model.
+    gyro biases), for ``n`` runs, with ``mass`` the batched twin of its nominal model;
+    ``kernel`` "numpy", "c" or "auto" (the C law where this law has one and it builds).
     """
 
-    def __init__(self, scalar: SlidingModeController, n: int, mass: BatchNominalMass) -> None:
+    #: whether batched_native.NativeSmcLaw has this law (the subclass says)
+    has_native_law = False
+
+    def __init__(self, scalar: SlidingModeController, n: int, mass: BatchNominalMass,
+                 kernel: str = "auto") -> None:
         super().__init__(scalar, n)
+        if kernel not in ("numpy", "c", "auto"):
+            raise ValueError(f"kernel must be 'numpy', 'c' or 'auto', got {kernel!r}")
+        self._kernel = kernel
+        self._native: batched_native.NativeSmcLaw | None = None
         gains = scalar.gains
+        self.mass_model = mass
         self._mass = mass.masses
         self._sw = gains.switching
         self._l1, self._l2 = gains.Lambda
@@ -49,6 +64,16 @@ class BatchSlidingMode(BatchController):
         z = np.zeros(self.n)
         self._s = (z, z)
         self._reset_network()
+        if self._native is not None:
+            self._native.reset()
+        elif self.has_native_law and (self._kernel == "c" or (
+                self._kernel == "auto" and batched_native.available())):
+            self._native = batched_native.NativeSmcLaw(self)
+
+    @property
+    def kernel(self) -> str:
+        """"c" when the law runs in C, else "numpy"."""
+        return "numpy" if self._native is None else "c"
 
     def _reset_network(self) -> None:
         """Forget the network's state; none in plain SMC."""
@@ -57,6 +82,9 @@ class BatchSlidingMode(BatchController):
     def s(self) -> tuple[np.ndarray, np.ndarray]:
         """Sliding variable of the last tick (Eq. 3), rad/s."""
         return self._s
+
+    def _native_done(self, p1: np.ndarray, p2: np.ndarray) -> None:
+        """After a tick of the C law: what the subclass keeps of it (P̂ of every run)."""
 
     def _compensate(self, dt: float, e1: np.ndarray, e2: np.ndarray, q1: np.ndarray,
                     q2: np.ndarray, s1: np.ndarray, s2: np.ndarray, u1: np.ndarray,
@@ -70,6 +98,12 @@ class BatchSlidingMode(BatchController):
         est = self.estimator
         dt = est.update(t_s, q1, q2, omega_az_rad_s, omega_el_rad_s)
         qd1, qd2, dqd1, dqd2, _, _ = self._sample(t_s)
+        if self._native is not None:
+            s1, s2, p1, p2, tau1, tau2 = self._native.compute(dt, (qd1, qd2, dqd1, dqd2), q1,
+                                                              q2, est)
+            self._s = (s1, s2)
+            self._native_done(p1, p2)
+            return tau1, tau2
         e1 = qd1 - est.theta_az_rad  # Eq. 2 on the inertial estimate
         e2 = qd2 - est.theta_el_rad
         s1 = (dqd1 - est.omega_az_rad_s) + self._l1 * e1  # Eq. 3, rate feedback = gyro − b̂
@@ -95,6 +129,9 @@ class BatchSlidingMode(BatchController):
 class BatchPlainSmc(BatchSlidingMode):
     """Plain SMC for N runs: Eq. 14 without the network (P̂ ≡ 0)."""
 
-    def __init__(self, scalar: SlidingModeController, n: int, mass: BatchNominalMass) -> None:
-        super().__init__(scalar, n, mass)
+    has_native_law = True
+
+    def __init__(self, scalar: SlidingModeController, n: int, mass: BatchNominalMass,
+                 kernel: str = "auto") -> None:
+        super().__init__(scalar, n, mass, kernel)
         self.reset()

@@ -94,9 +94,11 @@ class BatchAxisNetwork:
 class BatchSmcRbfNet(BatchSlidingMode):
     """SMC (Eq. 14) with the per-axis relative-rate network for N runs."""
 
-    def __init__(self, scalar: SmcRbfController, n: int, mass: BatchNominalMass) -> None:
-        super().__init__(scalar, n, mass)
+    def __init__(self, scalar: SmcRbfController, n: int, mass: BatchNominalMass,
+                 kernel: str = "auto") -> None:
+        super().__init__(scalar, n, mass, kernel)
         self.use_network = scalar.use_network
+        self.has_native_law = self.use_network  # the C law has the network, not its ablation
         self.networks = tuple(BatchAxisNetwork(net, n) for net in scalar.networks)
         self._tv = scalar.gains.rate_filter_s
         self._v0 = scalar.gains.rate_scale_rad_s
@@ -110,6 +112,11 @@ class BatchSmcRbfNet(BatchSlidingMode):
         self.p_hat_nm = (z, z)
         self.rate_hat_rad_s = (z, z)
         self._q_prev: tuple[np.ndarray, np.ndarray] | None = None
+
+    def _native_done(self, p1: np.ndarray, p2: np.ndarray) -> None:
+        assert self._native is not None
+        self.p_hat_nm = (p1, p2)
+        self.rate_hat_rad_s = self._native.rate_hat_rad_s
 
     def _rates(self, dt: float, q1: np.ndarray, q2: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray]:

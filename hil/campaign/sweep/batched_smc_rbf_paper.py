@@ -48,8 +48,9 @@ def batch_rbf_layer(x: tuple[np.ndarray, ...], centres: np.ndarray, b: float,
 class BatchPaperSmcRbf(BatchSlidingMode):
     """SMC with the paper's RBF compensation (Eq. 14) for N runs."""
 
-    def __init__(self, scalar: PaperSmcRbfController, n: int, mass: BatchNominalMass) -> None:
-        super().__init__(scalar, n, mass)
+    def __init__(self, scalar: PaperSmcRbfController, n: int, mass: BatchNominalMass,
+                 kernel: str = "auto") -> None:
+        super().__init__(scalar, n, mass, kernel)  # numpy: no C copy of this network
         gains = scalar.gains
         self._centres = np.array(gains.centres, dtype=float)[:, None]
         self._b = gains.b

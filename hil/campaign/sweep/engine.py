@@ -88,11 +88,13 @@ def _rows(cases: Sequence[Case], results: Sequence[dict[str, Any]]) -> list[dict
             for c, r in zip(cases, results, strict=True)]
 
 
-def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None
-              ) -> list[dict[str, Any]]:
+def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None,
+              kernel: str = "auto") -> list[dict[str, Any]]:
     """Cases of one group (see :func:`group_key`) as one batch; result rows in their order.
 
-    ``timings`` (when given) receives ``roads_s``, ``setup_s`` and ``loop_s``, s.
+    ``timings`` (when given) receives ``roads_s``, ``setup_s`` and ``loop_s``, s. ``kernel``
+    is the plant's and the law's: "auto" (C where it builds: plant.batch.native), "c" or
+    "numpy".
     """
     first = cases[0]
     if any(group_key(c) != group_key(first) for c in cases):
@@ -103,10 +105,11 @@ def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None
     t0 = time.perf_counter()
     hull = road_hulls(cases, dt, first.duration_s) if first.scenario == "road" else None
     roads_s = time.perf_counter() - t0
-    controller = make_batch_controller(preset, scenario, first.controller, len(cases))
+    controller = make_batch_controller(preset, scenario, first.controller, len(cases),
+                                       kernel)
     results = run_batch([c.plant_params() for c in cases], [c.seed for c in cases],
                         scenario, hull, controller, dt, quantize_wire=first.quantize_wire,
-                        timings=timings)
+                        timings=timings, kernel=kernel)
     if timings is not None:
         timings["roads_s"] = roads_s
     return _rows(cases, results)

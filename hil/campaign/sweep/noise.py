@@ -19,17 +19,60 @@ normals differ from ``math``'s by the last bit of ``cos``/``sin``/``log`` at mos
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import math
 from collections.abc import Sequence
+from functools import cache
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from plant.batch import native
 from plant.params import PlantParams
 
-__all__ = ["GyroNoise", "python_random_state"]
+__all__ = ["GyroNoise", "box_muller", "python_random_state"]
 
 TWOPI = 2.0 * math.pi
+
+
+def box_muller(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """random.gauss's two normals of each pair (u1, u2) of the rows of ``u`` (runs × 2P):
+    (cos-values, sin-values), each runs × P. In C (c/gauss.c, libmvec's log/sin/cos on
+    four pairs at a time where it builds; ~5× faster than numpy on these blocks) or in
+    numpy; the two agree to a few ulp."""
+    fn = _gauss_fn()
+    if fn is None:
+        g2rad = np.subtract(1.0, u[:, 1::2])
+        np.log(g2rad, out=g2rad)
+        g2rad *= -2.0
+        np.sqrt(g2rad, out=g2rad)
+        x2pi = u[:, 0::2] * TWOPI
+        first = np.cos(x2pi)
+        first *= g2rad
+        second = np.sin(x2pi, out=x2pi)
+        second *= g2rad
+        return first, second
+    u = np.ascontiguousarray(u, dtype=float)
+    first = np.empty((u.shape[0], u.shape[1] // 2))
+    second = np.empty_like(first)
+    fn(first.size, native.ptr(u), native.ptr(first), native.ptr(second))
+    return first, second
+
+
+@cache
+def _gauss_fn() -> Any:
+    """c/gauss.c's gauss_pairs, or None where it does not build (numpy then)."""
+    try:
+        lib = native.load_lanes(Path(__file__).resolve().parent / "c" / "gauss.c",
+                                native.best_lanes())
+    except native.NativeUnavailable:
+        return None
+    fn = lib.gauss_pairs
+    fn.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    fn.restype = None
+    return fn
 
 
 def python_random_state(key: str) -> np.random.RandomState:
@@ -83,16 +126,7 @@ class GyroNoise:
             u = np.empty((runs.size, 2 * pairs))
             for row, i in enumerate(runs):
                 u[row] = self._states[i].random_sample(2 * pairs)  # type: ignore[union-attr]
-            # random.gauss: Box-Muller on (u1, u2), the cos value first, the sin one kept
-            g2rad = np.subtract(1.0, u[:, 1::2])
-            np.log(g2rad, out=g2rad)
-            g2rad *= -2.0
-            np.sqrt(g2rad, out=g2rad)
-            x2pi = u[:, 0::2] * TWOPI
-            first = np.cos(x2pi)
-            first *= g2rad
-            second = np.sin(x2pi, out=x2pi)
-            second *= g2rad
+            first, second = box_muller(u)
             if calls == 1:  # one call a tick: the stream cos, sin, cos, ... feeds one axis
                 stream = np.empty((runs.size, B))
                 stream[:, 0::2], stream[:, 1::2] = first, second
