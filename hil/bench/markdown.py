@@ -141,8 +141,8 @@ def _sweep(s: dict[str, Any]) -> list[str]:
                 ""]
         kernels = {c.get("kernel", "numpy") for c in cl["controllers"].values()}
         out += [f"Kernel: {', '.join(sorted(kernels))} (the plant's tick, plant/batch/c, and "
-                "the SMC laws, hil/campaign/sweep/c; the paper's network and PID stay on "
-                "numpy); the numpy column is the same loop with kernel numpy.", ""]
+                "the three SMC laws, hil/campaign/sweep/c; PID stays on numpy); the numpy "
+                "column is the same loop with kernel numpy.", ""]
         rows = []
         for name, c in cl["controllers"].items():
             rows.append([name, _f(c["batch_plant_steps_per_s"], ".3g"),

@@ -149,11 +149,14 @@ class BatchPlant:
         self._noise_draw = np.empty((2, N))
         # no gyro noise anywhere (e.g. hil sweep adds its own): no draw per tick (b + 0·e = b)
         self._noisy = any(np.any(np.asarray(self._gyro[j]) > 0.0) for j in (1, 3))
+        self._gyro_ideal = not self._noisy and all(np.all(np.asarray(self._gyro[j]) == 0.0)
+                                                   for j in (0, 2))
         self._native: NativePlantStep | None = None
         if kernel in ("c", "c-scalar") or (kernel == "auto" and native_available()):
             act = dict(tmax1=self._tmax1, tmax2=self._tmax2, fmax2=self._fmax2,
                        d1h=self._d1[0], d1f=self._d1[1], d2h=self._d2[0], d2f=self._d2[1],
-                       el_min=self._el_min, el_max=self._el_max)
+                       el_min=self._el_min, el_max=self._el_max, lsb1=self._lsb[0],
+                       lsb2=self._lsb[1])
             self._native = NativePlantStep(k, fl, act, 1 if kernel == "c-scalar" else None)
         self.kernel = "numpy" if self._native is None else (
             "c-scalar" if self._native.lanes == 1 else "c")
@@ -205,6 +208,7 @@ class BatchPlant:
         self._hull_now = self._hull.at(0.0)
         self._P_now = self._kernel.hull_terms(self._hull_now)
         self._tau: tuple[np.ndarray, np.ndarray] | None = None  # C kernel: τ of the state
+        self._meas: np.ndarray | None = None  # C kernel: the noise-free measurement
         self._hull_now_c = (self._hull_now if isinstance(self._hull_now, np.ndarray)
                             else np.array(self._hull_now))
         self._draw_noise()
@@ -272,6 +276,7 @@ class BatchPlant:
         self._Y = S[:rows]
         self._tm1, self._tm2 = S[rows], S[rows + 1]
         self._tau = (S[rows + 2], S[rows + 3])
+        self._meas = S[rows + 4:rows + 8]
         self._hull_now = self._hull_now_c = Hf
         self.tick += 1
         self.t_s = self.tick * h
@@ -279,8 +284,10 @@ class BatchPlant:
 
     def _hull_array(self, t_s: float) -> np.ndarray:
         """The hull inputs at ``t_s`` as the C kernel takes them: (7, N) or (7,) floats."""
-        H = self._hull.at(t_s)
-        return H if isinstance(H, np.ndarray) else np.array(H)
+        if isinstance(self._hull, HullMotionBatch):
+            assert self._native is not None
+            return self._native.hull_at(self._hull, t_s)
+        return np.array(self._hull.at(t_s))
 
     # ---------------------------------------------------------------------------------------
     @property
@@ -324,6 +331,12 @@ class BatchPlant:
             b1, s1, b2, s2 = self._gyro
             e = self._noise_draw
             self._noise = (b1 + s1 * e[0], b2 + s2 * e[1])
+        if self._meas is not None:  # the C kernel's: the same operations, noise added here
+            q1, q2, w1, w2 = self._meas
+            if self._gyro_ideal:  # (q̇ + ḣ) + 0.0: the same numbers
+                return BatchMeasurement(self.tick, self.t_s, q1, q2, w1, w2)
+            return BatchMeasurement(self.tick, self.t_s, q1, q2, w1 + self._noise[0],
+                                    w2 + self._noise[1])
         return BatchMeasurement(self.tick, self.t_s, quantise(np, self._q1, self._lsb[0]),
                                 quantise(np, self._q2, self._lsb[1]),
                                 self._w1 + H[1] + self._noise[0],

@@ -63,11 +63,16 @@ class HullMotionBatch:
             return self.samples[:, CHANNELS.index(name), :].T
         raise AttributeError(name)
 
+    def index(self, t_s: float) -> tuple[int, float]:
+        """Sample index i and fraction f of ``t_s`` (:func:`plant.plant.interp_index`):
+        :meth:`at` is samples i and i + 1 mixed by f."""
+        return interp_index(t_s, self._t0, self._inv_dt, self._last)
+
     def at(self, t_s: float) -> np.ndarray:
         """Hull inputs of every plant at ``t_s``, a (7, N) array (read-only or fresh):
         linear interpolation between samples, ends held, exactly as
         :meth:`plant.plant.HullSampler.at` does for one plant."""
-        i, f = interp_index(t_s, self._t0, self._inv_dt, self._last)
+        i, f = self.index(t_s)
         S = self.samples
         if f == 0.0:
             return S[i]

@@ -173,22 +173,28 @@ def _plant_fn(lanes: int) -> Any:
     fn.argtypes = [L, ctypes.c_int, ctypes.c_int, ctypes.c_double, P, P, P, P, P, P, P, P, P,
                    L, L, P, P, P, P, P, P, P]
     fn.restype = None
-    return fn
+    lerp = lib.hull_lerp
+    lerp.argtypes = [L, P, P, ctypes.c_double, P]
+    lerp.restype = None
+    return fn, lerp
 
 
 # the rows of batch_plant.c's A block
-ACTUATOR_ROWS = ("tmax1", "tmax2", "fmax2", "d1h", "d1f", "d2h", "d2f", "el_min", "el_max")
+ACTUATOR_ROWS = ("tmax1", "tmax2", "fmax2", "d1h", "d1f", "d2h", "d2f", "el_min", "el_max",
+                 "lsb1", "lsb2")
+#: the rows of a state block after the 2m state rows (see NativePlantStep)
+OUT_ROWS = ("tm1", "tm2", "tau1", "tau2", "meas_q1", "meas_q2", "meas_w1", "meas_w2")
 
 
 class NativePlantStep:
     """plant/batch/c/batch_plant.c for one batch: its coefficient blocks, and :meth:`step`.
 
     The state lives in one float block per tick, ``S`` (rows: the 2m state rows q1, q2,
-    [qm], q̇1, q̇2, [q̇m], then tm1, tm2, τ1, τ2: the lagged motor torques and the applied
-    joint torques), and one bool block ``F`` (saturated az, saturated el, at an end stop);
-    each :meth:`step` returns fresh ones (the old ones may be held by a caller). The
-    counters (saturations az, el, end-stop hits) are one (3, N) int64 block added to in
-    place.
+    [qm], q̇1, q̇2, [q̇m], then :data:`OUT_ROWS`: the lagged motor torques, the applied
+    joint torques and the noise-free measurement of the state), and one bool block ``F``
+    (saturated az, saturated el, at an end stop); each :meth:`step` returns fresh ones (the
+    old ones may be held by a caller). The counters (saturations az, el, end-stop hits) are
+    one (3, N) int64 block added to in place.
 
     Parameters
     ----------
@@ -201,7 +207,7 @@ class NativePlantStep:
     def __init__(self, k: Coefficients, fl: Flags, actuator: dict[str, Any],
                  lanes: int | None = None) -> None:
         self.lanes = best_lanes() if lanes is None else lanes
-        self._fn = _plant_fn(self.lanes)
+        self._fn, self._lerp = _plant_fn(self.lanes)
         self.n = n = int(np.asarray(k.m11_0).size)
         self.flags = fl
         self.m = 3 if fl.backlash else 2
@@ -215,6 +221,8 @@ class NativePlantStep:
         self._consts = (n, int(fl.backlash), int(fl.linkage))
         self._aK, self._aA = ptr(self._K), ptr(self._A)
         self._last: tuple[Any, ...] = (None, 0, None, 0, None, 0)  # S, F, Hf and addresses
+        self._hull_samples: np.ndarray | None = None
+        self._hull_addr = 0
 
     def blocks(self, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The first (S, F) blocks, at state ``Y`` (rows × N) with zero motor torques, and
@@ -222,12 +230,28 @@ class NativePlantStep:
         n, rows = self.n, self.rows
         if Y.shape != (rows, n):
             raise ValueError(f"state of shape {(rows, n)} expected, got {Y.shape}")
-        S = np.zeros((rows + 4, n))
+        S = np.zeros((rows + len(OUT_ROWS), n))
         S[:rows] = Y
         counters = np.zeros((3, n), dtype=np.int64)
         self._counters = counters
         self._aC = ptr(counters)
         return S, np.zeros((3, n), dtype=bool), counters
+
+    def hull_at(self, hull: Any, t_s: float) -> np.ndarray:
+        """``hull.at(t_s)`` of a :class:`plant.batch.HullMotionBatch` (the same numbers:
+        the same interpolation, the operations in its order), without numpy's per-call
+        cost."""
+        i, f = hull.index(t_s)
+        S = hull.samples
+        if f == 0.0:
+            return S[i]
+        if S is not self._hull_samples:
+            self._hull_samples, self._hull_addr = S, ptr(S)
+        m = S.shape[1] * S.shape[2]
+        out = np.empty(S.shape[1:])
+        a = self._hull_addr + 8 * m * i
+        self._lerp(m, a, a + 8 * m, f, ptr(out))
+        return out
 
     def step(self, h: float, S0: np.ndarray, F0: np.ndarray, cmd: np.ndarray, H0: np.ndarray,
              Hh: np.ndarray, Hf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -239,7 +263,7 @@ class NativePlantStep:
         aS0 = aS if S0 is lS else ptr(S0)
         aF0 = aF if F0 is lF else ptr(F0)
         aH0 = aH if H0 is lH else ptr(H0)
-        S1 = np.empty((rows + 4, n))
+        S1 = np.empty((rows + len(OUT_ROWS), n))
         F1 = np.empty((3, n), dtype=bool)
         aS1, aF1, aHf = ptr(S1), ptr(F1), ptr(Hf)
         row = 8 * n

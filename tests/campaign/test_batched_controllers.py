@@ -47,7 +47,7 @@ def sequences(n_ticks: int, seed: int, scale: float = 1.0) -> np.ndarray:
 
 def compare(preset, scenario, name: str, meas: np.ndarray, kernel: str = "auto") -> tuple:
     batch = make_batch_controller(preset, scenario, name, N_RUNS, kernel)
-    if kernel == "c" and name in ("smc", "smc_rbf"):
+    if kernel == "c" and name != "pid":
         assert batch.kernel == "c"  # the C law (batched_native), not its numpy fallback
     batch.reset()
     scal = [factory.make_controller(preset, scenario, name) for _ in range(N_RUNS)]
@@ -197,7 +197,7 @@ def test_every_controller_has_a_batched_twin():
 
 
 @pytest.mark.parametrize("lanes", [1, 4])
-@pytest.mark.parametrize("name", ["smc", "smc_rbf"])
+@pytest.mark.parametrize("name", ["smc", "smc_rbf", "smc_rbf_paper"])
 def test_the_c_law_in_narrower_builds_too(name, lanes, monkeypatch):
     """The one-lane (libm) and AVX2 builds of the C law equal the scalar controllers as the
     widest one does (STABILIZER_NATIVE_LANES caps the build)."""

@@ -111,3 +111,31 @@ def test_builds_are_cached_by_content(tmp_path, monkeypatch):
 def test_bad_kernel_name_is_refused():
     with pytest.raises(ValueError, match="kernel must be one of"):
         BatchPlant(BENCH, n=2, kernel="fortran")
+
+
+@pytest.mark.parametrize("noisy", [False, True])
+def test_the_c_measurement_is_the_numpy_one(noisy):
+    """Encoders quantised and gyros (q̇ + ḣ) in C, noise added by BatchPlant: the numpy
+    kernel's measurement, with and without gyro noise and bias (the same draws)."""
+    sensors = {"az": {"encoder_bits": 14}, "el": {"encoder_bits": 0}}
+    if noisy:
+        sensors["az"].update(gyro_noise_std_rad_s=1e-3, gyro_bias_rad_s=2e-4)
+    else:
+        for ax in ("az", "el"):
+            sensors[ax].update(gyro_noise_std_rad_s=0.0, gyro_bias_rad_s=0.0)
+    base = params_from_dict({"sensors": sensors})
+    plist = spread_params(base, 5, rel=0.2, seed=3)
+    hulls = [sine_pitch(0.02, 1.0 + 0.1 * j, 0.3, 1e-3, yaw_amp_rad=0.01) for j in range(5)]
+    a = BatchPlant(plist, dt_s=1e-3, excitation=hulls, kernel="c", seed=4)
+    b = BatchPlant(plist, dt_s=1e-3, excitation=hulls, kernel="numpy", seed=4)
+    for i in range(200):
+        cmd = 1e4 * np.sin(i / 20.0 + np.arange(5))
+        a.step(cmd, cmd)
+        b.step(cmd, cmd)
+        ma, mb = a.measure(), b.measure()
+        for name in ("q_az_rad", "q_el_rad", "omega_az_rad_s", "omega_el_rad_s"):
+            np.testing.assert_allclose(getattr(ma, name), getattr(mb, name), rtol=1e-9,
+                                       atol=1e-12, err_msg=name)
+    counts = ma.q_az_rad / plist[0].sensors.az.encoder_lsb_rad
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)  # whole encoder counts
+    assert np.abs(counts).max() > 10  # and the axis moved

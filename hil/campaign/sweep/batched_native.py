@@ -1,9 +1,10 @@
 """The sliding-mode law of the batched twins in C (hil/campaign/sweep/c/batch_smc.c).
 
 :class:`NativeSmcLaw` runs what :meth:`.batched_smc.BatchSlidingMode._compute` does after
-the estimator, for plain SMC and for smc_rbf (the per-axis relative-rate network), in one
-C call per tick: the numpy twin's arithmetic is ~60 small array operations per tick at
-smc_rbf's 10 nodes, mostly numpy's per-call overhead at 1000 runs. It is built on
+the estimator, for plain SMC, smc_rbf (the per-axis relative-rate network) and
+smc_rbf_paper (the paper's network on [e1, e2, q1, q2]), in one C call per tick: the numpy
+twin's arithmetic is ~60 small array operations per tick at smc_rbf's 10 nodes, mostly
+numpy's per-call overhead at 1000 runs. It is built on
 plant/batch/c/lanes.h like BatchPlant's C kernel (four runs per AVX2 vector where the CPU
 has it) and keeps its state in the numpy twin's own arrays (the networks' ``w``, ``sig``,
 ``frozen``, counters …), updated in place, so the twin's attributes read the same either
@@ -32,6 +33,14 @@ GAINS = ("l1", "l2", "g1", "g2", "n1", "n2", "p1", "p2", "r1", "r2", "m11_0", "b
          "gain2", "pmax2")  # batch_smc.c's G_* order
 
 
+class _Paper(ctypes.Structure):
+    _fields_ = [("nodes", ctypes.c_long), ("ca", ctypes.c_void_p), ("cb", ctypes.c_void_p),
+                ("k", ctypes.c_double), ("ig1", ctypes.c_double), ("ig2", ctypes.c_double),
+                ("kappa", ctypes.c_double), ("e_mod", ctypes.c_int), ("wmax", ctypes.c_double),
+                ("have_prev", ctypes.c_int), *((name, ctypes.c_void_p) for name in (
+                    "w1", "w2", "sig", "s1p", "s2p"))]
+
+
 class _Tick(ctypes.Structure):
     _fields_ = [("dt", ctypes.c_double), ("qd1", ctypes.c_double), ("qd2", ctypes.c_double),
                 ("dqd1", ctypes.c_double), ("dqd2", ctypes.c_double), ("first", ctypes.c_int)]
@@ -50,7 +59,7 @@ def _tick_fn(lanes: int) -> Any:
     fn = lib.batch_smc_tick
     P = ctypes.c_void_p
     fn.argtypes = [ctypes.c_long, P, ctypes.c_int, ctypes.c_int, ctypes.c_int, P,
-                   *([P] * 17)]
+                   *([P] * 18)]
     fn.restype = None
     return fn
 
@@ -65,9 +74,9 @@ def available() -> bool:
 
 
 class NativeSmcLaw:
-    """The C law of one batched sliding-mode twin (``twin``: a BatchPlainSmc or a
-    BatchSmcRbfNet with its network on), reading its gains and owning no state of its own
-    but the scratch outputs."""
+    """The C law of one batched sliding-mode twin (``twin``: a BatchPlainSmc, a
+    BatchSmcRbfNet with its network on, or a BatchPaperSmcRbf), reading its gains and
+    keeping the networks' state in the twin's arrays."""
 
     def __init__(self, twin: Any) -> None:
         self.lanes = native.best_lanes()
@@ -76,14 +85,15 @@ class NativeSmcLaw:
         n = twin.n
         model = twin.mass_model.model
         nets = getattr(twin, "networks", None)
-        self.use_net = nets is not None
+        self.paper = hasattr(twin, "_centres")  # BatchPaperSmcRbf
+        self.use_net = 2 if self.paper else int(nets is not None)
         g = dict(l1=twin._l1, l2=twin._l2, g1=twin._g1, g2=twin._g2, n1=twin._n1, n2=twin._n2,
                  p1=twin._p1, p2=twin._p2, r1=twin._r1, r2=twin._r2,
                  m11_0=model.m11_0_kg_m2, b=model.m11_cos_kg_m2, c=model.m11_cos2_kg_m2,
                  rotor_az=model.rotor_az_kg_m2, m22=model.m22_kg_m2 + model.rotor_el_kg_m2,
                  tv=0.0, v0=0.0, tlim1=math.inf, tlim2=math.inf, kexp1=0.0, gain1=0.0,
                  pmax1=0.0, kexp2=0.0, gain2=0.0, pmax2=0.0)
-        if self.use_net:
+        if self.use_net == 1:
             g.update(tv=twin._tv, v0=twin._v0, tlim1=twin._tlim[0], tlim2=twin._tlim[1])
             for ax, net in enumerate(nets, start=1):
                 g.update({f"kexp{ax}": net.k_exp, f"gain{ax}": net.gain,
@@ -94,6 +104,18 @@ class NativeSmcLaw:
         self._out = np.empty((6, n))  # s1, s2, p1, p2, tau1, tau2 of the last tick
         self._tick = _Tick()
         self._nets = (_Net * 2)()
+        self._paper = _Paper()
+        if self.paper:
+            c = twin._centres[:, 0]
+            k = -0.5 / (twin._b * twin._b)  # as batch_rbf_layer
+            self._ca = np.ascontiguousarray(-2.0 * k * c)
+            self._cb = np.ascontiguousarray((4 * k) * (c * c))
+            pp = self._paper
+            pp.nodes, pp.k = c.size, k
+            pp.ca, pp.cb = native.ptr(self._ca), native.ptr(self._cb)
+            pp.ig1, pp.ig2 = twin._ig1, twin._ig2
+            pp.kappa, pp.e_mod = twin._kappa, int(twin._wb == "e")
+            pp.wmax = math.inf if twin._wmax is None else float(twin._wmax)
         self.reset()
 
     def reset(self) -> None:
@@ -105,7 +127,19 @@ class NativeSmcLaw:
         self._a_tick = ctypes.addressof(self._tick)
         self._a_nets = ctypes.addressof(self._nets)
         self._first = True
-        if not self.use_net:
+        self._a_paper = ctypes.addressof(self._paper)
+        if self.paper:
+            pp = self._paper
+            pp.have_prev = 0
+            self._sig = np.zeros(twin._w1.shape)  # σ of the last tick
+            self._s_prev = np.zeros((2, n))  # s of the last tick
+            twin._w1 = np.ascontiguousarray(twin._w1)
+            twin._w2 = np.ascontiguousarray(twin._w2)
+            pp.w1, pp.w2 = native.ptr(twin._w1), native.ptr(twin._w2)
+            pp.sig = native.ptr(self._sig)
+            pp.s1p, pp.s2p = native.ptr(self._s_prev[0]), native.ptr(self._s_prev[1])
+            return
+        if self.use_net != 1:
             return
         for cn, net in zip(self._nets, twin.networks, strict=True):
             # the C updates these in place: give it arrays of its own types, kept by the twin
@@ -137,9 +171,10 @@ class NativeSmcLaw:
         out = np.empty((6, n))
         a_out, row, p = native.ptr(out), 8 * n, native.ptr
         a_r = self._a_rate
-        self._fn(n, self._a_g, self._kind, self._robust, int(self.use_net), self._a_tick,
+        self._fn(n, self._a_g, self._kind, self._robust, self.use_net, self._a_tick,
                  *(p(a) for a in ins), a_r, a_r + row, a_r + 2 * row, a_r + 3 * row,
-                 self._a_nets, *(a_out + i * row for i in range(6)))
+                 self._a_nets, self._a_paper, *(a_out + i * row for i in range(6)))
+        self._paper.have_prev = 1
         return tuple(out)
 
     @property

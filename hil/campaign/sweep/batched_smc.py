@@ -12,9 +12,9 @@ measurement sequences).
 It is built from a scalar controller (the one hil.run.factory builds): the gains and the
 model are validated once, by the reference.
 
-With ``kernel`` "c" (or "auto" where a C compiler builds it) plain SMC and smc_rbf run the
-law after the estimator in C, :class:`.batched_native.NativeSmcLaw` (the same equations,
-held to the scalar controllers by the same tests); the paper's network stays on numpy.
+With ``kernel`` "c" (or "auto" where a C compiler builds it) the law after the estimator
+runs in C, :class:`.batched_native.NativeSmcLaw` (the same equations, held to the scalar
+controllers by the same tests): plain SMC, smc_rbf with its network, smc_rbf_paper.
 """
 
 from __future__ import annotations

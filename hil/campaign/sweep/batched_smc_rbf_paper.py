@@ -48,9 +48,11 @@ def batch_rbf_layer(x: tuple[np.ndarray, ...], centres: np.ndarray, b: float,
 class BatchPaperSmcRbf(BatchSlidingMode):
     """SMC with the paper's RBF compensation (Eq. 14) for N runs."""
 
+    has_native_law = True  # hil/campaign/sweep/c/batch_smc.c's use_net 2
+
     def __init__(self, scalar: PaperSmcRbfController, n: int, mass: BatchNominalMass,
                  kernel: str = "auto") -> None:
-        super().__init__(scalar, n, mass, kernel)  # numpy: no C copy of this network
+        super().__init__(scalar, n, mass, kernel)
         gains = scalar.gains
         self._centres = np.array(gains.centres, dtype=float)[:, None]
         self._b = gains.b

@@ -8,6 +8,7 @@
  * within a few ulp per call (lanes.h):
  *   - plant.actuators: az_demand, el_demand (limit), lag_stages, dead_zone, torque_arm;
  *   - plant.dynamics: stribeck, derivative, rk4_step, end_stop, applied_torques;
+ *   - plant.sensors.quantise, and the noise-free part of Plant.measure's gyro rates;
  *   - plant.plant.Plant.step: their order, the saturation and end-stop counters.
  * Held equal to N scalar plants by tests/plant/test_plant_batch_native.py; anything
  * changed in those functions must be changed here.
@@ -30,7 +31,8 @@ typedef struct {
 #define N_COEF 30
 
 /* the actuator and travel numbers of BatchPlant, rows of A */
-enum { A_TMAX1, A_TMAX2, A_FMAX2, A_D1H, A_D1F, A_D2H, A_D2F, A_EL_MIN, A_EL_MAX, N_ACT };
+enum { A_TMAX1, A_TMAX2, A_FMAX2, A_D1H, A_D1F, A_D2H, A_D2F, A_EL_MIN, A_EL_MAX, A_LSB1,
+       A_LSB2, N_ACT };
 
 /* hull channels (HullMotion order) */
 enum { H_PSI, H_PSI_D, H_PSI_DD, H_TH, H_TH_D, H_TH_DD, H_AZ };
@@ -117,6 +119,12 @@ static inline mask limit(real *value, real bound)
     return hi | lo;
 }
 
+/* plant.sensors.quantise: round(x/LSB)·LSB (half counts up); LSB <= 0 is ideal */
+static inline real quantise(real x, real lsb)
+{
+    return sel(lsb > 0.0, r_floor(x / lsb + 0.5) * lsb, x);
+}
+
 /* channel c of the hull inputs H of lanes i0.. (hp 0: one hull, the same in every lane) */
 static inline real hull_ch(const double *H, int c, long hc, long hp, long i0, long n)
 {
@@ -146,9 +154,10 @@ int batch_plant_lanes(void) { return LANES; }
  *   H0, Hh, Hf  hull inputs at t, t + h/2, t + h: channel c of plant i at
  *          H[c·hc + i·hp] (hc = n, hp = 1 for one hull per plant; hc = 1, hp = 0 shared)
  *   stop0  whether each plant was at an end stop after the last tick (0/1)
- * Writes Y1 (rows × n, the new state), out (4 × n: tm1, tm2 at t + h, then the applied
- * joint torques τ1, τ2 at the new state), flags (3 × n: saturated az, saturated el, at an
- * end stop) and adds to the counters sat_az, sat_el, stop_hits (n each).
+ * Writes Y1 (rows × n, the new state), out (8 × n: tm1, tm2 at t + h; the applied joint
+ * torques τ1, τ2 at the new state; the measurement of the new state without gyro noise:
+ * encoders q1, q2 quantised, gyros q̇1 + ψ̇, q̇2 + θ̇), flags (3 × n: saturated az,
+ * saturated el, at an end stop) and adds to the counters sat_az, sat_el, stop_hits.
  */
 void batch_plant_step(long n, int backlash, int linkage, double h, const double *K,
                       const double *A, const double *Y0, const double *tm1_0,
@@ -258,6 +267,10 @@ void batch_plant_step(long n, int backlash, int linkage, double h, const double 
         st(ROW(out, 1), i0, n, t2_f);
         st(ROW(out, 2), i0, n, tau1);
         st(ROW(out, 3), i0, n, tau2);
+        st(ROW(out, 4), i0, n, quantise(q1n, ACT(A_LSB1)));
+        st(ROW(out, 5), i0, n, quantise(q2n, ACT(A_LSB2)));
+        st(ROW(out, 6), i0, n, w1n + Pf.psi_d);
+        st(ROW(out, 7), i0, n, w2n + hull_ch(Hf, H_TH_D, hc, hp, i0, n));
         for (int j = 0; j < LANES && i0 + j < n; j++) {
             long i = i0 + j;
             flags[i] = (unsigned char)ON(sat1, j);
@@ -270,4 +283,11 @@ void batch_plant_step(long n, int backlash, int linkage, double h, const double 
 #undef ACT
 #undef ROW
     }
+}
+
+/* HullMotionBatch.at between two samples a and b (m values each): (b − a)·f + a, as numpy
+ * computes it there (no lanes: element by element, the same in any build) */
+void hull_lerp(long m, const double *a, const double *b, double f, double *out)
+{
+    for (long i = 0; i < m; i++) out[i] = (b[i] - a[i]) * f + a[i];
 }

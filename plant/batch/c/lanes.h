@@ -5,7 +5,7 @@
  *   LANES 4 (-DLANES=4 -mavx2, linked with -lmvec) or 8 (-DLANES=8 -mavx512f): `real` is a
  *     GCC vector of 4 (8) doubles (that many plants at once, each lane the same operations
  *     in the same order) and exp, log, tanh, sin, cos are glibc's vector math library
- *     (libmvec, within 4 ulp of libm); sqrt and fabs are exact either way.
+ *     (libmvec, within 4 ulp of libm); sqrt, floor and fabs are exact either way.
  *
  * Every lane is one plant and no lane reads another, so a plant's numbers do not depend on
  * the batch it is in or its place in it: a short last block repeats the last plant in its
@@ -32,10 +32,12 @@ typedef long long mask __attribute__((vector_size(8 * LANES)));
 #define MVEC(name) _ZGVdN4v_##name
 typedef __m256d vreg;
 #define VSQRT _mm256_sqrt_pd
+#define VFLOOR _mm256_floor_pd
 #else /* its AVX-512 ones */
 #define MVEC(name) _ZGVeN8v_##name
 typedef __m512d vreg;
 #define VSQRT _mm512_sqrt_pd
+#define VFLOOR _mm512_floor_pd
 #endif
 extern vreg MVEC(exp)(vreg);
 extern vreg MVEC(tanh)(vreg);
@@ -48,6 +50,7 @@ static inline real r_sin(real x) { return (real)MVEC(sin)((vreg)x); }
 static inline real r_cos(real x) { return (real)MVEC(cos)((vreg)x); }
 static inline real r_log(real x) { return (real)MVEC(log)((vreg)x); }
 static inline real r_sqrt(real x) { return (real)VSQRT((vreg)x); }
+static inline real r_floor(real x) { return (real)VFLOOR((vreg)x); }
 static inline real splat(double x)
 {
     real v = {0};
@@ -74,6 +77,7 @@ typedef int mask;
 #define r_cos cos
 #define r_log log
 #define r_sqrt sqrt
+#define r_floor floor
 #define r_fabs fabs
 static inline real splat(double x) { return x; }
 static inline real sel(mask m, real a, real b) { return m ? a : b; }

@@ -1,8 +1,9 @@
 /* The sliding-mode law of N runs in C: the compiled copy of the batched twins'
  * BatchSlidingMode._compute after the estimator (hil/campaign/sweep/batched_smc.py: Eq. 2,
- * Eq. 3, the switching function, the nominal M(q), Eq. 14's u and β) and of the
- * redesigned network's compensation (batched_smc_rbf.py: the relative-rate filter,
- * BatchAxisNetwork.learn / output / hold), for plain SMC and smc_rbf.
+ * Eq. 3, the switching function, the nominal M(q), Eq. 14's u and β), of the redesigned
+ * network's compensation (batched_smc_rbf.py: the relative-rate filter,
+ * BatchAxisNetwork.learn / output / hold) and of the paper's (batched_smc_rbf_paper.py:
+ * BatchPaperSmcRbf._adapt, batch_rbf_layer, Eq. 9), for smc, smc_rbf and smc_rbf_paper.
  *
  * The same operations in the same order as those numpy copies (and so as the scalar
  * controllers, hil/controllers/smc.py and smc_rbf.py); built with plant/batch/c/lanes.h,
@@ -10,6 +11,7 @@
  * controllers within 1e-9 by tests/campaign/test_batched_controllers.py (kernel "c").
  * Anything changed in those laws must be changed here.
  */
+#include <math.h>
 #include <stddef.h>
 
 #include "lanes.h"
@@ -33,6 +35,20 @@ typedef struct {
     unsigned char *frozen;
     long long *updates, *frozen_ticks;
 } net_t;
+
+/* the paper's network (BatchPaperSmcRbf's arrays, updated in place) */
+typedef struct {
+    long nodes;
+    const double *ca, *cb; /* per node: (−2k)·c_j and (4k)·c_j², k = −1/(2b²) */
+    double k;              /* −1/(2b²) */
+    double ig1, ig2;       /* 1/Γ */
+    double kappa;          /* leakage gain (0: none) */
+    int e_mod;             /* leakage κ‖s‖ (e-mod) instead of κ (σ-mod) */
+    double wmax;           /* ‖Ŵ‖ bound (inf: none) */
+    int have_prev;         /* σ, s of a previous tick exist */
+    double *w1, *w2, *sig; /* nodes × n: Ŵ's two columns, σ of the last tick */
+    double *s1p, *s2p;     /* s of the last tick */
+} paper_t;
 
 /* the per-tick inputs that are one float for the batch */
 typedef struct {
@@ -116,21 +132,97 @@ static inline real network(net_t *net, const double *G, int axis, double dt, rea
     return out;
 }
 
+/* the paper's hypot(s1, s2) (e-mod), lane by lane on libm's */
+static inline real hypot_lanes(real a, real b)
+{
+#if LANES == 1
+    return hypot(a, b);
+#else
+    real v;
+    for (int j = 0; j < LANES; j++) v[j] = hypot(a[j], b[j]);
+    return v;
+#endif
+}
+
+/* BatchPaperSmcRbf._adapt, then σ(x) and P̂ = Ŵᵀσ (Eq. 9), for lanes i0.. */
+static inline void paper_network(paper_t *pn, double dt, real e1, real e2, real q1, real q2,
+                                 real s1, real s2, long i0, long n, real *p1, real *p2)
+{
+    const long nodes = pn->nodes;
+    if (pn->have_prev && dt != 0.0) { /* Euler step of Eq. 10 (+ leakage), last tick's σ, s */
+        real s1p = ld(pn->s1p, i0, n), s2p = ld(pn->s2p, i0, n);
+        real a1 = dt * s1p * pn->ig1;
+        real a2 = dt * s2p * pn->ig2;
+        real f = splat(1.0);
+        if (pn->kappa != 0.0)
+            f = pn->e_mod ? 1.0 - dt * (pn->kappa * hypot_lanes(s1p, s2p))
+                          : splat(1.0 - dt * pn->kappa);
+        real sum1 = splat(0.0), sum2 = splat(0.0);
+        for (long j = 0; j < nodes; j++) {
+            real sg = ld(pn->sig + j * n, i0, n);
+            real w1 = ld(pn->w1 + j * n, i0, n), w2 = ld(pn->w2 + j * n, i0, n);
+            if (pn->kappa != 0.0) {
+                w1 = w1 * f;
+                w2 = w2 * f;
+            }
+            w1 = w1 + sg * a1;
+            w2 = w2 + sg * a2;
+            st(pn->w1 + j * n, i0, n, w1);
+            st(pn->w2 + j * n, i0, n, w2);
+            sum1 = sum1 + w1 * w1;
+            sum2 = sum2 + w2 * w2;
+        }
+        if (pn->wmax < INFINITY) { /* ‖Ŵ‖ clipped to wmax */
+            real nrm = r_sqrt(sum1 + sum2);
+            mask over = nrm > pn->wmax;
+            real g = sel(over, pn->wmax / sel(over, nrm, splat(1.0)), splat(1.0));
+            for (long j = 0; j < nodes; j++) {
+                real w1 = ld(pn->w1 + j * n, i0, n), w2 = ld(pn->w2 + j * n, i0, n);
+                st(pn->w1 + j * n, i0, n, sel(over, w1 * g, w1));
+                st(pn->w2 + j * n, i0, n, sel(over, w2 * g, w2));
+            }
+        }
+    }
+    /* batch_rbf_layer: k·‖x − c·1‖² expanded, then exp; P̂ row after row */
+    real sx = e1 + e2;
+    real sxx = e1 * e1;
+    sxx = sxx + e2 * e2;
+    sx = sx + q1;
+    sxx = sxx + q1 * q1;
+    sx = sx + q2;
+    sxx = sxx + q2 * q2;
+    sxx = sxx * pn->k;
+    real o1 = splat(0.0), o2 = splat(0.0);
+    for (long j = 0; j < nodes; j++) {
+        real sg = r_exp(pn->ca[j] * sx + sxx + pn->cb[j]);
+        st(pn->sig + j * n, i0, n, sg);
+        real t1 = ld(pn->w1 + j * n, i0, n) * sg, t2 = ld(pn->w2 + j * n, i0, n) * sg;
+        o1 = j ? o1 + t1 : t1;
+        o2 = j ? o2 + t2 : t2;
+    }
+    st(pn->s1p, i0, n, s1);
+    st(pn->s2p, i0, n, s2);
+    *p1 = o1;
+    *p2 = o2;
+}
+
 /*
  * One tick of the law for n runs, after InertialEstimator.update.
- *   G     N_GAINS numbers; kind  SW_*; robust  β ≠ 0; use_net  0 plain SMC, 1 smc_rbf
+ *   G     N_GAINS numbers; kind  SW_*; robust  β ≠ 0; use_net  0 plain SMC, 1 smc_rbf,
+ *         2 smc_rbf_paper
  *   tk    dt and the reference sample of this tick
  *   q1, q2        encoder angles; th1, th2, om1, om2  the estimator's θ̂ and ω (n each)
  *   v1, v2        the relative-rate filter's state (in: last tick's, out: this tick's)
  *   qp1, qp2      the last encoder angles (out: these)
- *   nets          the two networks (smc_rbf only)
+ *   nets          the two networks (smc_rbf only); paper  the paper's (smc_rbf_paper only)
  * Writes s1, s2 (Eq. 3), p1, p2 (P̂, 0 without the network) and tau1, tau2 (the torque
  * demands before BatchController.update's limit), n each.
  */
 void batch_smc_tick(long n, const double *G, int kind, int robust, int use_net,
                     const tick_t *tk, const double *q1, const double *q2, const double *th1,
                     const double *th2, const double *om1, const double *om2, double *v1,
-                    double *v2, double *qp1, double *qp2, net_t *nets, double *s1o,
+                    double *v2, double *qp1, double *qp2, net_t *nets, paper_t *paper,
+                    double *s1o,
                     double *s2o, double *p1o, double *p2o, double *tau1o, double *tau2o)
 {
     const double tv = G[G_TV];
@@ -155,7 +247,11 @@ void batch_smc_tick(long n, const double *G, int kind, int robust, int use_net,
             tau2 = tau2 + G[G_R2] * sw2;
         }
         real p1 = splat(0.0), p2 = splat(0.0);
-        if (use_net) {
+        if (use_net == 2) {
+            paper_network(paper, tk->dt, e1, e2, ld(q1, i0, n), a2q, s1, s2, i0, n, &p1, &p2);
+            tau1 = tau1 + p1;
+            tau2 = tau2 + p2;
+        } else if (use_net == 1) {
             real aq1 = ld(q1, i0, n);
             real r1 = splat(0.0), r2 = splat(0.0);
             if (!tk->first) { /* the relative-rate filter */
