@@ -291,8 +291,7 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
             "batch_roads_s": statistics.median(r["roads_s"] for r in runs),
             "batch_setup_s": statistics.median(r["setup_s"] for r in runs),
             "batch_plant_steps_per_s": batch_rate,
-            "kernel": (f"c, {native.best_lanes()} lanes" if native.native_available()
-                       else "numpy"),
+            "kernel": native.describe(),
             "numpy_kernel_plant_steps_per_s": n_runs * ticks / numpy_loop_s,
             "scalar_plant_steps_per_s": scalar_rate,
             "ratio_batch_over_scalar": batch_rate / scalar_rate,

@@ -37,9 +37,9 @@ import numpy as np
 
 from plant.dynamics import Coefficients, Flags
 
-__all__ = ["CFLAGS", "NativePlantStep", "NativeUnavailable", "best_lanes", "build_root",
-           "cpu_has_avx2", "find_compiler", "load_lanes", "load_library", "native_available",
-           "ptr"]
+__all__ = ["BUILDS", "CFLAGS", "NativePlantStep", "NativeUnavailable", "best_lanes",
+           "build_root", "cpu_flags", "cpu_has_avx2", "describe", "find_compiler", "load_lanes",
+           "load_library", "native_available", "ptr"]
 
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off",
           "-fPIC", "-shared")
@@ -109,6 +109,16 @@ def native_available() -> bool:
     except NativeUnavailable:
         return False
     return True
+
+
+def describe() -> str:
+    """What ``kernel="auto"`` runs here, in words: "c, 8 lanes", or "numpy (why)"."""
+    try:
+        _plant_fn(1)
+    except NativeUnavailable as exc:
+        return f"numpy ({exc})"
+    lanes = best_lanes()
+    return f"c, {lanes} lane{'s' if lanes > 1 else ''}"
 
 
 def cpu_flags() -> frozenset[str]:

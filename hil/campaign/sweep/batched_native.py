@@ -4,12 +4,13 @@
 the estimator, for plain SMC, smc_rbf (the per-axis relative-rate network) and
 smc_rbf_paper (the paper's network on [e1, e2, q1, q2]), in one C call per tick: the numpy
 twin's arithmetic is ~60 small array operations per tick at smc_rbf's 10 nodes, mostly
-numpy's per-call overhead at 1000 runs. It is built on
-plant/batch/c/lanes.h like BatchPlant's C kernel (four runs per AVX2 vector where the CPU
-has it) and keeps its state in the numpy twin's own arrays (the networks' ``w``, ``sig``,
-``frozen``, counters …), updated in place, so the twin's attributes read the same either
-way. tests/campaign/test_batched_controllers.py holds it to the scalar controllers within
-1e-9 (kernel "c").
+numpy's per-call overhead at 1000 runs. It is built on plant/batch/c/lanes.h like
+BatchPlant's C kernel (one to eight runs per vector, as the CPU allows). It takes the
+twin's numbers from the twin's ``native_numbers()`` and keeps the state in the twin's own
+arrays (the networks' ``w``, ``sig``, ``frozen``, counters, the paper's Ŵ), updated in
+place, so the twin's attributes read the same either way.
+tests/campaign/test_batched_controllers.py holds it to the scalar controllers within 1e-9
+(kernel "c").
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 
 from plant.batch import native
 
-__all__ = ["NativeSmcLaw", "SWITCH_KINDS"]
+__all__ = ["NETWORKS", "NativeSmcLaw", "SWITCH_KINDS"]
 
 SOURCE = Path(__file__).resolve().parent / "c" / "batch_smc.c"
 SWITCH_KINDS = {"sgn": 0, "sat": 1, "tanh": 2}
@@ -49,6 +50,17 @@ class _Tick(ctypes.Structure):
 class _Net(ctypes.Structure):
     _fields_ = [("nodes", ctypes.c_long), *((name, ctypes.c_void_p) for name in (
         "centres", "w", "sig", "p_raw", "s", "norm2", "frozen", "updates", "frozen_ticks"))]
+
+
+#: the law's kind -> batch_smc.c's use_net
+NETWORKS = {"none": 0, "smc_rbf": 1, "paper": 2}
+
+
+def _state_ptr(a: np.ndarray, dtype: Any) -> int:
+    """The address of a state array the C updates in place (checked: its type, contiguous)."""
+    if a.dtype != dtype or not a.flags.c_contiguous or not a.flags.writeable:
+        raise ValueError(f"a network state array is {a.dtype}, not a contiguous {dtype}")
+    return native.ptr(a)
 
 
 @cache
@@ -82,40 +94,29 @@ class NativeSmcLaw:
         self.lanes = native.best_lanes()
         self._fn = _tick_fn(self.lanes)
         self.twin = twin
-        n = twin.n
-        model = twin.mass_model.model
-        nets = getattr(twin, "networks", None)
-        self.paper = hasattr(twin, "_centres")  # BatchPaperSmcRbf
-        self.use_net = 2 if self.paper else int(nets is not None)
-        g = dict(l1=twin._l1, l2=twin._l2, g1=twin._g1, g2=twin._g2, n1=twin._n1, n2=twin._n2,
-                 p1=twin._p1, p2=twin._p2, r1=twin._r1, r2=twin._r2,
-                 m11_0=model.m11_0_kg_m2, b=model.m11_cos_kg_m2, c=model.m11_cos2_kg_m2,
-                 rotor_az=model.rotor_az_kg_m2, m22=model.m22_kg_m2 + model.rotor_el_kg_m2,
-                 tv=0.0, v0=0.0, tlim1=math.inf, tlim2=math.inf, kexp1=0.0, gain1=0.0,
-                 pmax1=0.0, kexp2=0.0, gain2=0.0, pmax2=0.0)
-        if self.use_net == 1:
-            g.update(tv=twin._tv, v0=twin._v0, tlim1=twin._tlim[0], tlim2=twin._tlim[1])
-            for ax, net in enumerate(nets, start=1):
-                g.update({f"kexp{ax}": net.k_exp, f"gain{ax}": net.gain,
-                          f"pmax{ax}": net.p_max})
-        self._G = np.array([float(g[k]) for k in GAINS])
-        self._kind = SWITCH_KINDS[twin._sw]
-        self._robust = int(twin._robust)
-        self._out = np.empty((6, n))  # s1, s2, p1, p2, tau1, tau2 of the last tick
+        g = dict(twin.native_numbers())
+        self.use_net = NETWORKS[g["network"]]
+        base = dict(tv=0.0, v0=0.0, tlim1=math.inf, tlim2=math.inf, kexp1=0.0, gain1=0.0,
+                    pmax1=0.0, kexp2=0.0, gain2=0.0, pmax2=0.0)
+        self._G = np.array([float({**base, **g}[k]) for k in GAINS])
+        self._kind = SWITCH_KINDS[g["switching"]]
+        self._robust = int(g["robust"])
         self._tick = _Tick()
         self._nets = (_Net * 2)()
         self._paper = _Paper()
-        if self.paper:
-            c = twin._centres[:, 0]
-            k = -0.5 / (twin._b * twin._b)  # as batch_rbf_layer
+        if self.use_net == NETWORKS["paper"]:
+            c = np.asarray(g["centres"], dtype=float)
+            k = -0.5 / (g["width"] * g["width"])  # as batch_rbf_layer
             self._ca = np.ascontiguousarray(-2.0 * k * c)
             self._cb = np.ascontiguousarray((4 * k) * (c * c))
             pp = self._paper
             pp.nodes, pp.k = c.size, k
             pp.ca, pp.cb = native.ptr(self._ca), native.ptr(self._cb)
-            pp.ig1, pp.ig2 = twin._ig1, twin._ig2
-            pp.kappa, pp.e_mod = twin._kappa, int(twin._wb == "e")
-            pp.wmax = math.inf if twin._wmax is None else float(twin._wmax)
+            pp.ig1, pp.ig2 = g["ig1"], g["ig2"]
+            pp.kappa, pp.e_mod = g["kappa"], int(g["e_mod"])
+            pp.wmax = math.inf if g["wmax"] is None else float(g["wmax"])
+        self._centres = [np.ascontiguousarray(net.centres[:, 0], dtype=float)
+                         for net in g.get("networks", ())]
         self.reset()
 
     def reset(self) -> None:
@@ -126,36 +127,26 @@ class NativeSmcLaw:
         self._a_g = native.ptr(self._G)
         self._a_tick = ctypes.addressof(self._tick)
         self._a_nets = ctypes.addressof(self._nets)
-        self._first = True
         self._a_paper = ctypes.addressof(self._paper)
-        if self.paper:
+        self._first = True
+        if self.use_net == NETWORKS["paper"]:
             pp = self._paper
             pp.have_prev = 0
-            self._sig = np.zeros(twin._w1.shape)  # σ of the last tick
+            w1, w2 = twin.weight_columns()
+            self._sig = np.zeros(w1.shape)  # σ of the last tick
             self._s_prev = np.zeros((2, n))  # s of the last tick
-            twin._w1 = np.ascontiguousarray(twin._w1)
-            twin._w2 = np.ascontiguousarray(twin._w2)
-            pp.w1, pp.w2 = native.ptr(twin._w1), native.ptr(twin._w2)
+            pp.w1, pp.w2 = _state_ptr(w1, float), _state_ptr(w2, float)
             pp.sig = native.ptr(self._sig)
             pp.s1p, pp.s2p = native.ptr(self._s_prev[0]), native.ptr(self._s_prev[1])
-            return
-        if self.use_net != 1:
-            return
-        for cn, net in zip(self._nets, twin.networks, strict=True):
-            # the C updates these in place: give it arrays of its own types, kept by the twin
-            net.frozen = np.ascontiguousarray(net.frozen, dtype=bool)
-            net.s = np.array(net.s, dtype=float)
-            net.norm2 = np.array(net.norm2, dtype=float)
-            net.p_raw = np.array(net.p_raw, dtype=float)
-            net._centres_c = np.ascontiguousarray(net.centres[:, 0], dtype=float)
-            cn.nodes = net._centres_c.size
-            for name, arr in (("centres", net._centres_c), ("w", net.w), ("sig", net.sig),
-                              ("p_raw", net.p_raw), ("s", net.s), ("norm2", net.norm2),
-                              ("frozen", net.frozen), ("updates", net.updates),
-                              ("frozen_ticks", net.frozen_ticks)):
-                if not arr.flags.c_contiguous:  # pragma: no cover - the twin's own arrays
-                    raise ValueError(f"network array {name} is not contiguous")
-                setattr(cn, name, native.ptr(arr))
+        elif self.use_net == NETWORKS["smc_rbf"]:
+            for cn, net, centres in zip(self._nets, twin.networks, self._centres, strict=True):
+                # the twin's own arrays (fresh from its reset), updated in place by the C
+                cn.nodes = centres.size
+                cn.centres = native.ptr(centres)
+                for name, dtype in (("w", float), ("sig", float), ("p_raw", float),
+                                    ("s", float), ("norm2", float), ("frozen", bool),
+                                    ("updates", np.int64), ("frozen_ticks", np.int64)):
+                    setattr(cn, name, _state_ptr(getattr(net, name), dtype))
 
     def compute(self, dt: float, ref: tuple[float, float, float, float], q1: np.ndarray,
                 q2: np.ndarray, est: Any) -> tuple[np.ndarray, ...]:

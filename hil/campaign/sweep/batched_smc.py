@@ -19,6 +19,8 @@ controllers by the same tests): plain SMC, smc_rbf with its network, smc_rbf_pap
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from hil.controllers.smc import SlidingModeController
@@ -82,6 +84,17 @@ class BatchSlidingMode(BatchController):
     def s(self) -> tuple[np.ndarray, np.ndarray]:
         """Sliding variable of the last tick (Eq. 3), rad/s."""
         return self._s
+
+    def native_numbers(self) -> dict[str, Any]:
+        """What the C law (:class:`.batched_native.NativeSmcLaw`) takes of this twin: the
+        law's kind (``network``), its switching function and its numbers by name."""
+        m = self.mass_model.model
+        return {"network": "none", "switching": self._sw, "robust": self._robust,
+                "l1": self._l1, "l2": self._l2, "g1": self._g1, "g2": self._g2,
+                "n1": self._n1, "n2": self._n2, "p1": self._p1, "p2": self._p2,
+                "r1": self._r1, "r2": self._r2, "m11_0": m.m11_0_kg_m2, "b": m.m11_cos_kg_m2,
+                "c": m.m11_cos2_kg_m2, "rotor_az": m.rotor_az_kg_m2,
+                "m22": m.m22_kg_m2 + m.rotor_el_kg_m2}  # as BatchNominalMass
 
     def _native_done(self, p1: np.ndarray, p2: np.ndarray) -> None:
         """After a tick of the C law: what the subclass keeps of it (P̂ of every run)."""

@@ -13,6 +13,7 @@ same measurement sequences).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -112,6 +113,13 @@ class BatchSmcRbfNet(BatchSlidingMode):
         self.p_hat_nm = (z, z)
         self.rate_hat_rad_s = (z, z)
         self._q_prev: tuple[np.ndarray, np.ndarray] | None = None
+
+    def native_numbers(self) -> dict[str, Any]:
+        n1, n2 = self.networks
+        return {**super().native_numbers(), "network": "smc_rbf", "networks": self.networks,
+                "tv": self._tv, "v0": self._v0, "tlim1": self._tlim[0], "tlim2": self._tlim[1],
+                "kexp1": n1.k_exp, "gain1": n1.gain, "pmax1": n1.p_max, "kexp2": n2.k_exp,
+                "gain2": n2.gain, "pmax2": n2.p_max}
 
     def _native_done(self, p1: np.ndarray, p2: np.ndarray) -> None:
         assert self._native is not None

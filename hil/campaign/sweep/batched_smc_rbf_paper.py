@@ -10,6 +10,8 @@ tests/campaign/test_batched_controllers.py (1e-9 on the same measurement sequenc
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from hil.controllers import PaperSmcRbfController
@@ -72,6 +74,16 @@ class BatchPaperSmcRbf(BatchSlidingMode):
         self._tmp = np.empty(shape)
         z = np.zeros(self.n)
         self._s_prev = (z, z)
+
+    def native_numbers(self) -> dict[str, Any]:
+        return {**super().native_numbers(), "network": "paper",
+                "centres": self._centres[:, 0], "width": self._b, "ig1": self._ig1,
+                "ig2": self._ig2, "kappa": self._kappa, "e_mod": self._wb == "e",
+                "wmax": self._wmax}
+
+    def weight_columns(self) -> tuple[np.ndarray, np.ndarray]:
+        """Ŵ's two columns (nodes, N) as this twin holds them (the C law updates them)."""
+        return self._w1, self._w2
 
     @property
     def W(self) -> np.ndarray:

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from hil.errors import ConfigError
+from plant.batch import native
 
 from .cases import Case
 from .engine import group_key, run_chunk
@@ -118,6 +119,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
     engine = engine or spec.engine
     meta = {"sweep": spec.name, "spec": str(spec.path), "spec_digest": spec.digest,
             "cases": len(cases), "engine": engine, "executor": executor.describe(),
+            "kernel_here": native.describe(),  # the batched engine's on this machine
             "chunk_size": chunk_size or spec.chunk_size,
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds"), "resumed_with_done": len(cases) - len(todo)}
