@@ -166,8 +166,9 @@ def _sweep(s: dict[str, Any]) -> list[str]:
         out += ["### Executors", "",
                 f"One campaign of {ex['cases']} road cases ({ex['duration_s']:g} s each, chunks "
                 f"of {ex['chunk_size']}) through hil.campaign.sweep.run_sweep on 1 and 2 "
-                "workers (the cluster's start excluded); per-chunk overhead = (wall x workers "
-                "- the chunks' own compute) / chunks.", ""]
+                "workers (the pool's or cluster's start and each worker's warm-up, imports "
+                "and the C kernels loaded, excluded: the steady state); per-chunk overhead = "
+                "(wall x workers - the chunks' own compute) / chunks.", ""]
         out += _table(["executor", "chunks", "wall", "overhead per chunk"], [
             [r["executor"], r["chunks"], _f(r["wall_s"], ".2f", " s"),
              _f(r["overhead_per_chunk_s"], ".3f", " s")] for r in ex["runs"].values()])

@@ -1,7 +1,10 @@
 """Memory of long runs and the size of their recordings.
 
 Each run is its own ``python -m hil`` process, and its peak resident memory is that
-process's ``ru_maxrss`` (``os.wait4``): nothing the benchmark itself holds counts. Figures:
+process's ``ru_maxrss``, as a small launcher process that started it reports it
+(:class:`MeasuredChild`): nothing the benchmark itself holds counts. (Forked straight from
+the benchmark, a child's ``ru_maxrss`` would start at the benchmark's own size: Linux copies
+the parent's memory map at fork and keeps its high-water mark through exec.) Figures:
 
 - ``hil sim`` of the step scenario, a short and a long run (1 min and 60 min in the full
   benchmark): max RSS of each and their ratio (target: long <= 1.2 x short);
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -26,18 +30,59 @@ TARGET_RATIO = 1.2
 FORMAT_MODULES = {"signals.csv": None, "signals.parquet": "pyarrow", "signals.mf4": "asammdf"}
 
 
+# argv[1]: where to write "exit_code max_rss_kib"; argv[2:]: the run. A fresh interpreter
+# is ~10 MB, the floor of what its child can report.
+_LAUNCHER = ("import os, subprocess, sys\n"
+             "p = subprocess.Popen(sys.argv[2:])\n"
+             "_, status, usage = os.wait4(p.pid, 0)\n"
+             "open(sys.argv[1], 'w').write("
+             "f'{os.waitstatus_to_exitcode(status)} {usage.ru_maxrss}')\n")
+
+
+class MeasuredChild:
+    """``argv`` run by a small launcher process (its own session) that reports the run's
+    exit code and ``ru_maxrss``; :attr:`pid` is the launcher's, whose only child is the run.
+    """
+
+    def __init__(self, argv: list[str], stdout: Any = None, stderr: Any = None,
+                 cwd: Path | None = None) -> None:
+        fd, self._report = tempfile.mkstemp(prefix="hil-bench-rss-")
+        os.close(fd)
+        self.proc = subprocess.Popen([sys.executable, "-c", _LAUNCHER, self._report, *argv],
+                                     stdout=stdout, stderr=stderr, cwd=cwd,
+                                     start_new_session=True)
+        self.pid = self.proc.pid
+
+    def kill(self) -> None:
+        """The launcher and the run (the whole session)."""
+        try:
+            os.killpg(self.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+    def wait(self) -> tuple[int, int]:
+        """(exit code, max RSS KiB) of the run; (the launcher's code, 0) if it was killed."""
+        code = self.proc.wait()
+        try:
+            text = Path(self._report).read_text(encoding="utf-8").split()
+            return int(text[0]), int(text[1])
+        except (OSError, IndexError, ValueError):
+            return code, 0
+        finally:
+            Path(self._report).unlink(missing_ok=True)
+
+
 def run_child(args: list[str]) -> dict[str, Any]:
     """``python -m hil ARGS`` to its end: exit code, wall time, max RSS in KiB."""
     t0 = time.perf_counter()
     with tempfile.TemporaryFile() as err_file:
-        proc = subprocess.Popen([sys.executable, "-m", "hil", *args],
-                                stdout=subprocess.DEVNULL, stderr=err_file)
-        _, status, usage = os.wait4(proc.pid, 0)
-        proc.returncode = os.waitstatus_to_exitcode(status)
+        child = MeasuredChild([sys.executable, "-m", "hil", *args],
+                              stdout=subprocess.DEVNULL, stderr=err_file)
+        code, rss = child.wait()
         err_file.seek(0)
         err = err_file.read().decode(errors="replace")
-    return {"args": args, "exit_code": proc.returncode, "wall_s": time.perf_counter() - t0,
-            "max_rss_kib": int(usage.ru_maxrss), "stderr": err.strip()[-400:]}
+    return {"args": args, "exit_code": code, "wall_s": time.perf_counter() - t0,
+            "max_rss_kib": rss, "stderr": err.strip()[-400:]}
 
 
 def sim_rss(out_root: Path, short_s: float, long_s: float) -> dict[str, Any]:

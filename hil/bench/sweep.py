@@ -15,13 +15,14 @@
 from __future__ import annotations
 
 import os
-import subprocess
 import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 __all__ = ["executor_scaling", "scale_campaign", "sweep_spec_text"]
 
@@ -73,9 +74,26 @@ def parallel_capacity(n: int = 5_000_000) -> float:
     return 2.0 * alone / (time.perf_counter() - t0)
 
 
+def _warm(_: Any) -> int:
+    """A worker's start, done before the timing: the engine's imports and its C kernels
+    loaded (what the first chunk on each worker would pay), then a short wait so that every
+    worker takes one of these. Returns the worker's pid."""
+    from hil.campaign.sweep import batched_native, engine, noise  # noqa: F401
+    from plant.batch import native
+
+    native.native_available()
+    batched_native.available()
+    noise.box_muller(np.zeros((1, 2)) + 0.5)
+    time.sleep(0.5)
+    return os.getpid()
+
+
 def executor_scaling(n_cases: int = 2000, duration_s: float = 2.0, chunk_size: int = 250,
                      dask: bool = True) -> dict[str, Any]:
-    """Wall time of one campaign on 1 and 2 workers, local pool and (``dask``) Dask."""
+    """Wall time of one campaign on 1 and 2 workers, local pool and (``dask``) Dask, each
+    executor started and its workers warmed (:func:`_warm`) before the campaign is timed:
+    the figure is the steady-state scaling, the per-chunk overhead what each chunk costs
+    beyond its compute."""
     import io
 
     from hil.campaign.sweep.campaign import run_sweep
@@ -108,11 +126,13 @@ def executor_scaling(n_cases: int = 2000, duration_s: float = 2.0, chunk_size: i
                 ex = LocalExecutor(workers) if kind == "local" else DaskExecutor(
                     workers=workers)
                 with ex:
+                    warmed = {pid for _, pid in ex.as_completed(_warm, list(range(workers)))}
                     res = run_sweep(spec, Path(tmp) / f"{kind}-{workers}", ex, figures=False,
                                     progress=Progress(n_cases, stream=io.StringIO(),
                                                       tty=False))
                 out["runs"][f"{kind}-{workers}"] = {
-                    "executor": ex.describe(), "workers": workers, "chunks": res.chunks,
+                    "executor": ex.describe(), "workers": workers, "warmed": len(warmed),
+                    "chunks": res.chunks,
                     "wall_s": res.wall_s, "compute_s": res.compute_s,
                     "overhead_per_chunk_s": (res.wall_s * workers - res.compute_s)
                     / res.chunks}
@@ -154,36 +174,38 @@ def _tree_rss_kib(root: int) -> int:
 
 
 def _run_measured(args: list[str], timeout_s: float, log_dir: Path) -> dict[str, Any]:
-    """Run ``args``: wall time, exit code, the peak RSS of its largest process (``wait4``:
-    the child or any descendant it reaped, as the pool's workers) and of the whole tree."""
+    """Run ``args``: wall time, exit code, the peak RSS of its largest process (its
+    ``ru_maxrss``: the run or any descendant it reaped, as the pool's workers;
+    hil.bench.memory.MeasuredChild) and of the whole tree."""
+    from hil.bench.memory import MeasuredChild
+
     peak = [0]
     done = threading.Event()
     out_path, err_path = log_dir / "stdout.txt", log_dir / "stderr.txt"
     t0 = time.perf_counter()
     with open(out_path, "w") as fo, open(err_path, "w") as fe:
-        proc = subprocess.Popen(args, cwd=REPO, stdout=fo, stderr=fe)
+        child = MeasuredChild(args, stdout=fo, stderr=fe, cwd=REPO)
 
     def sample() -> None:
         while not done.wait(0.25):
-            peak[0] = max(peak[0], _tree_rss_kib(proc.pid))
+            peak[0] = max(peak[0], _tree_rss_kib(child.pid))
 
-    timer = threading.Timer(timeout_s, proc.kill)
+    timer = threading.Timer(timeout_s, child.kill)
     th = threading.Thread(target=sample, daemon=True)
     timer.start()
     th.start()
     try:
-        _, status, usage = os.wait4(proc.pid, 0)
+        code, rss = child.wait()
     finally:
         done.set()
         timer.cancel()
         th.join()
-    proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.perf_counter() - t0
     err = err_path.read_text(encoding="utf-8", errors="replace")
-    return {"exit_code": proc.returncode, "wall_s": wall, "peak_tree_rss_kib": peak[0],
-            "max_process_rss_kib": usage.ru_maxrss,
+    return {"exit_code": code, "wall_s": wall, "peak_tree_rss_kib": peak[0],
+            "max_process_rss_kib": rss,
             "stdout_tail": out_path.read_text(encoding="utf-8")[-600:],
-            "stderr_tail": err[-600:] if proc.returncode else ""}
+            "stderr_tail": err[-600:] if code else ""}
 
 
 def scale_campaign(n_cases: int = 10_000, duration_s: float = 10.0, workers: int | None = None,

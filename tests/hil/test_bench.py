@@ -166,3 +166,22 @@ def test_memory_section_measures_each_run_in_its_own_process(tiny_run):
         assert sizes[name].get("skipped") or sizes[name]["bytes_per_s"] > 0
     assert result["reliability"]["soak"]["max_rss_kib"] > 0
     assert "Memory and recording size" in markdown.render(result, quick=True)
+
+
+def test_a_childs_peak_memory_is_its_own_not_the_benchmarks():
+    """Forked straight from a large process, a child's ru_maxrss starts at that process's
+    size (Linux keeps the copied map's high-water mark through exec): the launcher of
+    hil.bench.memory gives the run's own figure. Here the test process holds 400 MiB and
+    the child 40 MiB."""
+    import sys
+
+    from hil.bench.memory import MeasuredChild
+
+    ballast = bytearray(400 * 1024 * 1024)
+    ballast[::4096] = b"\x01" * len(ballast[::4096])  # touched: resident
+    child = MeasuredChild([sys.executable, "-c", "x = bytearray(40 << 20); "
+                           "x[::4096] = b'1' * len(x[::4096])"])
+    code, rss_kib = child.wait()
+    assert code == 0
+    assert 40 * 1024 < rss_kib < 200 * 1024, rss_kib
+    assert len(ballast) == 400 * 1024 * 1024
