@@ -95,9 +95,10 @@ class BatchPlant:
     kernel : "numpy", "c", "c-scalar" or "auto"
         How a tick is computed: "numpy", the fused numpy :class:`Rk4Kernel` with the
         shared functions on arrays; "c", :class:`plant.batch.native.NativePlantStep` (the C
-        copy of ``Plant.step``), four plants per AVX2 vector where the CPU has it, else one
-        at a time; "c-scalar", that C one plant at a time (bit-identical to the scalar
-        plant). "auto" is "c" where a C compiler builds it, else "numpy".
+        copy of ``Plant.step``), eight (AVX-512) or four (AVX2) plants per vector where the
+        CPU has it, else one at a time; "c-scalar", that C one plant at a time
+        (bit-identical to the scalar plant). "auto" is "c" where a C compiler builds it,
+        else "numpy".
     """
 
     def __init__(self, params: PlantParams | Sequence[PlantParams], n: int | None = None,

@@ -38,7 +38,7 @@ import numpy as np
 from plant.dynamics import Coefficients, Flags
 
 __all__ = ["BUILDS", "CFLAGS", "NativePlantStep", "NativeUnavailable", "best_lanes",
-           "build_root", "cpu_flags", "cpu_has_avx2", "describe", "find_compiler", "load_lanes",
+           "build_root", "cpu_flags", "describe", "find_compiler", "load_lanes",
            "load_library", "native_available", "ptr"]
 
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off",
@@ -131,11 +131,6 @@ def cpu_flags() -> frozenset[str]:
         if line.startswith("flags"):
             return frozenset(line.partition(":")[2].split())
     return frozenset()
-
-
-def cpu_has_avx2() -> bool:
-    """Whether this CPU reports AVX2."""
-    return "avx2" in cpu_flags()
 
 
 #: lanes -> (CPU flag it needs, compiler flags, libraries)
