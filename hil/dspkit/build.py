@@ -12,7 +12,6 @@ or C file builds anew and an unchanged one costs nothing.
 
 from __future__ import annotations
 
-import os
 import subprocess
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -64,13 +63,8 @@ def find_compiler() -> str:
 
 
 def build_root() -> Path:
-    env = os.environ.get("STABILIZER_DSPKIT_BUILD")
-    if env:
-        return Path(env)
-    repo = Path(__file__).resolve().parents[2]
-    if (repo / "pyproject.toml").is_file() and os.access(repo, os.W_OK):
-        return repo / "build" / "dspkit"
-    return Path.home() / ".cache" / "stabilizer-hil" / "dspkit"
+    """The kit's build cache (STABILIZER_DSPKIT_BUILD overrides it)."""
+    return native.build_dir("dspkit", "STABILIZER_DSPKIT_BUILD")
 
 
 def _compile(cc: str, kit: Path, out: Path, sources: Sequence[str], extra: Sequence[str]) -> None:

@@ -38,7 +38,7 @@ import numpy as np
 from plant.dynamics import Coefficients, Flags
 
 __all__ = ["BUILDS", "CFLAGS", "NativePlantStep", "NativeUnavailable", "best_lanes",
-           "build_root", "cpu_flags", "describe", "find_compiler", "load_lanes",
+           "build_dir", "build_root", "cpu_flags", "describe", "find_compiler", "load_lanes",
            "load_library", "native_available", "ptr"]
 
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off",
@@ -58,14 +58,21 @@ def find_compiler() -> str | None:
     return None
 
 
-def build_root() -> Path:
-    env = os.environ.get("STABILIZER_NATIVE_BUILD")
+def build_dir(name: str, env_var: str) -> Path:
+    """Where builds called ``name`` are cached: $env_var, else build/<name>/ of a writable
+    checkout (gitignored), else ~/.cache/stabilizer-hil/<name>/ (an installed package)."""
+    env = os.environ.get(env_var)
     if env:
         return Path(env)
     repo = Path(__file__).resolve().parents[2]
     if (repo / "pyproject.toml").is_file() and os.access(repo, os.W_OK):
-        return repo / "build" / "native"
-    return Path.home() / ".cache" / "stabilizer-hil" / "native"
+        return repo / "build" / name
+    return Path.home() / ".cache" / "stabilizer-hil" / name
+
+
+def build_root() -> Path:
+    """The C batch kernels' build cache (STABILIZER_NATIVE_BUILD overrides it)."""
+    return build_dir("native", "STABILIZER_NATIVE_BUILD")
 
 
 @cache

@@ -198,20 +198,11 @@ def test_every_controller_has_a_batched_twin():
 
 @pytest.mark.parametrize("lanes", [1, 4])
 @pytest.mark.parametrize("name", ["smc", "smc_rbf", "smc_rbf_paper"])
-def test_the_c_law_in_narrower_builds_too(name, lanes, monkeypatch):
+def test_the_c_law_in_narrower_builds_too(name, lanes, cap_lanes):
     """The one-lane (libm) and AVX2 builds of the C law equal the scalar controllers as the
     widest one does (STABILIZER_NATIVE_LANES caps the build)."""
-    from plant.batch import native
-
-    need = native.BUILDS[lanes][0]
-    if need is not None and need not in native.cpu_flags():
-        pytest.skip(f"this CPU has no {need}")
-    monkeypatch.setenv("STABILIZER_NATIVE_LANES", str(lanes))
-    native.best_lanes.cache_clear()
-    try:
-        preset = load_preset("bench")
-        scenario = scenarios.build(scenarios.ScenarioSpec("road", duration_s=1.0), preset.dt_s)
-        batch, _ = compare(preset, scenario, name, sequences(1200, seed=2), "c")
-        assert batch._native.lanes == lanes
-    finally:
-        native.best_lanes.cache_clear()
+    cap_lanes(lanes)
+    preset = load_preset("bench")
+    scenario = scenarios.build(scenarios.ScenarioSpec("road", duration_s=1.0), preset.dt_s)
+    batch, _ = compare(preset, scenario, name, sequences(1200, seed=2), "c")
+    assert batch._native.lanes == lanes

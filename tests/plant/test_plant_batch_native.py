@@ -44,36 +44,29 @@ def test_a_plant_gives_the_same_bits_in_any_batch(kernel, backlash):
 
 
 @pytest.mark.parametrize("lanes", [1, 4, 8])
-def test_every_build_this_cpu_runs_equals_the_scalar_plant(lanes, monkeypatch):
+def test_every_build_this_cpu_runs_equals_the_scalar_plant(lanes, cap_lanes):
     """STABILIZER_NATIVE_LANES caps the build; each one this CPU runs is the scalar plant
     within 1e-9 (the one-lane build to the bit). This machine has AVX-512 and AVX2, so all
     three run here (BENCHMARKS.md's figures are of the widest)."""
-    need = native.BUILDS[lanes][0]
-    if need is not None and need not in native.cpu_flags():
-        pytest.skip(f"this CPU has no {need}")
-    monkeypatch.setenv("STABILIZER_NATIVE_LANES", str(lanes))
-    native.best_lanes.cache_clear()
-    try:
-        plist = spread_params(BENCH, 5, rel=0.3, seed=8)
-        hulls = [sine_pitch(0.02, 0.8 + 0.2 * j, 0.5, 1e-3, yaw_amp_rad=0.01) for j in range(5)]
-        batch = BatchPlant(plist, dt_s=1e-3, excitation=hulls, kernel="c")
-        assert batch._native is not None and batch._native.lanes == lanes
-        plants = [Plant(p, dt_s=1e-3, excitation=h) for p, h in zip(plist, hulls, strict=True)]
-        for i in range(300):
-            cmd = 2e4 * np.sin(i / 30.0 + np.arange(5))
-            batch.step(cmd, -cmd)
-            for j, p in enumerate(plants):
-                p.step(float(cmd[j]), float(-cmd[j]))
-        tr = batch.truth()
+    cap_lanes(lanes)
+    plist = spread_params(BENCH, 5, rel=0.3, seed=8)
+    hulls = [sine_pitch(0.02, 0.8 + 0.2 * j, 0.5, 1e-3, yaw_amp_rad=0.01) for j in range(5)]
+    batch = BatchPlant(plist, dt_s=1e-3, excitation=hulls, kernel="c")
+    assert batch._native is not None and batch._native.lanes == lanes
+    plants = [Plant(p, dt_s=1e-3, excitation=h) for p, h in zip(plist, hulls, strict=True)]
+    for i in range(300):
+        cmd = 2e4 * np.sin(i / 30.0 + np.arange(5))
+        batch.step(cmd, -cmd)
         for j, p in enumerate(plants):
-            ref = p.truth()
-            for name in ("q_az_rad", "q_el_rad", "dq_az_rad_s", "tau_el_nm"):
-                got, want = getattr(tr, name)[j], getattr(ref, name)
-                assert got == pytest.approx(want, rel=1e-9, abs=1e-12), name
-                if lanes == 1:
-                    assert got == want, name
-    finally:
-        native.best_lanes.cache_clear()
+            p.step(float(cmd[j]), float(-cmd[j]))
+    tr = batch.truth()
+    for j, p in enumerate(plants):
+        ref = p.truth()
+        for name in ("q_az_rad", "q_el_rad", "dq_az_rad_s", "tau_el_nm"):
+            got, want = getattr(tr, name)[j], getattr(ref, name)
+            assert got == pytest.approx(want, rel=1e-9, abs=1e-12), name
+            if lanes == 1:
+                assert got == want, name
 
 
 def test_no_compiler_is_one_line_and_auto_falls_back_to_numpy(monkeypatch, tmp_path):
