@@ -22,6 +22,7 @@ examples:
   hil sweep --resume runs/robust                      continue an interrupted campaign
   hil sweep SPEC --executor dask                      a LocalCluster on this machine
   hil sweep SPEC --executor dask --scheduler tcp://10.0.0.5:8786
+  hil sweep SPEC --kernel numpy                       the numpy engine, no compiler used
 """
 
 
@@ -41,10 +42,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise ConfigError("hil sweep needs a SPEC file (or --resume DIR)")
     if args.chunk_size is not None and args.chunk_size < 1:
         raise ConfigError(f"--chunk-size must be >= 1, got {args.chunk_size}")
+    campaign.check_kernel(args.kernel)
     if args.dry_run:
         workers = args.workers or (executors.cores() if args.executor == "local" else 0)
         est = campaign.estimate(spec if args.chunk_size is None else _with_chunk(
-            spec, args.chunk_size), workers or executors.cores())
+            spec, args.chunk_size), workers or executors.cores(), kernel=args.kernel)
         by = ", ".join(f"{k} {v}" for k, v in est["by_controller"].items())
         rates = ", ".join(f"{k} {v:.3g}" for k, v in est["rates_plant_steps_per_s"].items())
         print(f"{spec.path}: {est['cases']} cases ({by}) in {est['chunks']} chunks, "
@@ -62,7 +64,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         try:
             res = campaign.run_sweep(spec, out, ex, resume=args.resume is not None,
                                      engine=args.engine, chunk_size=args.chunk_size,
-                                     figures=not args.no_figures, cases=cases)
+                                     figures=not args.no_figures, cases=cases,
+                                     kernel=args.kernel)
         except KeyboardInterrupt:
             print(f"hil: interrupted; the finished cases are in {out}/journal.csv, "
                   f"hil sweep --resume {out} continues", file=sys.stderr)
@@ -84,6 +87,7 @@ def _with_chunk(spec, chunk_size: int):  # noqa: ANN001, ANN202
 
 def register(sub: argparse._SubParsersAction) -> None:
     from hil.campaign.sweep import ENGINES
+    from hil.campaign.sweep.campaign import KERNELS
     from hil.campaign.sweep.executors import EXECUTORS
 
     p = sub.add_parser("sweep", help="a campaign of closed-loop cases: batched, on all cores "
@@ -109,5 +113,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--engine", choices=ENGINES, default=None,
                    help="batched (default) or scalar: hil sim's loop case by case, the "
                    "reference")
+    p.add_argument("--kernel", choices=KERNELS, default="auto",
+                   help="the batched engine's plant and sliding-mode laws: auto (default: C "
+                   "where gcc builds it, else numpy), c (fail when it cannot build), numpy "
+                   "(the fallback); they agree within 1e-9, to the bit only on one kind of "
+                   "CPU. STABILIZER_NATIVE_LANES=1|4|8 caps C's vector width")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=cmd_sweep)

@@ -39,7 +39,7 @@ from plant.dynamics import Coefficients, Flags
 
 __all__ = ["BUILDS", "CFLAGS", "NativePlantStep", "NativeUnavailable", "best_lanes",
            "build_dir", "build_root", "cpu_flags", "describe", "find_compiler", "load_lanes",
-           "load_library", "native_available", "ptr"]
+           "load_library", "native_available", "ptr", "unavailable_reason"]
 
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off",
           "-fPIC", "-shared")
@@ -109,21 +109,25 @@ def load_library(source: Path, extra: tuple[str, ...] = (), libs: tuple[str, ...
         raise NativeUnavailable(f"cannot load {lib}: {exc}") from None
 
 
-def native_available() -> bool:
-    """Whether the C plant kernel builds and loads here."""
+def unavailable_reason() -> str | None:
+    """Why the C plant kernel does not build or load here (one line), None when it does."""
     try:
         _plant_fn(1)
-    except NativeUnavailable:
-        return False
-    return True
+    except NativeUnavailable as exc:
+        return str(exc)
+    return None
+
+
+def native_available() -> bool:
+    """Whether the C plant kernel builds and loads here."""
+    return unavailable_reason() is None
 
 
 def describe() -> str:
     """What ``kernel="auto"`` runs here, in words: "c, 8 lanes", or "numpy (why)"."""
-    try:
-        _plant_fn(1)
-    except NativeUnavailable as exc:
-        return f"numpy ({exc})"
+    why = unavailable_reason()
+    if why is not None:
+        return f"numpy ({why})"
     lanes = best_lanes()
     return f"c, {lanes} lane{'s' if lanes > 1 else ''}"
 

@@ -189,3 +189,58 @@ def test_without_pyarrow_the_csv_is_written_with_a_note(tmp_path, monkeypatch):
     assert res.note and "pyarrow is not installed" in res.note
     assert (tmp_path / "o" / "results.csv").is_file()
     assert not (tmp_path / "o" / "results.parquet").exists()
+
+
+def test_the_kernel_choice_reaches_every_chunk_and_the_record(tmp_path, monkeypatch):
+    """kernel="numpy" and kernel="c" reach every batch of the campaign, run the same cases
+    to within 1e-9 (the builds differ only in rounding), and campaign.json says which."""
+    import json
+    import math
+
+    from hil.campaign.sweep import engine
+    from plant.batch import native
+
+    if not native.native_available():
+        pytest.skip(f"no C kernel here: {native.unavailable_reason()}")
+    seen: list[str] = []
+    real = engine.run_group
+
+    def spy(cases, timings=None, kernel="auto"):
+        seen.append(kernel)
+        return real(cases, timings, kernel)
+
+    monkeypatch.setattr(engine, "run_group", spy)  # one worker: the chunks run in-process
+    spec = load_spec(spec_file(tmp_path, duration=0.2, seeds=2))
+    rows = {}
+    for kernel in ("numpy", "c"):
+        seen.clear()
+        out = tmp_path / kernel
+        with LocalExecutor(1) as ex:
+            res = run_sweep(spec, out, ex, progress=quiet(), figures=False, kernel=kernel)
+        assert seen and set(seen) == {kernel} and len(seen) == res.chunks
+        assert json.loads((out / "campaign.json").read_text())["kernel"] == kernel
+        rows[kernel] = list(results.iter_rows(out / "results.csv"))
+    metrics = [k for k, v in rows["c"][0].items() if k.endswith("_rad") and
+               isinstance(v, float)]
+    assert metrics
+    for a, b in zip(rows["numpy"], rows["c"], strict=True):
+        for k in metrics:
+            assert math.isclose(a[k], b[k], rel_tol=1e-9, abs_tol=1e-15), (k, a[k], b[k])
+
+
+def test_a_kernel_that_cannot_run_is_one_line_before_anything_starts(tmp_path, capsys,
+                                                                      monkeypatch):
+    from hil.campaign.sweep.campaign import check_kernel
+    from hil.cli.main import main
+    from plant.batch import native
+
+    with pytest.raises(ConfigError, match="kernel must be one of auto, c, numpy"):
+        check_kernel("fortran")
+    monkeypatch.setattr(native, "unavailable_reason",
+                        lambda: "no C compiler (gcc or cc, or set CC) for the C batch kernel")
+    out = tmp_path / "never"
+    assert main(["sweep", str(spec_file(tmp_path)), "--kernel", "c", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert "kernel c: no C compiler" in err and "auto or numpy" in err, err
+    assert not out.exists()  # refused before the directory or a worker

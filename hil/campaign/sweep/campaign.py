@@ -33,10 +33,11 @@ from .progress import Progress
 from .results import Journal, finalize
 from .spec import SweepSpec, load_spec
 
-__all__ = ["SweepResult", "estimate", "plan_chunks", "run_spec_file", "run_sweep",
-           "spec_of_directory"]
+__all__ = ["KERNELS", "SweepResult", "check_kernel", "estimate", "plan_chunks",
+           "run_spec_file", "run_sweep", "spec_of_directory"]
 
 SPEC_COPY = "spec.yaml"
+KERNELS = ("auto", "c", "numpy")  # the batched engine's, as hil sweep --kernel offers them
 META = "campaign.json"
 
 
@@ -97,12 +98,26 @@ def _start_directory(spec: SweepSpec, out_dir: Path, resume: bool) -> None:
         shutil.copyfile(spec.path, copy)
 
 
+def check_kernel(kernel: str) -> None:
+    """A batched-engine kernel this machine can run, before any worker starts (ConfigError
+    naming the choice otherwise)."""
+    if kernel not in KERNELS:
+        raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
+    why = native.unavailable_reason() if kernel == "c" else None
+    if why is not None:
+        raise ConfigError(f"kernel c: {why}; kernel auto or numpy runs without it")
+
+
 def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: bool = False,
               engine: str | None = None, chunk_size: int | None = None,
               progress: Progress | None = None, figures: bool = True,
               on_chunk: Callable[[int, dict[str, Any]], None] | None = None,
-              cases: Sequence[Case] | None = None) -> SweepResult:
+              cases: Sequence[Case] | None = None, kernel: str = "auto") -> SweepResult:
     """Run (or resume) ``spec``'s campaign in ``out_dir`` on ``executor``.
+
+    ``kernel`` is the batched engine's on every worker: "auto" (C where it builds, else
+    numpy), "c" or "numpy" (plant.batch.native; the builds agree within 1e-9, to the bit
+    only on one kind of CPU).
 
     ``cases`` are ``spec.cases()`` when the caller has expanded them already.
     ``on_chunk(i, result)`` is called after chunk ``i``'s rows are on disk (tests use it to
@@ -110,6 +125,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
     are stopped and the journal closed.
     """
     out_dir = Path(out_dir)
+    check_kernel(kernel)
     cases = list(cases) if cases is not None else spec.cases()
     _start_directory(spec, out_dir, resume)
     journal = Journal(out_dir)
@@ -119,7 +135,8 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
     engine = engine or spec.engine
     meta = {"sweep": spec.name, "spec": str(spec.path), "spec_digest": spec.digest,
             "cases": len(cases), "engine": engine, "executor": executor.describe(),
-            "kernel_here": native.describe(),  # the batched engine's on this machine
+            "kernel": kernel,  # asked for; and what "auto" runs on this machine:
+            "kernel_here": native.describe(),
             "chunk_size": chunk_size or spec.chunk_size,
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds"), "resumed_with_done": len(cases) - len(todo)}
@@ -128,7 +145,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
     t0 = time.perf_counter()
     compute = 0.0
     try:
-        fn = functools.partial(run_chunk, engine=engine)
+        fn = functools.partial(run_chunk, engine=engine, kernel=kernel)
         for i, result in executor.as_completed(fn, chunks):
             journal.append(result["rows"])
             compute += result["compute_s"]
@@ -164,7 +181,8 @@ def run_spec_file(path: str | Path, out_dir: Path, *, workers: int | None = None
                          progress=progress)
 
 
-def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60) -> dict[str, Any]:
+def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
+             kernel: str = "auto") -> dict[str, Any]:
     """The dry run: how many cases, chunks and plant-steps, and about how long.
 
     The loop's rate is measured here, for each controller, on one chunk-sized batch of the
@@ -188,7 +206,7 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60) -> dict[s
                                      scenario="step" if c.scenario == "road" else c.scenario)
                  for i in range(n)]
         t0 = time.perf_counter()
-        run_chunk(probe, spec.engine)
+        run_chunk(probe, spec.engine, kernel)
         rate = n * calibrate_ticks / (time.perf_counter() - t0)
         rates[name] = rate
         seconds += steps[name] / rate

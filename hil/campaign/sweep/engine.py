@@ -171,9 +171,10 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None
     return _rows([case], [row])[0], signals
 
 
-def run_chunk(cases: Sequence[Case], engine: str = "batched") -> dict[str, Any]:
+def run_chunk(cases: Sequence[Case], engine: str = "batched",
+              kernel: str = "auto") -> dict[str, Any]:
     """Run a chunk of cases; ``{"rows": [...], "cases", "plant_steps", "compute_s",
-    "loop_s", "roads_s"}``.
+    "loop_s", "roads_s"}``. ``kernel`` is the batched engine's (see :func:`run_group`).
 
     The rows are in the chunk's order. ``compute_s`` is this call's wall time on the worker
     (the executors' per-chunk overhead is measured against it), ``loop_s`` and ``roads_s``
@@ -193,7 +194,8 @@ def run_chunk(cases: Sequence[Case], engine: str = "batched") -> dict[str, Any]:
                 rows_at[i] = run_case_scalar(c)
         for idx in groups.values():
             tm: dict[str, float] = {}
-            for i, row in zip(idx, run_group([cases[i] for i in idx], tm), strict=True):
+            for i, row in zip(idx, run_group([cases[i] for i in idx], tm, kernel),
+                                  strict=True):
                 rows_at[i] = row
             loop_s += tm["loop_s"]
             roads_s += tm["roads_s"]
