@@ -119,8 +119,8 @@ def road_hull_motions(road_class: str, speed_kmh: float, duration_s: float, dt_s
     (:func:`plant.road.hull_grid`, :func:`~plant.road.harmonics`,
     :func:`~plant.road.track_phases`, :func:`~plant.road.hull_spectra`), kept to the in-band
     harmonics; only the synthesis differs: the in-band harmonics are evaluated at the wanted
-    samples as one real matrix product (T × 2K) @ (2K × 7N) instead of 7N inverse FFTs over
-    the whole period, which is ~40 times cheaper for 1 s runs (1000 seeds, 1 s at 1 kHz,
+    samples as real matrix products (T × 2K) @ (2K × 7N), in blocks of one shape
+    (:func:`_synthesise`), instead of 7N inverse FFTs over the whole period, which is ~40 times cheaper for 1 s runs (1000 seeds, 1 s at 1 kHz,
     30 km/h: about 1 s).
     """
     seeds = [int(s) for s in seeds]
@@ -144,5 +144,32 @@ def road_hull_motions(road_class: str, speed_kmh: float, duration_s: float, dt_s
     ang = (2.0 * math.pi / n_points) * kj
     basis = np.concatenate([np.cos(ang), -np.sin(ang)]).T  # (T, 2K)
     coef = np.concatenate([chans.real, chans.imag], axis=2)  # (7, N, 2K)
-    out = basis @ coef.reshape(-1, 2 * band.size).T  # (T, 7N)
-    return HullMotionBatch(t, out.reshape(grid.n_out, 7, len(seeds)))
+    return HullMotionBatch(t, _synthesise(basis, coef))
+
+
+#: seeds per matrix product of :func:`road_hull_motions`' synthesis (see :func:`_synthesise`)
+SYNTH_SEEDS = 32
+
+
+def _synthesise(basis: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """(T, 7, N) samples ``basis @ coef`` per seed, in products of one fixed shape.
+
+    A BLAS matrix product's rounding depends on its shape: its kernels and its threads
+    split rows and columns by size, and an edge row is summed another way (seen with
+    OpenBLAS on AVX2: one product of 7·N columns gave a seed's samples 1 ulp apart for N = 1
+    and N = 6, so a sweep case's result depended on its chunk). So every product here is
+    (T, 2K) @ (2K, 7·SYNTH_SEEDS), the last one padded with zeros, and a seed's numbers
+    are the same in any batch and at any place in it (tests/plant/test_plant_batch.py);
+    it costs about what one product of the whole batch did (measured here for 250 seeds
+    of 10 s: 0.42 s in blocks of 32, 0.41 s in one).
+    """
+    chans, n, k2 = coef.shape
+    out = np.empty((basis.shape[0], chans, n))
+    block = np.zeros((k2, chans, SYNTH_SEEDS))  # columns: channel-major, seed-minor
+    for i0 in range(0, n, SYNTH_SEEDS):
+        m = min(SYNTH_SEEDS, n - i0)
+        block[:, :, :m] = coef[:, i0:i0 + m, :].transpose(2, 0, 1)
+        block[:, :, m:] = 0.0
+        prod = basis @ block.reshape(k2, -1)  # (T, 7·SYNTH_SEEDS)
+        out[:, :, i0:i0 + m] = prod.reshape(-1, chans, SYNTH_SEEDS)[:, :, :m]
+    return out

@@ -18,18 +18,37 @@ def make(i: int, **f):
     return case_from_factors(i, {**base, **f})
 
 
+@pytest.mark.parametrize("kernel", ["auto", "numpy"])
 @pytest.mark.parametrize("controller", ["smc_rbf", "smc_rbf_paper", "smc", "pid"])
-def test_a_case_gives_the_same_row_in_any_chunk(controller):
+def test_a_case_gives_the_same_row_in_any_chunk(controller, kernel):
     probe = make(7, controller=controller, **{"mismatch.inertia": 1.1})
     others = [make(i, controller=controller) for i in range(5)] + [
         make(9, controller=controller, road_class="D", speed_kmh=20.0),
         make(10, controller=controller, **{"mismatch.friction": 0.5}),
         make(11, controller="pid" if controller != "pid" else "smc")]
-    alone = run_chunk([probe])["rows"][0]
-    first = run_chunk([probe] + others)["rows"][0]
-    middle = run_chunk(others[:3] + [probe] + others[3:])["rows"][3]
-    last = run_chunk(others + [probe])["rows"][-1]
+    alone = run_chunk([probe], kernel=kernel)["rows"][0]
+    first = run_chunk([probe] + others, kernel=kernel)["rows"][0]
+    middle = run_chunk(others[:3] + [probe] + others[3:], kernel=kernel)["rows"][3]
+    last = run_chunk(others + [probe], kernel=kernel)["rows"][-1]
     assert alone == first == middle == last  # bit for bit: floats compared with ==
+
+
+def test_column_sums_do_not_depend_on_the_batch_size():
+    """The networks' Σ over nodes (batched_base.sum_rows) adds row after row for a batch of
+    one too; numpy's own sum of one column is pairwise from 8 rows on."""
+    import numpy as np
+
+    from hil.campaign.sweep.batched_base import sum_rows
+
+    rng = np.random.default_rng(5)
+    for rows in (3, 8, 11, 40):
+        x = rng.standard_normal((rows, 6)) * 10.0 ** rng.integers(-8, 8, (rows, 6))
+        seq = x[0].copy()
+        for r in x[1:]:
+            seq += r
+        assert np.array_equal(sum_rows(x), seq)
+        for j in range(6):
+            assert sum_rows(np.ascontiguousarray(x[:, j:j + 1]))[0] == seq[j], (rows, j)
 
 
 def test_groups_split_by_what_a_batch_must_share():

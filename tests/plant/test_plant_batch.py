@@ -108,6 +108,23 @@ def test_hull_motion_batch_checks():
     assert_allclose(hb.motion(1).pitch_rad, 2.0 * a.pitch_rad)
 
 
+def test_a_seeds_road_is_the_same_bits_in_any_batch_at_any_place():
+    """The sweep's rule "a case's result depends on the case alone" starts here: BLAS
+    rounds a product by its shape, so the synthesis must not (plant.batch.hull._synthesise).
+    Batches of 1, 6, 33 and 70 seeds put seed 7 first, in the middle, last and in a second
+    product."""
+    from plant.batch.hull import SYNTH_SEEDS
+
+    alone = road_hull_motions("E", 30.0, 0.4, 1e-3, [7]).samples[:, :, 0]
+    others = list(range(100, 200))
+    for size, place in ((6, 0), (6, 3), (6, 5), (SYNTH_SEEDS + 1, SYNTH_SEEDS),
+                        (70, 40), (70, 69)):
+        seeds = others[:size - 1]
+        seeds.insert(place, 7)
+        got = road_hull_motions("E", 30.0, 0.4, 1e-3, seeds).samples[:, :, place]
+        assert np.array_equal(got, alone), (size, place)
+
+
 @pytest.mark.parametrize("speed", [30.0, 0.0])
 def test_road_hull_motions_equal_hull_motion_per_seed(speed):
     seeds = [0, 7, 123]

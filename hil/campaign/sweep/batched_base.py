@@ -28,9 +28,23 @@ import numpy as np
 
 from hil.controllers import Controller, InertialEstimator, Reference
 
-__all__ = ["BatchController", "BatchTorques", "batch_switch"]
+__all__ = ["BatchController", "BatchTorques", "batch_switch", "sum_rows"]
 
 BatchTorques = tuple[np.ndarray, np.ndarray]
+
+
+def sum_rows(x: np.ndarray) -> np.ndarray:
+    """Σ over axis 0 of a (rows, N) block, row after row, in every column alike.
+
+    numpy's ``x.sum(axis=0)`` adds row after row when N > 1, but for one column (a
+    contiguous run of rows) it sums pairwise from 8 rows on, which rounds differently: a
+    batch of one would then not give a case the numbers it gets in any larger batch."""
+    if x.shape[1] != 1:
+        return x.sum(axis=0)
+    out = x[0].copy()
+    for row in x[1:]:
+        out += row
+    return out
 
 
 def batch_switch(kind: str, s: np.ndarray, phi: float) -> np.ndarray:

@@ -20,6 +20,7 @@ import numpy as np
 from hil.controllers import SmcRbfController
 from hil.controllers.smc_rbf import AxisNetwork, scaled_rate
 
+from .batched_base import sum_rows
 from .batched_model import BatchNominalMass
 from .batched_smc import BatchSlidingMode
 
@@ -76,11 +77,11 @@ class BatchAxisNetwork:
         sj *= self.k_exp
         np.exp(sj, out=sj)
         tmp = self._tmp
-        # sums over axis 0 of a C-ordered block: row after row, the scalar's order, and the
-        # same in every column whatever the batch size (einsum's is not: a case's result
-        # must not depend on its chunk)
-        p = np.multiply(self.w, sig, out=tmp).sum(axis=0)  # w[0]·1 + Σ w_j σ_j
-        self.norm2 = np.multiply(sig, sig, out=tmp).sum(axis=0)  # 1 + Σ σ_j²
+        # sums row after row: the scalar's order, and the same in every column whatever the
+        # batch size (sum_rows; einsum's is not: a case's result must not depend on its
+        # chunk)
+        p = sum_rows(np.multiply(self.w, sig, out=tmp))  # w[0]·1 + Σ w_j σ_j
+        self.norm2 = sum_rows(np.multiply(sig, sig, out=tmp))  # 1 + Σ σ_j²
         self.p_raw = p
         return np.clip(p, -self.p_max, self.p_max)
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from hil.controllers import PaperSmcRbfController
 
+from .batched_base import sum_rows
 from .batched_model import BatchNominalMass
 from .batched_smc import BatchSlidingMode
 
@@ -109,7 +110,7 @@ class BatchPaperSmcRbf(BatchSlidingMode):
         w2 += np.multiply(sig, a2, out=self._tmp)
         wmax = self._wmax
         if wmax is not None:
-            nrm = np.sqrt((w1 * w1).sum(axis=0) + (w2 * w2).sum(axis=0))
+            nrm = np.sqrt(sum_rows(w1 * w1) + sum_rows(w2 * w2))
             over = nrm > wmax
             if over.any():
                 f = np.where(over, wmax / np.where(over, nrm, 1.0), 1.0)
@@ -123,10 +124,10 @@ class BatchPaperSmcRbf(BatchSlidingMode):
         self._adapt(dt)
         buf = self._sig_buf[0] if self._sig_prev is not self._sig_buf[0] else self._sig_buf[1]
         sig = batch_rbf_layer((e1, e2, q1, q2), self._centres, self._b, out=buf)
-        # P̂ = Ŵᵀσ(x), Eq. 9: sums over axis 0 of a C-ordered block, row after row, the same
-        # in every column whatever the batch size (a case's result must not depend on it)
-        p1 = np.multiply(self._w1, sig, out=self._tmp).sum(axis=0)
-        p2 = np.multiply(self._w2, sig, out=self._tmp).sum(axis=0)
+        # P̂ = Ŵᵀσ(x), Eq. 9: sums row after row, the same in every column whatever the
+        # batch size (sum_rows: a case's result must not depend on it)
+        p1 = sum_rows(np.multiply(self._w1, sig, out=self._tmp))
+        p2 = sum_rows(np.multiply(self._w2, sig, out=self._tmp))
         self._sig_prev = sig
         self._s_prev = (s1, s2)
         return p1, p2
