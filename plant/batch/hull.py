@@ -120,8 +120,8 @@ def road_hull_motions(road_class: str, speed_kmh: float, duration_s: float, dt_s
     :func:`~plant.road.track_phases`, :func:`~plant.road.hull_spectra`), kept to the in-band
     harmonics; only the synthesis differs: the in-band harmonics are evaluated at the wanted
     samples as real matrix products (T × 2K) @ (2K × 7N), in blocks of one shape
-    (:func:`_synthesise`), instead of 7N inverse FFTs over the whole period, which is ~40 times cheaper for 1 s runs (1000 seeds, 1 s at 1 kHz,
-    30 km/h: about 1 s).
+    (:func:`_synthesise`), instead of 7N inverse FFTs over the whole period, which is ~40
+    times cheaper for 1 s runs (1000 seeds, 1 s at 1 kHz, 30 km/h: about 1 s).
     """
     seeds = [int(s) for s in seeds]
     if not seeds:
