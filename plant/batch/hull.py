@@ -158,10 +158,13 @@ def _synthesise(basis: np.ndarray, coef: np.ndarray) -> np.ndarray:
     split rows and columns by size, and an edge row is summed another way (seen with
     OpenBLAS on AVX2: one product of 7·N columns gave a seed's samples 1 ulp apart for N = 1
     and N = 6, so a sweep case's result depended on its chunk). So every product here is
-    (T, 2K) @ (2K, 7·SYNTH_SEEDS), the last one padded with zeros, and a seed's numbers
-    are the same in any batch and at any place in it (tests/plant/test_plant_batch.py);
-    it costs about what one product of the whole batch did (measured here for 250 seeds
-    of 10 s: 0.42 s in blocks of 32, 0.41 s in one).
+    (T, 2K) @ (2K, 7·SYNTH_SEEDS), the last one padded with zeros. That a seed's place
+    among the columns of one product does not change its rounding is what was measured
+    (OpenBLAS here, one or two threads, every place of 8-, 16- and 32-seed products), not
+    a promise of BLAS: tests/plant/test_plant_batch.py holds a seed's road to the same bits
+    in batches of several sizes and places, so a BLAS that breaks it fails there. Cost,
+    measured here for 250 seeds of 10 s: the products 0.42 s in blocks of 32 against
+    0.41 s in one, the whole road_hull_motions 0.72 s against 0.63 s (the block copies).
     """
     chans, n, k2 = coef.shape
     out = np.empty((basis.shape[0], chans, n))
