@@ -8,12 +8,14 @@ import time
 from pathlib import Path
 
 from hil.errors import ConfigError
+from hil.run.interrupt import stop_on_signals
 
 DESCRIPTION = """\
 Run every case of a campaign file (factors as a grid, a seeded random sample, or both;
 configs/sweeps/) as batched closed loops on all cores of this machine or on a Dask
 cluster, writing one row per case (results.csv, results.parquet), summary.md and figures.
-An interrupted campaign continues with --resume DIR (finished cases are not run again)."""
+An interrupted campaign (Ctrl-C, SIGINT or SIGTERM: exit 130) continues with --resume DIR
+(finished cases are not run again)."""
 
 EPILOG = """\
 examples:
@@ -57,8 +59,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
               f"{est['workers']} worker{'s' * (est['workers'] != 1)}")
         return 0
     cases = spec.cases()  # every case valid before anything starts
-    with executors.make_executor(args.executor, scheduler=args.scheduler,
-                                 workers=args.workers) as ex:
+    # SIGINT and SIGTERM stop the campaign the same way, also where SIGINT came in ignored
+    # (a background job, nohup): the workers stop, the journal keeps every finished case
+    with stop_on_signals(_interrupt), executors.make_executor(
+            args.executor, scheduler=args.scheduler, workers=args.workers) as ex:
         print(f"sweep {spec.name}: {spec.n_cases} cases -> {out} ({ex.describe()})",
               file=sys.stderr)
         try:
@@ -77,6 +81,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print("  written: " + ", ".join(res.files[:4]) + (" and figures/" if len(res.files) > 4
                                                       else ""))
     return 0
+
+
+def _interrupt(signal_name: str) -> None:
+    raise KeyboardInterrupt(signal_name)
 
 
 def _with_chunk(spec, chunk_size: int):  # noqa: ANN001, ANN202

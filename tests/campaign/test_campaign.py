@@ -1,8 +1,8 @@
 """A whole campaign: rows on disk as chunks return, resume, and the same files either way.
 
-The interrupted campaign is a real ``hil sweep`` process sent SIGINT after its first chunk
-is on disk; resumed, it must write the very bytes of results.csv and results.parquet that
-an uninterrupted run writes. Every subprocess is bounded by a timeout.
+The interrupted campaign is a real ``hil sweep`` process sent SIGINT or SIGTERM after its
+first chunk is on disk; resumed, it must write the very bytes of results.csv and
+results.parquet that an uninterrupted run writes. Every subprocess is bounded by a timeout.
 """
 
 from __future__ import annotations
@@ -142,8 +142,14 @@ def hil_sweep(*args: str) -> list[str]:
     return [sys.executable, "-m", "hil", "sweep", *args]
 
 
-@pytest.mark.parametrize("workers", ["1", "2"])
-def test_sigint_then_resume_writes_the_uninterrupted_files(tmp_path, workers):
+def _as_a_background_job() -> None:
+    """A shell's background job (or nohup) starts with SIGINT ignored; hil sweep must stop
+    on it all the same (it did not: it ran to the end)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize(("workers", "signame"), [("1", "SIGINT"), ("2", "SIGTERM")])
+def test_sigint_then_resume_writes_the_uninterrupted_files(tmp_path, workers, signame):
     spec = spec_file(tmp_path, chunk=2, duration=1.0, seeds=5)  # 20 cases, 10 chunks
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     whole, cut = tmp_path / "whole", tmp_path / "cut"
@@ -152,7 +158,8 @@ def test_sigint_then_resume_writes_the_uninterrupted_files(tmp_path, workers):
                    capture_output=True)
     proc = subprocess.Popen(hil_sweep(str(spec), "--out", str(cut), "--workers", workers,
                                       "--no-figures"), env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_as_a_background_job)
     try:
         deadline = time.monotonic() + 240
         journal = cut / "journal.csv"
@@ -162,7 +169,7 @@ def test_sigint_then_resume_writes_the_uninterrupted_files(tmp_path, workers):
             if proc.poll() is not None:
                 pytest.fail(f"finished before the interrupt: {proc.communicate()}")
             time.sleep(0.05)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(getattr(signal, signame))
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:

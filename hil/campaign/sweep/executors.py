@@ -85,8 +85,10 @@ class Executor(abc.ABC):
 
 
 def _ignore_sigint() -> None:
-    """Pool workers leave Ctrl-C to the parent, which stops them (no tracebacks)."""
+    """Pool workers leave Ctrl-C to the parent, which stops them (no tracebacks); SIGTERM
+    (the pool's terminate) ends them at once, whatever handler the parent had set."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _indexed(fn: Callable[[Any], Any], item: tuple[int, Any]) -> tuple[int, Any]:
