@@ -84,7 +84,7 @@ class Executor(abc.ABC):
         self.close()
 
 
-def _ignore_sigint() -> None:
+def _worker_signals() -> None:
     """Pool workers leave Ctrl-C to the parent, which stops them (no tracebacks); SIGTERM
     (the pool's terminate) ends them at once, whatever handler the parent had set."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -111,7 +111,7 @@ class LocalExecutor(Executor):
         if self._pool is None:
             methods = multiprocessing.get_all_start_methods()
             ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-            self._pool = ctx.Pool(self.workers, initializer=_ignore_sigint)
+            self._pool = ctx.Pool(self.workers, initializer=_worker_signals)
         return self._pool
 
     def as_completed(self, fn: Callable[[Any], Any], items: Sequence[Any]
