@@ -41,7 +41,9 @@ RESULTS_CSV = "results.csv"
 RESULTS_PARQUET = "results.parquet"
 COLUMNS: tuple[str, ...] = ("index", "case", *FACTORS, *METRICS)
 
-_STR = {"case", "controller", "preset", "scenario", "road_class", "excitation", "ended"}
+# the text columns: "mismatch" is the factor's normalised text ("nominal", "inertia=1.3,...")
+_STR = {"case", "controller", "preset", "scenario", "road_class", "excitation", "mismatch",
+        "ended"}
 _INT = {"index", "seed", "end_stop_hits", "controller_clipped_ticks", "wire_clipped_commands",
         "safe_state_entries"}
 _BOOL = {"quantize_wire", "az.diverged", "el.diverged"}
@@ -141,18 +143,29 @@ def _scan(path: Path) -> Iterator[tuple[dict[str, Any], int, int]]:
             raise ConfigError(f"{path}: written by another version of hil sweep (other "
                               "columns); start a new campaign directory")
         offset = len(header)
-        for raw in fh:
+        for line_no, raw in enumerate(fh, start=2):
             length = len(raw)
-            if raw.endswith(b"\n"):
-                try:
-                    cells = next(csv.reader([raw.decode("utf-8")]))
-                    if len(cells) == len(COLUMNS):
-                        row = {c: _parse(k, s) for c, k, s in zip(COLUMNS, kinds, cells,
-                                                                  strict=True)}
-                        yield row, offset, length
-                except (ValueError, StopIteration, UnicodeDecodeError):
-                    pass
+            if raw.endswith(b"\n"):  # a line without its newline was cut short: ignored
+                yield _parse_line(path, line_no, raw, kinds), offset, length
             offset += length
+
+
+def _parse_line(path: Path, line_no: int, raw: bytes, kinds: list[str]) -> dict[str, Any]:
+    """One complete journal line, typed. A complete line that does not parse is not a
+    crash's cut (those have no newline): it is refused, naming the line and the column,
+    instead of the case silently counting as not run."""
+    column = None
+    try:
+        cells = next(csv.reader([raw.decode("utf-8")]))
+        if len(cells) != len(COLUMNS):
+            raise ValueError(f"{len(cells)} fields, {len(COLUMNS)} expected")
+        row = {}
+        for column, kind, cell in zip(COLUMNS, kinds, cells, strict=True):
+            row[column] = _parse(kind, cell)
+        return row
+    except (ValueError, StopIteration, UnicodeDecodeError) as exc:
+        where = f" column {column} ({KINDS[column]})" if column else ""
+        raise ConfigError(f"{path}:{line_no}:{where} cannot be read: {exc}") from None
 
 
 def iter_rows(path: Path) -> Iterator[dict[str, Any]]:
