@@ -116,6 +116,12 @@ def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     from hil.config.bus_profile import load_bus_profile
     from hil.config.faults import parse_faults
 
+    if args.controller != "dsp":  # hil loop, hil dsp: the software DSP's controller
+        from hil.cli.common import check_controller
+
+        impl_c = getattr(args, "dsp_impl", "python") == "c"
+        flag = "--dsp-impl c" if hasattr(args, "dsp_cpu") else "--impl c"
+        check_controller(args, c_port_flag=flag if impl_c else None)
     preset = _preset(args)
     if hasattr(args, "wait_dsp_s"):  # the plant side: hil loop, hil run
         _check_plant_options(args)

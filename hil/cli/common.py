@@ -12,9 +12,10 @@ from typing import Any
 
 from hil.cli.console import print_summary
 from hil.controllers import registry as controllers
+from hil.controllers.plugins import GROUP
 from hil.errors import ConfigError
 
-__all__ = ["add_run_options", "default_out", "prepare_out", "preset_from_args",
+__all__ = ["add_run_options", "check_controller", "default_out", "prepare_out", "preset_from_args",
            "print_summary", "scenario_spec"]
 
 MAX_DURATION_S = 86_400.0  # a day: a longer --duration-s is a typo (or milliseconds)
@@ -62,9 +63,11 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
                         "preset's mismatch section. The software DSP never sees it (its model "
                         "is the preset's model section)")
     if controller:
-        g.add_argument("--controller", default="smc_rbf", choices=controllers.NAMES,
-                       help="software controller (default: smc_rbf; smc_rbf_paper = the "
-                            "paper's network as printed)")
+        g.add_argument("--controller", default="smc_rbf", metavar="NAME",
+                       help=f"software controller: {', '.join(controllers.NAMES)}, an entry "
+                            f"point of {GROUP}, or module:Class (a Controller subclass on "
+                            "PYTHONPATH; docs/controllers.md) (default: smc_rbf; "
+                            "smc_rbf_paper = the paper's network as printed)")
     if out:
         g = p.add_argument_group("run directory")
         g.add_argument("--out", metavar="DIR", default=None,
@@ -76,6 +79,21 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
                        help="file name of the per-tick signals; the format by suffix: .csv "
                             "(default), .parquet (parquet extra), .mf4 (ASAM MDF 4, mdf "
                             "extra): both ~3-5x smaller than CSV")
+
+
+def check_controller(args: argparse.Namespace, *, c_port_flag: str | None = None) -> None:
+    """``--controller`` resolves (hil/controllers/registry.py), before anything is written;
+    with ``c_port_flag`` (the ``--dsp-impl c`` given) it must also have a C port."""
+    from hil.run.factory import resolve_controller
+
+    resolve_controller(args.controller)
+    if c_port_flag is not None:
+        try:
+            controllers.c_port(args.controller)
+        except ValueError as exc:
+            python = c_port_flag.replace(" c", " python")
+            raise ConfigError(f"{c_port_flag}: {exc}: it runs on the Python DSP "
+                              f"({python})") from None
 
 
 def scenario_spec(args: argparse.Namespace) -> Any:

@@ -6,6 +6,7 @@ import argparse
 
 from hil.cli.common import (
     add_run_options,
+    check_controller,
     prepare_out,
     preset_from_args,
     print_summary,
@@ -18,6 +19,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from hil.record.signals_file import check_signals_name
     from hil.run import sim
 
+    check_controller(args)
     preset = preset_from_args(args)
     spec = scenario_spec(args)
     check_signals_name(args.signals)

@@ -57,6 +57,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
               f"roads about {est['roads_s']:.3g} s")
         print(f"  estimated time: about {format_duration(est['estimated_s'])} on "
               f"{est['workers']} worker{'s' * (est['workers'] != 1)}")
+        for note in est["notes"]:
+            print(f"  note: {note}")
         return 0
     cases = spec.cases()  # every case valid before anything starts
     # SIGINT and SIGTERM stop the campaign the same way, also where SIGINT came in ignored
@@ -78,6 +80,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
           f"in {res.chunks} chunks) in {res.wall_s:.1f} s")
     if res.note:
         print(f"  note: {res.note}")
+    for note in res.notes:
+        print(f"  note: {note}")
     print("  written: " + ", ".join(res.files[:4]) + (" and figures/" if len(res.files) > 4
                                                       else ""))
     return 0

@@ -138,8 +138,12 @@ def load_preset(name_or_path: str) -> Preset:
     controllers = data.get("controllers") or {}
     if not isinstance(controllers, dict):
         raise ConfigError(f"{path}: controllers must be a mapping")
-    check_keys(controllers, set(controller_registry.NAMES), "controllers", path)
     for name, gains in controllers.items():
+        # a built-in, an entry point or module:Class (hil/controllers/registry.py)
+        try:
+            controller_registry.resolve(name)
+        except ValueError as exc:
+            raise ConfigError(f"{path}: unknown key controllers.{exc}") from None
         if not isinstance(gains, dict):
             raise ConfigError(f"{path}: controllers.{name} must be a mapping of gains")
         _validate_gains(name, gains, path)

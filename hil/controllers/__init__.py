@@ -19,10 +19,10 @@ from .base import (
     Reference,
     StepReference,
 )
-from .gains import PaperSmcRbfGains, PidGains, SmcGains, SmcRbfGains
+from .gains import Gains, PaperSmcRbfGains, PidGains, SmcGains, SmcRbfGains
 from .model import DspModel
 from .pid import PidController
-from .registry import NAMES, REGISTRY, entry, gains_from_dict
+from .registry import NAMES, REGISTRY, ControllerLookupError, entry, gains_from_dict, resolve
 from .smc import PlainSmcController, SlidingModeController
 from .smc_rbf import SmcRbfController
 from .smc_rbf_paper import PaperSmcRbfController
@@ -30,6 +30,7 @@ from .smc_rbf_paper import PaperSmcRbfController
 __all__ = [
     "Controller",
     "ControllerError",
+    "ControllerLookupError",
     "MeasurementLike",
     "Reference",
     "StepReference",
@@ -37,6 +38,7 @@ __all__ = [
     "InertialEstimator",
     "NominalModel",
     "DspModel",
+    "Gains",
     "SmcGains",
     "SmcRbfGains",
     "PaperSmcRbfGains",
@@ -52,6 +54,7 @@ __all__ = [
     "REGISTRY",
     "NAMES",
     "make_controller",
+    "resolve",
 ]
 
 CONTROLLER_NAMES = NAMES  # the registry's (hil/controllers/registry.py)
@@ -77,8 +80,8 @@ def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | 
                     reference: Reference | object,
                     model: NominalModel | MassMatrixFn | None,
                     dt_s: float, *, gravity: GravityFn | None = None) -> Controller:
-    """Build controller ``name`` (one of :data:`NAMES`: "smc_rbf_paper", "smc_rbf", "smc",
-    "pid").
+    """Build controller ``name``: a built-in of :data:`NAMES` ("smc_rbf_paper", "smc_rbf",
+    "smc", "pid"), an entry point or ``module:Class`` (hil/controllers/registry.py).
 
     Parameters
     ----------
@@ -113,8 +116,11 @@ def make_controller(name: str, gains: Mapping[str, Any] | SmcGains | PidGains | 
         raise ValueError(f"controllers.dt_s must be > 0, got {dt_s!r}")
     g = gains_from_dict(name, gains) if gains is None or isinstance(gains, Mapping) else gains
     # plain SMC is the ablation: it must not be handed a network's gains by mistake
-    if not isinstance(g, e.gains) or (name == "smc" and isinstance(g, (SmcRbfGains,
-                                                                        PaperSmcRbfGains))):
+    if e.gains is None:
+        if g is not None:
+            raise TypeError(f"controllers.{name} takes no gains, got {type(g).__name__}")
+    elif not isinstance(g, e.gains) or (name == "smc" and isinstance(g, (SmcRbfGains,
+                                                                          PaperSmcRbfGains))):
         raise TypeError(f"controllers.{name} needs {e.gains.__name__}, got {type(g).__name__}")
     if e.needs_mass_matrix and (model is None or model.mass_matrix is _no_mass_matrix):
         raise ValueError(f"controllers.{name} needs a model with mass_matrix, got None")

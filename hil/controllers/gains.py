@@ -18,7 +18,7 @@ from typing import Any, ClassVar, TypeVar
 
 from .checks import Pair, choice, flag, number, pair
 
-__all__ = ["SmcGains", "SmcRbfGains", "PaperSmcRbfGains", "PidGains"]
+__all__ = ["Gains", "SmcGains", "SmcRbfGains", "PaperSmcRbfGains", "PidGains"]
 
 _T = TypeVar("_T", bound="Gains")
 

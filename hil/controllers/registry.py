@@ -1,19 +1,38 @@
-"""The one list of software controllers: name -> gains type and constructor.
+"""The one list of software controllers: name -> gains type, constructor and ports.
 
-Every other place that needs the names (presets, the command line, the tuner, the
-reproduction) reads them from here; adding a controller is one entry.
+Every other place that needs a controller (presets, the command line, the sweep, the
+tuner, the reproduction) resolves its name here (:func:`resolve`), in this order:
+
+1. a built-in (:data:`REGISTRY`; adding one is one row here);
+2. an entry point of the group ``stabilizer_hil.controllers`` (an installed package's
+   ``name = "module:Class"``, python-can's ``can.interface`` pattern; a built-in name wins);
+3. ``module:Class``: the class itself, its module importable on ``PYTHONPATH``.
+
+hil/controllers/plugins.py checks what an outside class must provide; docs/controllers.md
+says how to write one. A controller's gains come from the preset's ``controllers.<name>``
+mapping, ``<name>`` being the name it was resolved by (the built-in or entry-point name, or
+the ``module:Class`` text as written), else from its gains type's defaults.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 from types import MappingProxyType
 from typing import Any
 
 from .base import Controller, NominalModel, Reference
 from .gains import Gains, PaperSmcRbfGains, PidGains, SmcGains, SmcRbfGains
 from .pid import PidController
+from .plugins import (
+    GROUP,
+    ControllerLookupError,
+    PluginClass,
+    entry_point_names,
+    entry_point_target,
+    load_class,
+)
 from .smc import PlainSmcController
 from .smc_rbf import SmcRbfController
 from .smc_rbf_paper import PaperSmcRbfController
@@ -21,45 +40,116 @@ from .smc_rbf_paper import PaperSmcRbfController
 
 @dataclass(frozen=True)
 class ControllerEntry:
-    """How to build one controller.
+    """How to build one controller, and where else its law exists.
 
-    ``needs_mass_matrix``: the controller uses the nominal model's M(q) (the SMCs do).
+    ``gains``: its gains type, or None (it takes none). ``needs_mass_matrix``: the
+    controller uses the nominal model's M(q) (the SMCs do). ``c_port``: the DSP kit's port
+    of the law, ``hil/dspkit/c/ctrl_<c_port>.c`` (None: Python only; ``hil loop --dsp-impl
+    c`` and ``hil dsp --impl c`` refuse it). ``batched``: the sweep engine has a batched
+    twin of it (hil/campaign/sweep/batched_registry.py; False: ``hil sweep`` runs its cases
+    one by one on the scalar loop). ``source``: "built-in", or where an outside one came
+    from. tests/dspkit/test_dspkit_kit.py and tests/campaign/test_batched_controllers.py
+    hold the built-ins' ``c_port`` and ``batched`` to what exists.
     """
 
     name: str
     label: str
-    gains: type[Gains]
+    gains: type[Gains] | None
     build: Callable[[Any, Reference | object, Any, float], Controller]
     needs_mass_matrix: bool
+    c_port: str | None = None
+    batched: bool = False
+    source: str = "built-in"
 
 
 REGISTRY: Mapping[str, ControllerEntry] = MappingProxyType({
     # the paper's Eqs. 9-15 as printed (typos fixed as documented): the reproduction's
     "smc_rbf_paper": ControllerEntry("smc_rbf_paper", "SMC-RBF (paper)", PaperSmcRbfGains,
-                                     PaperSmcRbfController, True),
+                                     PaperSmcRbfController, True, "smc_rbf_paper", True),
     # the network redesigned for the disturbances the plant has (hil/controllers/smc_rbf.py)
-    "smc_rbf": ControllerEntry("smc_rbf", "SMC-RBF", SmcRbfGains, SmcRbfController, True),
+    "smc_rbf": ControllerEntry("smc_rbf", "SMC-RBF", SmcRbfGains, SmcRbfController, True,
+                               "smc_rbf", True),
     # plain SMC: the ablation of either network (on the bench: smc_rbf's gains, network off)
-    "smc": ControllerEntry("smc", "SMC", SmcGains, PlainSmcController, True),
-    "pid": ControllerEntry("pid", "PID", PidGains, PidController, False),
+    "smc": ControllerEntry("smc", "SMC", SmcGains, PlainSmcController, True, "smc", True),
+    "pid": ControllerEntry("pid", "PID", PidGains, PidController, False, "pid", True),
 })
 
-#: the controller names, in the order tables and figures show them
+#: the built-in controller names, in the order tables and figures show them
 NAMES: tuple[str, ...] = tuple(REGISTRY)
 
 
-def entry(name: str) -> ControllerEntry:
-    """The registry entry of ``name``; ``ValueError`` naming the known ones otherwise."""
-    try:
+def known_names() -> str:
+    """What a controller name may be, for the one-line refusal of an unknown one."""
+    eps = entry_point_names()
+    return (f"a built-in ({', '.join(NAMES)}), an entry point of {GROUP} (installed: "
+            f"{', '.join(eps) if eps else 'none'}), or module:Class (a hil.controllers."
+            "Controller subclass importable on PYTHONPATH; docs/controllers.md)")
+
+
+def _row(name: str, plugin: PluginClass) -> ControllerEntry:
+    return ControllerEntry(name, plugin.label, plugin.gains, plugin.cls,
+                           plugin.needs_mass_matrix, source=plugin.source)
+
+
+@lru_cache(maxsize=64)
+def resolve(name: str) -> ControllerEntry:
+    """The registry row of controller ``name`` (built-in, entry point, or module:Class).
+
+    Raises :class:`ControllerLookupError` (a ``ValueError``, one line) for a name that does
+    not resolve or a class that does not provide what a controller must.
+    """
+    if not isinstance(name, str) or not name:
+        raise ControllerLookupError(repr(name), f"not a controller name; give {known_names()}")
+    if name in REGISTRY:
         return REGISTRY[name]
-    except KeyError:
-        raise ValueError(f"controllers.name must be one of {', '.join(NAMES)}, "
-                         f"got {name!r}") from None
+    target = entry_point_target(name)
+    if target is not None:
+        return _row(name, load_class(name, target, f"entry point {GROUP}: {name} = {target}"))
+    if ":" in name:
+        return _row(name, load_class(name, name, name))
+    raise ControllerLookupError(name, f"not a known controller; give {known_names()}")
 
 
-def gains_from_dict(name: str, d: Mapping[str, Any] | None) -> Gains:
-    """Validated gains for controller ``name`` from a mapping (missing keys: defaults)."""
-    return entry(name).gains.from_dict(d)
+def entry(name: str) -> ControllerEntry:
+    """The row of ``name`` (:func:`resolve`), refused as ``controllers.name ...``."""
+    try:
+        return resolve(name)
+    except ControllerLookupError as exc:
+        raise ValueError(f"controllers.name {exc}") from None
 
 
-__all__ = ["REGISTRY", "NAMES", "ControllerEntry", "entry", "gains_from_dict", "NominalModel"]
+def gains_from_dict(name: str, d: Mapping[str, Any] | None) -> Gains | None:
+    """Validated gains for controller ``name`` from a mapping (missing keys: defaults).
+
+    A controller without a gains type takes no gains (None; a non-empty mapping is
+    refused). An outside gains type that keeps the default ``KEY`` has its errors named
+    ``controllers.<name>.<key>`` like the built-ins'.
+    """
+    e = entry(name)
+    if e.gains is None:
+        if d:
+            raise ValueError(f"controllers.{name} takes no gains (its class has no "
+                             f"gains_type), got {', '.join(map(str, d))}")
+        return None
+    try:
+        return e.gains.from_dict(d)
+    except (ValueError, TypeError) as exc:
+        text = str(exc)
+        if e.source != "built-in" and e.gains.KEY == Gains.KEY:
+            text = text.replace(f"{Gains.KEY}.", f"controllers.{name}.", 1)
+        raise type(exc)(text) from None
+
+
+def c_port(name: str) -> str:
+    """The DSP kit's law of ``name`` (``ctrl_<c_port>.c``); ``ValueError`` in one line when
+    it has none (it runs on the Python DSP only)."""
+    e = entry(name)
+    if e.c_port is None:
+        ported = ", ".join(n for n, r in REGISTRY.items() if r.c_port is not None)
+        raise ValueError(f"controller {name} has no C port (the DSP kit has {ported}; "
+                         "docs/controllers.md says how to port one)")
+    return e.c_port
+
+
+__all__ = ["REGISTRY", "NAMES", "ControllerEntry", "ControllerLookupError", "c_port", "entry",
+           "gains_from_dict", "known_names", "resolve", "NominalModel"]

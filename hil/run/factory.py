@@ -13,6 +13,7 @@ from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
 from hil.controllers import Controller, NominalModel
 from hil.controllers.model import DspModel
+from hil.controllers.registry import ControllerEntry, ControllerLookupError, resolve
 from hil.errors import ConfigError
 from plant import Plant
 
@@ -35,17 +36,31 @@ def nominal_model(model: DspModel) -> NominalModel:
 def make_controller(preset: Preset, scenario: Scenario, name: str) -> Controller:
     """The software controller ``name`` with the preset's gains for this scenario.
 
-    It reads ``preset.model`` (the DSP's nominal model), the gains and the rate: never
-    ``preset.plant`` nor ``preset.mismatch`` (tests/hil/test_dsp_model.py checks it).
+    ``name`` resolves through hil/controllers/registry.py (a built-in, an entry point or
+    ``module:Class``); its gains are the preset's ``controllers.<name>``, else its gains
+    type's defaults. It reads ``preset.model`` (the DSP's nominal model), the gains and the
+    rate: never ``preset.plant`` nor ``preset.mismatch`` (tests/hil/test_dsp_model.py
+    checks it).
     """
     from hil import controllers
 
-    if name not in controllers.NAMES:
-        raise ConfigError(f"--controller must be one of {', '.join(controllers.NAMES)}, "
-                          f"got {name!r}")
+    entry = resolve_controller(name)
     gains = preset.controllers.get(name, {})
     try:
         return controllers.make_controller(
             name, gains, scenario.reference, nominal_model(preset.model), preset.dt_s)
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"{preset.path}: {exc}") from None
+    except Exception as exc:  # an outside class's constructor failed: one line, not a trace
+        if entry.source == "built-in":
+            raise
+        raise ConfigError(f"--controller {name}: building it failed: "
+                          f"{type(exc).__name__}: {exc}") from None
+
+
+def resolve_controller(name: str) -> ControllerEntry:
+    """The registry row of ``name``; ``ConfigError("--controller ...")`` in one line."""
+    try:
+        return resolve(name)
+    except ControllerLookupError as exc:
+        raise ConfigError(f"--controller {exc}") from None

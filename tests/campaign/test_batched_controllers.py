@@ -191,9 +191,12 @@ def test_a_mismatch_changes_the_plant_not_the_batched_model():
     assert np.array_equal(a._mass(q, q)[0], b._mass(q, q)[0])
 
 
-def test_every_controller_has_a_batched_twin():
-    # when a controller joins hil/controllers/registry.py, its batched copy joins BATCHED
-    assert set(BATCHED) == set(registry.NAMES)
+def test_the_batched_twins_are_those_the_registry_rows_say():
+    # a law may have no batched twin (it then runs on the scalar loop, tests/campaign/
+    # test_outside_controllers.py); the built-ins' rows say which have one, and BATCHED
+    # holds exactly those
+    said = {name for name, row in registry.REGISTRY.items() if row.batched}
+    assert set(BATCHED) == said
 
 
 @pytest.mark.parametrize("lanes", [1, 4])

@@ -69,7 +69,8 @@ BAD = {
     "unknown top key": ("grids: {}", "s.yaml: unknown key grids"),
     "unknown factor": ("grid: {controler: [pid]}", "unknown factor grid.controler"),
     "bad level": ("grid: {controller: [pid, smc, lqr]}",
-                  "grid.controller[2] must be one of smc_rbf_paper, smc_rbf, smc, pid, got 'lqr'"),
+                  "grid.controller[2] must be a controller that resolves, got 'lqr': not a "
+                  "known controller; give a built-in (smc_rbf_paper, smc_rbf, smc, pid)"),
     "bad range": ("grid: {seed: {range: [0, 1.5]}}", "grid.seed.range must be [start, stop"),
     "empty levels": ("grid: {seed: []}", "grid.seed must have at least one level"),
     "negative speed": ("fixed: {speed_kmh: -3}", "fixed.speed_kmh must be > 0, got -3"),

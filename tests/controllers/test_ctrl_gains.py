@@ -64,7 +64,8 @@ def test_error_message_names_dotted_key() -> None:
         ("smc_rbf", {"width": -1, "tau_max_nm": 1}, r"controllers\.smc_rbf\.width must be > 0"),
         ("smc_rbf", {}, r"controllers\.smc_rbf\.output_max_nm must be given when tau_max_nm"),
         ("pid", {"integral_max_nm": 0}, r"controllers\.pid\.integral_max_nm must be > 0"),
-        ("lqr", {}, r"controllers\.name must be one of smc_rbf_paper, smc_rbf, smc, pid, got"),
+        ("lqr", {}, r"controllers\.name lqr: not a known controller; give a built-in "
+                    r"\(smc_rbf_paper, smc_rbf, smc, pid\), an entry point .* or module:Class"),
     ],
 )
 def test_validation_errors(name: str, d: dict, msg: str) -> None:

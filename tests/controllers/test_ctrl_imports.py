@@ -10,6 +10,8 @@ import pytest
 SRC = Path(__file__).resolve().parents[2] / "hil" / "controllers"
 ALLOWED = {"__future__", "abc", "collections", "dataclasses", "math", "types", "typing",
            "numpy"}
+PLUGIN_IMPORTS = {"plugins.py": {"importlib", "inspect", "functools"},
+                  "registry.py": {"functools"}}
 
 
 @pytest.mark.parametrize("path", sorted(SRC.glob("*.py")), ids=lambda p: p.name)
@@ -26,5 +28,9 @@ def test_imports_are_numpy_stdlib_or_local(path: Path) -> None:
             continue
         # no `time`: time is passed in; only the benchmark may read a clock (via timeit)
         allowed = ALLOWED | {"timeit"} if path.name == "benchmark.py" else ALLOWED
+        # the outside controllers: importing a module by name and reading entry points is
+        # what plugins.py is for (still no plant/protocol/hil, no clock); the registry
+        # caches what it resolved
+        allowed = allowed | PLUGIN_IMPORTS.get(path.name, set())
         for r in roots:
             assert r in allowed, f"{path.name} imports {r}"

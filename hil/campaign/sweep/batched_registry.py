@@ -1,10 +1,11 @@
 """The batched twin of every controller of hil/controllers/registry.py, by the same name.
 
 hil/controllers/registry.py stays the one list of controller names; this maps each name to
-the class that runs it on N runs at once. A controller without a batched twin would run in
-a sweep through the scalar reference (hil/campaign/sweep/engine.py falls back to it, case by
-case); tests/campaign/test_batched_controllers.py checks that every registered name has
-one today. Adding a controller is one module and one entry here.
+the class that runs it on N runs at once. A controller without a batched twin (an outside
+one, or a built-in whose row says ``batched=False``) runs in a sweep through the scalar
+reference (hil/campaign/sweep/engine.py falls back to it, case by case, and the campaign
+says so once); tests/campaign/test_batched_controllers.py checks that the twins here are
+exactly the built-ins whose row says ``batched``.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ from hil.errors import ConfigError
 from plant.batch import native
 
 from .cases import Case
-from .engine import group_key, run_chunk
+from .engine import fallback_notes, group_key, run_chunk, scalar_fallback
 from .executors import Executor
 from .progress import Progress
 from .results import Journal, finalize
@@ -71,6 +71,8 @@ class SweepResult:
     compute_s: float
     files: list[str] = field(default_factory=list)
     note: str | None = None
+    #: one line per controller without a batched twin (engine.fallback_notes)
+    notes: list[str] = field(default_factory=list)
 
 
 def spec_of_directory(out_dir: Path) -> SweepSpec:
@@ -140,6 +142,9 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
             "chunk_size": chunk_size or spec.chunk_size,
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds"), "resumed_with_done": len(cases) - len(todo)}
+    notes = fallback_notes(scalar_fallback(cases, engine))
+    if notes:  # said once: here, in summary.md and on the console (hil sweep)
+        meta["notes"] = notes
     (out_dir / META).write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
     prog = progress or Progress(len(cases), len(cases) - len(todo))
     t0 = time.perf_counter()
@@ -158,7 +163,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
     wall = time.perf_counter() - t0
     written = finalize(out_dir, [c.key for c in cases])
     res = SweepResult(out_dir, len(cases), len(cases) - len(todo), len(todo), len(chunks),
-                      wall, compute, list(written["files"]), written["note"])
+                      wall, compute, list(written["files"]), written["note"], notes)
     if written["missing"]:  # pragma: no cover - every chunk returned its rows
         raise RuntimeError(f"{written['missing']} cases have no result in {out_dir}")
     from .summary import write_summary
@@ -166,7 +171,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
     res.files += write_summary(spec, cases, out_dir, figures=figures,
                                timing={"wall_s": wall, "compute_s": compute,
                                        "ran": len(todo), "chunks": len(chunks),
-                                       "executor": executor.describe()})
+                                       "executor": executor.describe()}, notes=notes)
     return res
 
 
@@ -226,4 +231,5 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
     return {"cases": len(cases), "chunks": len(chunks), "plant_steps": sum(steps.values()),
             "by_controller": dict(Counter(c.controller for c in cases)),
             "rates_plant_steps_per_s": rates, "loop_s": seconds, "roads_s": road_s,
-            "estimated_s": (seconds + road_s) / parallel, "workers": workers}
+            "estimated_s": (seconds + road_s) / parallel, "workers": workers,
+            "notes": fallback_notes(scalar_fallback(cases, spec.engine))}

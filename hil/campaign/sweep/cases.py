@@ -11,7 +11,8 @@ The factors (spec keys, also the result columns), with their defaults:
 ========================  ==========  =====================================================
 factor                    default     meaning
 ========================  ==========  =====================================================
-controller                smc_rbf     hil/controllers/registry.py name
+controller                smc_rbf     a built-in, entry-point or module:Class name
+                                      (hil/controllers/registry.py)
 preset                    bench       configs/presets/ name or YAML path
 scenario                  step        step | road | replay (hil/config/scenarios.py)
 road_class                D           ISO 8608 class A-H (road)
@@ -71,6 +72,19 @@ def _choice(options: tuple[str, ...]) -> Callable[[Any], Any]:
     return check
 
 
+def _controller(v: Any) -> str:
+    """A controller name that resolves (hil/controllers/registry.py: a built-in, an entry
+    point or module:Class)."""
+    if not isinstance(v, str):
+        raise ValueError(f"must be a controller name, got {v!r}")
+    try:
+        registry.resolve(v)
+    except registry.ControllerLookupError as exc:
+        raise ValueError(f"must be a controller that resolves, got {v!r}: "
+                         f"{exc.problem}") from None
+    return v
+
+
 def _number(low: float | None, strict: bool, *, none: bool = False,
             top: float | None = None) -> Callable[[Any], Any]:
     def check(v: Any) -> Any:
@@ -122,7 +136,7 @@ def _mismatch_text(v: Any) -> str | None:
 
 #: factor name -> (check returning the normalised value, default)
 FACTORS: Mapping[str, tuple[Callable[[Any], Any], Any]] = {
-    "controller": (_choice(registry.NAMES), "smc_rbf"),
+    "controller": (_controller, "smc_rbf"),
     "preset": (_text, "bench"),
     "scenario": (_choice(scenarios.SCENARIOS), "step"),
     "road_class": (_choice(scenarios.ROAD_CLASSES), "D"),

@@ -40,8 +40,9 @@ from .batched_metrics import AT_LIMIT_RTOL, time_at_limit_s
 from .batched_registry import has_batched_twin, make_batch_controller
 from .cases import Case
 
-__all__ = ["AT_LIMIT_RTOL", "AXIS_METRICS", "ENGINES", "METRICS", "group_key",
-           "run_case_scalar", "run_chunk", "scalar_run", "time_at_limit_s"]
+__all__ = ["AT_LIMIT_RTOL", "AXIS_METRICS", "ENGINES", "METRICS", "fallback_notes",
+           "group_key", "run_case_scalar", "run_chunk", "scalar_fallback", "scalar_run",
+           "time_at_limit_s"]
 
 #: per axis (``az.<name>``, ``el.<name>``): summary.json's metrics of hil.record.metrics
 AXIS_METRICS = ("settling_time_s", "overshoot", "peak_torque_nm", "peak_torque_cmd_nm",
@@ -81,6 +82,26 @@ def road_hulls(cases: Sequence[Case], dt_s: float, duration_s: float) -> HullMot
     for ch in (0, 3):  # HullMotion.rebased: yaw and pitch zero at t = 0
         samples[:, ch, :] -= samples[0, ch, :].copy()
     return HullMotionBatch(t_s, samples)
+
+
+def scalar_fallback(cases: Sequence[Case], engine: str = "batched") -> dict[str, int]:
+    """Controller -> how many of ``cases`` the batched engine runs one by one on the scalar
+    loop, for want of a batched twin (hil/campaign/sweep/batched_registry.py); empty with
+    the scalar engine (every case runs so) or when every controller has a twin."""
+    if engine != "batched":
+        return {}
+    out: dict[str, int] = {}
+    for c in cases:
+        if not has_batched_twin(c.controller):
+            out[c.controller] = out.get(c.controller, 0) + 1
+    return out
+
+
+def fallback_notes(counts: dict[str, int]) -> list[str]:
+    """The one line per controller that :func:`scalar_fallback` counted (summary.md,
+    campaign.json, the console)."""
+    return [f"controller {name}: no batched twin, {n} case{'s' * (n != 1)} run one by one "
+            "on the scalar loop" for name, n in counts.items()]
 
 
 def _rows(cases: Sequence[Case], results: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:

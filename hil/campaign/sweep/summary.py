@@ -136,8 +136,12 @@ def _by_factor(spec: SweepSpec, cols: dict[str, list[Any]], controllers: list[st
 
 
 def write_summary(spec: SweepSpec, cases: Sequence[Case], directory: Path, *,
-                  figures: bool = True, timing: dict[str, Any] | None = None) -> list[str]:
-    """Write summary.md (and the figures) of a complete campaign; the files written."""
+                  figures: bool = True, timing: dict[str, Any] | None = None,
+                  notes: Sequence[str] = ()) -> list[str]:
+    """Write summary.md (and the figures) of a complete campaign; the files written.
+
+    ``notes``: lines said once under the head (the controllers run on the scalar loop,
+    engine.fallback_notes)."""
     directory = Path(directory)
     need = ["index", "controller", "scenario", *spec.varied, *(m for m, *_ in SUMMARY_METRICS)]
     cols = load_columns(directory, list(dict.fromkeys(need)))
@@ -151,6 +155,8 @@ def write_summary(spec: SweepSpec, cases: Sequence[Case], directory: Path, *,
     lines += [f"{len(cases)} cases from {spec.path.name} (engine {spec.engine}); one row each "
               "in results.csv / results.parquet (columns: every factor, every metric of "
               "summary.json). Varied: " + (", ".join(spec.varied) or "nothing") + ".", ""]
+    if notes:
+        lines += [f"- {n}" for n in notes] + [""]
     if timing:
         lines += [f"This run: {timing['ran']} cases in {timing['chunks']} chunks on "
                   f"{timing['executor']}, {timing['wall_s']:.1f} s wall "
@@ -158,7 +164,7 @@ def write_summary(spec: SweepSpec, cases: Sequence[Case], directory: Path, *,
     worst: dict[str, int] = {}
     for c in controllers:
         idx = np.array([i for i, x in enumerate(cols["controller"]) if x == c])
-        label = registry.REGISTRY[c].label if c in registry.REGISTRY else c
+        label = _label(c)
         lines += [f"## {label} ({c}): {idx.size} cases", ""]
         lines += _stats_table(cols, idx, labels) + [""]
         w = worst_by_mu(cols, idx)
@@ -177,6 +183,15 @@ def write_summary(spec: SweepSpec, cases: Sequence[Case], directory: Path, *,
     path = directory / "summary.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return [str(path), *files]
+
+
+def _label(name: str) -> str:
+    """The controller's label (its registry row's), or its name where it no longer
+    resolves (a results.csv read back without its module)."""
+    try:
+        return registry.resolve(name).label
+    except ValueError:
+        return name
 
 
 def by_controller(cols: dict[str, list[Any]], column: str) -> dict[str, list[float]]:
