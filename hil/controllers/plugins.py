@@ -33,8 +33,8 @@ from typing import Any
 from .base import Controller
 from .gains import Gains
 
-__all__ = ["GROUP", "ControllerLookupError", "PluginClass", "entry_point_names",
-           "entry_point_target", "load_class"]
+__all__ = ["GROUP", "ControllerLookupError", "PluginClass", "clear_entry_points",
+           "entry_point_names", "entry_point_target", "gains_error", "load_class"]
 
 #: the entry-point group a package registers its controllers under
 GROUP = "stabilizer_hil.controllers"
@@ -67,6 +67,11 @@ def _entry_points() -> dict[str, str]:
     for ep in metadata.entry_points(group=GROUP):
         out.setdefault(ep.name, ep.value)
     return out
+
+
+def clear_entry_points() -> None:
+    """Read the group again on the next lookup (a package installed meanwhile)."""
+    _entry_points.cache_clear()
 
 
 def entry_point_names() -> tuple[str, ...]:
@@ -106,6 +111,15 @@ def load_class(name: str, target: str, source: str) -> PluginClass:
     return _check_class(name, obj, source)
 
 
+def gains_error(name: str, gains: type[Gains], exc: BaseException) -> str:
+    """An outside gains type's error, its keys named ``controllers.<name>.<key>`` like the
+    built-ins' (where the type kept the default ``KEY``)."""
+    text = str(exc)
+    if gains.KEY == Gains.KEY:
+        text = text.replace(f"{Gains.KEY}.", f"controllers.{name}.", 1)
+    return text
+
+
 def _check_class(name: str, cls: Any, source: str) -> PluginClass:
     if not (isinstance(cls, type) and issubclass(cls, Controller)):
         raise ControllerLookupError(
@@ -135,7 +149,7 @@ def _check_class(name: str, cls: Any, source: str) -> PluginClass:
         except (ValueError, TypeError) as exc:
             raise ControllerLookupError(
                 name, f"{cls.__name__}.gains_type's defaults are not valid gains: "
-                      f"{exc}") from None
+                      f"{gains_error(name, gains, exc)}") from None
     label = getattr(cls, "label", cls.__name__)
     if not isinstance(label, str) or not label.strip():
         raise ControllerLookupError(name, f"{cls.__name__}.label must be a non-empty str, "

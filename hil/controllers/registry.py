@@ -29,8 +29,10 @@ from .plugins import (
     GROUP,
     ControllerLookupError,
     PluginClass,
+    clear_entry_points,
     entry_point_names,
     entry_point_target,
+    gains_error,
     load_class,
 )
 from .smc import PlainSmcController
@@ -110,6 +112,13 @@ def resolve(name: str) -> ControllerEntry:
     raise ControllerLookupError(name, f"not a known controller; give {known_names()}")
 
 
+def forget() -> None:
+    """Drop what :func:`resolve` cached (the names resolved, the entry points read): for a
+    process that installs or writes controllers while it runs (tests)."""
+    resolve.cache_clear()
+    clear_entry_points()
+
+
 def entry(name: str) -> ControllerEntry:
     """The row of ``name`` (:func:`resolve`), refused as ``controllers.name ...``."""
     try:
@@ -134,10 +143,9 @@ def gains_from_dict(name: str, d: Mapping[str, Any] | None) -> Gains | None:
     try:
         return e.gains.from_dict(d)
     except (ValueError, TypeError) as exc:
-        text = str(exc)
-        if e.source != "built-in" and e.gains.KEY == Gains.KEY:
-            text = text.replace(f"{Gains.KEY}.", f"controllers.{name}.", 1)
-        raise type(exc)(text) from None
+        if e.source == "built-in":
+            raise
+        raise type(exc)(gains_error(name, e.gains, exc)) from None
 
 
 def c_port(name: str) -> str:
@@ -152,4 +160,4 @@ def c_port(name: str) -> str:
 
 
 __all__ = ["REGISTRY", "NAMES", "ControllerEntry", "ControllerLookupError", "c_port", "entry",
-           "gains_from_dict", "known_names", "resolve", "NominalModel"]
+           "forget", "gains_from_dict", "known_names", "resolve", "NominalModel"]
