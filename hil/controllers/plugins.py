@@ -15,8 +15,9 @@ What the class must provide (each missing thing is one line, :class:`ControllerL
   :class:`~hil.controllers.NominalModel`; dt_s: the loop period, s);
 * ``gains_type``: a :class:`hil.controllers.gains.Gains` dataclass whose defaults are valid,
   or None (the default: the controller takes no gains);
-* optionally ``label`` (a non-empty str, default the class name) and
-  ``needs_mass_matrix`` (bool, default False).
+* optionally ``label`` (a non-empty str, default the class name),
+  ``needs_mass_matrix`` (bool, default False) and ``tune_space`` (tools/tune.py's search
+  space: (gain, axis 0 / 1 or None, log10 low, log10 high) per searched gain).
 
 Standard library only besides the package's own base classes (a pure layer).
 """
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import metadata
@@ -33,11 +35,15 @@ from typing import Any
 from .base import Controller
 from .gains import Gains
 
-__all__ = ["GROUP", "ControllerLookupError", "PluginClass", "clear_entry_points",
+__all__ = ["GROUP", "ControllerLookupError", "PluginClass", "TuneDim", "clear_entry_points",
            "entry_point_names", "entry_point_target", "gains_error", "load_class"]
 
 #: the entry-point group a package registers its controllers under
 GROUP = "stabilizer_hil.controllers"
+
+
+#: one searched gain of tools/tune.py: (gain, axis 0 / 1 or None for a scalar, log10 bounds)
+TuneDim = tuple[str, int | None, float, float]
 
 
 class ControllerLookupError(ValueError):
@@ -58,6 +64,7 @@ class PluginClass:
     gains: type[Gains] | None
     needs_mass_matrix: bool
     source: str  # "module:Class", and the entry point's distribution when it came from one
+    tune_space: tuple[TuneDim, ...] = ()  # tools/tune.py's search space, if it declares one
 
 
 @lru_cache(maxsize=1)
@@ -158,4 +165,27 @@ def _check_class(name: str, cls: Any, source: str) -> PluginClass:
     if not isinstance(needs, bool):
         raise ControllerLookupError(name, f"{cls.__name__}.needs_mass_matrix must be true "
                                           f"or false, got {needs!r}")
-    return PluginClass(cls, label, gains, needs, source)
+    return PluginClass(cls, label, gains, needs, source, _tune_space(name, cls, gains))
+
+
+def _tune_space(name: str, cls: type, gains: type[Gains] | None) -> tuple[TuneDim, ...]:
+    """The optional ``tune_space`` of an outside class, checked (empty: not declared)."""
+    space = getattr(cls, "tune_space", None)
+    if space is None:
+        return ()
+    fields = set() if gains is None else set(getattr(gains, "__dataclass_fields__", {}))
+    items = space if isinstance(space, (list, tuple)) else [space]
+    out = []
+    for i, item in enumerate(items):
+        ok = (isinstance(item, (list, tuple)) and len(item) == 4 and item[0] in fields
+              and item[1] in (0, 1, None) and not isinstance(item[1], bool)
+              and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                      and math.isfinite(v) for v in item[2:]) and item[2] < item[3])
+        if not ok:
+            raise ControllerLookupError(
+                name, f"{cls.__name__}.tune_space[{i}] must be (a gain of its gains_type, "
+                      f"axis 0 / 1 or None, log10 low < log10 high), got {item!r}")
+        out.append((str(item[0]), item[1], float(item[2]), float(item[3])))
+    if not out:
+        raise ControllerLookupError(name, f"{cls.__name__}.tune_space is empty")
+    return tuple(out)

@@ -29,6 +29,7 @@ from .plugins import (
     GROUP,
     ControllerLookupError,
     PluginClass,
+    TuneDim,
     clear_entry_points,
     entry_point_names,
     entry_point_target,
@@ -62,6 +63,8 @@ class ControllerEntry:
     c_port: str | None = None
     batched: bool = False
     source: str = "built-in"
+    #: tools/tune.py's search space of an outside controller (the built-ins': its SPACES)
+    tune_space: tuple[TuneDim, ...] = ()
 
 
 REGISTRY: Mapping[str, ControllerEntry] = MappingProxyType({
@@ -90,7 +93,8 @@ def known_names() -> str:
 
 def _row(name: str, plugin: PluginClass) -> ControllerEntry:
     return ControllerEntry(name, plugin.label, plugin.gains, plugin.cls,
-                           plugin.needs_mass_matrix, source=plugin.source)
+                           plugin.needs_mass_matrix, source=plugin.source,
+                           tune_space=plugin.tune_space)
 
 
 @lru_cache(maxsize=64)
