@@ -143,7 +143,7 @@ def load_preset(name_or_path: str) -> Preset:
         try:
             controller_registry.resolve(name)
         except ValueError as exc:
-            raise ConfigError(f"{path}: unknown key controllers.{exc}") from None
+            raise ConfigError(f"{path}: controllers.{exc}") from None
         if not isinstance(gains, dict):
             raise ConfigError(f"{path}: controllers.{name} must be a mapping of gains")
         _validate_gains(name, gains, path)

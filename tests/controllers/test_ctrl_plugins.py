@@ -172,3 +172,24 @@ def test_a_controller_without_gains_takes_none(plugin_dir: Path) -> None:
         registry.gains_from_dict(name, {"k": 1})
     ctrl = make_controller(name, {}, HoldReference(), None, 1e-3)
     assert ctrl.update(0.0, _Meas()) == pytest.approx((-2.0 * 0.05, 3.0 * 0.02))
+
+
+def test_a_preset_keys_outside_gains_by_the_name_and_refuses_an_unknown_one(
+        plugin_dir: Path) -> None:
+    from hil.config.preset import load_preset
+    from hil.errors import ConfigError
+
+    name = f"{_module(plugin_dir, GOOD)}:Prop"
+    good = plugin_dir / "good.yaml"
+    good.write_text(f"controllers:\n  {name}: {{k: [4, 5]}}\n")
+    assert load_preset(str(good)).controllers == {name: {"k": [4, 5]}}
+    for text, expected in ((f"controllers:\n  {name}: {{k: [4, -5]}}\n",
+                            f"controllers.{name}.k[1] must be >= 0, got -5"),
+                           ("controllers:\n  lqr: {}\n",
+                            "controllers.lqr: not a known controller; give a built-in")):
+        bad = plugin_dir / "bad.yaml"
+        bad.write_text(text)
+        with pytest.raises(ConfigError) as info:
+            load_preset(str(bad))
+        assert str(info.value).startswith(f"{bad}: ") and expected in str(info.value)
+        assert "\n" not in str(info.value)
