@@ -177,8 +177,9 @@ def _tune_space(name: str, cls: type, gains: type[Gains] | None) -> tuple[TuneDi
     items = space if isinstance(space, (list, tuple)) else [space]
     out = []
     for i, item in enumerate(items):
-        ok = (isinstance(item, (list, tuple)) and len(item) == 4 and item[0] in fields
-              and item[1] in (0, 1, None) and not isinstance(item[1], bool)
+        ok = (isinstance(item, (list, tuple)) and len(item) == 4
+              and isinstance(item[0], str) and item[0] in fields
+              and (item[1] is None or type(item[1]) is int and item[1] in (0, 1))
               and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                       and math.isfinite(v) for v in item[2:]) and item[2] < item[3])
         if not ok:

@@ -135,6 +135,10 @@ BAD = {
     "tune space": (None, GOOD + "\nclass Nope(Prop):\n    tune_space = [('k', 2, 0, 1)]\n",
                    "Nope.tune_space[0] must be (a gain of its gains_type, axis 0 / 1 or None, "
                    "log10 low < log10 high), got ('k', 2, 0, 1)"),
+    "tune space axis": (None, GOOD + "\nclass Nope(Prop):\n    tune_space = [('k', 1.0, 0, 1)]\n",
+                        "Nope.tune_space[0] must be"),
+    "tune space gain": (None, GOOD + "\nclass Nope(Prop):\n    tune_space = [(['k'], 1, 0, 1)]\n",
+                        "Nope.tune_space[0] must be"),
     "unknown name": ("lqr", None, "not a known controller; give a built-in (smc_rbf_paper, "
                      "smc_rbf, smc, pid), an entry point of stabilizer_hil.controllers"),
     "not module:Class": ("a:b:c", None, "'a:b:c' is not module:Class"),
