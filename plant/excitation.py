@@ -17,9 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-class ExcitationError(ValueError):
-    """A hull-motion file could not be used; the message names file, line and problem."""
+from plant.excitation_csv import DELIMITERS, ExcitationError, read_table
 
 
 @dataclass(frozen=True)
@@ -83,8 +81,14 @@ class HullMotion:
         inertial angle" means exactly that (the encoders see the hull's initial attitude
         as part of the relative angle otherwise, an offset no controller could remove).
         """
-        return replace(self, yaw_rad=self.yaw_rad - self.yaw_rad[0],
-                       pitch_rad=self.pitch_rad - self.pitch_rad[0])
+        off = self.rebasing_rad
+        return replace(self, yaw_rad=self.yaw_rad - off["yaw"],
+                       pitch_rad=self.pitch_rad - off["pitch"])
+
+    @property
+    def rebasing_rad(self) -> dict[str, float]:
+        """What :meth:`rebased` subtracts, rad, by channel: the attitude at t = 0."""
+        return {"yaw": float(self.yaw_rad[0]), "pitch": float(self.pitch_rad[0])}
 
     def scaled(self, scale: float) -> HullMotion:
         """All motion multiplied by ``scale`` (time unchanged)."""
@@ -95,27 +99,6 @@ class HullMotion:
 
 # --------------------------------------------------------------------------------------------
 # CSV
-
-# column quantity -> expected unit suffix (the name is "<quantity>_<unit>")
-_UNITS = {
-    "t": "s",
-    "pitch_rate": "rad_s", "yaw_rate": "rad_s",
-    "pitch_acc": "rad_s2", "yaw_acc": "rad_s2",
-    "pitch": "rad", "yaw": "rad",
-    "accel_z": "m_s2",
-}
-_QUANTITIES = sorted(_UNITS, key=len, reverse=True)  # longest prefix first
-DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab"}
-
-
-def _column(name: str) -> tuple[str | None, str]:
-    """(quantity, unit) of a header name, quantity None when unknown."""
-    if name in _UNITS:
-        return name, ""
-    for q in _QUANTITIES:
-        if name.startswith(q + "_"):
-            return q, name[len(q) + 1:]
-    return None, ""
 
 
 @dataclass(frozen=True)
@@ -129,37 +112,8 @@ class LoadedMotion:
     source: dict
 
 
-def _text_of(p: Path) -> tuple[str, dict]:
-    """The file's text (gunzipped, BOM dropped) and how it was stored."""
-    import gzip
-
-    try:
-        raw = p.read_bytes()
-    except OSError as e:
-        raise ExcitationError(f"{p}: cannot read: {e.strerror or e}") from None
-    how = {"gzip": raw[:2] == b"\x1f\x8b", "bom": False}
-    if how["gzip"]:
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError) as e:
-            raise ExcitationError(f"{p}: cannot read: gzip data is damaged ({e})") from None
-    how["bom"] = raw[:3] == b"\xef\xbb\xbf"
-    try:
-        return raw.decode("utf-8-sig"), how
-    except UnicodeDecodeError as e:
-        raise ExcitationError(f"{p}: cannot read: not UTF-8 text (byte {raw[e.start]:#04x} at "
-                              f"offset {e.start}): export the logger's file as CSV") from None
-
-
-def _sniff(header: str) -> str:
-    """The delimiter of a header line: the most frequent of comma, semicolon, tab."""
-    counts = {d: header.count(d) for d in DELIMITERS}
-    best = max(counts, key=lambda d: counts[d])
-    return best if counts[best] else ","
-
-
 def read_hull_motion(path: str | Path, dt_s: float, scale: float = 1.0, *,
-                     allow_gaps: bool = False) -> LoadedMotion:
+                     allow_gaps: bool = False, until_s: float | None = None) -> LoadedMotion:
     """Read a hull-motion file (schema in docs/excitation.md) and resample it to ``dt_s``.
 
     Header (first non-comment line) names columns with units: ``t_s`` (required), pitch as
@@ -170,6 +124,11 @@ def read_hull_motion(path: str | Path, dt_s: float, scale: float = 1.0, *,
     (decimal commas are read with the other two), gzip-compressed or not, with or without
     a UTF-8 byte-order mark.
 
+    ``until_s`` (a run's duration): the file is read only up to ``until_s`` plus
+    :data:`plant.excitation_csv.MARGIN_S` of its time (streamed, plant.excitation_csv),
+    so the memory does not follow the file's length; the checks below then hold for the
+    rows read (``source["whole_file"]`` says whether that was all of it). None: all of it.
+
     Time is shifted to start at 0 (noted). The file's own samples are checked
     (plant.excitation_checks): too few samples per second (milliseconds in ``t_s``?), gaps
     (an error unless ``allow_gaps``: then bridged linearly, noted), values beyond a hull's
@@ -178,7 +137,7 @@ def read_hull_motion(path: str | Path, dt_s: float, scale: float = 1.0, *,
     Given angles only, rates are their derivative; given rates only, angles are their
     integral from 0 at the first sample; accelerations not given are the derivative of the
     rates (derivatives and integrals on the file's own time grid). Then resampled linearly
-    to ``t = k·dt_s`` up to the last sample, and every motion column multiplied by
+    to ``t = k·dt_s`` up to the last sample read, and every motion column multiplied by
     ``scale``.
     """
     from plant import excitation_checks as chk
@@ -190,82 +149,23 @@ def read_hull_motion(path: str | Path, dt_s: float, scale: float = 1.0, *,
     def fail(line: int | None, problem: str) -> ExcitationError:
         return ExcitationError(f"{p}:{line}: {problem}" if line else f"{p}: {problem}")
 
-    text, how = _text_of(p)
-    header: list[str] | None = None
-    header_line = 0
-    delim = ","
-    use: list[int] = []
-    rows: list[list[float]] = []
-    lines: list[int] = []
-    decimal_comma = False
-    ignored: list[str] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        if header is None:
-            delim = _sniff(line)
-            cells = [c.strip().strip('"').strip() for c in line.split(delim)]
-            header, header_line = cells, lineno
-            seen: set[str] = set()
-            for i, name in enumerate(cells):
-                if name in seen:
-                    raise fail(lineno, f"duplicate column {name!r}")
-                seen.add(name)
-                q, unit = _column(name)
-                if q is None:
-                    ignored.append(name)
-                    continue
-                if unit != _UNITS[q]:
-                    raise fail(lineno, f"wrong unit: {q} in {unit or 'nothing'}, "
-                                       f"expected {_UNITS[q]} (column {name!r})")
-                use.append(i)
-            for alts in (("t_s",), ("pitch_rad", "pitch_rate_rad_s")):
-                if not any(a in cells for a in alts):
-                    known = ", ".join(f"{k}_{v}" for k, v in _UNITS.items())
-                    raise fail(lineno, f"missing column: {' or '.join(alts)} (columns found: "
-                                       f"{', '.join(cells)}; known: {known})")
-            continue
-        cells = line.split(delim)
-        if len(cells) != len(header):
-            raise fail(lineno, f"{len(cells)} fields, expected {len(header)} ({', '.join(header)})")
-        row = []
-        for i in use:
-            cell = cells[i].strip().strip('"')
-            try:
-                v = float(cell)
-            except ValueError:
-                if delim != "," and cell.count(",") == 1:
-                    try:
-                        v = float(cell.replace(",", "."))
-                        decimal_comma = True
-                    except ValueError:
-                        v = math.nan
-                        cell = cell or "(empty)"
-                else:
-                    v = math.nan
-                    cell = cell or "(empty)"
-                if v != v:
-                    raise fail(lineno, f"not a number in column {header[i]!r}: {cell!r}") from None
-            if not math.isfinite(v):
-                raise fail(lineno, f"{cell} in column {header[i]!r} (values must be finite)")
-            row.append(v)
-        rows.append(row)
-        lines.append(lineno)
-    if header is None:
-        raise fail(None, "empty file (no header)")
-    if not rows:
+    table = read_table(p, until_s)
+    header, header_line, col = table.header, table.header_line, table.columns
+    lines = table.lines
+    if not table.rows:
         raise fail(header_line, "no data rows after the header")
-    if len(rows) < 2:
+    if table.rows < 2:
         raise fail(header_line + 1, "needs at least two data rows")
-
-    data = np.array(rows)
-    col = {header[i]: data[:, j] for j, i in enumerate(use)}
+    ignored = table.ignored
+    decimal_comma = table.decimal_comma
+    delim = table.delimiter
+    use = sorted(table.use)
     t_in = col["t_s"]
     back = np.nonzero(np.diff(t_in) <= 0)[0]
     if back.size:
         k = int(back[0]) + 1
-        raise fail(lines[k], f"time not increasing: t_s = {t_in[k]!r} after {t_in[k - 1]!r}")
+        raise fail(int(lines[k]), f"time not increasing: t_s = {t_in[k]!r} after "
+                                  f"{t_in[k - 1]!r}")
     problem = chk.time_problem(t_in)
     if problem:
         raise fail(None, problem)
@@ -278,10 +178,11 @@ def read_hull_motion(path: str | Path, dt_s: float, scale: float = 1.0, *,
     step = chk.median_step_s(t_in)
     if holes and not allow_gaps:
         i, g = max(holes, key=lambda h: h[1])
-        raise fail(lines[i], f"gap of {g:g} s in t_s after t = {t_in[i - 1] + t_first:g} s "
-                             f"({len(holes)} gap(s); the median step is {step:g} s, a step "
-                             f"over {chk.GAP_FACTOR:g}x it is a gap): give --allow-gaps to "
-                             "bridge gaps by linear interpolation")
+        raise fail(int(lines[i]), f"gap of {g:g} s in t_s after t = "
+                                  f"{t_in[i - 1] + t_first:g} s ({len(holes)} gap(s); the "
+                                  f"median step is {step:g} s, a step over "
+                                  f"{chk.GAP_FACTOR:g}x it is a gap): give --allow-gaps to "
+                                  "bridge gaps by linear interpolation")
     if holes:
         i, g = max(holes, key=lambda h: h[1])
         notes.append(f"{len(holes)} gap(s) bridged by linear interpolation (--allow-gaps; "
@@ -341,9 +242,12 @@ def read_hull_motion(path: str | Path, dt_s: float, scale: float = 1.0, *,
     if abs(file_rate * dt_s - 1.0) > 1e-6:
         notes.append(f"resampled from {file_rate:.6g} to {1.0 / dt_s:.6g} samples/s (linear)")
     source = {
-        "file": str(p), "rows": len(rows), "columns": [header[i] for i in use],
-        "ignored_columns": ignored, "delimiter": DELIMITERS[delim], "gzip": how["gzip"],
-        "bom": how["bom"], "time_shift_s": -t_first, "file_duration_s": float(t_in[-1]),
+        "file": str(p), "rows": table.rows, "columns": [header[i] for i in use],
+        "ignored_columns": ignored, "delimiter": DELIMITERS[delim], "gzip": table.gzip,
+        "bom": table.bom, "time_shift_s": -t_first, "whole_file": table.whole_file,
+        # read to the end: the file's length; stopped early: at least what was read
+        "file_duration_s": float(t_in[-1]) if table.whole_file else None,
+        "read_to_s": float(t_in[-1]),
         "file_step_s": step, "file_rate_hz": file_rate, "resampled_to_hz": 1.0 / dt_s,
         "gaps_bridged": len(holes), "scale": s,
     }
@@ -358,10 +262,16 @@ def load_hull_motion_csv(path: str | Path, dt_s: float, scale: float = 1.0, *,
 
 def covers(loaded: LoadedMotion, duration_s: float, hold: bool) -> str | None:
     """Whether a run of ``duration_s`` stays within the file: raises ExcitationError when it
-    does not (unless ``hold``: then the note saying the hull holds its last attitude)."""
-    end = loaded.source["file_duration_s"]
+    does not (unless ``hold``: then the note saying the hull holds its last attitude).
+
+    A file read only in part (``until_s``) covers the run it was read for: reading stopped
+    past ``until_s`` because the file went on."""
+    end = loaded.source["read_to_s"]
     if duration_s <= end + 1e-9:
         return None
+    if not loaded.source["whole_file"]:
+        raise ValueError(f"read to {end:g} s of the file, asked about {duration_s:g} s: read "
+                         "it with until_s >= the run's duration")
     if not hold:
         raise ExcitationError(
             f"{loaded.source['file']}: the file lasts {end:g} s, the run {duration_s:g} s: "

@@ -81,9 +81,17 @@ def interp_index(t_s: float, t0_s: float, inv_dt: float, last: int) -> tuple[int
 
 class HullSampler:
     """Hull inputs (ψ, ψ̇, ψ̈, θ, θ̇, θ̈, a_z) at any time: linear interpolation between the
-    samples of a :class:`HullMotion`, ends held; all zeros without one. Plain floats."""
+    samples of a :class:`HullMotion`, ends held; all zeros without one. Plain floats.
+
+    The columns stay the motion's numpy arrays (8 bytes a sample); the samples being read
+    are copied to Python lists :data:`CHUNK` at a time, so the per-tick path indexes lists
+    (one interpolation from a memoryview took 0.85 us against 0.52 us from lists, measured
+    on this machine) while the memory does not grow with the motion's length (the seven
+    whole columns as lists took 32+ bytes a sample: ~0.8 GB for an hour at 1 kHz).
+    """
 
     _ZERO = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    CHUNK = 4096  # samples per cached window
 
     def __init__(self, excitation: HullMotion | None) -> None:
         self.excitation = excitation
@@ -92,23 +100,34 @@ class HullSampler:
         if len(excitation.t_s) < 2:
             raise ValueError("excitation needs at least two samples")
         e = excitation
-        self._cols = (e.yaw_rad.tolist(), e.yaw_rate_rad_s.tolist(), e.yaw_acc_rad_s2.tolist(),
-                      e.pitch_rad.tolist(), e.pitch_rate_rad_s.tolist(),
-                      e.pitch_acc_rad_s2.tolist(), e.accel_z_m_s2.tolist())
+        self._arrays = (e.yaw_rad, e.yaw_rate_rad_s, e.yaw_acc_rad_s2, e.pitch_rad,
+                        e.pitch_rate_rad_s, e.pitch_acc_rad_s2, e.accel_z_m_s2)
         self._t0 = float(e.t_s[0])
         self._inv_dt = 1.0 / e.dt_s
         self._last = len(e.t_s) - 1
+        self._fill(0)
+
+    def _fill(self, i: int) -> None:
+        """Cache samples i .. i + CHUNK (and the one after, for the interpolation)."""
+        hi = min(i + self.CHUNK + 1, self._last + 1)
+        self._cols = tuple(a[i:hi].tolist() for a in self._arrays)
+        self._lo = i
+        self._span = hi - i - 1  # cached k with k + 1 cached too: 0 .. span - 1
 
     def at(self, t_s: float) -> tuple[float, ...]:
         if self.excitation is None:
             return self._ZERO
         i, f = interp_index(t_s, self._t0, self._inv_dt, self._last)
+        k = i - self._lo
+        if not 0 <= k < self._span:
+            self._fill(i)
+            k = 0
         c0, c1, c2, c3, c4, c5, c6 = self._cols
-        j = i + 1
-        return (c0[i] + f * (c0[j] - c0[i]), c1[i] + f * (c1[j] - c1[i]),
-                c2[i] + f * (c2[j] - c2[i]), c3[i] + f * (c3[j] - c3[i]),
-                c4[i] + f * (c4[j] - c4[i]), c5[i] + f * (c5[j] - c5[i]),
-                c6[i] + f * (c6[j] - c6[i]))
+        j = k + 1
+        return (c0[k] + f * (c0[j] - c0[k]), c1[k] + f * (c1[j] - c1[k]),
+                c2[k] + f * (c2[j] - c2[k]), c3[k] + f * (c3[j] - c3[k]),
+                c4[k] + f * (c4[j] - c4[k]), c5[k] + f * (c5[j] - c5[k]),
+                c6[k] + f * (c6[j] - c6[k]))
 
 
 class Plant:

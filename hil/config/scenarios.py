@@ -115,8 +115,10 @@ def build(spec: ScenarioSpec, dt_s: float) -> Scenario:
     from plant.excitation import ExcitationError, covers, held, read_hull_motion
 
     try:
+        # only what the run needs is read: memory flat in the file's length
         loaded = read_hull_motion(spec.excitation_path, dt_s, scale=spec.excitation_scale,
-                                  allow_gaps=spec.allow_gaps)
+                                  allow_gaps=spec.allow_gaps, until_s=spec.duration_s)
+        rebased_by = loaded.motion.rebasing_rad
         hull = loaded.motion.rebased()
         duration = spec.duration_s or float(hull.t_s[-1])
         hold_note = covers(loaded, duration, spec.excitation_hold)
@@ -130,7 +132,8 @@ def build(spec: ScenarioSpec, dt_s: float) -> Scenario:
         raise ConfigError(f"{spec.excitation_path}: the recording lasts 0 s")
     notes = loaded.notes + ((hold_note,) if hold_note else ())
     return Scenario(spec, duration, HoldReference(), hull, (duration / 2, duration), None, None,
-                    notes, {**loaded.source, "notes": list(notes)})
+                    notes, {**loaded.source, "notes": list(notes),
+                            "rebased_by_rad": rebased_by})
 
 
 def _window(duration_s: float) -> tuple[float, float]:
