@@ -1,11 +1,13 @@
 """``hil report DIR``: plots and a short markdown summary of a run directory.
 
 Writes into DIR: ``angles.png`` (reference and inertial angle per axis), ``errors.png``
-(stabilisation error per axis, over the run and zoomed on the residual after the
-transient), ``torques.png`` (commanded dashed, applied solid), ``hull.png`` (the hull
-motion that drove the run: replay and road), ``timing.png`` (histograms of tick-start
-lateness and command round trip with the deadline marked, bridge runs only) and
-``report.md``. Every figure is titled with the run, preset, scenario and controller.
+(stabilisation error per axis in mrad, over the run and zoomed on Eq. 17's window, the
+summary's ``window_s``, where mu_theta is taken), ``torques.png`` (commanded dashed,
+applied solid), ``hull.png`` (the hull motion that drove the run: replay and road, with
+what the rebasing to 0 subtracted), ``timing.png`` (histograms of tick-start lateness and
+command round trip with the deadline marked, in us, ms or s by their range, bridge runs
+only) and ``report.md``. Every figure is titled with the run, preset, scenario and
+controller, and a cut-off run's with the part recorded.
 
 The signals file (any format, hil.record.signals_file) is read in chunks, twice: once for
 the row count and the timing columns' range, once for the figures, which draw each
@@ -81,9 +83,19 @@ def signals_name(summary: dict[str, Any]) -> str | None:
 
 
 def _title(run_dir: Path, summary: dict[str, Any], what: str) -> str:
+    cut = _recorded(summary)
     return (f"{what}: run {run_dir.name}\npreset {summary.get('preset')}, scenario "
             f"{summary.get('scenario')}, controller {summary.get('controller')}, "
-            f"{summary.get('mode', '')}")
+            f"{summary.get('mode', '')}" + (f"\n{cut.upper()}" if cut else ""))
+
+
+def _recorded(summary: dict[str, Any]) -> str | None:
+    """What part of a cut-off run was recorded ("recorded 0-3.2 s of 10 s, cut off"), None
+    for a run that made every tick."""
+    cut = summary.get("cut_off")
+    if not cut:
+        return None
+    return f"recorded 0-{float(cut['at_s']):.4g} s of {float(cut['of_s']):g} s, cut off"
 
 
 def _scan(path: Path) -> tuple[int, dict[str, tuple[float, float]], set[str]]:
@@ -101,16 +113,13 @@ def _scan(path: Path) -> tuple[int, dict[str, tuple[float, float]], set[str]]:
     return rows, ranges, have
 
 
-def _zoom_start_s(summary: dict[str, Any]) -> float:
-    """Where the residual starts: after the step has settled, or Eq. 17's window."""
-    step = summary.get("step")
-    w0 = (summary.get("window_s") or [0.0])[0]
-    if not step:
-        return float(w0)
-    settle = [((summary.get("metrics") or {}).get(a) or {}).get("settling_time_s")
-              for a, _ in AXES]
-    after = max((s for s in settle if s is not None), default=None)
-    return float(step["time_s"] + after) if after is not None else float(w0)
+def _zoom_window_s(summary: dict[str, Any], t_end_s: float) -> tuple[float, float]:
+    """The residual's window: Eq. 17's, where the metric mu_theta is taken (the summary's
+    ``window_s``), so the plot shows what the figure measures; the whole run without one."""
+    w = summary.get("window_s")
+    if w and len(w) == 2 and float(w[1]) > float(w[0]):
+        return float(w[0]), float(w[1])
+    return 0.0, max(t_end_s, 1e-9)
 
 
 def build_figures(run_dir: Path) -> dict[str, Any]:
@@ -168,9 +177,7 @@ def build_figures(run_dir: Path) -> dict[str, Any]:
             ax.set_ylabel(f"{label} [mrad]")
             ax.grid(alpha=0.3)
         axs[-1].set_xlabel("t [s]")
-        src = (summary.get("excitation") or {}).get("file") or summary.get("scenario")
-        fig.suptitle(_title(run_dir, summary, f"Hull motion replayed ({src})"), fontsize=10)
-        figs["hull.png"] = fig
+        figs["hull.png"] = _hull_figure(fig, run_dir, summary)
     if counts and (any(c.any() for c in counts.values())
                    and (ranges["tick_late_us"][1] > 0 or "rtt_us" in counts)):
         figs["timing.png"] = _timing_figure(plt, summary, edges, counts, _title(
@@ -179,26 +186,36 @@ def build_figures(run_dir: Path) -> dict[str, Any]:
 
 
 def _errors_figure(plt: Any, env: Envelope, summary: dict[str, Any], title: str) -> Any:
-    """Per axis: the error over the run, and zoomed on the residual after the transient."""
-    zoom_s = _zoom_start_s(summary)
+    """Per axis: the error over the recorded run, and zoomed on Eq. 17's window (where
+    mu_theta is taken; the part of it recorded, for a cut-off run), both in mrad."""
+    t_all, _ = env.trace("err_az_rad")
+    t_end = float(t_all[-1]) if t_all.size else 0.0
+    w0, w1 = _zoom_window_s(summary, t_end)
+    recorded = _recorded(summary)
     fig, axs = plt.subplots(2, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1, 1]})
     for row, (key, label) in enumerate(AXES):
         t, x = env.trace(f"err_{key}_rad")
         full, zoom = axs[row]
         full.plot(t, 1e3 * x, color="tab:red", lw=0.8)
         full.set_ylabel(f"{label} error [mrad]")
-        full.set_title("whole run", fontsize=9)
-        sel = t >= zoom_s
+        full.set_title(recorded or "whole run", fontsize=9)
+        sel = (t >= w0) & (t <= w1)
         zoom.plot(t[sel], 1e3 * x[sel], color="tab:red", lw=0.8)
-        zoom.set_title(f"residual from t = {zoom_s:g} s", fontsize=9)
+        zoom.set_ylabel(f"{label} residual [mrad]")
+        shown = f"residual over mu_theta's window, {w0:g}-{w1:g} s"
+        if not sel.any():
+            shown += ": not recorded"
+        elif recorded and t[sel][-1] < w1 - 1e-9:
+            shown += f" (recorded to {float(t[sel][-1]):.4g} s)"
+        zoom.set_title(shown, fontsize=9)
         zoom.ticklabel_format(axis="y", useOffset=False)
+        zoom.set_xlim(w0, w1)
         y = 1e3 * x[sel]
         y = y[np.isfinite(y)]
         if y.size:
             lo, hi = float(y.min()), float(y.max())
             pad = 0.1 * (hi - lo) if hi > lo else max(abs(hi), 1e-6) * 0.1
             zoom.set_ylim(lo - pad, hi + pad)
-            zoom.set_xlim(zoom_s, float(t[sel][-1]) if t[sel][-1] > zoom_s else zoom_s + 1.0)
         for ax in (full, zoom):
             ax.grid(alpha=0.3)
     for ax in axs[-1]:
@@ -207,25 +224,58 @@ def _errors_figure(plt: Any, env: Envelope, summary: dict[str, Any], title: str)
     return fig
 
 
+def _hull_figure(fig: Any, run_dir: Path, summary: dict[str, Any]) -> Any:
+    """Titles the hull figure with its source and, per panel, what the rebasing to 0 at
+    t = 0 subtracted (the summary's excitation.rebased_by_rad): the plotted attitude is the
+    file's minus that offset (hil.config.scenarios)."""
+    exc = summary.get("excitation") or {}
+    src = exc.get("file") or summary.get("scenario")
+    off = exc.get("rebased_by_rad") or {}
+    for ax, channel in zip(fig.axes, ("yaw", "pitch"), strict=True):
+        if channel in off:
+            ax.set_title(f"rebased to 0 at t = 0: the file's {channel} minus "
+                         f"{1e3 * float(off[channel]):.4g} mrad", fontsize=9)
+    title = _title(run_dir, summary, f"Hull motion replayed ({src})")
+    if off:
+        said = ", ".join(f"{c} {1e3 * float(v):.4g} mrad" for c, v in off.items())
+        title += f"\nattitude rebased to 0 at t = 0 (subtracted: {said})"
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def _time_unit(max_us: float) -> tuple[str, float]:
+    """The unit a lateness of up to ``max_us`` reads best in, and its factor from us: a
+    4.3 s lateness is drawn as 4.3 s, not 4.3e6 us (nor as 0-4 with a "1e6" offset)."""
+    if max_us >= 1e6:
+        return "s", 1e-6
+    if max_us >= 1e4:
+        return "ms", 1e-3
+    return "us", 1.0
+
+
 def _timing_figure(plt: Any, summary: dict[str, Any], edges: dict[str, np.ndarray],
                    counts: dict[str, np.ndarray], title: str) -> Any:
-    """Histograms of tick-start lateness and round trip, the deadline (one period) marked."""
+    """Histograms of tick-start lateness and round trip, the deadline (one period) marked;
+    each time axis in us, ms or s by its range, plain numbers (no offset, no 1eN)."""
     loop = summary.get("loop") or {}
     period_us = 1e6 / float(summary.get("rate_hz") or 1000.0)
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
-    panels = (("tick_late_us", "tick start - deadline [us]",
+    panels = (("tick_late_us", "tick start - deadline",
                f"overruns: {loop.get('overruns', 'n/a')} (a tick's work ending after the next "
                "deadline)", "next deadline"),
-              ("rtt_us", "command round trip [us]",
+              ("rtt_us", "command round trip",
                f"commands late {loop.get('commands_late', 'n/a')}, missing "
                f"{loop.get('commands_missing', 'n/a')}", "deadline (one period)"))
     for ax, (name, xlabel, subtitle, marker) in zip(axs, panels, strict=True):
+        top = float(np.max(np.abs(edges[name]))) if name in edges else 0.0
+        unit, k = _time_unit(max(top, period_us))
         if name in counts and counts[name].any():
-            ax.stairs(counts[name], edges[name], fill=True, color="tab:blue")
+            ax.stairs(counts[name], k * edges[name], fill=True, color="tab:blue")
             ax.set_yscale("log")
-        ax.axvline(period_us, color="tab:red", ls="--", lw=1.2,
-                   label=f"{marker}: {period_us:g} us")
-        ax.set_xlabel(xlabel)
+        ax.axvline(k * period_us, color="tab:red", ls="--", lw=1.2,
+                   label=f"{marker}: {k * period_us:g} {unit}")
+        ax.ticklabel_format(axis="x", style="plain", useOffset=False)
+        ax.set_xlabel(f"{xlabel} [{unit}]")
         ax.set_ylabel("ticks")
         ax.set_title(subtitle, fontsize=9)
         ax.legend(loc="upper right", fontsize=8)

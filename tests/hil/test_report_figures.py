@@ -53,18 +53,17 @@ def test_every_figure_is_titled_with_run_preset_scenario_controller(step_run):
             assert part in title, (part, title)
 
 
-def test_the_error_figure_zooms_on_the_residual_after_the_transient(step_run):
+def test_the_error_figure_zooms_on_the_residual_of_the_metrics_window(step_run):
     import json
 
     fig = build_figures(step_run)["errors.png"]
     axs = fig.axes
     assert len(axs) == 4  # per axis: the whole run, the residual
     summary = json.loads((step_run / "summary.json").read_text())
-    settle = max(summary["metrics"][a]["settling_time_s"] for a in ("az", "el"))
     for full, zoom in (axs[0:2], axs[2:4]):
         lo, hi = full.get_ylim()
         zlo, zhi = zoom.get_ylim()
-        assert zoom.get_xlim()[0] == pytest.approx(2.0 + settle)
+        assert zoom.get_xlim() == pytest.approx(tuple(summary["window_s"]))
         assert (zhi - zlo) < 0.05 * (hi - lo)  # the step's scale does not hide the residual
         y = zoom.get_lines()[0].get_ydata()
         assert zlo <= float(np.min(y)) and float(np.max(y)) <= zhi
