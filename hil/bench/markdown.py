@@ -393,4 +393,8 @@ def _memory(s: dict[str, Any]) -> list[str]:
     fmt_rows.append(["traffic.log (hil loop)", _f(loop.get("traffic_bytes_per_s"), ".3g",
                                                   " B/s")])
     out += _table(["file", "bytes per second of run at 1 kHz"], fmt_rows)
+    if s.get("replay"):
+        from hil.bench import replay_memory
+
+        out += replay_memory.render(s["replay"])
     return out

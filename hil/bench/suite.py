@@ -10,9 +10,10 @@ Sections (hil/bench/, one module each): offline closed loop and the solve_ivp
 comparison, batch (BatchPlant), codec, realtime loop (1 and 2 kHz, virtual and
 udp_multicast) with the CAN bus load from its frames, lock-step throughput, and the
 reliability campaign (fault matrix, fuzz, soak, bad configuration), and the memory of long
-runs with the bytes per second of each signals format. Timings are medians
-over repeats; comparisons are ratios measured in the same run. Nothing here is a test: the
-machine is shared, timing figures belong to this output only.
+runs (a replay of a long file among them) with the bytes per second of each signals
+format. Timings are medians over repeats; comparisons are ratios measured in the same
+run. Nothing here is a test: the machine is shared, timing figures belong to this output
+only.
 """
 
 from __future__ import annotations
@@ -61,18 +62,25 @@ class Sizes:
     sweep_dask: bool = True  # off only in TINY: its LocalClusters are tested in tests/campaign
     scale_cases: int = 10_000  # 0: skip (and one fifth of it first, for the memory)
     scale_duration_s: float = 10.0
+    # memory section: a replay of RUN s on a SHORT and a LONG file (hil.bench.replay_memory)
+    memory_replay_run_s: float = 10.0
+    memory_replay_short_file_s: float = 60.0
+    memory_replay_long_file_s: float = 3600.0
+    memory_replay_rate_hz: float = 1000.0
 
 
 FULL = Sizes(10.0, 5, 10.0, 3, 1000, 2.0, 20, 3, 7, 20_000, 60.0, 10.0, 10.0, 100_000, 600.0,
              100_000, 60.0, 3600.0, 60.0, 60.0)
 QUICK = Sizes(3.0, 3, 1.0, 1, 1000, 0.2, 5, 1, 3, 5_000, 10.0, 2.0, 2.0, 10_000, 60.0,
               20_000, 10.0, 100.0, 10.0, 10.0,
-              sweep_cases=400, sweep_duration_s=0.5, scale_cases=0)
+              sweep_cases=400, sweep_duration_s=0.5, scale_cases=0,
+              memory_replay_run_s=2.0, memory_replay_long_file_s=600.0)
 # the smallest sizes that still exercise every code path (tests/hil/test_bench.py)
 TINY = Sizes(0.3, 1, 0.05, 1, 50, 0.02, 2, 1, 1, 200, 0.3, 0.2, 0.5, 900, 0.5,
              200, 0.2, 2.0, 0.3, 0.2,
              sweep_cases=8, sweep_duration_s=0.02, sweep_dask=False, scale_cases=10,
-             scale_duration_s=0.02)
+             scale_duration_s=0.02, memory_replay_run_s=0.2, memory_replay_short_file_s=1.0,
+             memory_replay_long_file_s=3.0)
 
 
 def run_sections(out: Path, sizes: Sizes, sections: tuple[str, ...],
@@ -162,10 +170,14 @@ def _reliability(out: Path, s: Sizes) -> dict[str, Any]:
 
 
 def _memory(out: Path, s: Sizes) -> dict[str, Any]:
-    from hil.bench import memory
+    from hil.bench import memory, replay_memory
 
-    return memory.measure(out, s.memory_sim_short_s, s.memory_sim_long_s, s.memory_loop_s,
-                          s.memory_format_s)
+    return {**memory.measure(out, s.memory_sim_short_s, s.memory_sim_long_s, s.memory_loop_s,
+                             s.memory_format_s),
+            "replay": replay_memory.replay_rss(out, s.memory_replay_run_s,
+                                               s.memory_replay_short_file_s,
+                                               s.memory_replay_long_file_s,
+                                               s.memory_replay_rate_hz)}
 
 
 _SECTION: dict[str, Callable[[Path, Sizes], dict[str, Any]]] = {
