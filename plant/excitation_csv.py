@@ -87,15 +87,15 @@ class Table:
 
 
 def _open(p: Path) -> tuple[BinaryIO, bool]:
+    """The file opened for binary reading, gunzipped when it is gzip (by its content)."""
     try:
-        f: BinaryIO = open(p, "rb")  # noqa: SIM115 - closed by the caller
-        magic = f.read(2)
-        f.seek(0)
+        with open(p, "rb") as probe:
+            gz = probe.read(2) == b"\x1f\x8b"
+        # closed by the caller (read_table's with)
+        f: BinaryIO = gzip.open(p, "rb") if gz else open(p, "rb")  # noqa: SIM115
     except OSError as e:
         raise ExcitationError(f"{p}: cannot read: {e.strerror or e}") from None
-    if magic == b"\x1f\x8b":
-        return gzip.GzipFile(fileobj=f, mode="rb"), True  # type: ignore[return-value]
-    return f, False
+    return f, gz
 
 
 def _text_lines(p: Path, f: BinaryIO, state: dict[str, bool]) -> Iterator[tuple[int, str]]:
