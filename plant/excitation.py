@@ -236,8 +236,13 @@ def read_hull_motion(path: str | Path, dt_s: float, scale: float = 1.0, *,
     pitch, pitch_r, pitch_a = axis("pitch")
     az = resample(col["accel_z_m_s2"]) if "accel_z_m_s2" in col else np.zeros(n)
     s = float(scale)
-    motion = HullMotion(t, s * yaw, s * yaw_r, s * yaw_a, s * pitch, s * pitch_r, s * pitch_a,
-                        s * az)
+    col.clear()  # the file's columns (the table's too): as large as the motion, done with
+    scaled = []
+    for x in (yaw, yaw_r, yaw_a, pitch, pitch_r, pitch_a, az):
+        if s != 1.0 and not any(x is y for y in scaled):  # fresh arrays: scaled in place
+            x *= s
+        scaled.append(x)
+    motion = HullMotion(t, *scaled)
     file_rate = 1.0 / step
     if abs(file_rate * dt_s - 1.0) > 1e-6:
         notes.append(f"resampled from {file_rate:.6g} to {1.0 / dt_s:.6g} samples/s (linear)")
