@@ -87,7 +87,9 @@ class HullSampler:
     are copied to Python lists :data:`CHUNK` at a time, so the per-tick path indexes lists
     (one interpolation from a memoryview took 0.85 us against 0.52 us from lists, measured
     on this machine) while the memory does not grow with the motion's length (the seven
-    whole columns as lists took 32+ bytes a sample: ~0.8 GB for an hour at 1 kHz).
+    whole columns as lists took 32+ bytes a sample: ~0.8 GB for an hour at 1 kHz). The
+    window check costs ~0.3 us a call (2.66 against 2.34 us, best of 10 on a loaded
+    machine), ~1 % of a replay's tick.
     """
 
     _ZERO = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)

@@ -13,6 +13,8 @@ window for the step test (the paper does not say which it used there).
 rebased to zero at t = 0 (HullMotion.rebased). Without it the hull's initial attitude
 (up to ~20 mrad on road E) would count as error, though the controllers' angle estimate,
 started from the encoders, cannot see it (a real stabilizer is switched on and holds).
+A replay records what was subtracted in its excitation_source (``rebased_by_rad``:
+summary.json ``excitation``), and reads its file only up to the run's end (plus 1 s).
 """
 
 from __future__ import annotations
