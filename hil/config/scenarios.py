@@ -13,6 +13,8 @@ window for the step test (the paper does not say which it used there).
 rebased to zero at t = 0 (HullMotion.rebased). Without it the hull's initial attitude
 (up to ~20 mrad on road E) would count as error, though the controllers' angle estimate,
 started from the encoders, cannot see it (a real stabilizer is switched on and holds).
+A replay records what was subtracted in its excitation_source (``rebased_by_rad``:
+summary.json ``excitation``), and reads its file only up to the run's end (plus 1 s).
 """
 
 from __future__ import annotations
@@ -115,8 +117,10 @@ def build(spec: ScenarioSpec, dt_s: float) -> Scenario:
     from plant.excitation import ExcitationError, covers, held, read_hull_motion
 
     try:
+        # only what the run needs is read: memory flat in the file's length
         loaded = read_hull_motion(spec.excitation_path, dt_s, scale=spec.excitation_scale,
-                                  allow_gaps=spec.allow_gaps)
+                                  allow_gaps=spec.allow_gaps, until_s=spec.duration_s)
+        rebased_by = loaded.motion.rebasing_rad
         hull = loaded.motion.rebased()
         duration = spec.duration_s or float(hull.t_s[-1])
         hold_note = covers(loaded, duration, spec.excitation_hold)
@@ -130,7 +134,8 @@ def build(spec: ScenarioSpec, dt_s: float) -> Scenario:
         raise ConfigError(f"{spec.excitation_path}: the recording lasts 0 s")
     notes = loaded.notes + ((hold_note,) if hold_note else ())
     return Scenario(spec, duration, HoldReference(), hull, (duration / 2, duration), None, None,
-                    notes, {**loaded.source, "notes": list(notes)})
+                    notes, {**loaded.source, "notes": list(notes),
+                            "rebased_by_rad": rebased_by})
 
 
 def _window(duration_s: float) -> tuple[float, float]:
