@@ -218,7 +218,8 @@ def fuzz(out_root: Path, n_frames: int = 100_000, per_tick: int = 9,
     out = out_root / "fuzz"
     summary, dsp = run_fake(preset, scenario, out, inject=inject)
     loop = summary.get("loop") or {}
-    crashed = summary.get("ended") == "crashed" or summary.get("error") is not None
+    crashed = ((summary.get("cause") or {}).get("kind") == "crash"
+               or summary.get("error") is not None)
     return {
         "what": f"{n_frames} fuzzed frames ({per_tick} after each tick, 8 kinds: random payload, "
                 "random payload with valid CRC, wrong DLC, unknown ID, extended ID, remote, "

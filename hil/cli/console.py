@@ -13,6 +13,7 @@ from typing import Any
 
 from hil.record.findings import AXES, ended_text
 from hil.record.findings import all_lines as findings
+from hil.record.findings import dur_us as _dur_us
 
 
 def _fmt(v: object, unit: str = "", scale: float = 1.0) -> str:
@@ -38,10 +39,11 @@ def summary_lines(summary: dict[str, Any], out: Path | None = None) -> list[str]
     lines += findings(summary)
     loop = summary.get("loop")
     if loop:
+        # overruns and tick_late are in the commands line (hil.record.findings)
         lines.append(
-            f"  loop: {loop.get('ticks')} ticks, overruns {loop.get('overruns')}, "
-            f"jitter p99.9 {_fmt((loop.get('tick_late_us') or {}).get('p99.9'), ' us')}, "
-            f"rtt p99 {_fmt((loop.get('rtt_us') or {}).get('p99'), ' us')}")
+            f"  loop: {loop.get('ticks')} ticks, rtt p99 "
+            f"{_dur_us((loop.get('rtt_us') or {}).get('p99'))}, tick_work p99 "
+            f"{_dur_us((loop.get('tick_work_us') or {}).get('p99'))}")
     if out is not None:
         name = summary.get("signals_file") or (loop or {}).get("signals_file") or "signals.csv"
         lines.append(f"  written: {out}/summary.json, {out}/{name}")

@@ -48,6 +48,7 @@ from plant import Plant
 LOG_FIRST = 20
 LOG_EVERY = 1000
 MAX_SEND_ERRORS_IN_ROW = 50
+STALE_TICKS = 64  # a command answering a tick this far back counts as missing
 
 
 @dataclass
@@ -56,9 +57,11 @@ class LoopStats:
 
     ticks: int = 0
     overruns: int = 0
-    commands_on_time: int = 0
-    commands_late: int = 0  # the command answering tick k had not arrived at k+1
-    commands_missing: int = 0  # the command answering tick k never arrived
+    # Each stepped tick k counts once, in exactly one of on time / late / missing, so the
+    # three add up to ``ticks`` once the run is over (pending ones are decided later):
+    commands_on_time: int = 0  # the command answering tick k arrived before k was stepped
+    commands_late: int = 0  # it arrived after k was stepped (within STALE_TICKS)
+    commands_missing: int = 0  # it never arrived (or over STALE_TICKS late)
     commands_ahead: int = 0  # tick_echo beyond the plant's tick (replayed traffic)
     loop_s: float = 0.0  # wall time from tick 0 to the end of the last tick
     send_errors: int = 0
@@ -68,6 +71,8 @@ class LoopStats:
     rtt_us: Histogram = field(default_factory=Histogram)
     work_us: Histogram = field(default_factory=Histogram)
     os: dict = field(default_factory=dict)  # hil.loop.osstat.delta over the realtime ticks
+    end_stop_hits_safe: int = 0  # end-stop hits while the supervisor held zero torque
+    first_end_stop_safe_s: float | None = None  # plant time of the first of them
 
 
 class PlantSide:
@@ -191,6 +196,8 @@ class PlantSide:
             sent = self._sent_s.pop(frame.tick_echo, None)
             if sent is not None:
                 self._answered.add(frame.tick_echo)
+                if frame.tick_echo < self.k:  # its tick was stepped without it
+                    self.stats.commands_late += 1
                 rtt = (rx_s - sent) * 1e6
                 self.stats.rtt_us.add(rtt)
                 if frame.tick_echo == self.k:
@@ -259,10 +266,9 @@ class PlantSide:
             tau, mode, age = (0.0, 0.0), int(protocol.Mode.DISABLED), math.nan  # none yet
         else:
             tau, mode, age = (cmd.tau_az_nm, cmd.tau_el_nm), int(cmd.mode), k - cmd.tick_echo
-        if cmd is not None and cmd.tick_echo == k:
+        if k in self._answered:
             self.stats.commands_on_time += 1
-        else:
-            self.stats.commands_late += 1
+        # else: late or missing, decided when its answer comes (_on_msg) or never does
         applied = self.supervisor.torque(tau, mode)
         truth = self.plant.truth()
         # the actuator saturates a demand beyond its limit (counted by the plant); the
@@ -273,12 +279,18 @@ class PlantSide:
             k, self._meas, applied, truth=truth, cmd_age_ticks=age, safe=self.supervisor.safe,
             tick_late_us=tick_late_us, rtt_us=self._rtt_this_tick,
         ))
+        hits = self.plant.end_stop_hits
         self._tick.step(applied)
+        if self.supervisor.safe and self.plant.end_stop_hits > hits:
+            # at zero torque nothing holds the gun: it falls onto its stop (said on the console)
+            self.stats.end_stop_hits_safe += self.plant.end_stop_hits - hits
+            if self.stats.first_end_stop_safe_s is None:
+                self.stats.first_end_stop_safe_s = (k + 1) * self.dt_s
         self._rtt_this_tick = math.nan
         self.k = k + 1
         self.stats.ticks += 1
         # forget send times of ticks that will never be answered in time
-        stale = k - 64
+        stale = k - STALE_TICKS
         if stale in self._sent_s:
             del self._sent_s[stale]
             if stale not in self._answered:

@@ -73,8 +73,8 @@ class Supervisor:
         """Call once per tick: trips the watchdog when commands stopped coming."""
         if not self.safe and now_s - self.last_valid_s > self.watchdog_s:
             self.trip(now_s, "watchdog",
-                      f"no valid command for {1e3 * (now_s - self.last_valid_s):.1f} ms "
-                      f"(watchdog {1e3 * self.watchdog_s:g} ms)")
+                      f"no valid command for {1e3 * (now_s - self.last_valid_s):.1f} ms, "
+                      f"over the watchdog's {1e3 * self.watchdog_s:g} ms")
 
     def trip(self, now_s: float, fault: str, detail: str) -> None:
         """Enter SAFE_STOP (zero torque) with ``fault``; repeated trips only add the fault."""

@@ -14,6 +14,12 @@ from typing import Any
 
 AXES = ("az", "el")
 DRIFT_R2 = 0.5  # the error's straight line over the window explains at least this much
+#: summary.json's cause kinds (hil.run.outcome.CAUSE_KINDS) in words
+CAUSE_WORDS = {
+    "dsp_died": "DSP died", "dsp_silent": "DSP silent", "dsp_fault": "DSP fault",
+    "bad_frames": "bad frames", "bus_error": "bus error", "no_dsp": "no DSP",
+    "crash": "crash", "config": "bad configuration",
+}
 
 
 def _counts(d: dict[str, Any] | None) -> str:
@@ -21,20 +27,26 @@ def _counts(d: dict[str, Any] | None) -> str:
 
 
 def ended_text(summary: dict[str, Any]) -> str:
-    """``ended=...``, with the safe state named in the same words when there was one."""
+    """``ended=... (exit N)``, then the cause and the safe state, in the same words."""
     ended = summary.get("ended", "?")
+    code = summary.get("exit_code")
+    text = f"ended={ended}" + (f" (exit {code})" if code is not None else "")
+    said = []
+    c = summary.get("cause")
+    if c:
+        said.append(f"{CAUSE_WORDS.get(c['kind'], c['kind'])} at {c['t_s']:.3f} s")
     loop = summary.get("loop") or {}
     safe = loop.get("safe_states") or []
     n = loop.get("safe_state_entries") or len(safe)
-    if not n:
-        return f"ended={ended}"
-    first = safe[0] if safe else {}
-    cause = str(first.get("detail", loop.get("first_fault") or "?")).split(":")[0]
-    at = f" at {first['t_s']:.3f} s" if "t_s" in first else ""
-    again = f", {n} safe-state entries" if n > 1 else ""
-    back = (f", re-enabled {loop.get('reenables')} time(s)" if loop.get("reenables") else
-            ", still safe at the end")
-    return f"ended={ended} IN SAFE STATE: {cause}{at}{again}{back}"
+    if n:
+        first = safe[0] if safe else {}
+        fault = str(first.get("detail", loop.get("first_fault") or "?")).split(":")[0]
+        at = f" at {first['t_s']:.3f} s" if "t_s" in first else ""
+        again = f", {n} safe-state entries" if n > 1 else ""
+        back = (f", re-enabled {loop.get('reenables')} time(s)" if loop.get("reenables") else
+                ", still safe at the end")
+        said.append(f"IN SAFE STATE{at} ({fault}){again}{back}")
+    return text + (": " + "; ".join(said) if said else "")
 
 
 def cut_off_lines(summary: dict[str, Any]) -> list[str]:
@@ -92,12 +104,86 @@ def drift_lines(summary: dict[str, Any]) -> list[str]:
     return out
 
 
-def abnormal_lines(summary: dict[str, Any]) -> list[str]:
-    """Safe states, commands, rejections, clipping, saturation, injected faults."""
+def _safe_state_lines(summary: dict[str, Any]) -> list[str]:
+    """The cause, each safe state in words (zero torque, until when), the end stop."""
     out = []
     loop = summary.get("loop") or {}
+    c = summary.get("cause")
+    if c:
+        out.append(f"  CAUSE: {CAUSE_WORDS.get(c['kind'], c['kind'])} at {c['t_s']:.3f} s: "
+                   f"{c['detail']}")
+    back = [e for e in loop.get("events") or [] if e["kind"] == "reenable"]
     for e in loop.get("safe_states") or []:
-        out.append(f"  SAFE STATE at {e['t_s']:.3f} s (tick {e['tick']}): {e['detail']}")
+        again = next((r for r in back if r["t_s"] >= e["t_s"]), None)
+        until = ("from then on" if again is None
+                 else f"until re-enabled at {again['t_s']:.3f} s")
+        out.append(f"  SAFE STATE at {e['t_s']:.3f} s (tick {e['tick']}; {e['detail']}): "
+                   f"zero torque {until}")
+    hits = loop.get("end_stop_hits_in_safe_state") or 0
+    if hits:
+        out.append(f"  END STOP: at zero torque the gun fell onto its elevation end stop at "
+                   f"{loop['first_end_stop_in_safe_state_s']:.3f} s ({hits} hit(s) in safe state)")
+    return out
+
+
+def dur_us(v: object) -> str:
+    """A duration given in microseconds, in us, ms or s as its size asks."""
+    if v is None or not isinstance(v, (int, float)) or v != v:
+        return "n/a"
+    if abs(v) < 1e3:
+        return f"{v:.0f} us"
+    if abs(v) < 1e6:
+        return f"{v / 1e3:.3g} ms"
+    return f"{v / 1e6:.3g} s"
+
+
+def behind(loop: dict[str, Any], dt_s: float) -> bool:
+    """The realtime loop fell behind the wall clock: overruns in 1 % of its ticks or more,
+    or its last tick a tick or more past its place."""
+    ticks = loop.get("ticks") or 0
+    return bool(ticks) and ((loop.get("overruns") or 0) >= max(1, 0.01 * ticks)
+                            or (loop.get("behind_clock_s") or 0.0) >= dt_s)
+
+
+def commands_lines(summary: dict[str, Any]) -> list[str]:
+    """Commands on time / late / missing (disjoint, adding up to the ticks), and in the same
+    line the ticks against the wall clock; where the loop ran behind, what the machine took."""
+    loop = summary.get("loop") or {}
+    ticks = loop.get("ticks") or 0
+    late, missing = loop.get("commands_late") or 0, loop.get("commands_missing") or 0
+    ahead = loop.get("commands_ahead") or 0
+    rate = summary.get("rate_hz") or 1000.0
+    late_us = loop.get("tick_late_us") or {}
+    if late_us.get("count"):
+        clock = (f"; against the wall clock: {loop.get('overruns')} overruns, tick_late "
+                 f"p99.9 {dur_us(late_us.get('p99.9'))}, max {dur_us(late_us.get('max'))}, "
+                 f"{dur_us((loop.get('behind_clock_s') or 0.0) * 1e6)} behind at the end")
+    else:
+        clock = "; lock-step: not against the wall clock"
+    ran_behind = bool(late_us.get("count")) and behind(loop, 1.0 / rate)
+    mark = "  <--" if (late or missing or ahead or ran_behind) else ""
+    out = [f"  commands: {loop.get('commands_on_time')} on time, {late} late, {missing} missing "
+           f"of {ticks} ticks (on time: before the plant's tick)"
+           + (f", {ahead} ahead of the plant" if ahead else "") + clock + mark]
+    if ran_behind:
+        os_ = loop.get("os") or {}
+        delay = os_.get("run_delay_ms")
+        if delay is None:
+            out.append("  the loop ran behind the wall clock; what the machine took is not "
+                       "measured here (loop.os)")
+        else:
+            out.append(f"  the loop ran behind the wall clock: the machine took "
+                       f"{dur_us(delay * 1e3)} from it: loop.os.run_delay_ms (also "
+                       f"loop.os: {os_.get('involuntary_switches')} involuntary switches, "
+                       f"steal {dur_us((os_.get('steal_ms_all_cpus') or 0.0) * 1e3)} on all "
+                       "CPUs)")
+    return out
+
+
+def abnormal_lines(summary: dict[str, Any]) -> list[str]:
+    """Safe states, commands, rejections, clipping, saturation, injected faults."""
+    out = _safe_state_lines(summary)
+    loop = summary.get("loop") or {}
     for e in loop.get("events") or []:
         if e["kind"] in ("fault", "no_dsp", "crash", "reenable"):
             out.append(f"  {e['kind'].upper()} at {e['t_s']:.3f} s: {e['detail']}")
@@ -105,12 +191,7 @@ def abnormal_lines(summary: dict[str, Any]) -> list[str]:
         out.append(f"  ERROR: {summary['error']}")
     if loop:
         ticks = loop.get("ticks") or 0
-        late, missing = loop.get("commands_late") or 0, loop.get("commands_missing") or 0
-        ahead = loop.get("commands_ahead") or 0
-        mark = "" if not (late or missing or ahead) else "  <--"
-        out.append(f"  commands: {loop.get('commands_on_time')} of {ticks} on time, {late} late, "
-                   f"{missing} missing" + (f", {ahead} ahead of the plant" if ahead else "")
-                   + mark)
+        out += commands_lines(summary)
         out.append(f"  rejected frames: {_counts(loop.get('rejected'))}")
         if loop.get("send_errors") or loop.get("recv_errors"):
             out.append(f"  bus errors: {loop.get('send_errors')} send, "
@@ -142,12 +223,19 @@ def abnormal_lines(summary: dict[str, Any]) -> list[str]:
     sat = {a: plant.get(f"saturated_s_{a}") or 0.0 for a in AXES}
     if any(sat.values()):
         out.append(f"  actuator saturated: az {sat['az']:.3g} s, el {sat['el']:.3g} s")
-    if plant.get("end_stop_hits"):
+    if plant.get("end_stop_hits") and not loop.get("end_stop_hits_in_safe_state"):
         out.append(f"  elevation end stop hit {plant['end_stop_hits']} times")
     return out
 
 
 def all_lines(summary: dict[str, Any]) -> list[str]:
     """Every finding of ``summary`` (cut off, drift, abnormal, excitation notes)."""
-    notes = [f"  excitation: {n}" for n in (summary.get("excitation") or {}).get("notes", [])]
+    excitation = summary.get("excitation") or {}
+    notes = [f"  excitation: {n}" for n in excitation.get("notes", [])]
+    rebased = excitation.get("rebased_by_rad")
+    if rebased:
+        shifts = ", ".join(f"{k} {v * 1e3:.3g} mrad" for k, v in rebased.items())
+        notes.append(f"  excitation: the replayed hull angles are rebased to start at 0: "
+                     f"subtracted {shifts} (summary.json excitation.rebased_by_rad; "
+                     "docs/excitation.md)")
     return cut_off_lines(summary) + drift_lines(summary) + abnormal_lines(summary) + notes

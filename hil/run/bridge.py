@@ -38,8 +38,9 @@ from hil.record.jsonio import write_json
 from hil.record.metrics import RunMetrics
 from hil.record.recorder import Recorder
 from hil.run import dsp_child, factory
-from hil.run.dsp import EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK, SoftwareDsp, make_dsp
+from hil.run.dsp import SoftwareDsp, make_dsp
 from hil.run.interrupt import stop_on_signals
+from hil.run.outcome import crash_cause, dsp_died, exit_code_of, plant_outcome
 from hil.run.summary import cut_off, loop_section, plant_counters, run_summary
 
 MODES = ("realtime", "lockstep")
@@ -82,7 +83,7 @@ def run_plant(
     side: PlantSide | None = None
     wrapped = bus
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    ended, error = "completed", None
+    crash, error = None, None
     n_ticks = int(round(scenario.duration_s / preset.dt_s))
     try:
         if faults.on_bus:
@@ -103,12 +104,11 @@ def run_plant(
                 side.run_realtime(n_ticks, spin_s, status_line)
             else:
                 side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_s, spin_s)
-        if side.stop_reason:
-            ended = side.stop_reason
-            if ended == "interrupted":
-                side.supervisor.trip(side.k * preset.dt_s, "interrupted", "SIGINT/SIGTERM")
+        if side.stop_reason == "interrupted":
+            side.supervisor.trip(side.k * preset.dt_s, "interrupted", "SIGINT/SIGTERM")
     except Exception as exc:  # noqa: BLE001 - every way out must leave a complete record
-        ended, error = "crashed", f"{type(exc).__name__}: {exc}"
+        crash = crash_cause(exc, side.k * preset.dt_s if side else 0.0)
+        error = crash["detail"]
         if side is not None:
             side.event("crash", error)
     finally:
@@ -121,19 +121,20 @@ def run_plant(
                 wrapped.shutdown()
     wall_s = time.perf_counter() - wall0
     cpu_s = time.process_time() - cpu0
-    summary = plant_summary(preset, scenario, side, recorder, metrics, mode, ended, error,
+    summary = plant_summary(preset, scenario, side, recorder, metrics, mode, crash,
                             wall_s, cpu_s, n_ticks, wrapped, labels or {})
     write_json(Path(out_dir) / "summary.json", summary)
     return summary
 
 
 def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, recorder: Recorder,
-                  metrics: RunMetrics, mode: str, ended: str, error: str | None, wall_s: float,
+                  metrics: RunMetrics, mode: str, crash: dict[str, Any] | None, wall_s: float,
                   cpu_s: float, n_ticks: int, bus: can.BusABC,
                   labels: dict[str, Any]) -> dict[str, Any]:
-    had_fault = bool(side and side.supervisor.first_fault)
-    exit_code = EXIT_INTERRUPTED if ended == "interrupted" else (
-        EXIT_OK if ended == "completed" and not had_fault else EXIT_FAULT)
+    """summary.json of a plant run; ``ended``, ``exit_code`` and ``cause`` by
+    hil.run.outcome from how the loop stopped, its first safe state, or ``crash``."""
+    ended, found = plant_outcome(side.stop_reason if side else None, recorder.notable_events,
+                                 crash)
     loop = loop_section(side, recorder, n_ticks, bus, wall_s, cpu_s) if side else {}
     if loop:
         loop["commands_at_wire_limit"] = metrics.commands_at_wire_limit()
@@ -141,7 +142,19 @@ def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, re
                        error_trends=metrics.error_trends(),
                        plant=plant_counters(side.plant) if side else {}, ended=ended,
                        loop=loop, cut_off=cut_off(scenario, metrics.rows, preset.dt_s),
-                       error=error, exit_code=exit_code)
+                       error=crash["detail"] if crash else None,
+                       exit_code=exit_code_of(ended), cause=found)
+
+
+def _dsp_died(summary: dict[str, Any], faults: FaultSpec, dt_s: float, how: str) -> None:
+    """The cause becomes the DSP's death: at the injected ``dsp_kill_at_s`` if there was
+    one, else one tick after its last valid command reached the plant."""
+    if faults.dsp_kill_at_s is not None:
+        t_s, how = faults.dsp_kill_at_s, f"{how} (--faults dsp_kill_at_s={faults.dsp_kill_at_s:g})"
+    else:
+        t_s = (summary.get("loop") or {}).get("last_command_s") or 0.0
+        t_s += dt_s
+    dsp_died(summary, t_s, how)
 
 
 def run_with_inline_dsp(
@@ -180,6 +193,8 @@ def run_with_inline_dsp(
     summary["dsp"] = {"answered": dsp.answered, "rejected": dict(dsp.rejected),
                       "clipped": dsp.clipped, "error": dsp.error, "killed": dsp.dead,
                       "model": preset.model.as_dict()}
+    if dsp.dead:
+        _dsp_died(summary, faults, preset.dt_s, "the software DSP was killed")
     write_json(Path(out_dir) / "summary.json", summary)
     return summary, dsp
 
@@ -250,5 +265,7 @@ def run_loop(
             child.terminate()
             rc = child.wait(timeout=5.0)
     summary["dsp"] = {"exit_code": rc, "model": preset.model.as_dict()}
+    if rc in (137, -9):  # killed (the injected kill exits 137; SIGKILL, the OOM killer)
+        _dsp_died(summary, faults, preset.dt_s, f"the DSP process died (exit code {rc})")
     write_json(Path(out_dir) / "summary.json", summary)
     return summary

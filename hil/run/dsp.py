@@ -18,8 +18,8 @@ from hil.loop.clock import Clock, MonotonicClock
 from hil.loop.dsp_side import DspSide
 from hil.run import factory
 from hil.run.interrupt import stop_on_signals
+from hil.run.outcome import EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK
 
-EXIT_OK, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 130
 #: what hosts the DSP in a run: both speak exactly the DSP's side of the protocol
 SoftwareDsp = DspSide | CDspSide
 

@@ -30,8 +30,8 @@ from hil.record.jsonio import write_json
 from hil.record.metrics import RunMetrics
 from hil.record.signals_file import COLUMNS, signal_writer
 from hil.run import factory
-from hil.run.dsp import EXIT_INTERRUPTED, EXIT_OK
 from hil.run.interrupt import stop_on_signals
+from hil.run.outcome import exit_code_of
 from hil.run.summary import cut_off, plant_counters, run_summary
 
 FLUSH_EVERY = 256  # rows handed to the signals file at a time
@@ -115,7 +115,7 @@ def run_offline(
         commands_clipped_by_controller=controller.saturation_count,
         commands_at_wire_limit=metrics.commands_at_wire_limit(),
         loop_time_s=loop_s, wall_time_s=wall_s,
-        exit_code=EXIT_INTERRUPTED if stop else EXIT_OK,
+        exit_code=exit_code_of(ended), cause=None,
         dsp_model=preset.model.as_dict(),
     )
     if run_dir is not None:

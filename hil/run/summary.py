@@ -112,10 +112,12 @@ def loop_section(side: PlantSide, recorder: Recorder, n_ticks: int, bus: can.Bus
         "tick_late_us": st.tick_late_us.summary(),
         "tick_work_us": st.work_us.summary(),
         "rtt_us": st.rtt_us.summary(),
+        # disjoint: on time + late + missing = ticks (hil.loop.plant_side.LoopStats)
         "commands_on_time": st.commands_on_time,
         "commands_late": st.commands_late,
         "commands_missing": st.commands_missing,
         "commands_ahead": st.commands_ahead,
+        "last_command_s": side.supervisor.last_valid_s if side.dsp_seen else None,
         "fraction_on_time": st.commands_on_time / st.ticks if st.ticks else None,
         "rejected": dict(st.rejected),
         "send_errors": st.send_errors,
@@ -125,6 +127,9 @@ def loop_section(side: PlantSide, recorder: Recorder, n_ticks: int, bus: can.Bus
         "events": recorder.notable_events,
         "reenables": side.supervisor.reenables,
         "first_fault": side.supervisor.first_fault,
+        # the gun on its end stop while the supervisor held zero torque (it fell there)
+        "end_stop_hits_in_safe_state": st.end_stop_hits_safe,
+        "first_end_stop_in_safe_state_s": st.first_end_stop_safe_s,
         "faults_active_at_end": faults,
         "frames_logged": recorder.frames_logged,
         "signals_file": recorder.signals.path.name,
@@ -132,6 +137,9 @@ def loop_section(side: PlantSide, recorder: Recorder, n_ticks: int, bus: can.Bus
         "events_logged": recorder.events_logged,
         "wall_time_s": wall_s,
         "loop_time_s": st.loop_s,
+        # realtime: how far the last tick ended behind its place on the wall clock
+        "behind_clock_s": (max(0.0, st.loop_s - st.ticks * side.dt_s)
+                           if st.tick_late_us.count else None),
         "cpu_percent": 100.0 * cpu_s / wall_s if wall_s > 0 else None,
         "rt": rt.in_force(),  # the knobs in force for the loop thread (hil.loop.rt)
     }

@@ -119,7 +119,7 @@ def test_batch_agrees_with_one_by_one(tiny_run):
 def test_fuzz_never_crashes_and_nothing_is_lost(tiny_run):
     _, result = tiny_run
     fz = result["reliability"]["fuzz"]
-    assert fz["crashes"] == 0 and fz["ended"] != "crashed"
+    assert fz["crashes"] == 0 and fz["ended"] in ("completed", "fault")
     assert fz["frames_injected"] == suite.TINY.fuzz_frames
     assert fz["plant_rejected_total"] > 0
     assert fz["recording"]["rows_lost"] == 0 and fz["recording"]["frames_lost"] == 0

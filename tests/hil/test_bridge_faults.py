@@ -91,7 +91,12 @@ def test_every_fault_injection_kind_is_survived_and_recorded(tmp_path, spec_text
         assert loop["rejected"].get("bad_crc", 0) > 0
     if injected_key == "duplicated":
         assert loop["rejected"].get("counter_repeat", 0) > 0
-    if injected_key in ("dropped", "delayed"):
+    # on time, late and missing are disjoint: a dropped frame's command never comes, a
+    # delayed one comes after its tick was stepped
+    assert loop["commands_on_time"] + loop["commands_late"] + loop["commands_missing"] == 1000
+    if injected_key == "dropped":
+        assert loop["commands_missing"] > 0
+    if injected_key == "delayed":
         assert loop["commands_late"] > 0
 
 
@@ -188,7 +193,9 @@ def test_dsp_killed_mid_run_puts_the_plant_safe_and_the_recording_is_complete(tm
 def test_lockstep_times_out_on_a_dead_dsp_as_a_fault(tmp_path):
     summary, _ = run_fake_loop(tmp_path, duration_s=1.0, mode="lockstep",
                                faults=FaultSpec(dsp_kill_at_s=0.3))
-    assert summary["ended"] == "lockstep_timeout" and summary["exit_code"] == 1
+    assert summary["ended"] == "fault" and summary["exit_code"] == 1
+    assert summary["loop"]["first_fault"] == "lockstep_timeout"
+    assert summary["cause"]["kind"] == "dsp_died" and summary["cause"]["t_s"] == 0.3
     sig = read_signals(tmp_path / "signals.csv")
     assert len(sig["tick"]) == summary["loop"]["ticks"] == 300
 
@@ -198,7 +205,8 @@ def test_a_bus_that_goes_away_ends_the_run_safe_with_a_complete_recording(tmp_pa
 
     summary, _ = run_fake_loop(tmp_path, duration_s=1.0,
                                wrap_plant_bus=lambda bus: DyingBus(bus, fail_after=600))
-    assert summary["ended"] == "bus_error" and summary["exit_code"] == 1
+    assert summary["ended"] == "bus" and summary["exit_code"] == 3
+    assert summary["cause"]["kind"] == "bus_error"
     assert "bus_error" in summary["loop"]["faults_active_at_end"]
     ticks = summary["loop"]["ticks"]
     assert 0 < ticks < 1000

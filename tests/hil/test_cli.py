@@ -203,6 +203,8 @@ def test_hil_run_with_no_dsp_on_the_bus_ends_no_dsp_without_a_traceback(tmp_path
                           timeout=120)
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr
-    assert "ended=no_dsp" in proc.stdout
+    assert "ended=fault (exit 1): no DSP at 0.000 s" in proc.stdout
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
-    assert summary["ended"] == "no_dsp" and summary["metrics"] == {"az": None, "el": None}
+    assert summary["ended"] == "fault" and summary["cause"]["kind"] == "no_dsp"
+    assert "within 0.3 s" in summary["cause"]["detail"]
+    assert summary["metrics"] == {"az": None, "el": None}

@@ -54,10 +54,11 @@ def _fake(tmp_path, preset="bench", duration_s=1.0, faults="", controller="smc_r
 def test_a_watchdog_trip_is_in_the_ended_line_with_time_and_cause(tmp_path):
     summary = _fake(tmp_path, duration_s=1.0, faults="dsp_kill_at_s=0.5")
     lines = summary_lines(summary, tmp_path)
-    assert "ended=completed IN SAFE STATE: watchdog at 0.50" in lines[0], lines[0]
+    assert ("ended=fault (exit 1): DSP died at 0.500 s; IN SAFE STATE at 0.50" in lines[0]
+            and "(watchdog)" in lines[0]), lines[0]
     assert any(x.startswith("  SAFE STATE at 0.50") and "watchdog: no valid command" in x
-               for x in lines), lines
-    assert not any("ended=completed" in x and "SAFE" not in x for x in lines)
+               and x.endswith("zero torque from then on") for x in lines), lines
+    assert not any("ended=completed" in x for x in lines)
 
 
 def test_hil_loop_prints_the_watchdog_trip(tmp_path):
@@ -65,7 +66,8 @@ def test_hil_loop_prints_the_watchdog_trip(tmp_path):
                "--out", str(tmp_path / "run"), timeout=120)
     assert proc.returncode == 1, proc.stderr
     first = proc.stdout.splitlines()[0]
-    assert "IN SAFE STATE: watchdog at" in first, proc.stdout
+    assert "ended=fault (exit 1): DSP died at 0.300 s; IN SAFE STATE at" in first, proc.stdout
+    assert "(watchdog)" in first, proc.stdout
     assert "SAFE STATE at" in proc.stdout
 
 

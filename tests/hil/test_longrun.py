@@ -184,7 +184,8 @@ def _late_dsp_run(tmp_path, wait_dsp_s, starts_after_s=12.0):
 
 
 def test_a_dsp_that_starts_after_12_s_is_found_with_wait_dsp_s_30(tmp_path):
-    assert _late_dsp_run(tmp_path / "a", 10.0)["ended"] == "no_dsp"
+    first = _late_dsp_run(tmp_path / "a", 10.0)
+    assert first["ended"] == "fault" and first["cause"]["kind"] == "no_dsp"
     summary = _late_dsp_run(tmp_path / "b", 30.0)
     assert summary["ended"] == "completed" and summary["loop"]["ticks"] == 200
 

@@ -409,7 +409,8 @@ def test_canplayer_replay_drives_the_plant(guest, record_property):
     record_property("replay_figures", json.dumps(figures))
     print(f"canplayer replay: {json.dumps(figures)}")
     # a trip after the replay ran out is a fault all the same: exit code 1
-    assert s["ended"] == "completed" and s["exit_code"] == (1 if safe else 0), figures
+    assert s["ended"] == ("fault" if safe else "completed"), figures
+    assert s["exit_code"] == (1 if safe else 0), figures
     # how many ticks get a fresh command depends on how the 1-vCPU guest schedules the
     # plant against canplayer (138 of 200 seen in a CI run, most in others): a figure in
     # replay_figures, not an assertion (nothing about timing is asserted in the VM)
@@ -425,7 +426,9 @@ def test_dsp_killed_mid_run_plant_goes_safe_within_the_watchdog(guest, record_pr
     s = summary(d)
     assert s["exit_code"] == 1 and s["loop"]["first_fault"] == "watchdog", s["loop"]
     sig = assert_recording_complete(d, s)
-    assert s["ended"] == "completed" and s["loop"]["ticks"] == s["loop"]["ticks_planned"]
+    # the plant alone (hil run) sees a silent DSP: it cannot know the process died
+    assert s["ended"] == "fault" and s["cause"]["kind"] == "dsp_silent", s["cause"]
+    assert s["loop"]["ticks"] == s["loop"]["ticks_planned"]
     dt = 1.0 / s["rate_hz"]
     watchdog_s = float(bridge_checks.LOW_RATE[3]) / 1e3
     safe = [e for e in events(d) if e["kind"] == "safe_state"]

@@ -145,7 +145,9 @@ def test_c_dsp_realtime_commands_answered(guest, record_property):
     assert s["mode"] == "realtime" and s["ended"] == "completed", s["ended"]
     assert_recording_complete(d, s)
     loop = s["loop"]
-    assert loop["commands_on_time"] + loop["commands_late"] == loop["ticks"] > 0
+    # disjoint: every tick is on time, late or missing (hil.loop.plant_side.LoopStats)
+    assert (loop["commands_on_time"] + loop["commands_late"] + loop["commands_missing"]
+            == loop["ticks"] > 0)
     assert loop["commands_on_time"] > 0 and loop["rtt_us"]["count"] > 0, loop
     record_property("realtime_c_dsp", json.dumps({k: loop[k] for k in (
         "ticks", "commands_on_time", "commands_late", "commands_missing", "rtt_us",
