@@ -209,6 +209,8 @@ def abnormal_lines(summary: dict[str, Any]) -> list[str]:
         out.append(f"  CLIPPED by the DSP to the wire's range: {dsp['clipped']} commands")
     if dsp.get("exit_code"):
         out.append(f"  DSP process exit code {dsp['exit_code']}")
+    if dsp.get("died_at_s") is not None and (summary.get("cause") or {}).get("kind") != "dsp_died":
+        out.append(f"  DSP DIED at {dsp['died_at_s']:.3f} s, after the cause above")
     beyond = summary.get("commands_at_wire_limit") or {}
     if any(beyond.values()) and not summary.get("quantize_wire"):
         out.append(f"  commands at or beyond the wire's torque range: {_counts(beyond)} ticks "

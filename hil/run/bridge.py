@@ -40,7 +40,7 @@ from hil.record.recorder import Recorder
 from hil.run import dsp_child, factory
 from hil.run.dsp import SoftwareDsp, make_dsp
 from hil.run.interrupt import stop_on_signals
-from hil.run.outcome import crash_cause, dsp_died, exit_code_of, plant_outcome
+from hil.run.outcome import EXIT_CODES, crash_cause, dsp_died, exit_code_of, plant_outcome
 from hil.run.summary import cut_off, loop_section, plant_counters, run_summary
 
 MODES = ("realtime", "lockstep")
@@ -265,7 +265,7 @@ def run_loop(
             child.terminate()
             rc = child.wait(timeout=5.0)
     summary["dsp"] = {"exit_code": rc, "model": preset.model.as_dict()}
-    if rc in (137, -9):  # killed (the injected kill exits 137; SIGKILL, the OOM killer)
+    if rc in (EXIT_CODES["killed"], -9):  # killed: the injected kill exits 137; SIGKILL, OOM
         _dsp_died(summary, faults, preset.dt_s, f"the DSP process died (exit code {rc})")
     write_json(Path(out_dir) / "summary.json", summary)
     return summary

@@ -18,7 +18,7 @@ from hil.loop.clock import Clock, MonotonicClock
 from hil.loop.dsp_side import DspSide
 from hil.run import factory
 from hil.run.interrupt import stop_on_signals
-from hil.run.outcome import EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK
+from hil.run.outcome import EXIT_CODES, EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK
 
 #: what hosts the DSP in a run: both speak exactly the DSP's side of the protocol
 SoftwareDsp = DspSide | CDspSide
@@ -58,7 +58,7 @@ def run_dsp(
 
     def kill() -> None:
         # a crash, not a shutdown: no goodbye frame, no cleanup
-        os._exit(137)
+        os._exit(EXIT_CODES["killed"])  # 137, what the plant's run reads as a death
 
     try:
         dsp = make_dsp(bus, preset, scenario, controller_name, MonotonicClock(),

@@ -90,12 +90,15 @@ def crash_cause(exc: BaseException, t_s: float) -> dict[str, Any]:
 
 
 def dsp_died(summary: dict[str, Any], t_s: float, detail: str) -> None:
-    """The DSP is known dead (its process's exit code, the injected kill): the cause of a
-    silence the plant saw becomes ``dsp_died`` at ``t_s``; the watchdog only detected it."""
+    """The DSP is known dead (its process's exit code, the injected kill) from ``t_s``:
+    ``dsp.died_at_s``; and a silence the plant saw from then on was its death (cause
+    ``dsp_died``, the watchdog only detected it). A silence or a fault before the death
+    stays the cause: it came first."""
+    summary.setdefault("dsp", {})["died_at_s"] = t_s
     found = summary.get("cause")
     if summary.get("ended") not in ("fault", "completed", "interrupted"):
         return
-    if found is not None and found["kind"] not in ("dsp_silent",):
+    if found is not None and (found["kind"] != "dsp_silent" or found["t_s"] < t_s - 1e-9):
         return
     seen = f"; detected at {found['t_s']:.3f} s: {found['detail']}" if found else ""
     summary["cause"] = cause("dsp_died", t_s, detail + seen)

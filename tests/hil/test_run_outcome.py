@@ -163,3 +163,20 @@ def test_the_replay_s_rebasing_is_one_console_line():
         "rebased_by_rad": {"yaw": 0.0, "pitch": 0.0095, "roll": -0.0012}}}
     said = [x for x in summary_lines(summary) if "rebased" in x]
     assert len(said) == 1 and "pitch 9.5 mrad" in said[0] and "roll -1.2 mrad" in said[0]
+
+
+def test_a_silence_before_the_dsp_s_death_stays_the_cause():
+    from hil.run.outcome import dsp_died
+
+    # a loaded machine: the watchdog tripped at 8 ms, the DSP process died at 1 s
+    early = {"ended": "fault", "exit_code": 1, "dsp": {},
+             "cause": {"kind": "dsp_silent", "t_s": 0.008, "detail": "no valid command"}}
+    dsp_died(early, 1.0, "the DSP process died (exit code 137)")
+    assert early["cause"]["kind"] == "dsp_silent" and early["dsp"]["died_at_s"] == 1.0
+    assert any(x.startswith("  DSP DIED at 1.000 s") for x in summary_lines(early))
+    # the silence from the death on is the death
+    late = {"ended": "fault", "exit_code": 1, "dsp": {},
+            "cause": {"kind": "dsp_silent", "t_s": 1.004, "detail": "no valid command"}}
+    dsp_died(late, 1.0, "killed")
+    assert late["cause"]["kind"] == "dsp_died" and late["cause"]["t_s"] == 1.0
+    assert "detected at 1.004 s" in late["cause"]["detail"]
