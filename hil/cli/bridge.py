@@ -110,8 +110,18 @@ def _check_plant_options(args: argparse.Namespace) -> None:
     check_signals_name(args.signals)
 
 
+def _check_dsp_options(args: argparse.Namespace) -> None:
+    """The software DSP's own flags (hil loop, hil dsp)."""
+    after = getattr(args, "reenable_after_ms", None)
+    if after is not None and not (math.isfinite(after) and after >= 0):
+        raise ConfigError(f"--reenable-after-ms must be a number of ms >= 0, got {after:g}")
+    idle = getattr(args, "idle_timeout_s", None)
+    if idle is not None and not (math.isfinite(idle) and idle > 0):
+        raise ConfigError(f"--idle-timeout-s must be a number of seconds > 0, got {idle:g}")
+
+
 def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
-    from hil.cli.common import scenario_spec
+    from hil.cli.common import check_ticks, scenario_spec
     from hil.config import scenarios
     from hil.config.bus_profile import load_bus_profile
     from hil.config.faults import parse_faults
@@ -120,6 +130,9 @@ def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     if hasattr(args, "wait_dsp_s"):  # the plant side: hil loop, hil run
         _check_plant_options(args)
     scenario = scenarios.build(scenario_spec(args), preset.dt_s)
+    if hasattr(args, "wait_dsp_s"):
+        check_ticks(scenario.duration_s, preset.rate_hz)
+    _check_dsp_options(args)
     profile = load_bus_profile(args.bus)
     faults = parse_faults(args.faults)
     if hasattr(args, "dsp_cpu"):  # hil loop

@@ -14,7 +14,7 @@ from hil.cli.console import print_summary
 from hil.controllers import registry as controllers
 from hil.errors import ConfigError
 
-__all__ = ["add_run_options", "default_out", "prepare_out", "preset_from_args",
+__all__ = ["add_run_options", "check_ticks", "default_out", "prepare_out", "preset_from_args",
            "print_summary", "scenario_spec"]
 
 MAX_DURATION_S = 86_400.0  # a day: a longer --duration-s is a typo (or milliseconds)
@@ -41,7 +41,7 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
                    help="hull-motion file for --scenario replay (CSV, also gzip, semicolon "
                         "or tab separated; schema: docs/excitation.md)")
     g.add_argument("--excitation-scale", type=float, default=None,
-                   help="scale applied to the replayed hull motion (default: 1.0)")
+                   help="scale applied to the replayed hull motion, > 0 (default: 1.0)")
     g.add_argument("--excitation-hold", action="store_true",
                    help="replay: when --duration-s runs past the file's end, hold the hull "
                         "at rest in its last attitude (default: refused)")
@@ -102,6 +102,13 @@ def scenario_spec(args: argparse.Namespace) -> Any:
     filled.speed_kmh = 20.0 if args.speed_kmh is None else args.speed_kmh
     filled.excitation_scale = 1.0 if args.excitation_scale is None else args.excitation_scale
     return scenarios.spec_from_args(filled)
+
+
+def check_ticks(duration_s: float, rate_hz: float) -> None:
+    """Refuse a run shorter than one tick: it would make none and exit 0 as if it ran."""
+    if duration_s * rate_hz < 1.0 - 1e-9:
+        raise ConfigError(f"--duration-s {duration_s:g} is shorter than one tick at "
+                          f"{rate_hz:g} Hz ({1.0 / rate_hz:g} s): the run would make no tick")
 
 
 def preset_from_args(args: argparse.Namespace) -> Any:

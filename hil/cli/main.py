@@ -11,6 +11,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
+from hil.cli.parser import HilParser, foreign_flags
 from hil.controllers import ControllerError
 from hil.errors import HilError
 
@@ -26,8 +27,8 @@ presets are in configs/presets/, bus profiles in configs/buses/ (or give a path 
 """
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def build_parser() -> HilParser:
+    parser = HilParser(
         prog="hil",
         description="Hardware-in-the-loop bridge for the gun stabilizer of an all-electric tank "
         "(turret azimuth + gun elevation): plant model over CAN against the bench "
@@ -39,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     for register in _extra_commands():
         register(sub)
+    parser.commands = sub.choices  # type: ignore[attr-defined]  # for foreign_flags
     return parser
 
 
@@ -52,7 +54,10 @@ def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extras = parser.parse_known_args(argv)
+    if extras:  # one line naming the flag and the commands it is for, not the usage
+        parser.error(foreign_flags(getattr(args, "command", None), extras,
+                                   parser.commands))  # type: ignore[attr-defined]
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -6,6 +6,7 @@ import argparse
 
 from hil.cli.common import (
     add_run_options,
+    check_ticks,
     prepare_out,
     preset_from_args,
     print_summary,
@@ -22,6 +23,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     spec = scenario_spec(args)
     check_signals_name(args.signals)
     scenario = scenarios.build(spec, preset.dt_s)
+    check_ticks(scenario.duration_s, preset.rate_hz)
     out = prepare_out(args, "sim", spec.label, duration_s=scenario.duration_s,
                       rate_hz=preset.rate_hz, traffic=False)
     result = sim.run_offline(
@@ -45,5 +47,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="round measurements and commands exactly as the CAN frames do "
         "(equals a lock-step run over a bus)",
+    )
+    p.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no live status line, as for hil loop and hil run (hil sim has none: taken so "
+        "that one set of flags works for all three)",
     )
     p.set_defaults(func=cmd_sim)

@@ -189,7 +189,7 @@ def test_sim_takes_rate_hz(tmp_path):
 
 def test_hil_dsp_has_no_out(tmp_path):
     proc = hil("dsp", "--out", str(tmp_path / "o"))
-    assert proc.returncode == 2 and "unrecognized arguments: --out" in proc.stderr
+    assert proc.returncode == 2 and "hil dsp: --out is an option of" in proc.stderr
 
 
 def test_out_path_errors_are_one_line(tmp_path):
