@@ -14,6 +14,7 @@
 #include <getopt.h>
 #include <linux/can.h>
 #include <linux/can/raw.h>
+#include <math.h>
 #include <net/if.h>
 #include <poll.h>
 #include <signal.h>
@@ -130,12 +131,38 @@ static void usage(FILE *out)
 static int parse_u32(const char *s, uint32_t *out)
 {
     char *end;
-    unsigned long v = strtoul(s, &end, 10);
-    if (*s == '\0' || *end != '\0') {
+    unsigned long v;
+    errno = 0;
+    v = strtoul(s, &end, 10);
+    /* strtoul takes "-1" as ULONG_MAX: digits only, and within uint32_t */
+    if (*s < '0' || *s > '9' || *end != '\0' || errno == ERANGE || v > 0xFFFFFFFFul) {
         return -1;
     }
     *out = (uint32_t)v;
     return 0;
+}
+
+/* A number of seconds > 0: the whole argument read (strtod's end at its end), finite. */
+static int parse_seconds(const char *s, double *out)
+{
+    char *end;
+    double v;
+    errno = 0;
+    v = strtod(s, &end);
+    if (*s == '\0' || *end != '\0' || errno == ERANGE || !isfinite(v) || !(v > 0.0)) {
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+/* Every refusal is one line on stderr (exit 2), naming the option, the value and what is
+   expected, as hil's own errors are. */
+static int refuse(const char *option, const char *value, const char *expected)
+{
+    fprintf(stderr, "stabilizer-dsp: error: %s must be %s, got '%s' (stabilizer-dsp --help)\n",
+            option, expected, value);
+    return -1;
 }
 
 typedef struct {
@@ -172,6 +199,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     };
     int c;
     uint32_t v;
+    opterr = 0; /* getopt's own messages replaced by one line each (refuse) */
     o->iface = "can0";
     o->preset = "bench";
     o->controller = "smc_rbf";
@@ -188,33 +216,57 @@ static int parse_args(int argc, char **argv, options_t *o)
         case 'i': o->iface = optarg; break;
         case 'p': o->preset = optarg; break;
         case 'c': o->controller = optarg; break;
-        case 1: o->dt_s = atof(optarg); break;
+        case 1:
+            if (parse_seconds(optarg, &o->dt_s) != 0) {
+                return refuse("--dt-s", optarg, "a number of seconds > 0");
+            }
+            break;
         case 2:
             if (parse_u32(optarg, &v) != 0 || v == 0u) {
-                return -1;
+                return refuse("--status-every", optarg, "a whole number of ticks > 0");
             }
             o->status_every = (long)v;
             break;
         case 3:
             if (sscanf(optarg, "%lu,%lf,%lf,%lf,%lf", &o->ref_tick, &o->ref[0], &o->ref[1],
                        &o->ref[2], &o->ref[3]) != 5) {
-                return -1;
+                return refuse("--reference", optarg, "K,A,B,C,D (a tick, four angles)");
             }
             o->has_reference = 1;
             break;
-        case 4: if (parse_u32(optarg, &o->reenable_after) != 0) { return -1; } break;
-        case 5: if (parse_u32(optarg, &o->kill_at) != 0) { return -1; } break;
-        case 6:
-            if (sscanf(optarg, "%u,%u", &o->stall_from, &o->stall_until) != 2) {
-                return -1;
+        case 4:
+            if (parse_u32(optarg, &o->reenable_after) != 0) {
+                return refuse("--reenable-after-ticks", optarg, "a whole number of ticks");
             }
             break;
-        case 7: o->idle_timeout_s = atof(optarg); break;
+        case 5:
+            if (parse_u32(optarg, &o->kill_at) != 0) {
+                return refuse("--kill-at-tick", optarg, "a whole number of ticks");
+            }
+            break;
+        case 6:
+            if (sscanf(optarg, "%u,%u", &o->stall_from, &o->stall_until) != 2) {
+                return refuse("--stall-ticks", optarg, "A,B (two ticks)");
+            }
+            break;
+        case 7:
+            if (parse_seconds(optarg, &o->idle_timeout_s) != 0) {
+                return refuse("--idle-timeout-s", optarg, "a number of seconds > 0");
+            }
+            break;
         case 'h': usage(stdout); exit(0);
-        default: return -1;
+        default:
+            fprintf(stderr, "stabilizer-dsp: error: unknown option or missing value: %s "
+                    "(stabilizer-dsp --help)\n", argv[optind - 1]);
+            return -1;
         }
     }
-    return optind == argc ? 0 : -1;
+    if (optind != argc) {
+        fprintf(stderr, "stabilizer-dsp: error: unexpected argument '%s' (stabilizer-dsp "
+                "--help)\n", argv[optind]);
+        return -1;
+    }
+    return 0;
 }
 
 static void print_summary(const char *how, const dspkit_host_t *h, const bus_t *bus)
@@ -253,8 +305,7 @@ int main(int argc, char **argv)
     const char *how = "interrupted";
     int rc;
     if (parse_args(argc, argv, &o) != 0) {
-        usage(stderr);
-        return 2;
+        return 2; /* parse_args said why, in one line */
     }
     rc = dspkit_host_init(&host, o.preset, o.controller);
     if (rc == -3) {
