@@ -40,10 +40,11 @@ def summary_lines(summary: dict[str, Any], out: Path | None = None) -> list[str]
     loop = summary.get("loop")
     if loop:
         # overruns and tick_late are in the commands line (hil.record.findings)
+        work = loop.get("tick_work_us") or {}  # realtime only
         lines.append(
             f"  loop: {loop.get('ticks')} ticks, rtt p99 "
-            f"{_dur_us((loop.get('rtt_us') or {}).get('p99'))}, tick_work p99 "
-            f"{_dur_us((loop.get('tick_work_us') or {}).get('p99'))}")
+            f"{_dur_us((loop.get('rtt_us') or {}).get('p99'))}"
+            + (f", tick_work p99 {_dur_us(work.get('p99'))}" if work.get("count") else ""))
     if out is not None:
         name = summary.get("signals_file") or (loop or {}).get("signals_file") or "signals.csv"
         lines.append(f"  written: {out}/summary.json, {out}/{name}")
