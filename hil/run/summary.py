@@ -113,6 +113,8 @@ def loop_section(side: PlantSide, recorder: Recorder, n_ticks: int, bus: can.Bus
         "tick_work_us": st.work_us.summary(),
         "rtt_us": st.rtt_us.summary(),
         # disjoint: on time + late + missing = ticks (hil.loop.plant_side.LoopStats)
+        "commands_counted": "each tick once: on_time (its command came before the tick was "
+                            "stepped) + late (after) + missing (never) = ticks",
         "commands_on_time": st.commands_on_time,
         "commands_late": st.commands_late,
         "commands_missing": st.commands_missing,

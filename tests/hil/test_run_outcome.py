@@ -47,6 +47,7 @@ def test_a_dsp_kill_counts_every_tick_once(killed):
     # 1000 ticks answered (0 .. 999), none after
     assert loop["commands_on_time"] == 1000 and loop["commands_missing"] == 2000
     assert loop["commands_late"] == 0
+    assert "on_time" in loop["commands_counted"] and "= ticks" in loop["commands_counted"]
 
 
 def test_the_console_names_the_death_the_safe_state_and_the_end_stop(killed):
