@@ -1,9 +1,19 @@
 """Compile the DSP kit with the machine's C compiler (gcc or cc; ``CC`` overrides).
 
-One gcc command per target, no build system: ``libdspkit.so`` (the kit plus the host
-layer, for ctypes), ``stabilizer-dsp`` (the Linux DSP on SocketCAN), ``test_dspkit`` (the C
-unit tests), all with ``-std=c99 -Wall -Wextra -Werror -pedantic -O2``; the unit tests
-also with ``-fsanitize=address,undefined``.
+One gcc command per target, no build system, each source compiled two ways (dspkit_real.h):
+the firmware's ``float`` and the host's ``double`` (``-DDSPKIT_REAL_DOUBLE``).
+
+- ``libdspkit.so`` (float) and ``libdspkit_double.so`` (double): the kit plus the host
+  layer, loaded by hil.dspkit.native; ``hil sim`` / ``hil loop --dsp-impl c`` run the double
+  build, the float one is what the tests hold against the firmware's tolerances;
+- ``stabilizer-dsp`` (the Linux DSP on SocketCAN, the firmware's stand-in: float);
+- ``test_dspkit`` (the C unit tests, float) and ``test_dspkit_double``,
+
+and beside each library its bindings' source (``<lib>.cdef.h``: the headers preprocessed as
+that library was compiled, for hil.dspkit.native's cffi), all with ``-std=c99 -Wall -Wextra
+-Werror -pedantic -O2 -ffp-contract=off`` (no contraction
+into FMA: the double build must round as Python does); the unit tests also with
+``-fsanitize=address,undefined``.
 
 Builds are cached by the kit's content hash under ``build/dspkit/<hash>/`` of the checkout
 (gitignored; ``STABILIZER_DSPKIT_BUILD`` overrides the folder), so a changed preset, DBC
@@ -12,6 +22,8 @@ or C file builds anew and an unchanged one costs nothing.
 
 from __future__ import annotations
 
+import os
+import re
 import subprocess
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -23,9 +35,11 @@ from hil.errors import HilError
 from plant.batch import native
 
 from .kit import builtin_presets, content_hash, kit_files, write_kit
+from .native import cdef_path
 from .presets_c import NominalFactory
 
-CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2")
+CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off")
+DOUBLE = ("-DDSPKIT_REAL_DOUBLE",)
 SANITIZE = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g",
             "-fno-sanitize-recover=all")
 FIRMWARE = ("generated/stabilizer.c", "generated/dspkit_proto.c", "generated/dspkit_presets.c",
@@ -46,10 +60,18 @@ class Built:
     """Where one build of the kit lives."""
 
     kit_dir: Path
-    lib: Path
+    lib: Path  # float, the firmware's arithmetic
     exe: Path
     test: Path
     test_sanitized: Path | None
+    lib_double: Path  # double, the host's
+    test_double: Path
+
+    @staticmethod
+    def at(kit_dir: Path, out: Path, sanitize: bool) -> Built:
+        return Built(kit_dir, out / "libdspkit.so", out / "stabilizer-dsp", out / "test_dspkit",
+                     out / "test_dspkit-asan" if sanitize else None,
+                     out / "libdspkit_double.so", out / "test_dspkit_double")
 
 
 def find_compiler() -> str:
@@ -75,22 +97,61 @@ def _compile(cc: str, kit: Path, out: Path, sources: Sequence[str], extra: Seque
         raise DspKitError(f"{cc} failed building {out.name}:\n{p.stderr.strip()}")
 
 
+#: the C library headers the kit's headers include; empty for the preprocessing of the cdef
+#: (cffi knows their types: uint32_t, size_t, bool)
+_LIBC = ("stdint.h", "stdbool.h", "stddef.h")
+_INT_DEFINE = re.compile(r"#define (DSPKIT_\w+) (0[xX][0-9A-Fa-f]+|\d+)[uUlL]*$")
+
+
+def cdef_text(preprocessed: str) -> str:
+    """A cdef for cffi from ``gcc -E -P -dD`` output: the declarations, and the DSPKIT_*
+    integer macros (the others, float and function-like, are dropped)."""
+    out = []
+    for line in preprocessed.splitlines():
+        if line.startswith("#"):
+            m = _INT_DEFINE.match(line.strip())
+            if m:
+                out.append(f"#define {m.group(1)} {m.group(2)}")
+        elif line.strip():
+            out.append(line)
+    return "\n".join(out) + "\n"
+
+
+def _cdef(cc: str, kit: Path, out: Path, extra: Sequence[str]) -> None:
+    """dspkit_host.h and what it includes, preprocessed as the library ``out`` was built."""
+    fake = out.parent / "cdef-include"
+    fake.mkdir(exist_ok=True)
+    for name in _LIBC:
+        (fake / name).write_text("")
+    argv = [*cc.split(), "-E", "-P", "-dD", "-nostdinc", f"-I{fake}", *extra,
+            f"-I{kit / 'generated'}", f"-I{kit / 'src'}", f"-I{kit / 'host'}", "-x", "c", "-"]
+    p = subprocess.run(argv, input='#include "dspkit_host.h"\n', capture_output=True,
+                       text=True)
+    if p.returncode != 0:
+        raise DspKitError(f"{cc} failed preprocessing the header for {out.name}:\n"
+                          f"{p.stderr.strip()}")
+    cdef_path(out).write_text(cdef_text(p.stdout), encoding="utf-8")
+
+
 def build(kit: Path, out: Path, *, sanitize: bool = True) -> Built:
     """Compile the kit in ``kit`` into ``out`` (every target, in parallel)."""
     cc = find_compiler()
     out.mkdir(parents=True, exist_ok=True)
-    built = Built(kit, out / "libdspkit.so", out / "stabilizer-dsp", out / "test_dspkit",
-                  out / "test_dspkit-asan" if sanitize else None)
+    built = Built.at(kit, out, sanitize)
     jobs = [
         (built.lib, (*FIRMWARE, *HOST), ("-fPIC", "-shared")),
+        (built.lib_double, (*FIRMWARE, *HOST), ("-fPIC", "-shared", *DOUBLE)),
         (built.exe, (*FIRMWARE, *HOST, "host/stabilizer_dsp.c"), ()),
         (built.test, (*FIRMWARE, *HOST, "host/test_dspkit.c"), ()),
+        (built.test_double, (*FIRMWARE, *HOST, "host/test_dspkit.c"), DOUBLE),
     ]
     if built.test_sanitized is not None:
         jobs.append((built.test_sanitized, (*FIRMWARE, *HOST, "host/test_dspkit.c"), SANITIZE))
-    with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
+    with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
         for f in [pool.submit(_compile, cc, kit, *job) for job in jobs]:
             f.result()
+    _cdef(cc, kit, built.lib, ())
+    _cdef(cc, kit, built.lib_double, DOUBLE)
     return built
 
 
@@ -101,10 +162,9 @@ def ensure_built(nominal: NominalFactory, presets: Sequence[Preset] | None = Non
     files = kit_files(presets if presets is not None else builtin_presets(), nominal)
     base = (root or build_root()) / content_hash(files)
     kit, out = base / "kit", base / "bin"
-    built = Built(kit, out / "libdspkit.so", out / "stabilizer-dsp", out / "test_dspkit",
-                  out / "test_dspkit-asan" if sanitize else None)
+    built = Built.at(kit, out, sanitize)
     stamp = out / (".built-asan" if sanitize else ".built")
-    if stamp.is_file():
+    if stamp.is_file() and built.lib_double.is_file() and cdef_path(built.lib).is_file():
         return built
     write_kit(kit, files)
     built = build(kit, out, sanitize=sanitize)
@@ -112,5 +172,5 @@ def ensure_built(nominal: NominalFactory, presets: Sequence[Preset] | None = Non
     return built
 
 
-__all__ = ["Built", "CFLAGS", "DspKitError", "SANITIZE", "build", "build_root",
+__all__ = ["Built", "CFLAGS", "DOUBLE", "DspKitError", "SANITIZE", "build", "build_root",
            "ensure_built", "find_compiler"]

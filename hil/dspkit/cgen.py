@@ -9,8 +9,10 @@ from collections.abc import Iterable
 import numpy as np
 
 
-def c_float(x: float) -> str:
-    """A float32 literal: the float64 value as written by repr, rounded once by the compiler."""
+def c_real(x: float) -> str:
+    """A dspkit_real_t literal (dspkit_real.h): the float64 value as written by repr, as
+    ``DSPKIT_R(...)``, a float literal in the firmware build (rounded once by the compiler)
+    and a double one in the host build."""
     x = float(x)
     if math.isnan(x):
         raise ValueError("NaN has no place in a generated constant")
@@ -19,7 +21,7 @@ def c_float(x: float) -> str:
     text = repr(x)
     if "e" not in text and "." not in text:
         text += ".0"
-    return f"{text}f" if x >= 0 else f"({text}f)"
+    return f"DSPKIT_R({text})" if x >= 0 else f"(-DSPKIT_R({text[1:]}))"
 
 
 def float32_remainder(x: float) -> float:
@@ -28,8 +30,15 @@ def float32_remainder(x: float) -> float:
     return float(x) - float(np.float32(x))
 
 
-def c_floats(values: Iterable[float]) -> str:
-    return "{" + ", ".join(c_float(v) for v in values) + "}"
+def c_reals(values: Iterable[float]) -> str:
+    return "{" + ", ".join(c_real(v) for v in values) + "}"
+
+
+def c_float32_lo(x: float) -> str:
+    """The literal of lo of the float32 pair x = hi + lo (``DSPKIT_F32_LO``: the remainder in
+    the firmware build, 0 in the double build, where hi is x itself)."""
+    lo = float32_remainder(x)
+    return f"DSPKIT_F32_LO({repr(lo)})" if lo >= 0 else f"(-DSPKIT_F32_LO({repr(-lo)}))"
 
 
 def c_ident(name: str) -> str:
@@ -45,4 +54,4 @@ def banner(what: str, sources: str) -> str:
     )
 
 
-__all__ = ["banner", "c_float", "c_floats", "c_ident"]
+__all__ = ["banner", "c_float32_lo", "c_ident", "c_real", "c_reals", "float32_remainder"]

@@ -1,19 +1,27 @@
-"""The compiled kit through ctypes: the host layer of hil/dspkit/c/host/dspkit_host.h.
+"""The compiled kit through cffi, its bindings taken from the C header itself.
 
-:class:`Native` loads one build's ``libdspkit.so`` and declares its functions; a
-:class:`Host` is one ``dspkit_host_t`` (a DSP node with its controller) in a buffer Python
-owns, configured as ``stabilizer-dsp`` configures it. The batch calls take numpy arrays,
-so the tests push 10^5 frames through C in one call.
+hil.dspkit.build writes, beside each library, the kit's headers preprocessed the way that
+library was compiled (``gcc -E -P``, ``-DDSPKIT_REAL_DOUBLE`` for the double build, the
+DSPKIT_* integer macros kept): ``<lib>.cdef.h``. :class:`Native` hands that text to
+``cffi.FFI.cdef`` (ABI mode: no compiled extension) and dlopens the library, so every
+signature and every struct (``dspkit_host_t``, ``dspkit_frame_t``, the controller's state)
+is the header's; nothing is mirrored by hand. A :class:`Host` is one ``dspkit_host_t`` (a
+DSP node with its controller) that Python owns, configured as ``stabilizer-dsp`` configures
+it. The batch calls take numpy arrays, so the tests push 10^5 frames through C in one call.
+
+Two builds of one source (dspkit_real.h): ``lib`` (float, the firmware's arithmetic) and
+``lib_double`` (double, the host's); :attr:`Native.real` says which one is loaded.
 """
 
 from __future__ import annotations
 
-import ctypes
 from collections import Counter
-from ctypes import POINTER, c_char_p, c_double, c_float, c_int, c_size_t, c_uint8, c_uint32
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+from typing import Any
 
+import cffi
 import numpy as np
 
 from . import proto_c
@@ -21,63 +29,66 @@ from .presets_c import NEVER, TickReference
 
 N_REASONS = len(proto_c.REJECTIONS) + 1
 REASONS = ("ok", *proto_c.REJECTIONS)  # index = DSPKIT_REJ_* (dspkit_reason_names)
-HOST_KILLED = 2
-RX_PAIR = 1
-STAT = {"answered": 0, "clipped": 1, "state": 2, "flags": 3, "plant_finished": 4, "dead": 5,
-        "last_tick": 6, "saturations": 7, "rejected": 16}
+#: dspkit_host.h / dspkit.h constants the Python side names before a library is loaded;
+#: :class:`Native` checks each against the loaded header
+HOST_KILLED = 2  # DSPKIT_HOST_KILLED
+RX_PAIR = 1  # DSPKIT_RX_PAIR
+FLAG_EXTENDED, FLAG_REMOTE, FLAG_ERROR, FLAG_FD = 1, 2, 4, 8  # DSPKIT_FLAG_*
+_CHECKED = {"DSPKIT_HOST_KILLED": HOST_KILLED, "DSPKIT_RX_PAIR": RX_PAIR,
+            "DSPKIT_FLAG_EXTENDED": FLAG_EXTENDED, "DSPKIT_FLAG_REMOTE": FLAG_REMOTE,
+            "DSPKIT_FLAG_ERROR": FLAG_ERROR, "DSPKIT_FLAG_FD": FLAG_FD, "DSPKIT_NEVER": NEVER,
+            "DSPKIT_N_REASONS": N_REASONS}
 
-
-class Frame(ctypes.Structure):
-    """dspkit_frame_t."""
-
-    _fields_ = [("id", c_uint32), ("flags", c_uint8), ("dlc", c_uint8), ("data", c_uint8 * 8)]
-
-
-#: numpy twin of dspkit_frame_t, for the batch calls
+#: numpy twin of dspkit_frame_t for the batch calls (checked against the header on load)
 FRAME_DTYPE = np.dtype({"names": ["id", "flags", "dlc", "data"],
                         "formats": ["<u4", "u1", "u1", ("u1", 8)],
-                        "offsets": [0, 4, 5, 6], "itemsize": ctypes.sizeof(Frame)})
-FLAG_EXTENDED, FLAG_REMOTE, FLAG_ERROR, FLAG_FD = 1, 2, 4, 8
+                        "offsets": [0, 4, 5, 6], "itemsize": 16})
 
 
-def _ptr(a: np.ndarray) -> ctypes.c_void_p:
-    assert a.flags["C_CONTIGUOUS"]
-    return ctypes.c_void_p(a.ctypes.data)
+def cdef_path(lib_path: Path) -> Path:
+    """Where the build put the preprocessed header of the library ``lib_path``."""
+    return Path(lib_path).with_suffix(".cdef.h")
+
+
+@dataclass(frozen=True, slots=True)
+class TxFrame:
+    """A frame the kit sends (copied out of C)."""
+
+    id: int
+    dlc: int
+    data: bytes
 
 
 class Native:
-    """One loaded build of the kit."""
+    """One loaded build of the kit (its header's cdef, its library)."""
 
     def __init__(self, lib_path: Path) -> None:
         self.path = Path(lib_path)
-        lib = ctypes.CDLL(str(self.path))
-        vp = ctypes.c_void_p
-        sigs = {
-            "dspkit_host_size": (c_size_t, []),
-            "dspkit_host_init": (c_int, [vp, c_char_p, c_char_p]),
-            "dspkit_host_timing": (None, [vp, c_float, c_uint32]),
-            "dspkit_host_reference": (None, [vp, c_uint32, c_double, c_double, c_double,
-                                             c_double]),
-            "dspkit_host_reenable": (None, [vp, c_uint32]),
-            "dspkit_host_faults": (None, [vp, c_uint32, c_uint32, c_uint32]),
-            "dspkit_host_start": (None, [vp]),
-            "dspkit_host_rx": (c_int, [vp, POINTER(Frame), POINTER(Frame), POINTER(c_int)]),
-            "dspkit_host_heartbeat": (c_int, [vp, c_uint32, POINTER(Frame)]),
-            "dspkit_host_stat": (c_uint32, [vp, c_int]),
-            "dspkit_batch_decode": (None, [c_uint32, vp, vp, vp]),
-            "dspkit_batch_encode": (None, [c_uint32, vp, vp, vp]),
-            "dspkit_batch_rx": (c_uint32, [vp, c_uint32, vp, vp, vp, vp, c_uint32]),
-            "dspkit_batch_controller": (None, [vp, c_uint32, vp, vp, vp]),
-        }
-        for name, (res, args) in sigs.items():
-            fn = getattr(lib, name)
-            fn.restype = res
-            fn.argtypes = args
-        self.lib = lib
-        names = (c_char_p * N_REASONS).in_dll(lib, "dspkit_reason_names")
-        got = tuple(n.decode() for n in names)
+        self.ffi = ffi = cffi.FFI()
+        ffi.cdef(cdef_path(self.path).read_text(encoding="utf-8"))
+        self.lib = lib = ffi.dlopen(str(self.path))
+        if lib.dspkit_host_size() != ffi.sizeof("dspkit_host_t"):  # pragma: no cover
+            raise RuntimeError(f"{self.path}: dspkit_host_t is {lib.dspkit_host_size()} bytes, "
+                               f"its header says {ffi.sizeof('dspkit_host_t')}")
+        #: the kit's floating type in this build: "float" or "double"
+        self.real = "double" if ffi.sizeof("dspkit_real_t") == 8 else "float"
+        self.real_dtype = np.dtype(np.float64 if self.real == "double" else np.float32)
+        for name, want in _CHECKED.items():
+            if getattr(lib, name) != want:  # pragma: no cover - the generator writes both
+                raise RuntimeError(f"{self.path}: {name} = {getattr(lib, name)}, not {want}")
+        frame = {f: ffi.offsetof("dspkit_frame_t", f) for f in FRAME_DTYPE.names}
+        if (frame != {f: FRAME_DTYPE.fields[f][1] for f in FRAME_DTYPE.names}
+                or ffi.sizeof("dspkit_frame_t") != FRAME_DTYPE.itemsize):  # pragma: no cover
+            raise RuntimeError(f"{self.path}: dspkit_frame_t is not FRAME_DTYPE: {frame}")
+        got = tuple(ffi.string(lib.dspkit_reason_names[i]).decode() for i in range(N_REASONS))
         if got != REASONS:  # pragma: no cover - the generator writes both
             raise RuntimeError(f"{self.path}: reasons {got} != {REASONS}")
+
+    def ptr(self, ctype: str, a: np.ndarray) -> Any:
+        """``a``'s data as a ``ctype *`` (a C-contiguous array the caller keeps alive)."""
+        if not a.flags["C_CONTIGUOUS"]:  # pragma: no cover - every caller makes it so
+            raise ValueError("a C-contiguous array is needed")
+        return self.ffi.cast(f"{ctype} *", a.ctypes.data)
 
     # -- stateless codec ----------------------------------------------------------------
     def decode(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -86,7 +97,8 @@ class Native:
         n = len(frames)
         reasons = np.zeros(n, np.int32)
         fields = np.zeros((n, 8), np.int32)
-        self.lib.dspkit_batch_decode(n, _ptr(frames), _ptr(reasons), _ptr(fields))
+        self.lib.dspkit_batch_decode(n, self.ptr("dspkit_frame_t", frames),
+                                     self.ptr("int32_t", reasons), self.ptr("int32_t", fields))
         return reasons, fields
 
     def encode(self, msg_idx: np.ndarray, fields: np.ndarray) -> np.ndarray:
@@ -94,7 +106,8 @@ class Native:
         msg_idx = np.ascontiguousarray(msg_idx, np.int32)
         fields = np.ascontiguousarray(fields, np.int32).reshape(len(msg_idx), 8)
         data = np.zeros((len(msg_idx), 8), np.uint8)
-        self.lib.dspkit_batch_encode(len(msg_idx), _ptr(msg_idx), _ptr(fields), _ptr(data))
+        self.lib.dspkit_batch_encode(len(msg_idx), self.ptr("int32_t", msg_idx),
+                                     self.ptr("int32_t", fields), self.ptr("uint8_t", data))
         return data
 
 
@@ -108,7 +121,7 @@ class Host:
 
     Parameters
     ----------
-    native : the loaded kit.
+    native : the loaded kit (either build).
     preset, controller : names compiled into it (a preset's ``name``; "pid", "smc", ...).
     dt_s, status_every_ticks : the run's tick and status period in ticks.
     reference : the scenario's reference in ticks (presets_c.tick_reference).
@@ -120,9 +133,8 @@ class Host:
                  reenable_after_ticks: int = NEVER, kill_at_tick: int = NEVER,
                  stall_ticks: tuple[int, int] = (NEVER, NEVER)) -> None:
         self.native = native
-        lib = native.lib
-        self._buf = ctypes.create_string_buffer(lib.dspkit_host_size())
-        self.h = ctypes.cast(self._buf, ctypes.c_void_p)
+        ffi, lib = native.ffi, native.lib
+        self.h = ffi.new("dspkit_host_t *")
         rc = lib.dspkit_host_init(self.h, preset.encode(), controller.encode())
         if rc == -3:
             raise ValueError(f"the C kit {native.path}: preset {preset} has no gains for "
@@ -137,29 +149,33 @@ class Host:
         lib.dspkit_host_reenable(self.h, reenable_after_ticks)
         lib.dspkit_host_faults(self.h, kill_at_tick, *stall_ticks)
         lib.dspkit_host_start(self.h)
-        self._rx = Frame()
-        self._tx = (Frame * 2)()
-        self._n = c_int(0)
-        self._n_ref = ctypes.byref(self._n)
+        self._rx = ffi.new("dspkit_frame_t *")
+        self._tx = ffi.new("dspkit_frame_t[2]")
+        self._n = ffi.new("int *")
         self._rx_fn = lib.dspkit_host_rx
 
-    def rx(self, frame_id: int, flags: int, dlc: int, data: bytes) -> tuple[int, list[Frame]]:
+    def rx(self, frame_id: int, flags: int, dlc: int, data: bytes) -> tuple[int, list[TxFrame]]:
         """One received frame: (dspkit_host_rx's result, the frames to send)."""
         rx = self._rx
         rx.id = frame_id
         rx.flags = flags
         rx.dlc = dlc
-        ctypes.memmove(rx.data, data, min(len(data), 8))
-        result = self._rx_fn(self.h, rx, self._tx, self._n_ref)
-        return result, [self._tx[i] for i in range(self._n.value)]
+        payload = bytes(data[:8])
+        self.native.ffi.memmove(rx.data, payload, len(payload))
+        result = self._rx_fn(self.h, rx, self._tx, self._n)
+        return result, [self._copy(self._tx[i]) for i in range(self._n[0])]
 
-    def heartbeat(self, now_ms: int) -> Frame | None:
-        tx = Frame()
+    def _copy(self, f: Any) -> TxFrame:
+        return TxFrame(int(f.id), int(f.dlc), bytes(self.native.ffi.buffer(f.data)))
+
+    def heartbeat(self, now_ms: int) -> TxFrame | None:
+        tx = self.native.ffi.new("dspkit_frame_t *")
         sent = self.native.lib.dspkit_host_heartbeat(self.h, now_ms & 0xFFFFFFFF, tx)
-        return tx if sent else None
+        return self._copy(tx[0]) if sent else None
 
     def stat(self, what: str, reason: int = 0) -> int:
-        return int(self.native.lib.dspkit_host_stat(self.h, STAT[what] + reason))
+        code = getattr(self.native.lib, f"DSPKIT_STAT_{what.upper()}")
+        return int(self.native.lib.dspkit_host_stat(self.h, code + reason))
 
     def rejected(self) -> Counter:
         out: Counter = Counter()
@@ -172,25 +188,29 @@ class Host:
     def rx_batch(self, frames: np.ndarray, max_tx: int | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(results, tick reference after each frame, frames sent) for FRAME_DTYPE frames."""
+        nat = self.native
         frames = np.ascontiguousarray(frames, dtype=FRAME_DTYPE)
         n = len(frames)
         results = np.zeros(n, np.int32)
         ticks = np.zeros(n, np.int64)
         cap = 2 * n if max_tx is None else max_tx
         tx = np.zeros(cap, FRAME_DTYPE)
-        sent = self.native.lib.dspkit_batch_rx(self.h, n, _ptr(frames), _ptr(results),
-                                              _ptr(ticks), _ptr(tx), cap)
+        sent = nat.lib.dspkit_batch_rx(self.h, n, nat.ptr("dspkit_frame_t", frames),
+                                       nat.ptr("int32_t", results), nat.ptr("int64_t", ticks),
+                                       nat.ptr("dspkit_frame_t", tx), cap)
         return results, ticks, tx[:min(sent, cap)]
 
     def controller_batch(self, ticks: np.ndarray, raw: np.ndarray) -> np.ndarray:
-        """Torques (n, 2) float32 of the controller alone on raw counts (n, 4)."""
+        """Torques (n, 2) in the build's real type of the controller alone on raw counts
+        (n, 4)."""
+        nat = self.native
         ticks = np.ascontiguousarray(ticks, np.uint32)
         raw = np.ascontiguousarray(raw, np.int32).reshape(len(ticks), 4)
-        tau = np.zeros((len(ticks), 2), np.float32)
-        self.native.lib.dspkit_batch_controller(self.h, len(ticks), _ptr(ticks), _ptr(raw),
-                                                _ptr(tau))
+        tau = np.zeros((len(ticks), 2), nat.real_dtype)
+        nat.lib.dspkit_batch_controller(self.h, len(ticks), nat.ptr("uint32_t", ticks),
+                                        nat.ptr("int32_t", raw), nat.ptr("dspkit_real_t", tau))
         return tau
 
 
-__all__ = ["FLAG_ERROR", "FLAG_EXTENDED", "FLAG_FD", "FLAG_REMOTE", "FRAME_DTYPE", "Frame",
-           "HOST_KILLED", "Host", "N_REASONS", "Native", "REASONS", "RX_PAIR", "load"]
+__all__ = ["FLAG_ERROR", "FLAG_EXTENDED", "FLAG_FD", "FLAG_REMOTE", "FRAME_DTYPE", "HOST_KILLED",
+           "Host", "N_REASONS", "Native", "REASONS", "RX_PAIR", "TxFrame", "cdef_path", "load"]

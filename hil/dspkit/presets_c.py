@@ -39,7 +39,7 @@ from hil.controllers import (
 )
 from hil.errors import ConfigError
 
-from .cgen import banner, c_float, c_floats, float32_remainder
+from .cgen import banner, c_float32_lo, c_real, c_reals
 
 #: hil.run.factory.nominal_model: the DSP's own model (DspModel) -> NominalModel
 NominalFactory = Callable[[Any], Any]
@@ -138,11 +138,11 @@ def _limit(pair: tuple[float, float] | None) -> tuple[float, float]:
 
 def _pid_fields(g: PidGains, tracking: tuple[float, float]) -> list[str]:
     return [
-        f".Kp = {c_floats(g.Kp)}", f".Ki = {c_floats(g.Ki)}", f".Kd = {c_floats(g.Kd)}",
-        f".derivative_tau_s = {c_float(g.derivative_tau_s)}",
-        f".tracking_time_s = {c_floats(tracking)}",
-        f".tau_max_nm = {c_floats(_limit(g.tau_max_nm))}",
-        f".integral_max_nm = {c_floats(_limit(g.integral_max_nm))}",
+        f".Kp = {c_reals(g.Kp)}", f".Ki = {c_reals(g.Ki)}", f".Kd = {c_reals(g.Kd)}",
+        f".derivative_tau_s = {c_real(g.derivative_tau_s)}",
+        f".tracking_time_s = {c_reals(tracking)}",
+        f".tau_max_nm = {c_reals(_limit(g.tau_max_nm))}",
+        f".integral_max_nm = {c_reals(_limit(g.integral_max_nm))}",
         f".derivative = DSPKIT_DERIV_{g.derivative.upper()}",
         f".anti_windup = DSPKIT_AW_{g.anti_windup.upper()}",
     ]
@@ -151,10 +151,10 @@ def _pid_fields(g: PidGains, tracking: tuple[float, float]) -> list[str]:
 def _smc_fields(g: SmcGains) -> list[str]:
     """The sliding-mode part's fields (dspkit_smc_gains_t)."""
     return [
-        f".Lambda = {c_floats(g.Lambda)}", f".gamma = {c_floats(g.gamma)}",
-        f".nu = {c_floats(g.nu)}", f".phi = {c_floats(g.phi)}",
-        f".robust = {c_floats(g.beta_nm)}",  # SmcGains.beta_nm: |Eq. 13's beta|
-        f".tau_max_nm = {c_floats(_limit(g.tau_max_nm))}",
+        f".Lambda = {c_reals(g.Lambda)}", f".gamma = {c_reals(g.gamma)}",
+        f".nu = {c_reals(g.nu)}", f".phi = {c_reals(g.phi)}",
+        f".robust = {c_reals(g.beta_nm)}",  # SmcGains.beta_nm: |Eq. 13's beta|
+        f".tau_max_nm = {c_reals(_limit(g.tau_max_nm))}",
         f".switching = DSPKIT_SW_{g.switching.upper()}",
     ]
 
@@ -163,7 +163,7 @@ def _centres(g: PaperSmcRbfGains | SmcRbfGains) -> str:
     if len(g.centres) > RBF_MAX_NODES:
         raise ConfigError(f"{g.KEY}.centres: the C kit takes at most {RBF_MAX_NODES} "
                           f"nodes, got {len(g.centres)}")
-    return c_floats(g.centres)
+    return c_reals(g.centres)
 
 
 def _paper_fields(g: PaperSmcRbfGains) -> list[str]:
@@ -173,9 +173,9 @@ def _paper_fields(g: PaperSmcRbfGains) -> list[str]:
     return [
         f".smc = {_struct(_smc_fields(g), '            ')}",
         f".centres = {_centres(g)}",
-        f".rbf_k = {c_float(-0.5 / (g.b * g.b))}",  # rbf_layer's k
-        f".inv_Gamma = {c_floats(1.0 / x for x in g.Gamma)}",
-        f".kappa = {c_float(kappa)}", f".w_norm_max = {c_float(wmax)}",
+        f".rbf_k = {c_real(-0.5 / (g.b * g.b))}",  # rbf_layer's k
+        f".inv_Gamma = {c_reals(1.0 / x for x in g.Gamma)}",
+        f".kappa = {c_real(kappa)}", f".w_norm_max = {c_real(wmax)}",
         f".weight_bound = DSPKIT_WB_{g.weight_bound.upper()}",
         f".n_nodes = {len(g.centres)}u",
     ]
@@ -188,11 +188,11 @@ def _smc_rbf_fields(g: SmcRbfGains, ctrl: Any) -> list[str]:
     return [
         f".smc = {_struct(_smc_fields(g), '            ')}",
         f".centres = {_centres(g)}",
-        f".k_exp = {c_float(az.k_exp)}",
-        f".gain = {c_floats((az.gain, el.gain))}",
-        f".p_max_nm = {c_floats((az.p_max, el.p_max))}",
-        f".rate_filter_s = {c_float(g.rate_filter_s)}",
-        f".rate_scale_rad_s = {c_float(g.rate_scale_rad_s)}",
+        f".k_exp = {c_real(az.k_exp)}",
+        f".gain = {c_reals((az.gain, el.gain))}",
+        f".p_max_nm = {c_reals((az.p_max, el.p_max))}",
+        f".rate_filter_s = {c_real(g.rate_filter_s)}",
+        f".rate_scale_rad_s = {c_real(g.rate_scale_rad_s)}",
         f".n_centres = {len(g.centres)}u",
     ]
 
@@ -215,6 +215,10 @@ def _fields(name: str, g: Any, model: Any, dt_s: float) -> list[str]:
 def gains_type(name: str) -> str:
     """The C type of controller ``name``'s gains (the registry's gains type, mapped)."""
     return C_GAINS_TYPES[REGISTRY[name].gains.__name__]
+
+
+def _los(pair: tuple[float, float]) -> str:
+    return "{" + ", ".join(c_float32_lo(x) for x in pair) + "}"
 
 
 def _struct(fields: list[str], indent: str) -> str:
@@ -244,18 +248,17 @@ def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
     b = preset.bridge
     fields = [
         f'.name = "{preset.name}"',
-        f".rate_hz = {c_float(preset.rate_hz)}",
-        f".dt_s = {c_float(dt_s)}",
+        f".rate_hz = {c_real(preset.rate_hz)}",
+        f".dt_s = {c_real(dt_s)}",
         f".status_period_ms = {max(1, round(b.status_period_ms))}u",
         f".status_every_ticks = {status_every_ticks(b.status_period_ms, dt_s)}u",
         f".max_delta_counter = {b.max_delta_counter}u",
-        f".model = {{{c_float(fit.m11_a)}, {c_float(fit.m11_b)}, {c_float(fit.m11_c)}, "
-        f"{c_float(fit.m22)}}}",
-        f".gyro_bias_rad_s = {c_floats(preset.model.gyro_bias_rad_s)}",
+        f".model = {{{c_real(fit.m11_a)}, {c_real(fit.m11_b)}, {c_real(fit.m11_c)}, "
+        f"{c_real(fit.m22)}}}",
+        f".gyro_bias_rad_s = {c_reals(preset.model.gyro_bias_rad_s)}",
         ".controllers = " + (" | ".join(f"(1u << {C_CONTROLLERS[n]})" for n in have) or "0u"),
-        f".step_reference = {{{ref.step_tick}u, {c_floats(ref.qd_before_rad)}, "
-        f"{c_floats(ref.qd_after_rad)}, {c_floats(map(float32_remainder, ref.qd_before_rad))}, "
-        f"{c_floats(map(float32_remainder, ref.qd_after_rad))}}}",
+        f".step_reference = {{{ref.step_tick}u, {c_reals(ref.qd_before_rad)}, "
+        f"{c_reals(ref.qd_after_rad)}, {_los(ref.qd_before_rad)}, {_los(ref.qd_after_rad)}}}",
     ]
     fields += [f".{name} = {_struct(block, '        ')}" for name, block in blocks.items()]
     return _struct(fields, "    ")
@@ -274,13 +277,13 @@ def header() -> str:
         "",
         "typedef struct {",
         "    const char *name;",
-        "    float rate_hz;",
-        "    float dt_s;",
+        "    dspkit_real_t rate_hz;",
+        "    dspkit_real_t dt_s;",
         "    uint32_t status_period_ms;      /* bridge.status_period_ms */",
         "    uint32_t status_every_ticks;    /* the same in ticks at rate_hz */",
         "    uint8_t max_delta_counter;      /* bridge.max_delta_counter */",
         "    dspkit_nominal_t model;         /* the DSP's model (hil.controllers.model) */",
-        "    float gyro_bias_rad_s[2];       /* its drift calibration */",
+        "    dspkit_real_t gyro_bias_rad_s[2];       /* its drift calibration */",
         "    uint32_t controllers;           /* 1 << DSPKIT_CTRL_*: those with gains here */",
         "    dspkit_reference_t step_reference;  /* Eq. 16 at rate_hz */",
         *(f"    {gains_type(n)} {n};" for n in C_CONTROLLERS),

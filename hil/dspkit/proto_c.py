@@ -26,7 +26,7 @@ from protocol.catalogue import MessageLayout, SignalLayout, layouts
 from protocol.codec import BINDINGS
 from protocol.codegen import Binding, IntField, Physical, TickBits
 
-from .cgen import banner, c_float
+from .cgen import banner, c_real
 
 DB_NAME = "stabilizer"  # cantools' database name: stabilizer.h, struct stabilizer_<msg>_t
 
@@ -115,10 +115,10 @@ def _physical_defines(spec: MessageSpec) -> list[str]:
         sig = spec.layout.signal(name)
         base = f"DSPKIT_{spec.snake.upper()}_{_field(sig).upper()}"
         out += [
-            f"#define {base}_SCALE {c_float(sig.scale)}",
-            f"#define {base}_OFFSET {c_float(sig.offset)}",
-            f"#define {base}_MIN {c_float(sig.minimum)}",
-            f"#define {base}_MAX {c_float(sig.maximum)}",
+            f"#define {base}_SCALE {c_real(sig.scale)}",
+            f"#define {base}_OFFSET {c_real(sig.offset)}",
+            f"#define {base}_MIN {c_real(sig.minimum)}",
+            f"#define {base}_MAX {c_real(sig.maximum)}",
         ]
     return out
 
@@ -132,6 +132,7 @@ def header(specs: list[MessageSpec]) -> str:
         "",
         "#include <stdint.h>",
         "",
+        '#include "dspkit_real.h"',
         f'#include "{DB_NAME}.h"',
         "",
         f"#define DSPKIT_N_MESSAGES {len(specs)}",

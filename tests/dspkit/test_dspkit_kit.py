@@ -27,7 +27,7 @@ def hil(*args: str, **kw) -> subprocess.CompletedProcess:
                           text=True, cwd=REPO, timeout=300, **kw)
 
 
-@pytest.mark.parametrize("which", ["test", "test_sanitized"])
+@pytest.mark.parametrize("which", ["test", "test_sanitized", "test_double"])
 def test_c_unit_tests_pass(built: build.Built, which: str) -> None:
     p = subprocess.run([str(getattr(built, which))], capture_output=True, text=True,
                        timeout=120)

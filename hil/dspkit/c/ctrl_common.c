@@ -9,29 +9,36 @@
 
 #include "dspkit_ctrl.h"
 
-/* Kahan-compensated sum += x (float32 departure, see dspkit_estimator_t). */
-static void kahan_add(float *sum, float *comp, float x)
+/* Kahan-compensated sum += x (float32 departure, see dspkit_estimator_t); the double build
+ * adds plainly, as InertialEstimator.update does, and comp stays 0. */
+static void kahan_add(dspkit_real_t *sum, dspkit_real_t *comp, dspkit_real_t x)
 {
-    float y = x - *comp;
-    float t = *sum + y;
+#ifdef DSPKIT_REAL_DOUBLE
+    (void)comp;
+    *sum = *sum + x;
+#else
+    dspkit_real_t y = x - *comp;
+    dspkit_real_t t = *sum + y;
     *comp = (t - *sum) - y;
     *sum = t;
+#endif
 }
 
 /* InertialEstimator.update: returns the dt used (0 on the first update). */
-float dspkit_estimator_update(dspkit_estimator_t *est, float dt_s, const dspkit_meas_t *m)
+dspkit_real_t dspkit_estimator_update(dspkit_estimator_t *est, dspkit_real_t dt_s,
+                                      const dspkit_meas_t *m)
 {
-    float dt = 0.0f;
+    dspkit_real_t dt = DSPKIT_R(0.0);
     if (!est->started) {
         est->started = 1u;
         est->theta_rad[0] = m->q_az_rad;    /* theta = q_enc at start */
         est->theta_rad[1] = m->q_el_rad;
-        est->comp_rad[0] = 0.0f;
-        est->comp_rad[1] = 0.0f;
+        est->comp_rad[0] = DSPKIT_R(0.0);
+        est->comp_rad[1] = DSPKIT_R(0.0);
     } else {
-        float half;
-        dt = (float)(m->tick - est->tick_prev) * dt_s;
-        half = 0.5f * dt;                   /* trapezoidal rule */
+        dspkit_real_t half;
+        dt = (dspkit_real_t)(m->tick - est->tick_prev) * dt_s;
+        half = DSPKIT_R(0.5) * dt;          /* trapezoidal rule */
         kahan_add(&est->theta_rad[0], &est->comp_rad[0],
                   half * (est->w_prev_rad_s[0] + m->omega_az_rad_s));
         kahan_add(&est->theta_rad[1], &est->comp_rad[1],
@@ -44,9 +51,9 @@ float dspkit_estimator_update(dspkit_estimator_t *est, float dt_s, const dspkit_
 }
 
 /* StepReference.sample (t_s >= t_step_s, as a tick) / HoldReference (step_tick 0). */
-void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, float qd_rad[2])
+void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, dspkit_real_t qd_rad[2])
 {
-    const float *qd = (tick >= ref->step_tick) ? ref->qd_after_rad : ref->qd_before_rad;
+    const dspkit_real_t *qd = (tick >= ref->step_tick) ? ref->qd_after_rad : ref->qd_before_rad;
     qd_rad[0] = qd[0];
     qd_rad[1] = qd[1];
 }
@@ -58,12 +65,12 @@ void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, float qd_
  * qd - theta is off by up to half an ulp of theta (3.7e-9 rad at 0.1 rad), quasi-constant
  * while theta moves slowly, and smc_rbf's network integrates Lambda * that with a gain of
  * 1.4e7 N*m per rad/s per s (bench el): 0.8 N*m/s of drift. */
-void dspkit_tracking_error(const dspkit_controller_t *c, uint32_t tick, float e_rad[2])
+void dspkit_tracking_error(const dspkit_controller_t *c, uint32_t tick, dspkit_real_t e_rad[2])
 {
     const dspkit_reference_t *ref = &c->cfg.ref;
     int after = tick >= ref->step_tick;
-    const float *hi = after ? ref->qd_after_rad : ref->qd_before_rad;
-    const float *lo = after ? ref->qd_after_lo_rad : ref->qd_before_lo_rad;
+    const dspkit_real_t *hi = after ? ref->qd_after_rad : ref->qd_before_rad;
+    const dspkit_real_t *lo = after ? ref->qd_after_lo_rad : ref->qd_before_lo_rad;
     int i;
     for (i = 0; i < 2; i++) {
         e_rad[i] = (hi[i] - c->est.theta_rad[i]) + (lo[i] + c->est.comp_rad[i]);
@@ -71,16 +78,16 @@ void dspkit_tracking_error(const dspkit_controller_t *c, uint32_t tick, float e_
 }
 
 /* clip_pair: each torque to +/- its limit; 1 when either was clipped. */
-int dspkit_clip_pair(float *v1, float *v2, const float lim[2])
+int dspkit_clip_pair(dspkit_real_t *v1, dspkit_real_t *v2, const dspkit_real_t lim[2])
 {
-    float c1 = *v1;
-    float c2 = *v2;
+    dspkit_real_t c1 = *v1;
+    dspkit_real_t c2 = *v2;
     int clipped;
     if (c1 > lim[0] || c1 < -lim[0]) {
-        c1 = copysignf(lim[0], c1);
+        c1 = DSPKIT_COPYSIGN(lim[0], c1);
     }
     if (c2 > lim[1] || c2 < -lim[1]) {
-        c2 = copysignf(lim[1], c2);
+        c2 = DSPKIT_COPYSIGN(lim[1], c2);
     }
     clipped = (c1 != *v1) || (c2 != *v2);
     *v1 = c1;

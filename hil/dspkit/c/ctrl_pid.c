@@ -1,5 +1,5 @@
 /*
- * ctrl_pid.c - per-axis PID on the inertial estimate, float32.
+ * ctrl_pid.c - per-axis PID on the inertial estimate, dspkit_real_t.
  *
  * Copies hil/controllers/pid.py (PidController._axis and update): derivative on the
  * measurement (gyro, or the filtered d(theta)/dt), rectangular integral with the current
@@ -17,17 +17,18 @@ void dspkit_pid_reset(dspkit_controller_t *c)
 }
 
 /* PidController._axis for axis i. */
-static float pid_axis(const dspkit_pid_gains_t *g, dspkit_pid_state_t *st, int i, float dt,
-                      float e, float th, float om)
+static dspkit_real_t pid_axis(const dspkit_pid_gains_t *g, dspkit_pid_state_t *st, int i,
+                              dspkit_real_t dt, dspkit_real_t e, dspkit_real_t th,
+                              dspkit_real_t om)
 {
-    float rate;
-    float v_pd;
-    float v_pre;
-    float integ = st->integral_nm[i];
-    float inc = g->Ki[i] * e * dt;
-    float lim = g->tau_max_nm[i];
+    dspkit_real_t rate;
+    dspkit_real_t v_pd;
+    dspkit_real_t v_pre;
+    dspkit_real_t integ = st->integral_nm[i];
+    dspkit_real_t inc = g->Ki[i] * e * dt;
+    dspkit_real_t lim = g->tau_max_nm[i];
     if (g->derivative == DSPKIT_DERIV_FILTERED) {
-        if (dt > 0.0f) {    /* backward-Euler first-order filter of d(theta)/dt */
+        if (dt > DSPKIT_R(0.0)) {    /* backward-Euler first-order filter of d(theta)/dt */
             st->dfilt_rad_s[i] = (g->derivative_tau_s * st->dfilt_rad_s[i]
                                   + (th - st->th_prev_rad[i])) / (g->derivative_tau_s + dt);
         }
@@ -39,11 +40,11 @@ static float pid_axis(const dspkit_pid_gains_t *g, dspkit_pid_state_t *st, int i
     v_pd = g->Kp[i] * e - g->Kd[i] * rate;  /* D on measurement: no kick */
     v_pre = v_pd + integ;
     if (g->anti_windup == DSPKIT_AW_CONDITIONAL) {
-        if (!((v_pre >= lim && e > 0.0f) || (v_pre <= -lim && e < 0.0f))) {
+        if (!((v_pre >= lim && e > DSPKIT_R(0.0)) || (v_pre <= -lim && e < DSPKIT_R(0.0)))) {
             integ += inc;
         }
     } else if (g->anti_windup == DSPKIT_AW_BACK_CALCULATION) {
-        float v_sat = v_pre > lim ? lim : (v_pre < -lim ? -lim : v_pre);
+        dspkit_real_t v_sat = v_pre > lim ? lim : (v_pre < -lim ? -lim : v_pre);
         integ += inc + dt * (v_sat - v_pre) / g->tracking_time_s[i];
     } else {
         integ += inc;
@@ -58,12 +59,12 @@ static float pid_axis(const dspkit_pid_gains_t *g, dspkit_pid_state_t *st, int i
 }
 
 /* PidController.update (after the estimator, which controller_step has advanced). */
-dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s)
+dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, dspkit_real_t dt_s)
 {
     const dspkit_pid_gains_t *g = &c->cfg.gains.pid;
-    float e[2];
-    float th1 = c->est.theta_rad[0];
-    float th2 = c->est.theta_rad[1];
+    dspkit_real_t e[2];
+    dspkit_real_t th1 = c->est.theta_rad[0];
+    dspkit_real_t th2 = c->est.theta_rad[1];
     dspkit_torque_t tau;
     dspkit_tracking_error(c, m->tick, e);
     tau.tau_az_nm = pid_axis(g, &c->st.pid, 0, dt_s, e[0], th1, m->omega_az_rad_s);

@@ -11,7 +11,7 @@
 typedef struct {
     const char *name;
     void (*reset)(dspkit_controller_t *c);
-    dspkit_torque_t (*step)(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
+    dspkit_torque_t (*step)(dspkit_controller_t *c, const dspkit_meas_t *m, dspkit_real_t dt_s);
 } dspkit_ctrl_ops_t;
 
 static const dspkit_ctrl_ops_t CONTROLLERS[DSPKIT_N_CONTROLLERS] = {
@@ -26,7 +26,7 @@ dspkit_torque_t controller_step(dspkit_controller_t *ctx, const dspkit_meas_t *m
     /* every controller's rates are the gyro less the drift calibration's bias (the DSP
      * model's gyro_bias_rad_s; hil/controllers/base.py InertialEstimator) */
     dspkit_meas_t m = *meas;
-    float dt;
+    dspkit_real_t dt;
     m.omega_az_rad_s -= ctx->cfg.gyro_bias_rad_s[0];
     m.omega_el_rad_s -= ctx->cfg.gyro_bias_rad_s[1];
     dt = dspkit_estimator_update(&ctx->est, ctx->cfg.dt_s, &m);

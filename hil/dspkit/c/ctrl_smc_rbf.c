@@ -1,6 +1,6 @@
 /*
  * ctrl_smc_rbf.c - SMC with the redesigned RBF network (smc_rbf, the project's default),
- * float32, on the sliding-mode part of ctrl_smc.c.
+ * dspkit_real_t, on the sliding-mode part of ctrl_smc.c.
  *
  * Copies hil/controllers/smc_rbf.py (SmcRbfController._rates, _compensate; AxisNetwork
  * learn, output, hold; scaled_rate) with its departures from the paper, each marked there
@@ -20,7 +20,7 @@
 
 #include "dspkit_ctrl.h"
 
-static float clip(float v, float lim)
+static dspkit_real_t clip(dspkit_real_t v, dspkit_real_t lim)
 {
     return v > lim ? lim : (v < -lim ? -lim : v);
 }
@@ -30,18 +30,19 @@ void dspkit_smc_rbf_reset(dspkit_controller_t *c)
     int i;
     memset(&c->st.smc_rbf, 0, sizeof c->st.smc_rbf);
     for (i = 0; i < 2; i++) {   /* AxisNetwork.reset */
-        c->st.smc_rbf.axis[i].sig[0] = 1.0f;
-        c->st.smc_rbf.axis[i].norm2 = 1.0f;
+        c->st.smc_rbf.axis[i].sig[0] = DSPKIT_R(1.0);
+        c->st.smc_rbf.axis[i].norm2 = DSPKIT_R(1.0);
         c->st.smc_rbf.axis[i].frozen = 1u;  /* nothing to learn from before the first tick */
     }
 }
 
 /* AxisNetwork.learn: the update with the previous tick's sigma, s (unless frozen). */
-static void learn(dspkit_rbf_axis_t *ax, uint8_t n, float gain, float lim, float dt)
+static void learn(dspkit_rbf_axis_t *ax, uint8_t n, dspkit_real_t gain, dspkit_real_t lim,
+                  dspkit_real_t dt)
 {
-    float a;
+    dspkit_real_t a;
     uint8_t j;
-    if (ax->frozen || dt <= 0.0f) {
+    if (ax->frozen || dt <= DSPKIT_R(0.0)) {
         return;
     }
     a = dt * gain * ax->s / ax->norm2;     /* normalised gradient: dP/dt = gain s */
@@ -51,15 +52,15 @@ static void learn(dspkit_rbf_axis_t *ax, uint8_t n, float gain, float lim, float
 }
 
 /* AxisNetwork.output: sigma(x) and the projected output P_hat; remembers sigma. */
-static float output(dspkit_rbf_axis_t *ax, const dspkit_smc_rbf_gains_t *g, float x,
-                    float lim)
+static dspkit_real_t output(dspkit_rbf_axis_t *ax, const dspkit_smc_rbf_gains_t *g, dspkit_real_t x,
+                    dspkit_real_t lim)
 {
-    float p = ax->w[0];     /* the bias node, sig[0] = 1 */
-    float n2 = 1.0f;
+    dspkit_real_t p = ax->w[0]; /* the bias node, sig[0] = 1 */
+    dspkit_real_t n2 = DSPKIT_R(1.0);
     uint8_t j;
     for (j = 1; j <= g->n_centres; j++) {
-        float d = x - g->centres[j - 1u];
-        float sj = expf(g->k_exp * d * d);
+        dspkit_real_t d = x - g->centres[j - 1u];
+        dspkit_real_t sj = DSPKIT_EXP(g->k_exp * d * d);
         ax->sig[j] = sj;
         p += ax->w[j] * sj;
         n2 += sj * sj;
@@ -70,38 +71,39 @@ static float output(dspkit_rbf_axis_t *ax, const dspkit_smc_rbf_gains_t *g, floa
 }
 
 /* AxisNetwork.hold: whether the next update runs (anti-windup, output projection). */
-static void hold(dspkit_rbf_axis_t *ax, float s, int torque_clipped, float lim)
+static void hold(dspkit_rbf_axis_t *ax, dspkit_real_t s, int torque_clipped, dspkit_real_t lim)
 {
-    float p = ax->p_raw_nm;
+    dspkit_real_t p = ax->p_raw_nm;
     ax->s = s;
-    ax->frozen = (uint8_t)(torque_clipped || (p >= lim && s > 0.0f)
-                           || (p <= -lim && s < 0.0f));
+    ax->frozen = (uint8_t)(torque_clipped || (p >= lim && s > DSPKIT_R(0.0))
+                           || (p <= -lim && s < DSPKIT_R(0.0)));
 }
 
 /* SmcRbfController._compute: the sliding-mode part plus _compensate. */
-dspkit_torque_t dspkit_smc_rbf_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s)
+dspkit_torque_t dspkit_smc_rbf_step(dspkit_controller_t *c, const dspkit_meas_t *m,
+                                    dspkit_real_t dt_s)
 {
     const dspkit_smc_rbf_gains_t *g = &c->cfg.gains.smc_rbf;
     dspkit_smc_rbf_state_t *st = &c->st.smc_rbf;
     dspkit_smc_part_t part;
-    const float q[2] = {m->q_az_rad, m->q_el_rad};
-    float p[2];
+    const dspkit_real_t q[2] = {m->q_az_rad, m->q_el_rad};
+    dspkit_real_t p[2];
     int i;
     dspkit_smc_part(c, &g->smc, m, &part);
     for (i = 0; i < 2; i++) {
         dspkit_rbf_axis_t *ax = &st->axis[i];
-        float lim = g->p_max_nm[i];
-        float tau_lim = g->smc.tau_max_nm[i];
-        float v;
-        float t;
+        dspkit_real_t lim = g->p_max_nm[i];
+        dspkit_real_t tau_lim = g->smc.tau_max_nm[i];
+        dspkit_real_t v;
+        dspkit_real_t t;
         if (st->has_q_prev) {   /* _rates: first-order filter of the encoder difference */
-            float tv = g->rate_filter_s;
+            dspkit_real_t tv = g->rate_filter_s;
             ax->v_hat_rad_s = (tv * ax->v_hat_rad_s + (q[i] - ax->q_prev_rad)) / (tv + dt_s);
         }
         ax->q_prev_rad = q[i];
         v = ax->v_hat_rad_s;
         learn(ax, g->n_centres, g->gain[i], lim, dt_s);
-        p[i] = output(ax, g, v / (fabsf(v) + g->rate_scale_rad_s), lim);   /* scaled_rate */
+        p[i] = output(ax, g, v / (DSPKIT_FABS(v) + g->rate_scale_rad_s), lim);   /* scaled_rate */
         t = part.u_nm[i] + p[i];
         hold(ax, part.s_rad_s[i], t > tau_lim || t < -tau_lim, lim);  /* anti-windup */
     }

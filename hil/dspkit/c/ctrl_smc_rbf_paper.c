@@ -1,6 +1,6 @@
 /*
  * ctrl_smc_rbf_paper.c - the paper's RBF compensation (Eqs. 9, 10, 14, 15, smc_rbf_paper),
- * float32, on the sliding-mode part of ctrl_smc.c.
+ * dspkit_real_t, on the sliding-mode part of ctrl_smc.c.
  *
  * Copies hil/controllers/smc_rbf_paper.py (PaperSmcRbfController._compensate, _adapt,
  * rbf_layer) with its departures from the paper, each marked there and here: Eq. 15 with
@@ -21,25 +21,26 @@ void dspkit_smc_rbf_paper_reset(dspkit_controller_t *c)
 
 /* _adapt: explicit Euler step of Eq. 10 (+ leakage) with the previous tick's sigma, s. */
 static void adapt(const dspkit_smc_rbf_paper_gains_t *g, dspkit_smc_rbf_paper_state_t *st,
-                  float dt)
+                  dspkit_real_t dt)
 {
-    float s1 = st->s_prev[0];
-    float s2 = st->s_prev[1];
-    float a1;
-    float a2;
+    dspkit_real_t s1 = st->s_prev[0];
+    dspkit_real_t s2 = st->s_prev[1];
+    dspkit_real_t a1;
+    dspkit_real_t a2;
     uint8_t j;
-    if (!st->has_prev || dt == 0.0f) {
+    if (!st->has_prev || dt == DSPKIT_R(0.0)) {
         return;
     }
     a1 = dt * s1 * g->inv_Gamma[0];    /* sigma s^T Gamma^-1: Gamma on the right */
     a2 = dt * s2 * g->inv_Gamma[1];
-    if (g->kappa != 0.0f) {
+    if (g->kappa != DSPKIT_R(0.0)) {
         /* sigma-mod: -kappa W; e-mod: -kappa ||s|| W. Python writes W = (1 - dt k) W + a sig;
          * float32 departure: the leak is added as its own small increment -(dt k) W, because
          * 1 - dt k rounded to float32 is a different leak (bench: dt k = 4.3e-5, rounded
          * 1 - f = 4.3035e-5, kappa 4.9e-4 too large: 1 N*m of el torque after 8 s). */
-        float k = g->weight_bound == DSPKIT_WB_SIGMA ? g->kappa : g->kappa * hypotf(s1, s2);
-        float leak = dt * k;
+        dspkit_real_t k = g->weight_bound == DSPKIT_WB_SIGMA ? g->kappa
+                                                             : g->kappa * DSPKIT_HYPOT(s1, s2);
+        dspkit_real_t leak = dt * k;
         for (j = 0; j < g->n_nodes; j++) {
             st->w1[j] += a1 * st->sig_prev[j] - leak * st->w1[j];
             st->w2[j] += a2 * st->sig_prev[j] - leak * st->w2[j];
@@ -51,16 +52,16 @@ static void adapt(const dspkit_smc_rbf_paper_gains_t *g, dspkit_smc_rbf_paper_st
         }
     }
     if (g->w_norm_max < INFINITY) {
-        float n1 = 0.0f;
-        float n2 = 0.0f;
-        float nrm;
+        dspkit_real_t n1 = DSPKIT_R(0.0);
+        dspkit_real_t n2 = DSPKIT_R(0.0);
+        dspkit_real_t nrm;
         for (j = 0; j < g->n_nodes; j++) {
             n1 += st->w1[j] * st->w1[j];
             n2 += st->w2[j] * st->w2[j];
         }
-        nrm = sqrtf(n1 + n2);
+        nrm = DSPKIT_SQRT(n1 + n2);
         if (nrm > g->w_norm_max) {
-            float f = g->w_norm_max / nrm;
+            dspkit_real_t f = g->w_norm_max / nrm;
             for (j = 0; j < g->n_nodes; j++) {
                 st->w1[j] *= f;
                 st->w2[j] *= f;
@@ -71,14 +72,14 @@ static void adapt(const dspkit_smc_rbf_paper_gains_t *g, dspkit_smc_rbf_paper_st
 
 /* PaperSmcRbfController._compute: the sliding-mode part plus _compensate. */
 dspkit_torque_t dspkit_smc_rbf_paper_step(dspkit_controller_t *c, const dspkit_meas_t *m,
-                                          float dt_s)
+                                          dspkit_real_t dt_s)
 {
     const dspkit_smc_rbf_paper_gains_t *g = &c->cfg.gains.smc_rbf_paper;
     dspkit_smc_rbf_paper_state_t *st = &c->st.smc_rbf_paper;
     dspkit_smc_part_t part;
-    float x[4];
-    float p1 = 0.0f;
-    float p2 = 0.0f;
+    dspkit_real_t x[4];
+    dspkit_real_t p1 = DSPKIT_R(0.0);
+    dspkit_real_t p2 = DSPKIT_R(0.0);
     uint8_t j;
     dspkit_smc_part(c, &g->smc, m, &part);
     x[0] = part.e_rad[0];
@@ -88,14 +89,14 @@ dspkit_torque_t dspkit_smc_rbf_paper_step(dspkit_controller_t *c, const dspkit_m
     adapt(g, st, dt_s);
     for (j = 0; j < g->n_nodes; j++) {
         /* Eq. 15, sign fixed: sigma_j = exp(-||x - c_j 1||^2 / (2 b^2)) */
-        float d2 = 0.0f;
-        float sj;
+        dspkit_real_t d2 = DSPKIT_R(0.0);
+        dspkit_real_t sj;
         int i;
         for (i = 0; i < 4; i++) {
-            float d = x[i] - g->centres[j];
+            dspkit_real_t d = x[i] - g->centres[j];
             d2 += d * d;
         }
-        sj = expf(g->rbf_k * d2);
+        sj = DSPKIT_EXP(g->rbf_k * d2);
         p1 += st->w1[j] * sj;                  /* P_hat = W_hat^T sigma(x), Eq. 9 */
         p2 += st->w2[j] * sj;
         st->sig_prev[j] = sj;

@@ -143,7 +143,7 @@ int dspkit_node_command(dspkit_node_t *n, int16_t tau_az_raw, int16_t tau_el_raw
 int dspkit_node_fault(dspkit_node_t *n, uint16_t flags, dspkit_frame_t *tx);
 void dspkit_node_status(dspkit_node_t *n, uint32_t tick, dspkit_frame_t *tx);
 
-/* The physical edge (dspkit_units.c): raw counts <-> SI units, float32. */
+/* The physical edge (dspkit_units.c): raw counts <-> SI units, dspkit_real_t. */
 dspkit_meas_t dspkit_meas_from_raw(const dspkit_meas_raw_t *raw);
 /* 0 and the saturated raw counts, or -1 for a non-finite torque. */
 int dspkit_torque_to_raw(dspkit_torque_t tau, int16_t *az_raw, int16_t *el_raw,

@@ -1,5 +1,6 @@
 /*
- * dspkit_ctrl.h - the reference controllers of the DSP kit, float32.
+ * dspkit_ctrl.h - the reference controllers of the DSP kit, in dspkit_real_t (float for the
+ * firmware, double for the host: dspkit_real.h).
  *
  * Hand-written once. C ports of hil/controllers (PID: pid.py, the sliding-mode part and
  * plain SMC: smc.py, the paper's SMC-RBF: smc_rbf_paper.py, the redesigned SMC-RBF:
@@ -11,13 +12,16 @@
  * before the first step after a re-enable. A DSP team that brings its own controller
  * replaces ctrl_registry.c (the two functions) and keeps everything else.
  *
- * Float32 throughout (a DSP without double-precision hardware); nothing here touches the
- * wire. Time is the plant tick: dt = (tick - tick_prev) * dt_s, never a float clock.
+ * dspkit_real_t throughout: float32 in the firmware build (a DSP without double-precision
+ * hardware), float64 in the host build; nothing here touches the wire. Time is the plant
+ * tick: dt = (tick - tick_prev) * dt_s, never a float clock.
  */
 #ifndef DSPKIT_CTRL_H
 #define DSPKIT_CTRL_H
 
 #include <stdint.h>
+
+#include "dspkit_real.h"
 
 /* Largest number of RBF centres a preset may ask for (the generator checks); smc_rbf
  * adds its bias node to them. */
@@ -26,16 +30,16 @@
 /* One measurement pair in SI units, as the two plant frames of one tick carry it. */
 typedef struct {
     uint32_t tick;          /* full plant tick (unwrapped) */
-    float q_az_rad;         /* encoder angles (relative joints) */
-    float q_el_rad;
-    float omega_az_rad_s;   /* gyro rates (inertial) */
-    float omega_el_rad_s;
+    dspkit_real_t q_az_rad; /* encoder angles (relative joints) */
+    dspkit_real_t q_el_rad;
+    dspkit_real_t omega_az_rad_s; /* gyro rates (inertial) */
+    dspkit_real_t omega_el_rad_s;
 } dspkit_meas_t;
 
 /* Joint-side torque demand, N*m. */
 typedef struct {
-    float tau_az_nm;
-    float tau_el_nm;
+    dspkit_real_t tau_az_nm;
+    dspkit_real_t tau_el_nm;
 } dspkit_torque_t;
 
 /* The inertial reference: qd_before until step_tick, qd_after from it on; dqd = ddqd = 0
@@ -45,19 +49,19 @@ typedef struct {
  * for a reference of your own; it costs only that offset. */
 typedef struct {
     uint32_t step_tick;
-    float qd_before_rad[2];
-    float qd_after_rad[2];
-    float qd_before_lo_rad[2];
-    float qd_after_lo_rad[2];
+    dspkit_real_t qd_before_rad[2];
+    dspkit_real_t qd_after_rad[2];
+    dspkit_real_t qd_before_lo_rad[2];
+    dspkit_real_t qd_after_lo_rad[2];
 } dspkit_reference_t;
 
 /* Nominal mass matrix (hil/run/factory.py NominalMass.floats, with the reflected rotor
  * inertia): M11 = m11_a + m11_b cos(q_el) + m11_c cos^2(q_el), M12 = M21 = 0, M22 const. */
 typedef struct {
-    float m11_a;
-    float m11_b;
-    float m11_c;
-    float m22;
+    dspkit_real_t m11_a;
+    dspkit_real_t m11_b;
+    dspkit_real_t m11_c;
+    dspkit_real_t m22;
 } dspkit_nominal_t;
 
 /* Which reference controller runs (names in ctrl_registry.c). */
@@ -76,13 +80,13 @@ enum { DSPKIT_WB_NONE = 0, DSPKIT_WB_SIGMA = 1, DSPKIT_WB_E = 2 };
 
 /* hil.controllers.gains.PidGains; tau_max_nm = INFINITY for no limit. */
 typedef struct {
-    float Kp[2];
-    float Ki[2];
-    float Kd[2];
-    float derivative_tau_s;
-    float tracking_time_s[2];   /* resolved default (Astrom), INFINITY without integrator */
-    float tau_max_nm[2];
-    float integral_max_nm[2];   /* the integral's clamp, INFINITY: none */
+    dspkit_real_t Kp[2];
+    dspkit_real_t Ki[2];
+    dspkit_real_t Kd[2];
+    dspkit_real_t derivative_tau_s;
+    dspkit_real_t tracking_time_s[2]; /* resolved default (Astrom), INFINITY without integrator */
+    dspkit_real_t tau_max_nm[2];
+    dspkit_real_t integral_max_nm[2]; /* the integral's clamp, INFINITY: none */
     uint8_t derivative;         /* DSPKIT_DERIV_* */
     uint8_t anti_windup;        /* DSPKIT_AW_* */
 } dspkit_pid_gains_t;
@@ -90,12 +94,12 @@ typedef struct {
 /* hil.controllers.gains.SmcGains: the sliding-mode part every SMC shares (smc.py), with
  * the Python controller's derived constant robust = eps_N + tau_dN. */
 typedef struct {
-    float Lambda[2];
-    float gamma[2];
-    float nu[2];
-    float phi[2];
-    float robust[2];
-    float tau_max_nm[2];        /* INFINITY: no limit */
+    dspkit_real_t Lambda[2];
+    dspkit_real_t gamma[2];
+    dspkit_real_t nu[2];
+    dspkit_real_t phi[2];
+    dspkit_real_t robust[2];
+    dspkit_real_t tau_max_nm[2]; /* INFINITY: no limit */
     uint8_t switching;          /* DSPKIT_SW_* */
 } dspkit_smc_gains_t;
 
@@ -104,11 +108,11 @@ typedef struct {
  * float64, as PaperSmcRbfController.__init__ and rbf_layer compute them. */
 typedef struct {
     dspkit_smc_gains_t smc;
-    float centres[DSPKIT_RBF_MAX_NODES];
-    float rbf_k;
-    float inv_Gamma[2];
-    float kappa;                /* 0 when weight_bound is none */
-    float w_norm_max;           /* INFINITY: no clip */
+    dspkit_real_t centres[DSPKIT_RBF_MAX_NODES];
+    dspkit_real_t rbf_k;
+    dspkit_real_t inv_Gamma[2];
+    dspkit_real_t kappa;        /* 0 when weight_bound is none */
+    dspkit_real_t w_norm_max;   /* INFINITY: no clip */
     uint8_t weight_bound;       /* DSPKIT_WB_* */
     uint8_t n_nodes;
 } dspkit_smc_rbf_paper_gains_t;
@@ -118,21 +122,21 @@ typedef struct {
  * generator from the Python controller itself, in float64. */
 typedef struct {
     dspkit_smc_gains_t smc;
-    float centres[DSPKIT_RBF_MAX_NODES];    /* on the scaled input x, in (-1, 1) */
-    float k_exp;
-    float gain[2];              /* N*m*s/rad per s: dP/dt = gain * s */
-    float p_max_nm[2];          /* projection bound of every weight and of P */
-    float rate_filter_s;        /* T_v of the relative-rate estimate */
-    float rate_scale_rad_s;     /* v0 of x = v / (|v| + v0) */
+    dspkit_real_t centres[DSPKIT_RBF_MAX_NODES]; /* on the scaled input x, in (-1, 1) */
+    dspkit_real_t k_exp;
+    dspkit_real_t gain[2];      /* N*m*s/rad per s: dP/dt = gain * s */
+    dspkit_real_t p_max_nm[2];  /* projection bound of every weight and of P */
+    dspkit_real_t rate_filter_s; /* T_v of the relative-rate estimate */
+    dspkit_real_t rate_scale_rad_s; /* v0 of x = v / (|v| + v0) */
     uint8_t n_centres;          /* the Gaussian nodes; node 0 is the bias */
 } dspkit_smc_rbf_gains_t;
 
 typedef struct {
     uint8_t kind;               /* dspkit_ctrl_kind_t */
-    float dt_s;                 /* one plant tick, s */
+    dspkit_real_t dt_s;         /* one plant tick, s */
     dspkit_reference_t ref;
     dspkit_nominal_t model;
-    float gyro_bias_rad_s[2];   /* the drift calibration's bias, subtracted from the gyros */
+    dspkit_real_t gyro_bias_rad_s[2]; /* the drift calibration's bias, subtracted from the gyros */
     union {
         dspkit_pid_gains_t pid;
         dspkit_smc_gains_t smc;
@@ -145,36 +149,36 @@ typedef struct {
  * Departure (float32 only): the sum is Kahan-compensated, so 10^4..10^6 ticks of 1 ms do
  * not accumulate float32 rounding (comp holds the lost low part). */
 typedef struct {
-    float theta_rad[2];
-    float comp_rad[2];
-    float w_prev_rad_s[2];
+    dspkit_real_t theta_rad[2];
+    dspkit_real_t comp_rad[2];
+    dspkit_real_t w_prev_rad_s[2];
     uint32_t tick_prev;
     uint8_t started;
 } dspkit_estimator_t;
 
 typedef struct {
-    float integral_nm[2];
-    float dfilt_rad_s[2];
-    float th_prev_rad[2];
+    dspkit_real_t integral_nm[2];
+    dspkit_real_t dfilt_rad_s[2];
+    dspkit_real_t th_prev_rad[2];
 } dspkit_pid_state_t;
 
 typedef struct {
-    float w1[DSPKIT_RBF_MAX_NODES];     /* column 1 of W_hat (az output) */
-    float w2[DSPKIT_RBF_MAX_NODES];     /* column 2 (el output) */
-    float sig_prev[DSPKIT_RBF_MAX_NODES];
-    float s_prev[2];
+    dspkit_real_t w1[DSPKIT_RBF_MAX_NODES]; /* column 1 of W_hat (az output) */
+    dspkit_real_t w2[DSPKIT_RBF_MAX_NODES]; /* column 2 (el output) */
+    dspkit_real_t sig_prev[DSPKIT_RBF_MAX_NODES];
+    dspkit_real_t s_prev[2];
     uint8_t has_prev;
 } dspkit_smc_rbf_paper_state_t;
 
 /* smc_rbf.py AxisNetwork: one axis' network (node 0 the bias) and its rate estimate. */
 typedef struct {
-    float w[DSPKIT_RBF_MAX_NODES + 1u];     /* weights, N*m */
-    float sig[DSPKIT_RBF_MAX_NODES + 1u];   /* sigma of the last tick, sig[0] = 1 */
-    float p_raw_nm;             /* sum w sig of the last tick, before the projection */
-    float s;                    /* s of the last tick, rad/s */
-    float norm2;                /* S = sum sig^2 of the last tick */
-    float v_hat_rad_s;          /* the relative-rate estimate */
-    float q_prev_rad;           /* the encoder angle of the last tick */
+    dspkit_real_t w[DSPKIT_RBF_MAX_NODES + 1u]; /* weights, N*m */
+    dspkit_real_t sig[DSPKIT_RBF_MAX_NODES + 1u]; /* sigma of the last tick, sig[0] = 1 */
+    dspkit_real_t p_raw_nm;     /* sum w sig of the last tick, before the projection */
+    dspkit_real_t s;            /* s of the last tick, rad/s */
+    dspkit_real_t norm2;        /* S = sum sig^2 of the last tick */
+    dspkit_real_t v_hat_rad_s;  /* the relative-rate estimate */
+    dspkit_real_t q_prev_rad;   /* the encoder angle of the last tick */
     uint8_t frozen;             /* the next update is skipped */
 } dspkit_rbf_axis_t;
 
@@ -204,35 +208,39 @@ int dspkit_controller_kind(const char *name);
 const char *dspkit_controller_name(int kind);
 
 /* Shared pieces (ctrl_common.c). */
-float dspkit_estimator_update(dspkit_estimator_t *est, float dt_s, const dspkit_meas_t *m);
-void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, float qd_rad[2]);
+dspkit_real_t dspkit_estimator_update(dspkit_estimator_t *est, dspkit_real_t dt_s,
+                                      const dspkit_meas_t *m);
+void dspkit_reference_qd(const dspkit_reference_t *ref, uint32_t tick, dspkit_real_t qd_rad[2]);
 /* e = qd - theta_hat (Eq. 2) of both axes, compensated: (qd_hi - theta) + (qd_lo - theta_lo),
  * with the estimator's Kahan remainder as theta_lo. */
-void dspkit_tracking_error(const dspkit_controller_t *c, uint32_t tick, float e_rad[2]);
+void dspkit_tracking_error(const dspkit_controller_t *c, uint32_t tick,
+                           dspkit_real_t e_rad[2]);
 /* clip_pair of hil/controllers/base.py: returns 1 when either axis was clipped. */
-int dspkit_clip_pair(float *v1, float *v2, const float lim[2]);
+int dspkit_clip_pair(dspkit_real_t *v1, dspkit_real_t *v2, const dspkit_real_t lim[2]);
 
 /* The controllers (one file each). */
 void dspkit_pid_reset(dspkit_controller_t *c);
-dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
+dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, dspkit_real_t dt_s);
 /* The sliding-mode part (ctrl_smc.c, SlidingModeController._compute without the hook):
  * e (Eq. 2), s (Eq. 3) and u (Eq. 14 without P_hat) of this tick. */
 typedef struct {
-    float e_rad[2];
-    float s_rad_s[2];
-    float u_nm[2];
+    dspkit_real_t e_rad[2];
+    dspkit_real_t s_rad_s[2];
+    dspkit_real_t u_nm[2];
 } dspkit_smc_part_t;
 void dspkit_smc_part(const dspkit_controller_t *c, const dspkit_smc_gains_t *g,
                      const dspkit_meas_t *m, dspkit_smc_part_t *out);
 /* u + P_hat, clipped to tau_max_nm (Controller.update), counted. */
 dspkit_torque_t dspkit_smc_finish(dspkit_controller_t *c, const dspkit_smc_gains_t *g,
-                                  const dspkit_smc_part_t *part, float p_az_nm, float p_el_nm);
+                                  const dspkit_smc_part_t *part, dspkit_real_t p_az_nm,
+                                  dspkit_real_t p_el_nm);
 void dspkit_smc_reset(dspkit_controller_t *c);
-dspkit_torque_t dspkit_smc_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
+dspkit_torque_t dspkit_smc_step(dspkit_controller_t *c, const dspkit_meas_t *m, dspkit_real_t dt_s);
 void dspkit_smc_rbf_paper_reset(dspkit_controller_t *c);
 dspkit_torque_t dspkit_smc_rbf_paper_step(dspkit_controller_t *c, const dspkit_meas_t *m,
-                                          float dt_s);
+                                          dspkit_real_t dt_s);
 void dspkit_smc_rbf_reset(dspkit_controller_t *c);
-dspkit_torque_t dspkit_smc_rbf_step(dspkit_controller_t *c, const dspkit_meas_t *m, float dt_s);
+dspkit_torque_t dspkit_smc_rbf_step(dspkit_controller_t *c, const dspkit_meas_t *m,
+                                    dspkit_real_t dt_s);
 
 #endif /* DSPKIT_CTRL_H */

@@ -1,5 +1,5 @@
 /*
- * dspkit_units.c - the physical edge of the wire: raw counts <-> SI units, float32.
+ * dspkit_units.c - the physical edge of the wire: raw counts <-> SI units, dspkit_real_t.
  *
  * The scales, offsets and limits are the DBC's (generated into dspkit_proto.h). Copies
  * what protocol.decode does to a raw value (phys = raw*scale + offset) and what
@@ -14,21 +14,21 @@ dspkit_meas_t dspkit_meas_from_raw(const dspkit_meas_raw_t *raw)
 {
     dspkit_meas_t m;
     m.tick = raw->tick;
-    m.q_az_rad = (float)raw->q_az_raw * DSPKIT_PLANT_ANGLES_Q_AZ_RAD_SCALE
+    m.q_az_rad = (dspkit_real_t)raw->q_az_raw * DSPKIT_PLANT_ANGLES_Q_AZ_RAD_SCALE
                  + DSPKIT_PLANT_ANGLES_Q_AZ_RAD_OFFSET;
-    m.q_el_rad = (float)raw->q_el_raw * DSPKIT_PLANT_ANGLES_Q_EL_RAD_SCALE
+    m.q_el_rad = (dspkit_real_t)raw->q_el_raw * DSPKIT_PLANT_ANGLES_Q_EL_RAD_SCALE
                  + DSPKIT_PLANT_ANGLES_Q_EL_RAD_OFFSET;
-    m.omega_az_rad_s = (float)raw->omega_az_raw * DSPKIT_PLANT_RATES_OMEGA_AZ_RAD_S_SCALE
+    m.omega_az_rad_s = (dspkit_real_t)raw->omega_az_raw * DSPKIT_PLANT_RATES_OMEGA_AZ_RAD_S_SCALE
                        + DSPKIT_PLANT_RATES_OMEGA_AZ_RAD_S_OFFSET;
-    m.omega_el_rad_s = (float)raw->omega_el_raw * DSPKIT_PLANT_RATES_OMEGA_EL_RAD_S_SCALE
+    m.omega_el_rad_s = (dspkit_real_t)raw->omega_el_raw * DSPKIT_PLANT_RATES_OMEGA_EL_RAD_S_SCALE
                        + DSPKIT_PLANT_RATES_OMEGA_EL_RAD_S_OFFSET;
     return m;
 }
 
 /* protocol.saturate_torque on one axis: clip to [lo, hi]; *clipped |= 1 when it did. */
-static float saturate(float v, float lo, float hi, uint8_t *clipped)
+static dspkit_real_t saturate(dspkit_real_t v, dspkit_real_t lo, dspkit_real_t hi, uint8_t *clipped)
 {
-    float c = v < lo ? lo : (v > hi ? hi : v);
+    dspkit_real_t c = v < lo ? lo : (v > hi ? hi : v);
     if (c != v) {
         *clipped = 1u;
     }
@@ -38,8 +38,8 @@ static float saturate(float v, float lo, float hi, uint8_t *clipped)
 int dspkit_torque_to_raw(dspkit_torque_t tau, int16_t *az_raw, int16_t *el_raw,
                          uint8_t *clipped)
 {
-    float az;
-    float el;
+    dspkit_real_t az;
+    dspkit_real_t el;
     if (!isfinite(tau.tau_az_nm) || !isfinite(tau.tau_el_nm)) {
         return -1;      /* DspSide: a non-finite torque is a controller failure */
     }
@@ -49,9 +49,9 @@ int dspkit_torque_to_raw(dspkit_torque_t tau, int16_t *az_raw, int16_t *el_raw,
     el = saturate(tau.tau_el_nm, DSPKIT_DSP_TORQUE_CMD_TAU_EL_NM_MIN,
                   DSPKIT_DSP_TORQUE_CMD_TAU_EL_NM_MAX, clipped);
     /* lrintf rounds half to even in the default rounding mode, as Python's round */
-    *az_raw = (int16_t)lrintf((az - DSPKIT_DSP_TORQUE_CMD_TAU_AZ_NM_OFFSET)
+    *az_raw = (int16_t)DSPKIT_LRINT((az - DSPKIT_DSP_TORQUE_CMD_TAU_AZ_NM_OFFSET)
                               / DSPKIT_DSP_TORQUE_CMD_TAU_AZ_NM_SCALE);
-    *el_raw = (int16_t)lrintf((el - DSPKIT_DSP_TORQUE_CMD_TAU_EL_NM_OFFSET)
+    *el_raw = (int16_t)DSPKIT_LRINT((el - DSPKIT_DSP_TORQUE_CMD_TAU_EL_NM_OFFSET)
                               / DSPKIT_DSP_TORQUE_CMD_TAU_EL_NM_SCALE);
     return 0;
 }

@@ -46,17 +46,17 @@ int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controlle
     return 0;
 }
 
-void dspkit_host_timing(dspkit_host_t *h, float dt_s, uint32_t status_every_ticks)
+void dspkit_host_timing(dspkit_host_t *h, dspkit_real_t dt_s, uint32_t status_every_ticks)
 {
     h->cfg.ctrl.dt_s = dt_s;
     h->cfg.node.status_every_ticks = status_every_ticks;
 }
 
-/* a float64 angle as the float32 pair hi + lo of dspkit_reference_t */
-static void split(double x, float *hi, float *lo)
+/* a float64 angle as the pair hi + lo of dspkit_reference_t (lo = 0 in the double build) */
+static void split(double x, dspkit_real_t *hi, dspkit_real_t *lo)
 {
-    *hi = (float)x;
-    *lo = (float)(x - (double)*hi);
+    *hi = (dspkit_real_t)x;
+    *lo = (dspkit_real_t)(x - (double)*hi);
 }
 
 void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, double before_az,
@@ -203,7 +203,7 @@ uint32_t dspkit_batch_rx(dspkit_host_t *h, uint32_t n, const dspkit_frame_t *fra
 }
 
 void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks,
-                             const int32_t *raw, float *tau)
+                             const int32_t *raw, dspkit_real_t *tau)
 {
     uint32_t i;
     for (i = 0; i < n; i++) {

@@ -35,7 +35,7 @@ size_t dspkit_host_size(void);
 /* 0, -1 unknown preset, -2 unknown controller, -3 the preset has no gains for it.
  * Then adjust, then dspkit_host_start. */
 int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controller);
-void dspkit_host_timing(dspkit_host_t *h, float dt_s, uint32_t status_every_ticks);
+void dspkit_host_timing(dspkit_host_t *h, dspkit_real_t dt_s, uint32_t status_every_ticks);
 void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, double before_az,
                            double before_el, double after_az, double after_el);
 void dspkit_host_reenable(dspkit_host_t *h, uint32_t after_ticks);
@@ -64,6 +64,6 @@ uint32_t dspkit_batch_rx(dspkit_host_t *h, uint32_t n, const dspkit_frame_t *fra
                          uint32_t max_tx);
 /* The controller alone on raw measurement counts (4 per tick: q_az q_el w_az w_el). */
 void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks,
-                             const int32_t *raw, float *tau);
+                             const int32_t *raw, dspkit_real_t *tau);
 
 #endif /* DSPKIT_HOST_H */

@@ -268,7 +268,7 @@ int main(int argc, char **argv)
         return 2;
     }
     if (o.dt_s > 0.0 || o.status_every > 0) {
-        dspkit_host_timing(&host, o.dt_s > 0.0 ? (float)o.dt_s : host.cfg.ctrl.dt_s,
+        dspkit_host_timing(&host, o.dt_s > 0.0 ? (dspkit_real_t)o.dt_s : host.cfg.ctrl.dt_s,
                            o.status_every > 0 ? (uint32_t)o.status_every
                                               : host.cfg.node.status_every_ticks);
     }
