@@ -26,7 +26,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
                       rate_hz=preset.rate_hz, traffic=False)
     result = sim.run_offline(
         preset, scenario, args.controller, out, quantize_wire=args.quantize_wire, seed=args.seed,
-        keep_signals=False, signals_name=args.signals,
+        keep_signals=False, signals_name=args.signals, dsp_impl=args.dsp_impl,
     )
     print_summary(result.summary, out)
     return int(result.summary["exit_code"])
@@ -45,5 +45,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="round measurements and commands exactly as the CAN frames do "
         "(equals a lock-step run over a bus)",
+    )
+    p.add_argument(
+        "--dsp-impl", choices=("python", "c"), default="python",
+        help="the controller: the Python law (default) or its C port, the DSP kit's "
+        "source compiled as double (needs a C compiler)",
     )
     p.set_defaults(func=cmd_sim)

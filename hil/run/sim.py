@@ -37,6 +37,17 @@ from hil.run.summary import cut_off, plant_counters, run_summary
 FLUSH_EVERY = 256  # rows handed to the signals file at a time
 
 
+def _controller(preset: Preset, scenario: Scenario, name: str, dsp_impl: str) -> Any:
+    """The Python law, or (dsp_impl "c") its C port in the kit's double build."""
+    if dsp_impl == "python":
+        return factory.make_controller(preset, scenario, name)
+    if dsp_impl != "c":
+        raise ValueError(f"dsp_impl must be python or c, got {dsp_impl!r}")
+    from hil.dspkit.controller import CController
+
+    return CController(preset, scenario.reference, name, factory.nominal_model)
+
+
 @dataclass
 class SimResult:
     summary: dict[str, Any]
@@ -54,16 +65,19 @@ def run_offline(
     seed: int = 0,
     keep_signals: bool = True,
     signals_name: str = "signals.csv",
+    dsp_impl: str = "python",
 ) -> SimResult:
     """Run the closed loop for ``scenario.duration_s`` and write the run directory.
 
     Returns the summary (as written to ``summary.json``) and, with ``keep_signals``, the
     signal columns; with ``out_dir`` None nothing is written (``loop_time_s`` is the closed
-    loop alone, ``wall_time_s`` includes writing the run directory).
+    loop alone, ``wall_time_s`` includes writing the run directory). ``dsp_impl`` "c" runs
+    the law's C port (the DSP kit's double build, hil.dspkit.controller) instead of the
+    Python class.
     """
     dt_s = preset.dt_s
     plant = factory.make_plant(preset, scenario, seed=seed)
-    controller = factory.make_controller(preset, scenario, controller_name)
+    controller = _controller(preset, scenario, controller_name, dsp_impl)
     controller.reset()
     loop = ClosedLoop(plant, controller, scenario.reference, dt_s, quantize_wire=quantize_wire)
     n_ticks = int(round(scenario.duration_s / dt_s))
@@ -116,7 +130,7 @@ def run_offline(
         commands_at_wire_limit=metrics.commands_at_wire_limit(),
         loop_time_s=loop_s, wall_time_s=wall_s,
         exit_code=EXIT_INTERRUPTED if stop else EXIT_OK,
-        dsp_model=preset.model.as_dict(),
+        dsp_model=preset.model.as_dict(), dsp_impl=dsp_impl,
     )
     if run_dir is not None:
         write_json(run_dir / "summary.json", summary)

@@ -221,3 +221,24 @@ void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks
         tau[2u * i + 1u] = t.tau_el_nm;
     }
 }
+
+void dspkit_host_control(dspkit_host_t *h, uint32_t tick, dspkit_real_t q_az_rad,
+                         dspkit_real_t q_el_rad, dspkit_real_t omega_az_rad_s,
+                         dspkit_real_t omega_el_rad_s, dspkit_real_t tau_nm[2])
+{
+    dspkit_meas_t m;
+    dspkit_torque_t t;
+    m.tick = tick;
+    m.q_az_rad = q_az_rad;
+    m.q_el_rad = q_el_rad;
+    m.omega_az_rad_s = omega_az_rad_s;
+    m.omega_el_rad_s = omega_el_rad_s;
+    t = controller_step(&h->kit.ctrl, &m);
+    tau_nm[0] = t.tau_az_nm;
+    tau_nm[1] = t.tau_el_nm;
+}
+
+void dspkit_host_control_reset(dspkit_host_t *h)
+{
+    controller_reset(&h->kit.ctrl);
+}

@@ -62,6 +62,14 @@ void dspkit_batch_encode(uint32_t n, const int32_t *msg_idx, const int32_t *fiel
 uint32_t dspkit_batch_rx(dspkit_host_t *h, uint32_t n, const dspkit_frame_t *frames,
                          int32_t *results, int64_t *ticks, dspkit_frame_t *tx,
                          uint32_t max_tx);
+/* The controller alone on one measurement in SI units (hil sim: the plant's measurement,
+ * rounded as the wire rounds it or not): tau_nm[0..1], clipped and counted as the kit
+ * does. */
+void dspkit_host_control(dspkit_host_t *h, uint32_t tick, dspkit_real_t q_az_rad,
+                         dspkit_real_t q_el_rad, dspkit_real_t omega_az_rad_s,
+                         dspkit_real_t omega_el_rad_s, dspkit_real_t tau_nm[2]);
+/* Forget the controller's state (as the re-enable handshake does); the config stays. */
+void dspkit_host_control_reset(dspkit_host_t *h);
 /* The controller alone on raw measurement counts (4 per tick: q_az q_el w_az w_el). */
 void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks,
                              const int32_t *raw, dspkit_real_t *tau);
