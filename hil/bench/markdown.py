@@ -94,6 +94,22 @@ def _offline(s: dict[str, Any]) -> list[str]:
                 "SMC-RBF controller's update and the per-tick signals row cost most of each "
                 f"tick ({c['us_per_tick']:.0f} µs per tick against "
                 f"{v['ours_us_per_tick']:.0f} µs for the plant alone).", ""]
+    if "compiled" in s:
+        out += _compiled(s["compiled"])
+    return out
+
+
+def _compiled(c: dict[str, Any]) -> list[str]:
+    out = ["### Compiled path (hil sim --dsp-impl c)", "", c["what"] + ".", ""]
+    out += _table(["figure", "value", "target", ""], [
+        ["ticks/s", _f(c["ticks_per_s"], ".0f"), "", ""],
+        ["real-time factor", _f(c["realtime_factor"], ".1f", "x"),
+         f">= {c['target_realtime_factor']:g}x", _met(c["target_met"])]])
+    if not c["target_met"]:
+        out += ["Missed: only the law is compiled here; the plant (plant.Plant's RK4 in "
+                "Python, about half of each tick in cProfile), the per-tick signals row and the "
+                "recorder stay in Python. The target needs the C plant and a block-at-a-time "
+                "step (K ticks in C, K rows handed back as a numpy block).", ""]
     return out
 
 

@@ -4,7 +4,11 @@ Two figures:
 
 1. ``closed_loop``: ``hil.run.sim.run_offline`` of the step scenario with the SMC-RBF
    controller at 1 kHz, writing signals.csv as ``hil sim`` does: ticks per wall second
-   (median over repeats) and the real-time factor (target >= 20x in pure Python).
+   (median over repeats) and the real-time factor (target >= 20x in pure Python); and
+   ``compiled``, the same with ``--dsp-impl c`` (the law's C port, the DSP kit's double
+   build) writing signals.csv into a temporary run directory (recording included), target
+   >= 50x. The plant of that figure is still the Python plant.Plant: the C plant in hil sim
+   is not there yet (BENCHMARKS.md says so beside the figure).
 2. ``vs_scipy``: the plant's trajectory of that run recomputed from the recorded
    zero-order-hold torque commands, (a) by our fixed-step RK4 (:class:`plant.Plant`) and
    (b) by ``scipy.integrate.solve_ivp`` (RK45) on the same ODE, the same motor-torque
@@ -30,10 +34,19 @@ import numpy as np
 RTOL_LADDER = (1e-3, 1e-4, 1e-6, 1e-8, 1e-9, 1e-10, 1e-11)
 
 
+#: real-time factor targets, by dsp_impl
+TARGET_REALTIME = {"python": 20.0, "c": 50.0}
+
+
 def closed_loop(duration_s: float = 10.0, repeats: int = 5, controller: str = "smc_rbf",
-                rate_hz: float = 1000.0) -> tuple[dict[str, Any], Any]:
-    """Ticks/s of the offline step scenario; returns (figures, the last run's signals)."""
+                rate_hz: float = 1000.0, *, dsp_impl: str = "python",
+                record: bool = False) -> tuple[dict[str, Any], Any]:
+    """Ticks/s of the offline step scenario; returns (figures, the last run's signals).
+    ``record``: write the run directory (signals.csv, summary.json) into a temporary
+    folder, as ``hil sim`` does, inside the timed wall time."""
     import dataclasses
+    import tempfile
+    from pathlib import Path
 
     from hil.config import scenarios
     from hil.config.preset import load_preset
@@ -44,25 +57,33 @@ def closed_loop(duration_s: float = 10.0, repeats: int = 5, controller: str = "s
                                preset.dt_s)
     walls = []
     result = None
-    for _ in range(repeats):
-        result = sim.run_offline(preset, scenario, controller, None)
-        walls.append(result.summary["wall_time_s"])
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats):
+            out = Path(tmp) / f"run{i}" if record else None
+            result = sim.run_offline(preset, scenario, controller, out, dsp_impl=dsp_impl,
+                                     keep_signals=not record)
+            walls.append(result.summary["wall_time_s"])
     assert result is not None
     ticks = result.summary["ticks"]
     wall = statistics.median(walls)
     tps = ticks / wall
+    target = TARGET_REALTIME[dsp_impl]
+    law = "the Python law" if dsp_impl == "python" else "its C port (kit, double build)"
     return {
-        "what": f"hil.run.sim.run_offline, step scenario, {controller}, preset bench, "
-                f"{rate_hz:g} Hz, {duration_s:g} s ({ticks} ticks) incl. writing signals.csv; "
-                f"median of {repeats} runs",
+        "what": f"hil.run.sim.run_offline, step scenario, {controller} ({law}, Python plant), "
+                f"preset bench, {rate_hz:g} Hz, {duration_s:g} s ({ticks} ticks), "
+                + ("writing signals.csv and summary.json" if record else
+                   "signals kept in memory, no run directory") + f"; median of {repeats} runs",
+        "dsp_impl": dsp_impl,
+        "records": record,
         "ticks": ticks,
         "repeats": repeats,
         "wall_s_median": wall,
         "ticks_per_s": tps,
         "us_per_tick": 1e6 / tps,
         "realtime_factor": tps / rate_hz,
-        "target_realtime_factor": 20.0,
-        "target_met": tps / rate_hz >= 20.0,
+        "target_realtime_factor": target,
+        "target_met": tps / rate_hz >= target,
     }, (preset, result.signals)
 
 
