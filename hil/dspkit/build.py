@@ -46,7 +46,7 @@ FIRMWARE = ("generated/stabilizer.c", "generated/dspkit_proto.c", "generated/dsp
             "src/dspkit_node.c", "src/dspkit_units.c", "src/dspkit_control.c",
             "src/ctrl_common.c", "src/ctrl_pid.c", "src/ctrl_smc.c", "src/ctrl_smc_rbf_paper.c",
             "src/ctrl_smc_rbf.c", "src/ctrl_registry.c")
-HOST = ("host/dspkit_host.c",)
+HOST = ("host/dspkit_host.c", "host/dspkit_sim.c")
 
 
 class DspKitError(HilError):

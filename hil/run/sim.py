@@ -48,6 +48,57 @@ def _controller(preset: Preset, scenario: Scenario, name: str, dsp_impl: str) ->
     return CController(preset, scenario.reference, name, factory.nominal_model)
 
 
+def _compiled(plant: Any, controller: Any, quantize_wire: bool) -> Any:
+    """hil sim's compiled path (the C law and the C plant, hil.dspkit.sim_block) when it
+    applies: --dsp-impl c without --quantize-wire, a C compiler for the plant kernel."""
+    if not hasattr(controller, "host"):
+        return None
+    from hil.dspkit import sim_block
+
+    return sim_block.CompiledLoop(plant, controller) if sim_block.available(
+        plant, controller, quantize_wire) else None
+
+
+def _run_ticks(loop: ClosedLoop, n_ticks: int, stop: list[str], rows: list | None,
+               writer: Any, observe: Any) -> int:
+    """The closed loop tick by tick; the ticks run (fewer only on SIGINT/SIGTERM)."""
+    for k in range(n_ticks):
+        if stop:
+            return k
+        row = loop.tick(k)
+        if rows is not None:
+            rows.append(row)
+        if writer is not None:
+            writer.append(row)
+            if writer.pending >= FLUSH_EVERY:
+                writer.flush()
+        elif observe is not None:
+            observe(row)
+    return n_ticks
+
+
+def _run_compiled(loop: Any, n_ticks: int, stop: list[str], rows: list | None,
+                  writer: Any, observe: Any) -> int:
+    """The compiled loop a block at a time, each block's rows handed on as the tick loop
+    hands them; the ticks run (a block ends early only on SIGINT/SIGTERM)."""
+    from hil.dspkit.sim_block import BLOCK_TICKS
+
+    k = 0
+    while k < n_ticks and not stop:
+        block = loop.block(min(BLOCK_TICKS, n_ticks - k)).tolist()
+        k += len(block)
+        if rows is not None:
+            rows.extend(block)
+        if writer is not None:
+            for row in block:
+                writer.append(row)
+            writer.flush()
+        elif observe is not None:
+            for row in block:
+                observe(row)
+    return k
+
+
 @dataclass
 class SimResult:
     summary: dict[str, Any]
@@ -91,24 +142,13 @@ def run_offline(
     rows: list[tuple[float, ...]] | None = [] if keep_signals else None
     stop: list[str] = []
 
+    compiled = _compiled(plant, controller, quantize_wire)
     wall0 = time.perf_counter()
     k = 0
     with stop_on_signals(stop.append):
         try:
-            for k in range(n_ticks):
-                if stop:
-                    break
-                row = loop.tick(k)
-                if rows is not None:
-                    rows.append(row)
-                if writer is not None:
-                    writer.append(row)
-                    if writer.pending >= FLUSH_EVERY:
-                        writer.flush()
-                elif observe is not None:
-                    observe(row)
-            else:
-                k = n_ticks
+            run = _run_ticks if compiled is None else _run_compiled
+            k = run(compiled or loop, n_ticks, stop, rows, writer, observe)
             loop_s = time.perf_counter() - wall0
         finally:
             if writer is not None:
@@ -122,7 +162,8 @@ def run_offline(
     wall_s = time.perf_counter() - wall0
     summary = run_summary(
         preset, scenario, mode="offline", labels={"controller": controller_name},
-        metrics=metrics.result(), error_trends=metrics.error_trends(), plant=plant_counters(plant),
+        metrics=metrics.result(), error_trends=metrics.error_trends(),
+        plant=plant_counters(plant if compiled is None else compiled),
         ended=ended, ticks=ticks, ticks_planned=n_ticks, cut_off=cut_off(scenario, ticks, dt_s),
         signals_file=signals_name if run_dir is not None else None, quantize_wire=quantize_wire,
         seed=seed, commands_clipped_to_wire_range=loop.clipped,
@@ -131,6 +172,7 @@ def run_offline(
         loop_time_s=loop_s, wall_time_s=wall_s,
         exit_code=EXIT_INTERRUPTED if stop else EXIT_OK,
         dsp_model=preset.model.as_dict(), dsp_impl=dsp_impl,
+        plant_impl="python" if compiled is None else "c",
     )
     if run_dir is not None:
         write_json(run_dir / "summary.json", summary)

@@ -74,4 +74,35 @@ void dspkit_host_control_reset(dspkit_host_t *h);
 void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks,
                              const int32_t *raw, dspkit_real_t *tau);
 
+/* hil sim's closed loop in blocks (dspkit_sim.c): plant/batch/c/batch_plant.c's
+ * batch_plant_step (its one-lane build) and what it takes of the plant. */
+typedef void (*dspkit_plant_step_fn)(long n, int backlash, int linkage, double h,
+                                     const double *K, const double *A, const double *Y0,
+                                     const double *tm1_0, const double *tm2_0,
+                                     const double *cmd, const double *H0, const double *Hh,
+                                     const double *Hf, long hc, long hp,
+                                     const unsigned char *stop0, double *Y1, double *out,
+                                     unsigned char *flags, long long *sat_az,
+                                     long long *sat_el, long long *stop_hits);
+typedef struct {
+    dspkit_plant_step_fn step;
+    int backlash;
+    int linkage;
+    long rows;          /* state rows (4, or 6 with backlash); the 8 output rows follow */
+    double h;           /* dt_s */
+    const double *K;    /* the kernel's coefficient block (one plant) */
+    const double *A;    /* its actuator rows */
+} dspkit_sim_plant_t;
+#define DSPKIT_SIM_COLUMNS 24   /* hil.record.rows.COLUMNS */
+/* n_ticks ticks from k0: rows (n_ticks x DSPKIT_SIM_COLUMNS) as signal_row writes them.
+ * S, S_next: two state blocks of (rows + 8) doubles, F, F_next: two of 3 flags; the state
+ * after the block is in S when n_ticks is even, else in S_next (the same for F). H: the
+ * hull at t_k, t_k + h/2 for each tick and at the end (2 n_ticks + 1 rows of 7); noise:
+ * the gyro noise with bias of each tick (2 per tick); counters: saturations az, el and
+ * end-stop hits, added to. Returns n_ticks. */
+long dspkit_sim_block(dspkit_host_t *h, const dspkit_sim_plant_t *p, uint32_t k0, long n_ticks,
+                      double *S, double *S_next, unsigned char *F, unsigned char *F_next,
+                      const double *H, const double *noise, long long counters[3],
+                      double *rows);
+
 #endif /* DSPKIT_HOST_H */
