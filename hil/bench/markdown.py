@@ -106,10 +106,10 @@ def _compiled(c: dict[str, Any]) -> list[str]:
         ["real-time factor", _f(c["realtime_factor"], ".1f", "x"),
          f">= {c['target_realtime_factor']:g}x", _met(c["target_met"])]])
     if not c["target_met"]:
-        out += ["Missed: only the law is compiled here; the plant (plant.Plant's RK4 in "
-                "Python, about half of each tick in cProfile), the per-tick signals row and the "
-                "recorder stay in Python. The target needs the C plant and a block-at-a-time "
-                "step (K ticks in C, K rows handed back as a numpy block).", ""]
+        out += ["Missed: the law, the plant and the signals rows run in C a block of ticks "
+                "at a time; what is left per tick is Python's: formatting the CSV row, the "
+                "streaming metrics (hil.record.metrics) and the plant's gyro-noise draws "
+                "(cProfile of a 10 s run).", ""]
     return out
 
 

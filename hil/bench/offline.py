@@ -5,10 +5,9 @@ Two figures:
 1. ``closed_loop``: ``hil.run.sim.run_offline`` of the step scenario with the SMC-RBF
    controller at 1 kHz, writing signals.csv as ``hil sim`` does: ticks per wall second
    (median over repeats) and the real-time factor (target >= 20x in pure Python); and
-   ``compiled``, the same with ``--dsp-impl c`` (the law's C port, the DSP kit's double
-   build) writing signals.csv into a temporary run directory (recording included), target
-   >= 50x. The plant of that figure is still the Python plant.Plant: the C plant in hil sim
-   is not there yet (BENCHMARKS.md says so beside the figure).
+   ``compiled``, the same with ``--dsp-impl c`` (the law's C port in the DSP kit's double
+   build and the C plant, a block of ticks per call: hil.dspkit.sim_block) writing
+   signals.csv into a temporary run directory (recording included), target >= 50x.
 2. ``vs_scipy``: the plant's trajectory of that run recomputed from the recorded
    zero-order-hold torque commands, (a) by our fixed-step RK4 (:class:`plant.Plant`) and
    (b) by ``scipy.integrate.solve_ivp`` (RK45) on the same ODE, the same motor-torque
@@ -68,9 +67,10 @@ def closed_loop(duration_s: float = 10.0, repeats: int = 5, controller: str = "s
     wall = statistics.median(walls)
     tps = ticks / wall
     target = TARGET_REALTIME[dsp_impl]
-    law = "the Python law" if dsp_impl == "python" else "its C port (kit, double build)"
+    law = ("the Python law, Python plant" if dsp_impl == "python" else
+           "its C port in the kit's double build, the C plant")
     return {
-        "what": f"hil.run.sim.run_offline, step scenario, {controller} ({law}, Python plant), "
+        "what": f"hil.run.sim.run_offline, step scenario, {controller} ({law}), "
                 f"preset bench, {rate_hz:g} Hz, {duration_s:g} s ({ticks} ticks), "
                 + ("writing signals.csv and summary.json" if record else
                    "signals kept in memory, no run directory") + f"; median of {repeats} runs",

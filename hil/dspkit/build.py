@@ -6,7 +6,10 @@ the firmware's ``float`` and the host's ``double`` (``-DDSPKIT_REAL_DOUBLE``).
 - ``libdspkit.so`` (float) and ``libdspkit_double.so`` (double): the kit plus the host
   layer, loaded by hil.dspkit.native; ``hil sim`` / ``hil loop --dsp-impl c`` run the double
   build, the float one is what the tests hold against the firmware's tolerances;
-- ``stabilizer-dsp`` (the Linux DSP on SocketCAN, the firmware's stand-in: float);
+- ``stabilizer-dsp`` (the Linux DSP on SocketCAN), the double build: it is the host's
+  program in the loop, the same code as the in-process ``hil loop --dsp-impl c`` (the VM
+  test holds the two equal to 1e-9 rad); the firmware's float is what ``hil dsp-kit DIR``
+  exports and what the float library is tested for (tests/dspkit);
 - ``test_dspkit`` (the C unit tests, float) and ``test_dspkit_double``,
 
 and beside each library its bindings' source (``<lib>.cdef.h``: the headers preprocessed as
@@ -133,20 +136,33 @@ def _cdef(cc: str, kit: Path, out: Path, extra: Sequence[str]) -> None:
     cdef_path(out).write_text(cdef_text(p.stdout), encoding="utf-8")
 
 
-def build(kit: Path, out: Path, *, sanitize: bool = True) -> Built:
-    """Compile the kit in ``kit`` into ``out`` (every target, in parallel)."""
-    cc = find_compiler()
-    out.mkdir(parents=True, exist_ok=True)
-    built = Built.at(kit, out, sanitize)
+def _jobs(built: Built) -> list[tuple[Path, tuple[str, ...], tuple[str, ...]]]:
+    """(target, sources, extra flags) of every target of a build."""
     jobs = [
         (built.lib, (*FIRMWARE, *HOST), ("-fPIC", "-shared")),
         (built.lib_double, (*FIRMWARE, *HOST), ("-fPIC", "-shared", *DOUBLE)),
-        (built.exe, (*FIRMWARE, *HOST, "host/stabilizer_dsp.c"), ()),
+        (built.exe, (*FIRMWARE, *HOST, "host/stabilizer_dsp.c"), DOUBLE),
         (built.test, (*FIRMWARE, *HOST, "host/test_dspkit.c"), ()),
         (built.test_double, (*FIRMWARE, *HOST, "host/test_dspkit.c"), DOUBLE),
     ]
     if built.test_sanitized is not None:
         jobs.append((built.test_sanitized, (*FIRMWARE, *HOST, "host/test_dspkit.c"), SANITIZE))
+    return jobs
+
+
+def _recipe(sanitize: bool) -> str:
+    """What a cached build was made with (targets, sources, flags): a build made another way
+    (an older recipe of this module) is made again, not reused."""
+    jobs = _jobs(Built.at(Path("kit"), Path("bin"), sanitize))
+    return repr((CFLAGS, [(str(t), s, e) for t, s, e in jobs])) + "\n"
+
+
+def build(kit: Path, out: Path, *, sanitize: bool = True) -> Built:
+    """Compile the kit in ``kit`` into ``out`` (every target, in parallel)."""
+    cc = find_compiler()
+    out.mkdir(parents=True, exist_ok=True)
+    built = Built.at(kit, out, sanitize)
+    jobs = _jobs(built)
     with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
         for f in [pool.submit(_compile, cc, kit, *job) for job in jobs]:
             f.result()
@@ -164,11 +180,12 @@ def ensure_built(nominal: NominalFactory, presets: Sequence[Preset] | None = Non
     kit, out = base / "kit", base / "bin"
     built = Built.at(kit, out, sanitize)
     stamp = out / (".built-asan" if sanitize else ".built")
-    if stamp.is_file() and built.lib_double.is_file() and cdef_path(built.lib).is_file():
+    recipe = _recipe(sanitize)
+    if stamp.is_file() and stamp.read_text() == recipe:
         return built
     write_kit(kit, files)
     built = build(kit, out, sanitize=sanitize)
-    stamp.write_text("ok\n")
+    stamp.write_text(recipe)
     return built
 
 

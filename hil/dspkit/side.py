@@ -56,13 +56,13 @@ def fault_ticks(faults: FaultSpec, dt_s: float) -> tuple[int, tuple[int, int]]:
 def make_host(preset: Preset, reference: object, controller_name: str, nominal: NominalFactory,
               *, faults: FaultSpec | None = None, reenable_after_ms: float | None = None
               ) -> tuple[native.Host, Path]:
-    """A C DSP node for this run (the kit's double build, as hil sim's), and the
-    stabilizer-dsp program of the same build (float, the firmware's arithmetic)."""
+    """A C DSP node for this run (the kit's double build, as hil sim's and stabilizer-dsp's),
+    and the stabilizer-dsp program of the same build."""
     check_controller(controller_name, preset)
     built = ensure_built(nominal, kit_presets(preset))
     dt_s = preset.dt_s
     kill, stall = fault_ticks(faults or FaultSpec(), dt_s)
-    host = native.Host(  # the host build (double): stabilizer-dsp is the firmware's float
+    host = native.Host(  # the host build (double), as stabilizer-dsp
         native.load(built.lib_double), preset.name, controller_name, dt_s=dt_s,
         status_every_ticks=status_every_ticks(preset.bridge.status_period_ms, dt_s),
         reference=tick_reference(reference, dt_s),

@@ -46,8 +46,9 @@ TOL_FRACTION = {"pid": 1e-5, "smc": 1e-5, "smc_rbf_paper": 1e-5, "smc_rbf": 2e-4
 NETWORK_MATTERS = {"smc_rbf_paper": ("bench",), "smc_rbf": ("bench",)}
 #: A lock-step 10 s step run (bench) with the C DSP stays this close to the one with the
 #: Python DSP (both axes, inertial angle, every tick; one encoder LSB is 3.7e-7 rad).
-#: Measured (az, el): pid 1.9e-8, 2.9e-8 rad; smc_rbf 3.8e-8, 2.7e-7 rad (0.7 LSB);
-#: smc_rbf_paper 1.0e-9, 8.7e-8 rad.
+#: Measured with the kit's double build (what the in-process C DSP runs): 0 rad, every
+#: law (the wire's rounding makes the two bit-identical); with the float build it was
+#: (az, el) pid 1.9e-8, 2.9e-8 rad; smc_rbf 3.8e-8, 2.7e-7 rad; smc_rbf_paper 1.0e-9, 8.7e-8.
 LOCKSTEP_BOUND_RAD = 1e-6
 
 
