@@ -100,6 +100,9 @@ def _offline(s: dict[str, Any]) -> list[str]:
 
 
 def _compiled(c: dict[str, Any]) -> list[str]:
+    if "skipped" in c:
+        return ["### Compiled path (hil sim --dsp-impl c)", "", f"Not measured: {c['skipped']}",
+                ""]
     out = ["### Compiled path (hil sim --dsp-impl c)", "", c["what"] + ".", ""]
     out += _table(["figure", "value", "target", ""], [
         ["ticks/s", _f(c["ticks_per_s"], ".0f"), "", ""],

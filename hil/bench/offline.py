@@ -87,6 +87,17 @@ def closed_loop(duration_s: float = 10.0, repeats: int = 5, controller: str = "s
     }, (preset, result.signals)
 
 
+def compiled_loop(duration_s: float = 10.0, repeats: int = 5) -> dict[str, Any]:
+    """The ``compiled`` figure (closed_loop with dsp_impl "c", recording), or why it could
+    not be measured here (no C compiler: ``{"skipped": reason}``)."""
+    from hil.dspkit.build import DspKitError
+
+    try:
+        return closed_loop(duration_s, repeats, dsp_impl="c", record=True)[0]
+    except DspKitError as exc:
+        return {"skipped": str(exc)}
+
+
 class _Replay:
     """The motor-torque inputs of a recorded run, tick by tick (ZOH commands -> lag)."""
 

@@ -105,8 +105,7 @@ def _offline(out: Path, s: Sizes) -> dict[str, Any]:
     from hil.bench import offline
 
     loop, _ = offline.closed_loop(s.offline_duration_s, s.offline_repeats)
-    compiled, _ = offline.closed_loop(s.offline_duration_s, s.offline_repeats, dsp_impl="c",
-                                      record=True)
+    compiled = offline.compiled_loop(s.offline_duration_s, s.offline_repeats)
     _, (preset, signals) = offline.closed_loop(s.scipy_duration_s, 1)
     return {"closed_loop": loop, "compiled": compiled,
             "vs_scipy": offline.vs_scipy(preset, signals, s.scipy_repeats)}
