@@ -94,6 +94,25 @@ def _offline(s: dict[str, Any]) -> list[str]:
                 "SMC-RBF controller's update and the per-tick signals row cost most of each "
                 f"tick ({c['us_per_tick']:.0f} µs per tick against "
                 f"{v['ours_us_per_tick']:.0f} µs for the plant alone).", ""]
+    if "compiled" in s:
+        out += _compiled(s["compiled"])
+    return out
+
+
+def _compiled(c: dict[str, Any]) -> list[str]:
+    if "skipped" in c:
+        return ["### Compiled path (hil sim --dsp-impl c)", "", f"Not measured: {c['skipped']}",
+                ""]
+    out = ["### Compiled path (hil sim --dsp-impl c)", "", c["what"] + ".", ""]
+    out += _table(["figure", "value", "target", ""], [
+        ["ticks/s", _f(c["ticks_per_s"], ".0f"), "", ""],
+        ["real-time factor", _f(c["realtime_factor"], ".1f", "x"),
+         f">= {c['target_realtime_factor']:g}x", _met(c["target_met"])]])
+    if not c["target_met"]:
+        out += ["Missed: the law, the plant and the signals rows run in C a block of ticks "
+                "at a time; what is left per tick is Python's: formatting the CSV row, the "
+                "streaming metrics (hil.record.metrics) and the plant's gyro-noise draws "
+                "(cProfile of a 10 s run).", ""]
     return out
 
 

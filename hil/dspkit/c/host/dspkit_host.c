@@ -46,17 +46,17 @@ int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controlle
     return 0;
 }
 
-void dspkit_host_timing(dspkit_host_t *h, float dt_s, uint32_t status_every_ticks)
+void dspkit_host_timing(dspkit_host_t *h, dspkit_real_t dt_s, uint32_t status_every_ticks)
 {
     h->cfg.ctrl.dt_s = dt_s;
     h->cfg.node.status_every_ticks = status_every_ticks;
 }
 
-/* a float64 angle as the float32 pair hi + lo of dspkit_reference_t */
-static void split(double x, float *hi, float *lo)
+/* a float64 angle as the pair hi + lo of dspkit_reference_t (lo = 0 in the double build) */
+static void split(double x, dspkit_real_t *hi, dspkit_real_t *lo)
 {
-    *hi = (float)x;
-    *lo = (float)(x - (double)*hi);
+    *hi = (dspkit_real_t)x;
+    *lo = (dspkit_real_t)(x - (double)*hi);
 }
 
 void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, double before_az,
@@ -203,7 +203,7 @@ uint32_t dspkit_batch_rx(dspkit_host_t *h, uint32_t n, const dspkit_frame_t *fra
 }
 
 void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks,
-                             const int32_t *raw, float *tau)
+                             const int32_t *raw, dspkit_real_t *tau)
 {
     uint32_t i;
     for (i = 0; i < n; i++) {
@@ -220,4 +220,25 @@ void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks
         tau[2u * i] = t.tau_az_nm;
         tau[2u * i + 1u] = t.tau_el_nm;
     }
+}
+
+void dspkit_host_control(dspkit_host_t *h, uint32_t tick, dspkit_real_t q_az_rad,
+                         dspkit_real_t q_el_rad, dspkit_real_t omega_az_rad_s,
+                         dspkit_real_t omega_el_rad_s, dspkit_real_t tau_nm[2])
+{
+    dspkit_meas_t m;
+    dspkit_torque_t t;
+    m.tick = tick;
+    m.q_az_rad = q_az_rad;
+    m.q_el_rad = q_el_rad;
+    m.omega_az_rad_s = omega_az_rad_s;
+    m.omega_el_rad_s = omega_el_rad_s;
+    t = controller_step(&h->kit.ctrl, &m);
+    tau_nm[0] = t.tau_az_nm;
+    tau_nm[1] = t.tau_el_nm;
+}
+
+void dspkit_host_control_reset(dspkit_host_t *h)
+{
+    controller_reset(&h->kit.ctrl);
 }

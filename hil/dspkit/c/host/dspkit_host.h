@@ -35,7 +35,7 @@ size_t dspkit_host_size(void);
 /* 0, -1 unknown preset, -2 unknown controller, -3 the preset has no gains for it.
  * Then adjust, then dspkit_host_start. */
 int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controller);
-void dspkit_host_timing(dspkit_host_t *h, float dt_s, uint32_t status_every_ticks);
+void dspkit_host_timing(dspkit_host_t *h, dspkit_real_t dt_s, uint32_t status_every_ticks);
 void dspkit_host_reference(dspkit_host_t *h, uint32_t step_tick, double before_az,
                            double before_el, double after_az, double after_el);
 void dspkit_host_reenable(dspkit_host_t *h, uint32_t after_ticks);
@@ -62,8 +62,47 @@ void dspkit_batch_encode(uint32_t n, const int32_t *msg_idx, const int32_t *fiel
 uint32_t dspkit_batch_rx(dspkit_host_t *h, uint32_t n, const dspkit_frame_t *frames,
                          int32_t *results, int64_t *ticks, dspkit_frame_t *tx,
                          uint32_t max_tx);
+/* The controller alone on one measurement in SI units (hil sim: the plant's measurement,
+ * rounded as the wire rounds it or not): tau_nm[0..1], clipped and counted as the kit
+ * does. */
+void dspkit_host_control(dspkit_host_t *h, uint32_t tick, dspkit_real_t q_az_rad,
+                         dspkit_real_t q_el_rad, dspkit_real_t omega_az_rad_s,
+                         dspkit_real_t omega_el_rad_s, dspkit_real_t tau_nm[2]);
+/* Forget the controller's state (as the re-enable handshake does); the config stays. */
+void dspkit_host_control_reset(dspkit_host_t *h);
 /* The controller alone on raw measurement counts (4 per tick: q_az q_el w_az w_el). */
 void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks,
-                             const int32_t *raw, float *tau);
+                             const int32_t *raw, dspkit_real_t *tau);
+
+/* hil sim's closed loop in blocks (dspkit_sim.c): plant/batch/c/batch_plant.c's
+ * batch_plant_step (its one-lane build) and what it takes of the plant. */
+typedef void (*dspkit_plant_step_fn)(long n, int backlash, int linkage, double h,
+                                     const double *K, const double *A, const double *Y0,
+                                     const double *tm1_0, const double *tm2_0,
+                                     const double *cmd, const double *H0, const double *Hh,
+                                     const double *Hf, long hc, long hp,
+                                     const unsigned char *stop0, double *Y1, double *out,
+                                     unsigned char *flags, long long *sat_az,
+                                     long long *sat_el, long long *stop_hits);
+typedef struct {
+    dspkit_plant_step_fn step;
+    int backlash;
+    int linkage;
+    long rows;          /* state rows (4, or 6 with backlash); the 8 output rows follow */
+    double h;           /* dt_s */
+    const double *K;    /* the kernel's coefficient block (one plant) */
+    const double *A;    /* its actuator rows */
+} dspkit_sim_plant_t;
+#define DSPKIT_SIM_COLUMNS 24   /* hil.record.rows.COLUMNS */
+/* n_ticks ticks from k0: rows (n_ticks x DSPKIT_SIM_COLUMNS) as signal_row writes them.
+ * S, S_next: two state blocks of (rows + 8) doubles, F, F_next: two of 3 flags; the state
+ * after the block is in S when n_ticks is even, else in S_next (the same for F). H: the
+ * hull at t_k, t_k + h/2 for each tick and at the end (2 n_ticks + 1 rows of 7); noise:
+ * the gyro noise with bias of each tick (2 per tick); counters: saturations az, el and
+ * end-stop hits, added to. Returns n_ticks. */
+long dspkit_sim_block(dspkit_host_t *h, const dspkit_sim_plant_t *p, uint32_t k0, long n_ticks,
+                      double *S, double *S_next, unsigned char *F, unsigned char *F_next,
+                      const double *H, const double *noise, long long counters[3],
+                      double *rows);
 
 #endif /* DSPKIT_HOST_H */
