@@ -9,7 +9,8 @@ package). Packages of one rank are peers and never import each other.
     hil.config               YAML -> frozen SI dataclasses
     hil.bus, hil.record      the bus wrappers; the recording, metrics and figures
     hil.loop                 clock, timing, safety, wire, plant side, DSP side
-    hil.dspkit               the DSP kit in C, and the C DSP for in-process buses
+    hil.dspkit, hil.fmi      the DSP kit in C, and the C DSP for in-process buses; the FMU
+                             export of the plant (FMI co-simulation)
     hil.run                  composition of a run (offline, over the bus), its summary
     hil.testing, hil.campaign   harnesses for tests; campaigns (reproduction, sweeps)
     hil.bench                every benchmark
@@ -39,6 +40,7 @@ RANKS: dict[str, int] = {
     "hil.record": 4,
     "hil.loop": 5,
     "hil.dspkit": 6,
+    "hil.fmi": 6,
     "hil.run": 7,
     "hil.testing": 8,
     "hil.campaign": 8,
