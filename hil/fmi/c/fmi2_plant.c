@@ -21,10 +21,24 @@ typedef struct {
     int initialised;
 } instance_t;
 
+/* The message goes as the format itself, its '%' doubled: a logger that does not expand
+ * variadic arguments (a binding's, e.g. FMPy's in Python) still reads the text. */
+static void log_to(const fmi2CallbackFunctions *cb, fmi2String name, fmi2Status status,
+                   const char *category, const char *msg)
+{
+    char fmt[1024];
+    size_t k = 0;
+    for (const char *s = msg; *s && k + 2 < sizeof fmt; s++) {
+        if (*s == '%') fmt[k++] = '%';
+        fmt[k++] = *s;
+    }
+    fmt[k] = 0;
+    if (cb->logger != NULL) cb->logger(cb->componentEnvironment, name, status, category, fmt);
+}
+
 static void say(instance_t *c, fmi2Status status, const char *category, const char *msg)
 {
-    if (c->cb.logger != NULL && (c->logging || status != fmi2OK))
-        c->cb.logger(c->cb.componentEnvironment, c->name, status, category, "%s", msg);
+    if (c->logging || status != fmi2OK) log_to(&c->cb, c->name, status, category, msg);
 }
 
 /* ---- common functions ------------------------------------------------------------- */
@@ -47,12 +61,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     if (cb == NULL || cb->allocateMemory == NULL || cb->freeMemory == NULL) return NULL;
     char msg[512];
     if (type != fmi2CoSimulation || guid == NULL || strcmp(guid, FMU_GUID) != 0) {
-        if (cb->logger != NULL) {
-            snprintf(msg, sizeof msg, "%s", type != fmi2CoSimulation
-                     ? "this FMU has a co-simulation interface only"
-                     : "the GUID is not this FMU's (modelDescription.xml of another export?)");
-            cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError", "%s", msg);
-        }
+        log_to(cb, name, fmi2Error, "logStatusError", type != fmi2CoSimulation
+               ? "this FMU has a co-simulation interface only"
+               : "the GUID is not this FMU's (modelDescription.xml of another export?)");
         return NULL;
     }
     instance_t *c = (instance_t *)cb->allocateMemory(1, sizeof *c);
