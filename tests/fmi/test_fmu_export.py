@@ -186,22 +186,34 @@ def test_a_step_of_several_ticks_is_those_ticks_with_the_torque_held(step):
         np.testing.assert_array_equal(two[out], one[out][rows], err_msg=out)
 
 
-def test_the_sources_build_the_same_fmu(step, tmp):
+@pytest.mark.parametrize("how", ["gcc", "fmpy-cmake"])
+def test_the_sources_build_the_same_fmu(step, tmp, how):
     """A source-code FMU: its sources/ alone, compiled as an importer would (the files of
-    <SourceFiles>, the FMI headers, -std=c99), run as the shipped binary does."""
+    <SourceFiles> and the FMI headers: by hand with -std=c99, or by FMPy's own CMake build
+    of a source-code FMU), run as the shipped binary does."""
     from hil.fmi.export import fmi_headers
 
     fmu, sig = step
-    d = tmp / "rebuilt"
+    d = (tmp / f"rebuilt-{how}").resolve()
     with zipfile.ZipFile(fmu) as z:
         z.extractall(d)
         md = ET.fromstring(z.read("modelDescription.xml"))
     lib = d / "binaries/linux64/stabilizer_plant.so"
     lib.unlink()
-    cc = shutil.which("gcc") or shutil.which("cc")
-    files = [str(d / "sources" / f.get("name")) for f in md.iter("File")]
-    subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", f"-I{fmi_headers()}",
-                    *files, "-o", str(lib), "-lm"], check=True, capture_output=True)
+    if how == "gcc":
+        cc = shutil.which("gcc") or shutil.which("cc")
+        files = [str(d / "sources" / f.get("name")) for f in md.iter("File")]
+        subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", f"-I{fmi_headers()}",
+                        *files, "-o", str(lib), "-lm"], check=True, capture_output=True)
+    else:
+        if shutil.which("cmake") is None:
+            pytest.skip("no cmake for FMPy's build of a source-code FMU")
+        from fmpy.build import build_platform_binary
+
+        build = tmp / f"cmake-{how}"
+        build.mkdir()
+        build_platform_binary(d, build_dir=build)
+    assert lib.is_file()
     res = run(d, sig)
     ref = run(fmu, sig)
     for out in ("theta_az", "theta_el", "q_az_enc", "omega_el_gyro"):
