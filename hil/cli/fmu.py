@@ -19,14 +19,14 @@ def cmd_fmu_export(args: argparse.Namespace) -> int:
     done = write_fmu(model, Path(args.out), fmi_version=args.fmi_version)
     hull = (f"hull table of {done.hull_samples} samples" if done.hull_samples
             else "still hull")
-    print(f"fmu-export: {done.path} (FMI 2.0 co-simulation, {done.n_variables} variables, "
-          f"step {preset.dt_s:g} s, {hull}; {model.label})")
+    print(f"fmu-export: {done.path} (FMI {args.fmi_version}.0 co-simulation, "
+          f"{done.n_variables} variables, step {preset.dt_s:g} s, {hull}; {model.label})")
     return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "fmu-export", help="write the plant as an FMI 2.0 co-simulation FMU (docs/fmi.md)",
+        "fmu-export", help="write the plant as an FMI 2.0 or 3.0 co-simulation FMU (docs/fmi.md)",
         description="Write the preset's plant (its mismatch applied) as a co-simulation FMU: "
                     "the C plant that is bit-exact with hil sim's, its sources and a linux64 "
                     "binary; no Python needed to run it. Inputs tau_az_cmd, tau_el_cmd (N.m); "
@@ -39,6 +39,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "(bias only). Needs FMPy's FMI headers (pip install -e '.[fmi]') and gcc.")
     p.add_argument("out", metavar="OUT.fmu", help="the FMU file to write (replaced if it exists)")
     p.add_argument("--fmi-version", default="2", choices=("2", "3"),
-                   help="FMI version (default 2; 3 is not built yet and is refused)")
+                   help="FMI version of the FMU (default 2)")
     add_run_options(p, controller=False, out=False)
     p.set_defaults(func=cmd_fmu_export)

@@ -1,4 +1,5 @@
-"""modelDescription.xml of an exported FMU, FMI 2.0 co-simulation, from the variable table.
+"""modelDescription.xml of an exported FMU (FMI 2.0 or 3.0 co-simulation) from the variable
+table, and FMI 3's sources/buildDescription.xml.
 
 Outputs do not depend on the inputs within a step (the torque demand acts through the
 plant's lag and RK4 over the next tick), so ModelStructure gives them no dependencies: an
@@ -13,11 +14,16 @@ import xml.etree.ElementTree as ET
 from hil.fmi.model import ExportModel
 from hil.fmi.variables import UNITS, Variable
 
-__all__ = ["MODEL_IDENTIFIER", "SOURCE_FILES", "model_description_fmi2"]
+__all__ = ["BINARY_DIRS", "MODEL_IDENTIFIER", "SOURCE_FILES", "build_description_fmi3",
+           "model_description_fmi2", "model_description_fmi3"]
 
 MODEL_IDENTIFIER = "stabilizer_plant"
-#: the compilation units of sources/ (the others are included by them)
-SOURCE_FILES = ("fmi2_plant.c",)
+#: the compilation unit of sources/ per FMI version (it includes the others)
+SOURCE_FILES = {"2": ("fmi2_plant.c",), "3": ("fmi3_plant.c",)}
+#: where the linux64 binary goes per FMI version (FMI 3 names platforms by tuple)
+BINARY_DIRS = {"2": "binaries/linux64", "3": "binaries/x86_64-linux"}
+#: FMI 3 type of each of the table's kinds
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int64", "Boolean": "Boolean", "String": "String"}
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
@@ -60,24 +66,9 @@ def model_description_fmi2(model: ExportModel, variables: list[Variable], guid: 
         "providesDirectionalDerivative": "false",
     })
     files = ET.SubElement(cs, "SourceFiles")
-    for name in SOURCE_FILES:
+    for name in SOURCE_FILES["2"]:
         ET.SubElement(files, "File", {"name": name})
-
-    used = sorted({v.unit for v in variables if v.unit is not None})
-    units = ET.SubElement(root, "UnitDefinitions")
-    for name in used:
-        exps, factor = UNITS[name]
-        u = ET.SubElement(units, "Unit", {"name": name})
-        attrs = {k: str(exps[k]) for k in BASE_UNITS if k in exps}
-        if factor != 1.0:
-            attrs["factor"] = repr(factor)
-        ET.SubElement(u, "BaseUnit", attrs)
-
-    ET.SubElement(root, "DefaultExperiment", {
-        "startTime": "0.0",
-        "stopTime": _fmt(model.hull.duration_s if model.hull is not None else 10.0),
-        "stepSize": _fmt(model.dt_s),
-    })
+    _units_and_experiment(root, model, variables)
 
     mv = ET.SubElement(root, "ModelVariables")
     for v in variables:
@@ -98,5 +89,84 @@ def model_description_fmi2(model: ExportModel, variables: list[Variable], guid: 
         if v.causality == "output":
             ET.SubElement(outs, "Unknown", {"index": str(i), "dependencies": ""})
             ET.SubElement(init, "Unknown", {"index": str(i), "dependencies": ""})
+    return _bytes(root)
+
+
+def _bytes(root: ET.Element) -> bytes:
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def _units_and_experiment(root: ET.Element, model: ExportModel,
+                          variables: list[Variable]) -> None:
+    """<UnitDefinitions> of every unit used, and <DefaultExperiment> (the same in 2 and 3)."""
+    used = sorted({v.unit for v in variables if v.unit is not None})
+    units = ET.SubElement(root, "UnitDefinitions")
+    for name in used:
+        exps, factor = UNITS[name]
+        u = ET.SubElement(units, "Unit", {"name": name})
+        attrs = {k: str(exps[k]) for k in BASE_UNITS if k in exps}
+        if factor != 1.0:
+            attrs["factor"] = repr(factor)
+        ET.SubElement(u, "BaseUnit", attrs)
+    ET.SubElement(root, "DefaultExperiment", {
+        "startTime": "0.0",
+        "stopTime": _fmt(model.hull.duration_s if model.hull is not None else 10.0),
+        "stepSize": _fmt(model.dt_s),
+    })
+
+
+def model_description_fmi3(model: ExportModel, variables: list[Variable], token: str,
+                           generated: str) -> bytes:
+    """The modelDescription.xml (FMI 3.0, co-simulation) of ``model``: the same variables
+    as FMI 2's, typed Float64 / Int64 / Boolean / String, after the independent variable
+    ``time`` (value reference 0)."""
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "3.0",
+        "modelName": "stabilizer_plant",
+        "instantiationToken": token,
+        "description": f"stabilizer-hil gun stabilizer plant (turret azimuth + gun elevation): "
+                       f"{model.label}; values fixed at export (docs/fmi.md)",
+        "generationTool": "stabilizer-hil hil fmu-export",
+        "generationDateAndTime": generated,
+        "variableNamingConvention": "structured",
+    })
+    ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": MODEL_IDENTIFIER,
+        "canHandleVariableCommunicationStepSize": "true",
+        "fixedInternalStepSize": _fmt(model.dt_s),
+        "hasEventMode": "false",
+        "providesIntermediateUpdate": "false",
+    })
+    _units_and_experiment(root, model, variables)
+    mv = ET.SubElement(root, "ModelVariables")
+    ET.SubElement(mv, "Float64", {"name": "time", "valueReference": "0",
+                                  "causality": "independent", "variability": "continuous",
+                                  "unit": "s", "description": "simulation time"})
+    for v in variables:
+        attrs = {"name": v.name, "valueReference": str(v.vr), "description": v.description,
+                 "causality": v.causality, "variability": v.variability}
+        if v.unit is not None:
+            attrs["unit"] = v.unit
+        if v.start is not None and v.kind != "String":
+            attrs["start"] = _fmt(v.start)
+        el = ET.SubElement(mv, FMI3_TYPES[v.kind], attrs)
+        if v.start is not None and v.kind == "String":
+            ET.SubElement(el, "Start", {"value": str(v.start)})
+    ms = ET.SubElement(root, "ModelStructure")
+    outs = [v for v in variables if v.causality == "output"]
+    for tag in ("Output", "InitialUnknown"):
+        for v in outs:
+            ET.SubElement(ms, tag, {"valueReference": str(v.vr), "dependencies": ""})
+    return _bytes(root)
+
+
+def build_description_fmi3() -> bytes:
+    """sources/buildDescription.xml: the one file to compile, as C99 without contraction."""
+    root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
+    cfg = ET.SubElement(root, "BuildConfiguration", {"modelIdentifier": MODEL_IDENTIFIER})
+    files = ET.SubElement(cfg, "SourceFileSet", {"language": "C99",
+                                                 "compilerOptions": "-ffp-contract=off"})
+    for name in SOURCE_FILES["3"]:
+        ET.SubElement(files, "SourceFile", {"name": name})
+    return _bytes(root)

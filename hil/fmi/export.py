@@ -3,11 +3,12 @@
 The FMU (docs/fmi.md) holds
 
 - ``modelDescription.xml`` (:mod:`hil.fmi.description`);
-- ``sources/``: hil/fmi/c/ (the FMI functions and the plant around the tick),
+- ``sources/``: hil/fmi/c/ (the FMI 2 or 3 functions and the plant around the tick),
   plant/batch/c/batch_plant.c and lanes.h (the tick), and ``fmu_config.h``, generated here
   (the numbers of one preset as hex floats, exact; the value references; the constants);
-- ``binaries/linux64/stabilizer_plant.so``, compiled from those sources here with the
-  machine's C compiler against the FMI headers FMPy carries (the standard's own headers);
+- ``binaries/linux64/stabilizer_plant.so`` (FMI 3: ``binaries/x86_64-linux/``), compiled
+  from those sources here with the machine's C compiler against the FMI headers FMPy
+  carries (the standard's own headers); FMI 3 also ``sources/buildDescription.xml``;
 - ``resources/hull_motion.csv`` when the scenario moves the hull (t_s and the seven
   channels of plant.excitation.HullMotion, every number as Python's repr: read back with
   strtod it is the same double).
@@ -26,7 +27,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hil.errors import ConfigError
-from hil.fmi.description import MODEL_IDENTIFIER, SOURCE_FILES, model_description_fmi2
+from hil.fmi.description import (
+    BINARY_DIRS,
+    MODEL_IDENTIFIER,
+    SOURCE_FILES,
+    build_description_fmi3,
+    model_description_fmi2,
+    model_description_fmi3,
+)
 from hil.fmi.model import ExportModel
 from hil.fmi.variables import Variable, variables
 from plant.batch.hull import CHANNELS
@@ -36,7 +44,7 @@ from plant.excitation import HullMotion
 
 __all__ = ["FMI_VERSIONS", "CFLAGS", "Exported", "export_fmu", "fmi_headers", "write_fmu"]
 
-FMI_VERSIONS = ("2",)  # built; "3" is refused in one line (docs/fmi.md)
+FMI_VERSIONS = ("2", "3")
 FMI_C_DIR = Path(__file__).resolve().parent / "c"
 HULL_FILE = "hull_motion.csv"
 MAX_HULL_SAMPLES = 3_600_001  # an hour at 1 kHz: the table is carried in the zip
@@ -159,8 +167,8 @@ def _guid(payload: bytes) -> str:
 def write_fmu(model: ExportModel, out: Path, *, fmi_version: str = "2") -> Exported:
     """Export ``model`` to ``out`` (an .fmu file, replaced if it exists)."""
     if fmi_version not in FMI_VERSIONS:
-        raise ConfigError(f"--fmi-version {fmi_version}: FMI {fmi_version} export is not built "
-                          "yet; --fmi-version 2 is (docs/fmi.md)")
+        raise ConfigError(f"--fmi-version must be one of {', '.join(FMI_VERSIONS)}, got "
+                          f"{fmi_version!r}")
     out = Path(out)
     if out.suffix.lower() != ".fmu":
         raise ConfigError(f"{out}: an FMU's file name ends in .fmu")
@@ -180,7 +188,7 @@ def write_fmu(model: ExportModel, out: Path, *, fmi_version: str = "2") -> Expor
         raise ConfigError("fmu-export builds the FMU's binary with a C compiler and found none "
                           "(gcc or cc, or set CC): apt-get install gcc")
     vars_ = variables(model)
-    sources = {p.name: p.read_bytes() for p in (FMI_C_DIR / "fmi2_plant.c",
+    sources = {p.name: p.read_bytes() for p in (FMI_C_DIR / f"fmi{fmi_version}_plant.c",
                                                 FMI_C_DIR / "plant_fmu.h",
                                                 PLANT_C_DIR / "batch_plant.c",
                                                 PLANT_C_DIR / "lanes.h")}
@@ -189,7 +197,10 @@ def write_fmu(model: ExportModel, out: Path, *, fmi_version: str = "2") -> Expor
     guid = _guid(b"".join(sources.values()) + draft + hull)
     sources["fmu_config.h"] = config_header(model, vars_, guid).encode()
     now = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0)
-    xml = model_description_fmi2(model, vars_, guid, now.strftime("%Y-%m-%dT%H:%M:%SZ"))
+    describe = model_description_fmi2 if fmi_version == "2" else model_description_fmi3
+    xml = describe(model, vars_, guid, now.strftime("%Y-%m-%dT%H:%M:%SZ"))
+    if fmi_version == "3":
+        sources["buildDescription.xml"] = build_description_fmi3()
     with tempfile.TemporaryDirectory(prefix="fmu-export-") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
@@ -197,7 +208,7 @@ def write_fmu(model: ExportModel, out: Path, *, fmi_version: str = "2") -> Expor
             (src / name).write_bytes(data)
         lib = Path(tmp) / f"{MODEL_IDENTIFIER}.so"
         argv = [*cc.split(), *CFLAGS, f"-I{headers}", f"-I{src}",
-                *(str(src / f) for f in SOURCE_FILES), "-o", str(lib), "-lm"]
+                *(str(src / f) for f in SOURCE_FILES[fmi_version]), "-o", str(lib), "-lm"]
         p = subprocess.run(argv, capture_output=True, text=True)
         if p.returncode != 0:
             lines = p.stderr.strip().splitlines() or ["(no output)"]
@@ -208,7 +219,7 @@ def write_fmu(model: ExportModel, out: Path, *, fmi_version: str = "2") -> Expor
         try:
             with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
                 z.writestr("modelDescription.xml", xml)
-                z.write(lib, f"binaries/linux64/{MODEL_IDENTIFIER}.so")
+                z.write(lib, f"{BINARY_DIRS[fmi_version]}/{MODEL_IDENTIFIER}.so")
                 for name, data in sources.items():
                     z.writestr(f"sources/{name}", data)
                 if model.hull is not None:

@@ -28,6 +28,7 @@ from fmpy.validation import validate_fmu  # noqa: E402
 from hil.cli.main import main as hil  # noqa: E402
 from hil.config.preset import load_preset  # noqa: E402
 from hil.config.scenarios import ScenarioSpec, build  # noqa: E402
+from hil.fmi.description import BINARY_DIRS  # noqa: E402
 from hil.fmi.variables import PORTS  # noqa: E402
 from hil.record.signals_file import read_signals  # noqa: E402
 from plant import Plant  # noqa: E402
@@ -76,13 +77,38 @@ def tmp(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def step(tmp: Path) -> tuple[Path, dict[str, np.ndarray]]:
-    return export(tmp, "step.fmu"), record(tmp, "step", "--duration-s", str(STEP_S))
+def step_run(tmp: Path) -> dict[str, np.ndarray]:
+    return record(tmp, "step", "--duration-s", str(STEP_S))
 
 
 @pytest.fixture(scope="module")
-def road(tmp: Path) -> tuple[Path, dict[str, np.ndarray]]:
-    return export(tmp, "road.fmu", *ROAD), record(tmp, "road", *ROAD)
+def road_run(tmp: Path) -> dict[str, np.ndarray]:
+    return record(tmp, "road", *ROAD)
+
+
+@pytest.fixture(scope="module", params=["2", "3"], ids=["fmi2", "fmi3"])
+def version(request: pytest.FixtureRequest) -> str:
+    return request.param
+
+
+@pytest.fixture(scope="module")
+def step(tmp: Path, version: str, step_run) -> tuple[Path, dict[str, np.ndarray]]:
+    return export(tmp, f"step{version}.fmu", "--fmi-version", version), step_run
+
+
+@pytest.fixture(scope="module")
+def road(tmp: Path, version: str, road_run) -> tuple[Path, dict[str, np.ndarray]]:
+    return export(tmp, f"road{version}.fmu", "--fmi-version", version, *ROAD), road_run
+
+
+def source_files(z: zipfile.ZipFile) -> list[str]:
+    """The compilation units an importer reads: FMI 2's <SourceFiles>, FMI 3's
+    sources/buildDescription.xml."""
+    md = ET.fromstring(z.read("modelDescription.xml"))
+    if md.get("fmiVersion") == "2.0":
+        return [f.get("name") for f in md.iter("File")]
+    bd = ET.fromstring(z.read("sources/buildDescription.xml"))
+    return [f.get("name") for f in bd.iter("SourceFile")]
 
 
 def test_the_fmu_passes_fmpys_validation(step, road):
@@ -90,14 +116,15 @@ def test_the_fmu_passes_fmpys_validation(step, road):
         assert validate_fmu(str(fmu)) == []
 
 
-def test_the_fmu_holds_its_binary_its_sources_and_the_names_of_the_issue(road):
+def test_the_fmu_holds_its_binary_its_sources_and_the_names_of_the_issue(road, version):
     fmu, _ = road
     with zipfile.ZipFile(fmu) as z:
         names = set(z.namelist())
+        listed = set(source_files(z))
         md = ET.fromstring(z.read("modelDescription.xml"))
-    assert "binaries/linux64/stabilizer_plant.so" in names
+    assert md.get("fmiVersion") == f"{version}.0"
+    assert f"{BINARY_DIRS[version]}/stabilizer_plant.so" in names
     assert "resources/hull_motion.csv" in names
-    listed = {f.get("name") for f in md.iter("File")}
     assert listed and {f"sources/{n}" for n in listed} <= names
     d = read_model_description(str(fmu))
     by = {v.name: v for v in d.modelVariables}
@@ -115,22 +142,23 @@ def test_the_fmu_holds_its_binary_its_sources_and_the_names_of_the_issue(road):
     assert float(by["plant.body.m2_kg"].start) == load_preset("bench").plant.body.m2_kg
 
 
-def test_the_binary_needs_no_python(step):
+def test_the_binary_needs_no_python(step, version):
     readelf = shutil.which("readelf")
     if readelf is None:
         pytest.skip("no readelf to list the binary's libraries")
     fmu, _ = step
-    d = Path(fmu).parent / "unzipped-step"
+    d = Path(fmu).parent / f"unzipped-step{version}"
     with zipfile.ZipFile(fmu) as z:
         z.extractall(d)
-    dyn = subprocess.run([readelf, "-d", str(d / "binaries/linux64/stabilizer_plant.so")],
+    lib = d / BINARY_DIRS[version] / "stabilizer_plant.so"
+    dyn = subprocess.run([readelf, "-d", str(lib)],
                          capture_output=True, text=True, check=True).stdout
     needed = [ln for ln in dyn.splitlines() if "NEEDED" in ln]
     assert needed and not any("python" in ln for ln in needed)
 
 
 @pytest.mark.parametrize("case", ["step", "road"])
-def test_fmpy_on_the_recorded_torques_gives_the_recorded_run(case, request):
+def test_fmpy_on_the_recorded_torques_gives_the_recorded_run(case, request, version):
     fmu, sig = request.getfixturevalue(case)
     res = run(fmu, sig)
     assert res.size == sig["t_s"].size
@@ -187,22 +215,21 @@ def test_a_step_of_several_ticks_is_those_ticks_with_the_torque_held(step):
 
 
 @pytest.mark.parametrize("how", ["gcc", "fmpy-cmake"])
-def test_the_sources_build_the_same_fmu(step, tmp, how):
+def test_the_sources_build_the_same_fmu(step, tmp, how, version):
     """A source-code FMU: its sources/ alone, compiled as an importer would (the files of
     <SourceFiles> and the FMI headers: by hand with -std=c99, or by FMPy's own CMake build
     of a source-code FMU), run as the shipped binary does."""
     from hil.fmi.export import fmi_headers
 
     fmu, sig = step
-    d = (tmp / f"rebuilt-{how}").resolve()
+    d = (tmp / f"rebuilt-{how}-{version}").resolve()
     with zipfile.ZipFile(fmu) as z:
         z.extractall(d)
-        md = ET.fromstring(z.read("modelDescription.xml"))
-    lib = d / "binaries/linux64/stabilizer_plant.so"
+        files = [str(d / "sources" / name) for name in source_files(z)]
+    lib = d / BINARY_DIRS[version] / "stabilizer_plant.so"
     lib.unlink()
     if how == "gcc":
         cc = shutil.which("gcc") or shutil.which("cc")
-        files = [str(d / "sources" / f.get("name")) for f in md.iter("File")]
         subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", f"-I{fmi_headers()}",
                         *files, "-o", str(lib), "-lm"], check=True, capture_output=True)
     else:
@@ -210,7 +237,7 @@ def test_the_sources_build_the_same_fmu(step, tmp, how):
             pytest.skip("no cmake for FMPy's build of a source-code FMU")
         from fmpy.build import build_platform_binary
 
-        build = tmp / f"cmake-{how}"
+        build = tmp / f"cmake-{how}-{version}"
         build.mkdir()
         build_platform_binary(d, build_dir=build)
     assert lib.is_file()
@@ -222,5 +249,6 @@ def test_the_sources_build_the_same_fmu(step, tmp, how):
 
 def test_every_port_is_in_the_model_description(step):
     fmu, _ = step
-    names = [v.name for v in read_model_description(str(fmu)).modelVariables]
+    variables = read_model_description(str(fmu)).modelVariables
+    names = [v.name for v in variables if v.causality != "independent"]  # FMI 3's time
     assert names[: len(PORTS)] == [p.name for p in PORTS]

@@ -48,11 +48,6 @@ def test_an_out_that_cannot_be_written_is_one_line(capsys, tmp_path, where):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.fmu", "file"]
 
 
-def test_fmi_3_is_refused_as_not_built(capsys, tmp_path):
-    line = refused(capsys, str(tmp_path / "p.fmu"), "--fmi-version", "3")
-    assert "not built yet" in line
-
-
 def test_a_flag_the_scenario_ignores_is_refused(capsys, tmp_path):
     line = refused(capsys, str(tmp_path / "p.fmu"), "--road-class", "E")
     assert "--scenario road" in line
@@ -130,3 +125,42 @@ def test_a_value_fixed_at_export_cannot_be_set_but_is_read(slave):
     assert s.getReal([vr["plant.body.m2_kg"]]) == [load_preset("bench").plant.body.m2_kg]
     assert s.getString([vr["scenario"]]) == [b"step"]
 
+
+
+def test_the_fmi3_fmu_refuses_the_same(tmp_path):
+    """FMI 3's wrapper: the same refusals, with its log callback's message."""
+    pytest.importorskip("fmpy", reason="FMPy is not installed: pip install -e '.[fmi]'")
+    if shutil.which("gcc") is None and shutil.which("cc") is None:  # pragma: no cover
+        pytest.skip("no C compiler for the FMU's binary")
+    from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
+
+    fmu = tmp_path / "p3.fmu"
+    assert hil(["fmu-export", str(fmu), "--fmi-version", "3"]) == 0
+    md = read_model_description(str(fmu))
+    logged: list[str] = []
+    callback = fmi3LogMessageCallback(lambda env, status, cat, msg: logged.append(msg.decode()))
+    s = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(fmu), str(tmp_path / "x")),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p3")
+    s.instantiate(logMessage=callback)
+    s.enterInitializationMode(startTime=0.0)
+    s.exitInitializationMode()
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    dt = float(md.defaultExperiment.stepSize)
+    with pytest.raises(FMICallException):
+        s.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.5 * dt)
+    assert "whole number of the plant's ticks" in logged[-1]
+    with pytest.raises(FMICallException):
+        s.setFloat64([vr["tau_el_cmd"]], [float("inf")])
+    assert "tau_el_cmd = inf refused" in logged[-1]
+    with pytest.raises(FMICallException):
+        s.setFloat64([vr["dt_s"]], [1.0])
+    assert "fixed at export" in logged[-1]
+    assert s.getFloat64([vr["dt_s"]]) == [dt]
+    s.setFloat64([vr["tau_el_cmd"]], [1000.0])
+    s.doStep(currentCommunicationPoint=0.0, communicationStepSize=2 * dt)
+    assert s.getFloat64([vr["time"]]) == [2 * dt]
+    assert s.getFloat64([vr["tau_el_applied"]])[0] > 0.0
+    s.terminate()
+    s.freeInstance()

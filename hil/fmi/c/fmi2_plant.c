@@ -73,7 +73,14 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     c->logging = logging ? 1 : 0;
     c->initialised = 0;
     c->plant.dealloc = cb->freeMemory;
-    if (!pf_load_hull(&c->plant, resources, cb->allocateMemory, msg, sizeof msg)) {
+    char dir[4096];
+    if (resources != NULL && !pf_uri_to_path(resources, dir, sizeof dir)) {
+        say(c, fmi2Error, "logStatusError", "the resource location is too long");
+        cb->freeMemory(c);
+        return NULL;
+    }
+    if (!pf_load_hull(&c->plant, resources ? dir : NULL, cb->allocateMemory, msg,
+                      sizeof msg)) {
         say(c, fmi2Error, "logStatusError", msg);
         cb->freeMemory(c);
         return NULL;

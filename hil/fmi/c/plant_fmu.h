@@ -1,4 +1,5 @@
-/* The plant of an exported FMU, independent of the FMI version: state, hull table, tick.
+/* The plant of an exported FMU, independent of the FMI version (fmi2_plant.c and
+ * fmi3_plant.c include it): state, hull table, tick.
  *
  * The tick is plant/batch/c/batch_plant.c in its one-lane build (included below: one
  * translation unit, so an importer compiles only the FMI file), which
@@ -103,6 +104,10 @@ static void pf_tick(plant_fmu_t *p)
     p->tick += 1;
 }
 
+/* The constant tables of fmu_config.h end with a sentinel entry (value reference 0, which is
+ * no variable), which the loops below do not read. */
+#define PF_N_CONSTS(table) (sizeof table / sizeof table[0] - 1)
+
 /* the value of a Real output or input; 0 if vr is none of them */
 static int pf_get_real(const plant_fmu_t *p, unsigned vr, double *v)
 {
@@ -129,7 +134,7 @@ static int pf_get_real(const plant_fmu_t *p, unsigned vr, double *v)
     case VR_HULL_ACCEL_Z: *v = H[H_AZ]; return 1;
     default: break;
     }
-    for (size_t i = 0; i < sizeof FMU_REAL_CONSTS / sizeof FMU_REAL_CONSTS[0]; i++) {
+    for (size_t i = 0; i < PF_N_CONSTS(FMU_REAL_CONSTS); i++) {
         if (FMU_REAL_CONSTS[i].vr == vr) {
             *v = FMU_REAL_CONSTS[i].value;
             return 1;
@@ -147,7 +152,7 @@ static int pf_get_integer(const plant_fmu_t *p, unsigned vr, long long *v)
     case VR_END_STOP_HITS: *v = p->stop_hits; return 1;
     default: break;
     }
-    for (size_t i = 0; i < sizeof FMU_INT_CONSTS / sizeof FMU_INT_CONSTS[0]; i++) {
+    for (size_t i = 0; i < PF_N_CONSTS(FMU_INT_CONSTS); i++) {
         if (FMU_INT_CONSTS[i].vr == vr) {
             *v = FMU_INT_CONSTS[i].value;
             return 1;
@@ -158,7 +163,7 @@ static int pf_get_integer(const plant_fmu_t *p, unsigned vr, long long *v)
 
 static int pf_get_boolean(unsigned vr, int *v)
 {
-    for (size_t i = 0; i < sizeof FMU_BOOL_CONSTS / sizeof FMU_BOOL_CONSTS[0]; i++) {
+    for (size_t i = 0; i < PF_N_CONSTS(FMU_BOOL_CONSTS); i++) {
         if (FMU_BOOL_CONSTS[i].vr == vr) {
             *v = FMU_BOOL_CONSTS[i].value;
             return 1;
@@ -169,14 +174,14 @@ static int pf_get_boolean(unsigned vr, int *v)
 
 static const char *pf_get_string(unsigned vr)
 {
-    for (size_t i = 0; i < sizeof FMU_STRING_CONSTS / sizeof FMU_STRING_CONSTS[0]; i++) {
+    for (size_t i = 0; i < PF_N_CONSTS(FMU_STRING_CONSTS); i++) {
         if (FMU_STRING_CONSTS[i].vr == vr) return FMU_STRING_CONSTS[i].value;
     }
     return NULL;
 }
 
 /* file:///a%20b/resources (or file:/..., or a plain path) -> /a b/resources */
-static int pf_uri_to_path(const char *uri, char *out, size_t n)
+static inline int pf_uri_to_path(const char *uri, char *out, size_t n)
 {
     const char *s = uri;
     if (strncmp(s, "file://", 7) == 0) {
@@ -199,19 +204,20 @@ static int pf_uri_to_path(const char *uri, char *out, size_t n)
     return *s == 0;
 }
 
-/* Read resources/FMU_HULL_FILE (t_s and the 7 channels per line, '#' comments, one header
- * line) into p->hull. 0 and a message in err on failure. */
-static int pf_load_hull(plant_fmu_t *p, const char *resource_uri, pf_alloc_t alloc,
+/* Read FMU_HULL_FILE of the resources folder resource_dir (t_s and the 7 channels per line,
+ * '#' comments, one header line) into p->hull. 0 and a message in err on failure. */
+static int pf_load_hull(plant_fmu_t *p, const char *resource_dir, pf_alloc_t alloc,
                         char *err, size_t errlen)
 {
     p->hull = NULL;
     p->n_hull = 0;
 #ifdef FMU_HULL_FILE
     char path[4096];
-    if (resource_uri == NULL || !pf_uri_to_path(resource_uri, path, sizeof path - 64)) {
+    if (resource_dir == NULL || strlen(resource_dir) + 64 > sizeof path) {
         snprintf(err, errlen, "no resource location to read %s from", FMU_HULL_FILE);
         return 0;
     }
+    strcpy(path, resource_dir);
     size_t len = strlen(path);
     if (len && path[len - 1] != '/') strcat(path, "/");
     strcat(path, FMU_HULL_FILE);
@@ -267,7 +273,7 @@ static int pf_load_hull(plant_fmu_t *p, const char *resource_uri, pf_alloc_t all
     p->t0_s = t0;
     p->inv_dt = 1.0 / (t1 - t0); /* HullSampler: 1.0 / HullMotion.dt_s (t[1] - t[0]) */
 #else
-    (void)resource_uri;
+    (void)resource_dir;
     (void)alloc;
     (void)err;
     (void)errlen;
