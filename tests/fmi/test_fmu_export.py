@@ -33,6 +33,7 @@ from hil.fmi.variables import PORTS  # noqa: E402
 from hil.record.signals_file import read_signals  # noqa: E402
 from plant import Plant  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[2]
 STEP_S = 2.5  # the step of Eq. 16 is at 2 s
 ROAD_S = 1.5
 ROAD = ("--scenario", "road", "--road-class", "E", "--speed-kmh", "30", "--seed", "7",
@@ -164,6 +165,7 @@ def test_fmpy_on_the_recorded_torques_gives_the_recorded_run(case, request, vers
     assert res.size == sig["t_s"].size
     np.testing.assert_array_equal(res["time"], sig["t_s"])
     for col, out in SAME.items():
+        assert np.all(np.isfinite(sig[col])), col
         np.testing.assert_allclose(res[out], sig[col], rtol=0, atol=1e-12, err_msg=out)
     # not a run that stands still: the step moved the gun, the road moved the hull
     assert np.ptp(sig["theta_az_rad"]) > 0.1 if case == "step" else \
@@ -252,3 +254,51 @@ def test_every_port_is_in_the_model_description(step):
     variables = read_model_description(str(fmu)).modelVariables
     names = [v.name for v in variables if v.causality != "independent"]  # FMI 3's time
     assert names[: len(PORTS)] == [p.name for p in PORTS]
+
+
+def test_another_plant_structure_rate_and_mismatch_are_exported_as_hil_sim_runs_them(tmp):
+    """The paper's plant (ideal joint-torque elevation: no linkage) with azimuth backlash
+    on (the motor-side state rows), at 500 Hz, with a mismatch: the FMU is still the run."""
+    text = (ROOT / "configs" / "presets" / "paper-literal.yaml").read_text(encoding="utf-8")
+    text = text.replace("preset: paper-literal", "preset: backlash-test").replace(
+        "plant: {}", "plant: {actuator: {az: {gear_ratio: 100.0, rotor_inertia_kg_m2: 0.02, "
+                     "backlash: {enabled: true, half_gap_rad: 5.0e-4, "
+                     "stiffness_nm_rad: 2.0e+6, damping_nm_s_rad: 2.0e+4}}}}")
+    assert "backlash" in text
+    preset = tmp / "backlash-test.yaml"
+    preset.write_text(text, encoding="utf-8")
+    args = ("--preset", str(preset), "--rate-hz", "500", "--mismatch",
+            "inertia=1.3,friction=2,lag=1.5")
+    fmu = export(tmp, "backlash.fmu", *args)
+    sig = record(tmp, "backlash", *args, "--duration-s", str(STEP_S),
+                 "--controller", "smc_rbf_paper")
+    assert float(read_model_description(str(fmu)).defaultExperiment.stepSize) == 0.002
+    res = run(fmu, sig)
+    for col, out in SAME.items():
+        assert np.all(np.isfinite(sig[col])), col
+        np.testing.assert_allclose(res[out], sig[col], rtol=0, atol=1e-12, err_msg=out)
+    assert np.ptp(sig["tau_applied_az_nm"]) > 0.0
+
+
+def test_past_the_end_of_its_table_the_hull_holds_as_plant_plant_does(road):
+    fmu, sig = road
+    preset = load_preset("bench")
+    spec = ScenarioSpec(name="road", road_class="E", speed_kmh=30.0, seed=7, duration_s=ROAD_S)
+    hull = build(spec, preset.dt_s).excitation
+    plant = Plant(preset.plant, preset.dt_s, hull)
+    ticks = int(round((ROAD_S + 0.3) / preset.dt_s))
+    assert ticks * preset.dt_s > hull.t_s[-1] + 0.25
+    theta = []
+    for _ in range(ticks + 1):
+        t = plant.truth()
+        theta.append((t.theta_el_rad, t.hull_pitch_rad))
+        plant.step(0.0, 500.0)
+    u = np.zeros(2, dtype=[("time", float), ("tau_az_cmd", float), ("tau_el_cmd", float)])
+    u["time"] = (0.0, ticks * preset.dt_s)
+    u["tau_el_cmd"] = 500.0
+    res = simulate_fmu(str(fmu), input=u, stop_time=ticks * preset.dt_s,
+                       output_interval=preset.dt_s)
+    want = np.array(theta)
+    np.testing.assert_array_equal(res["theta_el"], want[:, 0])
+    np.testing.assert_array_equal(res["hull_pitch"], want[:, 1])
+    assert np.all(res["hull_pitch"][-100:] == res["hull_pitch"][-1])  # held
