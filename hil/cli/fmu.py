@@ -10,11 +10,13 @@ from hil.cli.common import add_run_options, preset_from_args, scenario_spec
 
 def cmd_fmu_export(args: argparse.Namespace) -> int:
     from hil.config import scenarios
-    from hil.fmi.export import write_fmu
+    from hil.fmi.export import check_hull_length, write_fmu
     from hil.fmi.model import export_model
 
     preset = preset_from_args(args)
     spec = scenario_spec(args)
+    if spec.name == "road":  # before a long road is synthesised
+        check_hull_length(int((spec.duration_s or 10.0) / preset.dt_s) + 3)
     model = export_model(preset, scenarios.build(spec, preset.dt_s))
     done = write_fmu(model, Path(args.out), fmi_version=args.fmi_version)
     hull = (f"hull table of {done.hull_samples} samples" if done.hull_samples

@@ -111,7 +111,7 @@ def _units_and_experiment(root: ET.Element, model: ExportModel,
         ET.SubElement(u, "BaseUnit", attrs)
     ET.SubElement(root, "DefaultExperiment", {
         "startTime": "0.0",
-        "stopTime": _fmt(model.hull.duration_s if model.hull is not None else 10.0),
+        "stopTime": _fmt(model.duration_s),
         "stepSize": _fmt(model.dt_s),
     })
 

@@ -42,7 +42,8 @@ from plant.batch.native import C_DIR as PLANT_C_DIR
 from plant.batch.native import find_compiler
 from plant.excitation import HullMotion
 
-__all__ = ["FMI_VERSIONS", "CFLAGS", "Exported", "export_fmu", "fmi_headers", "write_fmu"]
+__all__ = ["CFLAGS", "FMI_VERSIONS", "Exported", "check_hull_length", "export_fmu",
+           "fmi_headers", "write_fmu"]
 
 FMI_VERSIONS = ("2", "3")
 FMI_C_DIR = Path(__file__).resolve().parent / "c"
@@ -77,6 +78,14 @@ def fmi_headers() -> Path:
         raise ConfigError(f"{d}: no fmi2Functions.h in this FMPy; pip install -e '.[fmi]' "
                           "(fmpy>=0.3)")
     return d
+
+
+def check_hull_length(samples: int) -> None:
+    """ConfigError (one line) when a hull table of ``samples`` is more than the FMU carries;
+    the CLI asks before the road is synthesised (a day of road would exhaust memory first)."""
+    if samples > MAX_HULL_SAMPLES:
+        raise ConfigError(f"the hull table would have {samples} samples, more than "
+                          f"{MAX_HULL_SAMPLES} (an hour at 1 kHz): a shorter --duration-s")
 
 
 def _c_double(x: float) -> str:
@@ -179,9 +188,8 @@ def write_fmu(model: ExportModel, out: Path, *, fmi_version: str = "2") -> Expor
         raise ConfigError(f"{out}: no such directory {parent}")
     if not os.access(parent, os.W_OK):
         raise ConfigError(f"{out}: cannot write in {parent} (permission denied)")
-    if model.hull is not None and model.hull.t_s.size > MAX_HULL_SAMPLES:
-        raise ConfigError(f"the hull table would have {model.hull.t_s.size} samples, more than "
-                          f"{MAX_HULL_SAMPLES} (an hour at 1 kHz): a shorter --duration-s")
+    if model.hull is not None:
+        check_hull_length(int(model.hull.t_s.size))
     headers = fmi_headers()
     cc = find_compiler()
     if cc is None:

@@ -55,6 +55,7 @@ class ExportModel:
     hull : the hull motion, or None for a still hull
     constants : every value fixed at export (preset, mismatch, scenario), for the XML
     label : one line saying what was exported (preset, mismatch, scenario)
+    duration_s : the scenario's run length (the default experiment's stop time), s
     """
 
     dt_s: float
@@ -65,6 +66,7 @@ class ExportModel:
     hull: HullMotion | None
     constants: tuple[Constant, ...]
     label: str
+    duration_s: float
 
 
 def export_model(preset: Preset, scenario: Scenario) -> ExportModel:
@@ -103,7 +105,8 @@ def export_model(preset: Preset, scenario: Scenario) -> ExportModel:
                        actuator=tuple(float(rows[r]) for r in ACTUATOR_ROWS),
                        gyro_bias_rad_s=(params.sensors.az.gyro_bias_rad_s,
                                         params.sensors.el.gyro_bias_rad_s),
-                       hull=hull, constants=tuple(consts), label=label)
+                       hull=hull, constants=tuple(consts), label=label,
+                       duration_s=float(scenario.duration_s))
 
 
 # unit of a value by the suffix of its name (the house names carry units), longest first

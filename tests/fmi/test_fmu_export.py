@@ -137,6 +137,7 @@ def test_the_fmu_holds_its_binary_its_sources_and_the_names_of_the_issue(road, v
         assert (by[name].causality, by[name].unit) == (causality, unit), name
     assert {u.name for u in d.unitDefinitions} >= {"N.m", "rad", "rad/s"}
     assert float(d.defaultExperiment.stepSize) == load_preset("bench").dt_s
+    assert float(d.defaultExperiment.stopTime) == ROAD_S
     # the road is fixed at export, shown as constants
     assert by["road.class"].start == "E" and by["road.seed"].start == "7"
     assert by["road.class"].variability == "constant"

@@ -48,6 +48,13 @@ def test_an_out_that_cannot_be_written_is_one_line(capsys, tmp_path, where):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.fmu", "file"]
 
 
+def test_a_road_longer_than_the_fmu_carries_is_refused_before_it_is_synthesised(capsys,
+                                                                                 tmp_path):
+    line = refused(capsys, str(tmp_path / "p.fmu"), "--scenario", "road", "--duration-s",
+                   "86400")
+    assert "hull table" in line and "--duration-s" in line
+
+
 def test_a_flag_the_scenario_ignores_is_refused(capsys, tmp_path):
     line = refused(capsys, str(tmp_path / "p.fmu"), "--road-class", "E")
     assert "--scenario road" in line
