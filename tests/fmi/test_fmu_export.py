@@ -273,7 +273,12 @@ def test_another_plant_structure_rate_and_mismatch_are_exported_as_hil_sim_runs_
     fmu = export(tmp, "backlash.fmu", *args)
     sig = record(tmp, "backlash", *args, "--duration-s", str(STEP_S),
                  "--controller", "smc_rbf_paper")
-    assert float(read_model_description(str(fmu)).defaultExperiment.stepSize) == 0.002
+    md = read_model_description(str(fmu))
+    assert float(md.defaultExperiment.stepSize) == 0.002
+    by = {v.name: v.start for v in md.modelVariables}
+    paper = load_preset(str(preset)).plant.body
+    assert by["mismatch.inertia"] == "1.3" and by["plant.actuator.az.backlash.enabled"] == "true"
+    assert float(by["plant.body.m1_kg"]) == paper.m1_kg * 1.3  # the values after the mismatch
     res = run(fmu, sig)
     for col, out in SAME.items():
         assert np.all(np.isfinite(sig[col])), col
