@@ -42,8 +42,8 @@ from plant.batch.native import C_DIR as PLANT_C_DIR
 from plant.batch.native import find_compiler
 from plant.excitation import HullMotion
 
-__all__ = ["CFLAGS", "FMI_VERSIONS", "Exported", "check_hull_length", "export_fmu",
-           "fmi_headers", "write_fmu"]
+__all__ = ["CFLAGS", "FMI_VERSIONS", "Exported", "check_hull_length", "fmi_headers",
+           "write_fmu"]
 
 FMI_VERSIONS = ("2", "3")
 FMI_C_DIR = Path(__file__).resolve().parent / "c"
@@ -238,18 +238,3 @@ def write_fmu(model: ExportModel, out: Path, *, fmi_version: str = "2") -> Expor
             raise
     samples = 0 if model.hull is None else int(model.hull.t_s.size)
     return Exported(out, guid, len(vars_), samples)
-
-
-def export_fmu(preset_name: str, out: Path, *, fmi_version: str = "2", **scenario: object,
-               ) -> Exported:
-    """Convenience for tests and scripts: load ``preset_name``, build the scenario of the
-    ScenarioSpec fields ``scenario`` (name="road", road_class=..., ...), write the FMU."""
-    from hil.config import scenarios
-    from hil.config.preset import load_preset
-    from hil.fmi.model import export_model
-
-    preset = load_preset(preset_name)
-    spec = scenarios.ScenarioSpec(**scenario)  # type: ignore[arg-type]
-    return write_fmu(export_model(preset, scenarios.build(spec, preset.dt_s)), out,
-                     fmi_version=fmi_version)
-

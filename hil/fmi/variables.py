@@ -1,7 +1,7 @@
 """The exported FMU's variables: one table, read by the model description and the C header.
 
-Inputs and outputs have fixed value references (1, 2, ...: :data:`PORTS`), the names an
-importer maps (docs/fmi.md; the names ``--plant-fmu`` expects of a plant FMU); the values
+Inputs and outputs have fixed value references (1, 2, ...: :data:`PORTS`) and the names of
+issue 23 (docs/fmi.md), the ones a plant FMU imported back is expected to have; the values
 fixed at export follow them as constants (``causality="local" variability="constant"``:
 shown by a tool, never settable, since the C runs on numbers derived from them at export).
 """
@@ -17,8 +17,8 @@ __all__ = ["PORTS", "UNITS", "Port", "Variable", "variables"]
 
 @dataclass(frozen=True)
 class Port:
-    """An input or output of the FMU: ``c_name`` is its C macro (VR_<c_name>) and, for an
-    output, the expression of the C plant it reads (hil/fmi/c/plant_fmu.h)."""
+    """An input or output of the FMU: ``c_name`` names its value reference in C,
+    ``VR_<c_name>`` of the generated fmu_config.h, which hil/fmi/c/plant_fmu.h reads."""
 
     name: str
     kind: str  # Real | Integer
