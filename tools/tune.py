@@ -412,10 +412,10 @@ def write_bench_yaml(results: list[dict[str, Any]], command: str,
                      path: Path = BENCH_YAML) -> None:
     """Replace the ``controllers:`` block (and its generated comment) of bench.yaml, keeping
     the other sections; controllers not tuned in this call keep their current gains."""
-    import yaml
+    from hil.config.files import load_yaml
 
     text = path.read_text(encoding="utf-8")
-    current = (yaml.safe_load(text) or {}).get("controllers") or {}
+    current = load_yaml(path).get("controllers") or {}  # a duplicate key refused, as on load
     rbf = next((r for r in results if r["controller"] == "smc_rbf"), None)
     if rbf is not None:  # the ablation: smc_rbf's gains with the network off
         results = [r for r in results if r["controller"] != "smc"] + [

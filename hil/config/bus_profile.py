@@ -44,7 +44,7 @@ class BusProfile:
 def load_bus_profile(name_or_path: str) -> BusProfile:
     """Read and validate ``configs/buses/<name>.yaml`` (or a path)."""
     path = resolve("buses", name_or_path)
-    data = load_yaml(path)
+    data = load_yaml(path, empty="the bus profile is empty (it needs interface: and channel:)")
     check_keys(data, PROFILE_KEYS, "", path)
     for key in ("interface", "channel"):
         if not isinstance(data.get(key), (str, int)) or data.get(key) == "":

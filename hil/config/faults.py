@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from hil.config.files import check_keys, key_values, load_yaml
+from hil.config.files import check_keys, key_values, load_yaml, require_file
 from hil.errors import ConfigError
 
 DIRECTIONS = ("rx", "tx", "both")
@@ -91,9 +91,7 @@ def parse_faults(text: str | None) -> FaultSpec:
 
 
 def _faults_from_yaml(path_text: str) -> FaultSpec:
-    path = Path(path_text)
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such fault file")
+    path = require_file(Path(path_text), "fault")
     data = load_yaml(path)
     check_keys(data, {f.name for f in fields(FaultSpec)}, "", path)
     if "delay_ticks" in data:

@@ -35,7 +35,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from hil.config.files import check_keys, key_values, load_yaml
+from hil.config.files import check_keys, key_values, load_yaml, require_file
 from hil.errors import ConfigError
 from plant.params import PlantParams
 
@@ -81,9 +81,7 @@ def parse_mismatch(text: str | None) -> Mismatch:
     if not text:
         return NOMINAL
     if text.endswith((".yaml", ".yml")):
-        path = Path(text)
-        if not path.is_file():
-            raise ConfigError(f"{path}: no such mismatch file")
+        path = require_file(Path(text), "mismatch")
         return mismatch_from_dict(load_yaml(path), path)
     kwargs: dict[str, float] = {}
     for key, value in key_values(text, "--mismatch", [f.name for f in fields(Mismatch)]):
