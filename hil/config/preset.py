@@ -105,6 +105,9 @@ class Preset:
         return 1.0 / self.rate_hz
 
 
+#: what the messages of an empty preset say it needs
+NEEDS = (f"a preset needs controllers: with the gains of each controller it runs, one or more "
+         f"of {', '.join(controller_registry.NAMES)}; configs/presets/bench.yaml is one")
 PRESET_KEYS = {"preset", "description", "plant_base", "plant", "model", "mismatch", "controllers",
                "bridge", "rate_hz"}
 
@@ -114,7 +117,9 @@ def load_preset(name_or_path: str) -> Preset:
     from plant import params as plant_params
 
     path = resolve("presets", name_or_path)
-    data = load_yaml(path)
+    data = load_yaml(path, empty=f"the preset is empty ({NEEDS})")
+    if not data:
+        raise ConfigError(f"{path}: the preset is empty ({NEEDS})")
     check_keys(data, PRESET_KEYS, "", path)
 
     base_name = data.get("plant_base", "bench")
@@ -137,7 +142,7 @@ def load_preset(name_or_path: str) -> Preset:
 
     controllers = data.get("controllers") or {}
     if not isinstance(controllers, dict):
-        raise ConfigError(f"{path}: controllers must be a mapping")
+        raise ConfigError(f"{path}: controllers must be a mapping of controller: gains")
     check_keys(controllers, set(controller_registry.NAMES), "controllers", path)
     for name, gains in controllers.items():
         if not isinstance(gains, dict):
@@ -157,6 +162,10 @@ def load_preset(name_or_path: str) -> Preset:
         rate_hz = checks.number("rate_hz", data.get("rate_hz", 1000.0), low=0.0)
     except ValueError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+
+    if not controllers:  # last: an error in what is given says more than what is not
+        state = "is missing" if data.get("controllers") is None else "is empty"
+        raise ConfigError(f"{path}: controllers: {state} ({NEEDS})")
 
     return Preset(
         name=str(data.get("preset", path.stem)),

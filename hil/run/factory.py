@@ -48,4 +48,9 @@ def make_controller(preset: Preset, scenario: Scenario, name: str) -> Controller
         return controllers.make_controller(
             name, gains, scenario.reference, nominal_model(preset.model), preset.dt_s)
     except (ValueError, TypeError) as exc:
+        if name not in preset.controllers:  # say what is missing, not which default failed
+            raise ConfigError(
+                f"{preset.path}: controllers.{name} is not in the preset (it gives "
+                f"{', '.join(preset.controllers) or 'none'}) and the defaults are not enough: "
+                f"{exc}") from None
         raise ConfigError(f"{preset.path}: {exc}") from None
