@@ -33,6 +33,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from hil.campaign.sweep.progress import format_duration
     from hil.campaign.sweep.spec import load_spec
 
+    # the options first, and for --dry-run too: a dry run must not pass what a run refuses
+    executors.check_options(args.executor, scheduler=args.scheduler, workers=args.workers)
     if args.resume is not None:
         out = Path(args.resume)
         spec = load_spec(args.spec) if args.spec else campaign.spec_of_directory(out)

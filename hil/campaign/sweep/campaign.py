@@ -52,10 +52,15 @@ def plan_chunks(cases: Sequence[Case], chunk_size: int) -> list[list[Case]]:
     out = []
     for members in groups.values():
         members.sort(key=lambda c: (c.road_class, c.speed_kmh, c.index))
-        k = math.ceil(len(members) / chunk_size)
-        size = math.ceil(len(members) / k)
+        size = _chunk_length(len(members), chunk_size)
         out += [members[i:i + size] for i in range(0, len(members), size)]
     return out
+
+
+def _chunk_length(n: int, chunk_size: int) -> int:
+    """The length of the nearly equal chunks of a group of ``n`` cases (the last may be
+    shorter): as few chunks as ``chunk_size`` allows."""
+    return math.ceil(n / math.ceil(n / chunk_size))
 
 
 @dataclass
@@ -188,19 +193,32 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
     The loop's rate is measured here, for each controller, on one chunk-sized batch of the
     spec's first case of that controller for ``calibrate_ticks`` ticks (roads: their
     generation for one chunk, timed apart and scaled by the run length).
+
+    The cases are counted one at a time, not held: a dry run of a large campaign keeps only
+    counters and one case per controller (and per controller build).
     """
-    cases = spec.cases()
-    chunks = plan_chunks(cases, spec.chunk_size)
-    steps = Counter()
-    for c in cases:
-        steps[c.controller] += c.ticks
+    steps: Counter[str] = Counter()
+    by_controller: Counter[str] = Counter()
+    per_group: Counter[tuple[Any, ...]] = Counter()
     first: dict[str, Case] = {}
-    for c in cases:
+    builds: dict[tuple[str, float, str], Case] = {}
+    roads = 0
+    first_road: Case | None = None
+    for c in spec.iter_cases():
+        steps[c.controller] += c.ticks
+        by_controller[c.controller] += 1
+        per_group[group_key(c)] += 1
         first.setdefault(c.controller, c)
+        builds.setdefault((c.preset, c.rate_hz, c.controller), c)
+        if c.scenario == "road":
+            roads += 1
+            first_road = first_road or c
+    spec.check_controllers(builds.values())
+    n_chunks = sum(math.ceil(n / _chunk_length(n, spec.chunk_size)) for n in per_group.values())
     seconds = 0.0
     rates = {}
     for name, c in first.items():
-        n = min(spec.chunk_size, sum(1 for x in cases if x.controller == name))
+        n = min(spec.chunk_size, by_controller[name])
         probe = [dataclasses.replace(c, index=i, seed=c.seed + i,
                                      duration_s=calibrate_ticks / c.rate_hz,
                                      scenario="step" if c.scenario == "road" else c.scenario)
@@ -210,20 +228,19 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
         rate = n * calibrate_ticks / (time.perf_counter() - t0)
         rates[name] = rate
         seconds += steps[name] / rate
-    roads = [c for c in cases if c.scenario == "road"]
     road_s = 0.0
-    if roads:
+    if first_road is not None:
         from .engine import road_hulls
 
-        c = roads[0]
-        n = min(spec.chunk_size, len(roads))
+        c = first_road
+        n = min(spec.chunk_size, roads)
         probe_s = min(c.duration_s, 1.0)
         t0 = time.perf_counter()
         road_hulls([dataclasses.replace(c, seed=i) for i in range(n)], 1.0 / c.rate_hz,
                    probe_s)
-        road_s = (time.perf_counter() - t0) / n * (c.duration_s / probe_s) * len(roads)
-    parallel = max(1, min(workers, len(chunks)))
-    return {"cases": len(cases), "chunks": len(chunks), "plant_steps": sum(steps.values()),
-            "by_controller": dict(Counter(c.controller for c in cases)),
+        road_s = (time.perf_counter() - t0) / n * (c.duration_s / probe_s) * roads
+    parallel = max(1, min(workers, n_chunks))
+    return {"cases": sum(by_controller.values()), "chunks": n_chunks,
+            "plant_steps": sum(steps.values()), "by_controller": dict(by_controller),
             "rates_plant_steps_per_s": rates, "loop_s": seconds, "roads_s": road_s,
             "estimated_s": (seconds + road_s) / parallel, "workers": workers}

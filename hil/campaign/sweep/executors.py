@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import abc
 import functools
+import importlib.util
 import multiprocessing
 import os
 import signal
@@ -33,6 +34,7 @@ from hil.errors import ConfigError
 __all__ = ["EXECUTORS", "DaskExecutor", "Executor", "LocalExecutor", "make_executor"]
 
 EXECUTORS = ("local", "dask")
+DASK_MISSING = "--executor dask needs dask[distributed]: pip install -e '.[cluster]'"
 
 
 def cores() -> int:
@@ -177,8 +179,7 @@ class DaskExecutor(Executor):
         try:
             import distributed
         except ImportError:
-            raise ConfigError("--executor dask needs dask[distributed]: "
-                              "pip install -e '.[cluster]'") from None
+            raise ConfigError(DASK_MISSING) from None
         self.scheduler = scheduler
         self.retries = retries
         self._cluster: Any = None
@@ -248,13 +249,32 @@ class DaskExecutor(Executor):
             cluster.close()
 
 
+def check_options(kind: str, *, scheduler: str | None = None,
+                  workers: int | None = None) -> None:
+    """Refuse ``--executor KIND [--scheduler URL] [--workers N]`` that cannot run, before
+    anything starts (a dry run too): an unknown kind, a scheduler without dask, fewer than
+    one worker, dask not installed."""
+    if kind not in EXECUTORS:
+        raise ConfigError(f"--executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
+    if kind == "local" and scheduler is not None:
+        raise ConfigError("--scheduler needs --executor dask")
+    if workers is not None and (isinstance(workers, bool) or workers < 1):
+        raise ConfigError(f"--workers must be >= 1, got {workers!r}")
+    if kind == "dask" and not _importable("distributed"):
+        raise ConfigError(DASK_MISSING)
+
+
+def _importable(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):  # ValueError: sys.modules[module] is None (hidden)
+        return False
+
+
 def make_executor(kind: str = "local", *, scheduler: str | None = None,
                   workers: int | None = None) -> Executor:
     """The executor of ``--executor KIND [--scheduler URL] [--workers N]``."""
-    if kind not in EXECUTORS:
-        raise ConfigError(f"--executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
+    check_options(kind, scheduler=scheduler, workers=workers)
     if kind == "local":
-        if scheduler is not None:
-            raise ConfigError("--scheduler needs --executor dask")
         return LocalExecutor(workers)
     return DaskExecutor(scheduler, workers)

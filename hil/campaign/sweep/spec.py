@@ -40,7 +40,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from hil.config import scenarios
-from hil.config.files import check_keys, load_yaml
+from hil.config.files import check_keys, load_yaml, require_file
 from hil.errors import ConfigError, HilError
 from hil.run import factory
 
@@ -59,7 +59,10 @@ __all__ = ["DISTRIBUTIONS", "MAX_CASES", "Sample", "SweepSpec", "load_spec"]
 
 SPEC_KEYS = {"sweep", "description", "chunk_size", "engine", "fixed", "grid", "sample"}
 SAMPLE_KEYS = {"n", "seed", "factors"}
-MAX_CASES = 5_000_000
+MAX_CASES = 5_000_000  # docs/sweep.md: about 540 B and 70 us per case to expand (measured)
+#: what the message of a spec without factors says it needs
+NEEDS = ("a sweep spec needs grid:, sample: or fixed: with at least one factor; "
+         "configs/sweeps/smoke.yaml is one")
 DEFAULT_CHUNK = 500
 
 
@@ -150,28 +153,35 @@ class SweepSpec:
 
     def points(self) -> list[dict[str, Any]]:
         """The factor values of every case, before resolution (fixed ⊕ grid ⊕ sample)."""
+        return list(self.iter_points())
+
+    def iter_points(self) -> Iterator[dict[str, Any]]:
+        """:meth:`points` one at a time (a dry run need not hold them all)."""
         names = list(self.grid)
-        grid = [dict(zip(names, combo, strict=True))
-                for combo in itertools.product(*self.grid.values())]
-        draws: list[dict[str, Any]] = [{}]
-        if self.sample is not None:
-            draws = [{k: v[i] for k, v in self.sample.values.items()}
-                     for i in range(self.sample.n)]
-        return [{**self.fixed, **g, **d} for g in grid for d in draws]
+        n_draws = self.sample.n if self.sample is not None else 1
+        for combo in itertools.product(*self.grid.values()):
+            g = dict(zip(names, combo, strict=True))
+            for i in range(n_draws):
+                d = ({k: v[i] for k, v in self.sample.values.items()}
+                     if self.sample is not None else {})
+                yield {**self.fixed, **g, **d}
 
     def cases(self) -> list[Case]:
         """Every case, resolved (defaults, the preset's rate, the scenario's length)."""
-        out = []
-        for i, point in enumerate(self.points()):
+        out = list(self.iter_cases())
+        self.check_controllers(out)
+        return out
+
+    def iter_cases(self) -> Iterator[Case]:
+        """:meth:`cases` one at a time, without :meth:`check_controllers`."""
+        for i, point in enumerate(self.iter_points()):
             try:
-                out.append(case_from_factors(i, point))
+                yield case_from_factors(i, point)
             except (ValueError, HilError) as exc:
                 raise ConfigError(f"{self.path}: case {i} ({_describe(point)}): "
                                   f"{exc}") from None
-        self._check_controllers(out)
-        return out
 
-    def _check_controllers(self, cases: list[Case]) -> None:
+    def check_controllers(self, cases: Iterable[Case]) -> None:
         """Build each (preset, rate, controller) once: bad gains fail here, not on a worker."""
         seen: set[tuple[str, float, str]] = set()
         for c in cases:
@@ -207,14 +217,21 @@ def _levels(path: Path, key: str, factor: str, v: Any) -> list[Any]:
         ok = isinstance(args, list) and all(
             isinstance(a, (int, float)) and not isinstance(a, bool) for a in args)
         if kind == "range":
-            if not ok or not 2 <= len(args) <= 3 or not all(isinstance(a, int) for a in args):
+            if (not ok or not 2 <= len(args) <= 3 or not all(isinstance(a, int) for a in args)
+                    or args[2:] == [0]):
                 raise ConfigError(f"{path}: {key}.range must be [start, stop(, step)] "
-                                  f"integers, got {args!r}")
+                                  f"integers, step not 0, got {args!r}")
+            if len(range(*args)) > MAX_CASES:  # counted before it is built
+                raise ConfigError(f"{path}: {key}.range has {len(range(*args))} levels, more "
+                                  f"than a campaign's {MAX_CASES} cases")
             v = list(range(*args))
         else:
             if not ok or len(args) != 3 or not isinstance(args[2], int) or args[2] < 1:
                 raise ConfigError(f"{path}: {key}.linspace must be [a, b, n] with n >= 1, "
                                   f"got {args!r}")
+            if args[2] > MAX_CASES:
+                raise ConfigError(f"{path}: {key}.linspace has {args[2]} levels, more than a "
+                                  f"campaign's {MAX_CASES} cases")
             v = np.linspace(args[0], args[1], args[2]).tolist()
     elif not isinstance(v, list):
         v = [v]
@@ -239,7 +256,9 @@ def _factor_name(path: Path, where: str, name: Any, taken: dict[str, str]) -> st
     return name
 
 
-def _sample(path: Path, d: Any, taken: dict[str, str]) -> Sample:
+def _sample(path: Path, d: Any, taken: dict[str, str], grid_cases: int) -> Sample:
+    """The ``sample:`` section; ``grid_cases`` (the grid's size) bounds ``n`` before any
+    draw is made, so a huge ``n`` is refused without allocating it."""
     if not isinstance(d, dict):
         raise ConfigError(f"{path}: sample must be a mapping (n, seed, factors)")
     check_keys(d, SAMPLE_KEYS, "sample", path)
@@ -248,6 +267,10 @@ def _sample(path: Path, d: Any, taken: dict[str, str]) -> Sample:
         low = 1 if key == "n" else 0
         if isinstance(v, bool) or not isinstance(v, int) or v < low:
             raise ConfigError(f"{path}: sample.{key} must be an integer >= {low}, got {v!r}")
+    if n * grid_cases > MAX_CASES:
+        times = f" x {grid_cases} grid points = {n * grid_cases} cases" if grid_cases > 1 else ""
+        raise ConfigError(f"{path}: sample.n is {n}{times}, more than a campaign's {MAX_CASES} "
+                          "cases (docs/sweep.md: split the campaign)")
     factors = d.get("factors") or {}
     if not isinstance(factors, dict) or not factors:
         raise ConfigError(f"{path}: sample.factors must map factors to distributions")
@@ -277,10 +300,8 @@ def _sample(path: Path, d: Any, taken: dict[str, str]) -> Sample:
 
 def load_spec(path_like: str | Path) -> SweepSpec:
     """Read and validate a campaign file; ``ConfigError`` naming the file and key."""
-    path = Path(path_like)
-    if not path.is_file():
-        raise ConfigError(f"{path}: no such sweep file")
-    data = load_yaml(path)
+    path = require_file(Path(path_like), "sweep")
+    data = load_yaml(path, empty=f"the file is empty ({NEEDS})")
     check_keys(data, SPEC_KEYS, "", path)
     name = data.get("sweep", path.stem)
     if not isinstance(name, str) or not name or "/" in name:
@@ -309,13 +330,20 @@ def load_spec(path_like: str | Path) -> SweepSpec:
     for k, v in gd.items():
         _factor_name(path, "grid", k, taken)
         grid[k] = _levels(path, f"grid.{k}", k, v)
-    sample = _sample(path, data["sample"], taken) if data.get("sample") is not None else None
+    if not (fixed or grid or data.get("sample")):  # after the checks of what is given
+        raise ConfigError(f"{path}: the spec has no factors ({NEEDS})")
+    grid_cases = math.prod(len(v) for v in grid.values())
+    if grid_cases > MAX_CASES:
+        raise ConfigError(f"{path}: the grid expands to {grid_cases} cases, more than a "
+                          f"campaign's {MAX_CASES} (docs/sweep.md: split the campaign)")
+    sample = (_sample(path, data["sample"], taken, grid_cases)
+              if data.get("sample") is not None else None)
     spec = SweepSpec(path=path, name=name, description=str(data.get("description", "")),
                      digest=hashlib.sha256(path.read_bytes()).hexdigest()[:16],
                      chunk_size=chunk, engine=engine, fixed=fixed, grid=grid, sample=sample)
     if spec.n_cases > MAX_CASES:
         raise ConfigError(f"{path}: the grid and sample expand to {spec.n_cases} cases, more "
-                          f"than {MAX_CASES}")
+                          f"than a campaign's {MAX_CASES} (docs/sweep.md: split the campaign)")
     for p in {x for x in [fixed.get("preset")] + grid.get("preset", []) if x is not None}:
         try:
             load_case_preset(p)

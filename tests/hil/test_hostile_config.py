@@ -1,0 +1,321 @@
+"""Issue 26: no traceback on any configuration input. Every hostile preset, bus profile,
+fault/mismatch file, ``key=value`` flag and sweep spec goes through the real command line
+(``hil.cli.main.main``, in process: an exception that escapes it fails the test; a few
+through ``python -m hil`` too) and must give exactly one line on stderr, ``hil: error:``,
+exit code 2, naming the file or flag and what was expected."""
+
+from __future__ import annotations
+
+import codecs
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hil.cli.main import main
+
+REPO = Path(__file__).resolve().parents[2]
+BENCH = (REPO / "configs" / "presets" / "bench.yaml").read_text(encoding="utf-8")
+
+
+def one_line_error(capsys: pytest.CaptureFixture[str], *argv: str) -> str:
+    """Run ``hil ARGV`` in process; assert exit 2 and one ``hil: error:`` line; return it."""
+    code = main(list(argv))
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2, err
+    assert len(lines) == 1, err
+    assert lines[0].startswith("hil: error: "), lines[0]
+    return lines[0]
+
+
+def sim(capsys: pytest.CaptureFixture[str], tmp_path: Path, *argv: str) -> str:
+    return one_line_error(capsys, "sim", "--duration-s", "0.01", "--out",
+                          str(tmp_path / "out"), *argv)
+
+
+def write(path: Path, data: str | bytes) -> Path:
+    if isinstance(data, bytes):
+        path.write_bytes(data)
+    else:
+        path.write_text(data, encoding="utf-8")
+    return path
+
+
+# ------------------------------------------------------------------ files that are not YAML
+NOT_TEXT = {
+    "utf-16 with BOM": (codecs.BOM_UTF16_LE + "rate_hz: 1000\n".encode("utf-16-le"),
+                        "UTF-16"),
+    "utf-16-be with BOM": (codecs.BOM_UTF16_BE + "rate_hz: 1000\n".encode("utf-16-be"),
+                           "UTF-16"),
+    "utf-16 without BOM": ("rate_hz: 1000\n".encode("utf-16-le"), "UTF-16"),
+    "utf-32": ("rate_hz: 1000\n".encode("utf-32"), "UTF-32"),
+    "binary with NUL": (bytes(range(256)), "not a text file"),
+    "latin-1": ("description: Geschütz\n".encode("latin-1"), "not UTF-8"),
+    "binary without NUL": (bytes(range(128, 256)), "not UTF-8"),
+}
+
+
+@pytest.mark.parametrize("case", NOT_TEXT)
+def test_a_preset_that_is_not_utf8_text_is_one_line(capsys, tmp_path, case):
+    data, words = NOT_TEXT[case]
+    bad = write(tmp_path / "p.yaml", data)
+    line = sim(capsys, tmp_path, "--preset", str(bad))
+    assert str(bad) in line and words in line
+
+
+@pytest.mark.parametrize("case", ["utf-16 with BOM", "binary with NUL"])
+def test_a_bus_profile_fault_file_and_sweep_that_are_not_text_are_one_line(capsys, tmp_path,
+                                                                           case):
+    data, words = NOT_TEXT[case]
+    for argv in (["loop", "--bus", "{}", "--out", str(tmp_path / "o")],
+                 ["loop", "--faults", "{}", "--out", str(tmp_path / "o")],
+                 ["sim", "--mismatch", "{}", "--out", str(tmp_path / "o")],
+                 ["sweep", "{}", "--dry-run"]):
+        bad = write(tmp_path / "x.yaml", data)
+        line = one_line_error(capsys, *[a.replace("{}", str(bad)) for a in argv])
+        assert str(bad) in line and words in line, argv
+
+
+def test_a_utf8_bom_is_read_as_utf8(tmp_path):
+    from hil.config.preset import load_preset
+
+    path = write(tmp_path / "bom.yaml", codecs.BOM_UTF8 + BENCH.encode("utf-8"))
+    assert load_preset(str(path)).rate_hz == 1000.0
+
+
+def test_the_real_cli_gives_one_line_for_a_utf16_preset(tmp_path):
+    bad = write(tmp_path / "u16.yaml", BENCH.encode("utf-16"))
+    proc = subprocess.run([sys.executable, "-m", "hil", "sim", "--preset", str(bad), "--out",
+                           str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert f"{bad}: is UTF-16 text" in proc.stderr
+
+
+@pytest.mark.parametrize("content, words", [
+    ("- a\n- list\n", "top level must be a mapping"),
+    ("just a string\n", "top level must be a mapping"),
+    ("42\n", "top level must be a mapping"),
+])
+def test_a_preset_that_is_not_a_mapping_is_one_line(capsys, tmp_path, content, words):
+    bad = write(tmp_path / "p.yaml", content)
+    assert words in sim(capsys, tmp_path, "--preset", str(bad))
+
+
+def test_a_directory_given_as_a_file_is_one_line(capsys, tmp_path):
+    d = tmp_path / "dir.yaml"
+    d.mkdir()
+    assert f"{d}: is a directory, not a preset file" in sim(capsys, tmp_path, "--preset",
+                                                            str(d))
+    assert f"{d}: is a directory, not a bus profile file" in one_line_error(
+        capsys, "loop", "--bus", str(d), "--out", str(tmp_path / "o"))
+    assert f"{d}: is a directory, not a fault file" in one_line_error(
+        capsys, "loop", "--faults", str(d), "--out", str(tmp_path / "o"))
+    assert f"{d}: is a directory, not a mismatch file" in sim(capsys, tmp_path, "--mismatch",
+                                                              str(d))
+    assert f"{d}: is a directory, not a sweep file" in one_line_error(
+        capsys, "sweep", str(d), "--dry-run")
+
+
+def test_an_unreadable_file_is_one_line(capsys, tmp_path, monkeypatch):
+    # the tests may run as root, for whom chmod 000 reads fine: make the read itself fail
+    bad = write(tmp_path / "locked.yaml", BENCH)
+    real = Path.read_bytes
+
+    def read_bytes(self: Path) -> bytes:
+        if self == bad:
+            raise PermissionError(13, "Permission denied", str(self))
+        return real(self)
+
+    monkeypatch.setattr(Path, "read_bytes", read_bytes)
+    assert f"{bad}: cannot read: Permission denied" in sim(capsys, tmp_path, "--preset",
+                                                           str(bad))
+
+
+# ------------------------------------------------------------------------- duplicate keys
+def test_a_preset_with_rate_hz_twice_is_refused_with_both_lines(capsys, tmp_path):
+    lines = BENCH.splitlines()
+    first = next(i for i, x in enumerate(lines) if x.startswith("rate_hz:")) + 1
+    bad = write(tmp_path / "dup.yaml", BENCH + "rate_hz: 500\n")
+    line = sim(capsys, tmp_path, "--preset", str(bad))
+    assert f"{bad}: line {len(lines) + 1}: duplicate key 'rate_hz'" in line
+    assert f"first given at line {first}" in line
+
+
+def test_a_duplicate_key_deep_in_a_preset_is_refused(capsys, tmp_path):
+    bad = write(tmp_path / "dup.yaml", BENCH.replace("    kappa: 0.0430136\n",
+                                                     "    kappa: 0.0430136\n    kappa: 1\n"))
+    assert "duplicate key 'kappa'" in sim(capsys, tmp_path, "--preset", str(bad))
+
+
+@pytest.mark.parametrize("flag, text, key", [
+    ("--mismatch", "inertia=1.2,inertia=3", "inertia"),
+    ("--mismatch", "inertia=1.2,friction=2,inertia=1.2", "inertia"),
+    ("--faults", "drop=0.01,drop=0.2", "drop"),
+    ("--faults", "seed=1, seed=2", "seed"),
+])
+def test_a_key_value_flag_with_a_key_twice_is_refused(capsys, tmp_path, flag, text, key):
+    cmd = "sim" if flag == "--mismatch" else "loop"
+    line = one_line_error(capsys, cmd, flag, text, "--out", str(tmp_path / "o"))
+    assert f"{flag}: {key} is given twice" in line
+
+
+@pytest.mark.parametrize("flag, cmd", [("--bus", "loop"), ("--faults", "loop"),
+                                       ("--mismatch", "sim")])
+def test_every_other_yaml_refuses_a_duplicate_key(capsys, tmp_path, flag, cmd):
+    text = {"--bus": "interface: virtual\nchannel: a\nchannel: b\n",
+            "--faults": "drop: 0.1\ndrop: 0.2\n",
+            "--mismatch": "inertia: 1.2\ninertia: 3\n"}[flag]
+    bad = write(tmp_path / "dup.yaml", text)
+    line = one_line_error(capsys, cmd, flag, str(bad), "--out", str(tmp_path / "o"))
+    assert f"{bad}: line 3" in line or f"{bad}: line 2" in line
+    assert "duplicate key" in line
+
+
+def test_a_sweep_spec_with_a_duplicate_factor_is_refused(capsys, tmp_path):
+    bad = write(tmp_path / "s.yaml", "grid:\n  seed: [0, 1]\n  seed: [2, 3]\n")
+    assert f"{bad}: line 3: duplicate key 'seed' (first given at line 2)" in one_line_error(
+        capsys, "sweep", str(bad), "--dry-run")
+
+
+# ------------------------------------------------------------- empty preset, no controllers
+@pytest.mark.parametrize("content, words", [
+    ("", "the preset is empty"),
+    ("# only a comment\n\n", "the preset is empty"),
+    ("{}\n", "the preset is empty"),
+    ("rate_hz: 500\n", "controllers: is missing"),
+    ("rate_hz: 500\ncontrollers: {}\n", "controllers: is empty"),
+    ("rate_hz: 500\ncontrollers:\n", "controllers: is missing"),
+])
+def test_an_empty_preset_says_what_is_missing(capsys, tmp_path, content, words):
+    bad = write(tmp_path / "p.yaml", content)
+    line = sim(capsys, tmp_path, "--preset", str(bad))
+    assert f"{bad}: {words}" in line and "a preset needs controllers:" in line
+    assert "output_max_nm" not in line
+
+
+def test_a_preset_without_the_chosen_controller_says_so(capsys, tmp_path):
+    bad = write(tmp_path / "p.yaml", "controllers:\n  pid: {}\n")
+    line = sim(capsys, tmp_path, "--preset", str(bad), "--controller", "smc_rbf")
+    assert "controllers.smc_rbf is not in the preset (it gives pid)" in line
+
+
+# ----------------------------------------------------------------------------- sweep inputs
+SMOKE = str(REPO / "configs" / "sweeps" / "smoke.yaml")
+
+
+@pytest.mark.parametrize("content, words", [
+    ("", "the file is empty"),
+    ("# nothing\n", "the file is empty"),
+    ("{}\n", "the spec has no factors"),
+    ("sweep: x\ndescription: nothing to vary\n", "the spec has no factors"),
+    ("grid: {}\nsample:\n", "the spec has no factors"),
+])
+def test_an_empty_sweep_spec_is_refused(capsys, tmp_path, content, words):
+    bad = write(tmp_path / "s.yaml", content)
+    for extra in ([], ["--dry-run"]):
+        line = one_line_error(capsys, "sweep", str(bad), "--out", str(tmp_path / "o"), *extra)
+        assert f"{bad}: {words}" in line and "grid:, sample: or fixed:" in line
+    assert not (tmp_path / "o").exists()  # refused before the campaign directory
+
+
+@pytest.mark.parametrize("content, words", [
+    ("sample:\n  n: 1000000000000\n  factors: {seed: {integers: [0, 10]}}\n",
+     "sample.n is 1000000000000, more than a campaign's 5000000 cases"),
+    ("grid: {controller: [pid, smc]}\n"
+     "sample:\n  n: 3000000\n  factors: {seed: {integers: [0, 10]}}\n",
+     "sample.n is 3000000 x 2 grid points = 6000000 cases"),
+    ("grid:\n  seed: {range: [0, 1000000000000]}\n", "grid.seed.range has 1000000000000 levels"),
+    ("grid:\n  speed_kmh: {linspace: [1, 100, 1000000000000]}\n",
+     "grid.speed_kmh.linspace has 1000000000000 levels"),
+    ("grid:\n  seed: {range: [0, 3000]}\n  rate_hz: {range: [1, 3000]}\n",
+     "the grid expands to 8997000 cases"),
+    ("grid:\n  seed: {range: [0, 10, 0]}\n", "step not 0"),
+])
+def test_a_sweep_too_large_is_refused_before_anything_is_allocated(capsys, tmp_path, content,
+                                                                   words):
+    import tracemalloc
+
+    bad = write(tmp_path / "s.yaml", content)
+    tracemalloc.start()
+    try:
+        line = one_line_error(capsys, "sweep", str(bad), "--dry-run")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert str(bad) in line and words in line
+    assert peak < 50e6  # refused on its counts: nothing of its size was built
+
+
+def test_a_sweep_dry_run_holds_no_case_list(monkeypatch, capsys):
+    """--dry-run counts the cases one at a time: it never asks for the whole list."""
+    from hil.campaign.sweep import spec as spec_mod
+
+    def no_list(self):  # noqa: ANN001, ANN202
+        raise AssertionError("the dry run built the whole case list")
+
+    monkeypatch.setattr(spec_mod.SweepSpec, "cases", no_list)
+    monkeypatch.setattr(spec_mod.SweepSpec, "points", no_list)
+    assert main(["sweep", SMOKE, "--dry-run", "--kernel", "numpy"]) == 0
+    assert "60 cases (smc_rbf 20, smc 20, pid 20) in 12 chunks" in capsys.readouterr().out
+
+
+def test_the_dry_run_counts_what_the_run_plans():
+    """The streamed count of chunks is plan_chunks' for every grouping of the cases."""
+    from hil.campaign.sweep import campaign
+    from hil.campaign.sweep.spec import load_spec
+
+    spec = load_spec(SMOKE)
+    cases = spec.cases()
+    for chunk_size in (1, 3, 7, 19, 20, 500):
+        planned = campaign.plan_chunks(cases, chunk_size)
+        sizes = {}
+        for c in cases:
+            key = campaign.group_key(c)
+            sizes[key] = sizes.get(key, 0) + 1
+        streamed = sum(-(-n // campaign._chunk_length(n, chunk_size)) for n in sizes.values())
+        assert streamed == len(planned), chunk_size
+        assert max(len(ch) for ch in planned) <= chunk_size
+
+
+@pytest.mark.parametrize("workers", ["0", "-2"])
+def test_sweep_workers_below_one_is_refused(capsys, tmp_path, workers):
+    for extra in ([], ["--dry-run"]):
+        line = one_line_error(capsys, "sweep", SMOKE, "--workers", workers, "--out",
+                              str(tmp_path / "o"), *extra)
+        assert f"--workers must be >= 1, got {workers}" in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_sweep_scheduler_without_dask_is_refused_on_a_dry_run(capsys):
+    line = one_line_error(capsys, "sweep", SMOKE, "--scheduler", "tcp://127.0.0.1:1",
+                          "--dry-run")
+    assert "--scheduler needs --executor dask" in line
+
+
+HIDE_DASK = """
+import importlib.abc, sys
+class Hide(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("dask", "distributed"):
+            raise ImportError(f"No module named {name!r} (hidden by the test)")
+        return None
+sys.meta_path.insert(0, Hide())
+for m in [m for m in sys.modules if m.split(".")[0] in ("dask", "distributed")]:
+    del sys.modules[m]
+from hil.cli.main import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("extra", [["--dry-run"], []])
+def test_executor_dask_without_dask_says_the_extra_is_missing(tmp_path, extra):
+    proc = subprocess.run([sys.executable, "-c", HIDE_DASK, "sweep", SMOKE, "--executor",
+                           "dask", "--out", str(tmp_path / "o"), *extra],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert "--executor dask needs dask[distributed]: pip install -e '.[cluster]'" in proc.stderr
+    assert not (tmp_path / "o").exists()
