@@ -7,6 +7,7 @@ import argparse
 import dataclasses
 import math
 import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +31,10 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
     g.add_argument("--preset", default="bench",
                    help="preset name in configs/presets/ or a YAML path (default: bench; "
                         "paper-literal = the paper's numbers as printed)")
+    g.add_argument("--allow-implausible", action="store_true",
+                   help="run a plant outside the plausible ranges of docs/plant.md (another "
+                        "tank's numbers; also allow_implausible: true in the preset); each "
+                        "value outside is still said on stderr")
     g.add_argument("--scenario", default="step", choices=("step", "road", "replay"),
                    help="step: Eq. 16 step command; road: hold 0 on an ISO 8608 road; "
                         "replay: hold 0 under a measured hull-motion file (default: step)")
@@ -106,12 +111,16 @@ def scenario_spec(args: argparse.Namespace) -> Any:
 
 def preset_from_args(args: argparse.Namespace) -> Any:
     """The preset with ``--mismatch`` (the plant side's only) and ``--rate-hz`` applied."""
-    from hil.config.preset import load_preset, with_mismatch
+    from hil.config.preset import RATE_HZ_RANGE, load_preset, with_mismatch
 
-    preset = with_mismatch(load_preset(args.preset), getattr(args, "mismatch", None))
+    preset = with_mismatch(load_preset(args.preset, getattr(args, "allow_implausible", False)),
+                           getattr(args, "mismatch", None))
+    for line in preset.implausible:  # allowed, and said
+        print(f"hil: note: allowed implausible value: {line}", file=sys.stderr)
     if args.rate_hz is not None:
-        if not 1.0 <= args.rate_hz <= 20_000.0:
-            raise ConfigError(f"--rate-hz must be in [1, 20000], got {args.rate_hz:g}")
+        lo, hi = RATE_HZ_RANGE
+        if not lo <= args.rate_hz <= hi:
+            raise ConfigError(f"--rate-hz must be in [{lo:g}, {hi:g}], got {args.rate_hz:g}")
         preset = dataclasses.replace(preset, rate_hz=float(args.rate_hz))
     return preset
 

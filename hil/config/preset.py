@@ -9,6 +9,12 @@ dotted key and what was expected, e.g.::
 
     configs/presets/bench.yaml: bridge.watchdog_ms must be > 0, got -3
 
+The plant (as given, and as it runs with its mismatch) must lie in plant/plausible.py's
+ranges (docs/plant.md, "Plausible ranges") unless ``allow_implausible: true`` in the preset
+or ``load_preset(..., allow_implausible=True)`` (``--allow-implausible``); what is allowed
+is kept in ``Preset.implausible`` for the console to say. ``rate_hz`` is in [1, 20000] Hz,
+as ``--rate-hz``.
+
 Files are looked up by name in ``configs/`` (``HIL_CONFIG_DIR`` overrides it) or taken as a
 path when the argument contains a ``/`` or ends in ``.yaml``.
 """
@@ -29,6 +35,7 @@ from hil.config.mismatch import (
     parse_mismatch,
 )
 from hil.config.model import model_from_section
+from hil.config.plausibility import check_plant
 from hil.controllers import checks
 from hil.controllers import registry as controller_registry
 from hil.controllers.model import DspModel
@@ -99,6 +106,8 @@ class Preset:
     bridge: BridgeSettings = field(default_factory=BridgeSettings)
     rate_hz: float = 1000.0
     mismatch: Mismatch = NOMINAL
+    allow_implausible: bool = False
+    implausible: tuple[str, ...] = ()  # what was allowed (hil/config/plausibility.py)
 
     @property
     def dt_s(self) -> float:
@@ -109,11 +118,16 @@ class Preset:
 NEEDS = (f"a preset needs controllers: with the gains of each controller it runs, one or more "
          f"of {', '.join(controller_registry.NAMES)}; configs/presets/bench.yaml is one")
 PRESET_KEYS = {"preset", "description", "plant_base", "plant", "model", "mismatch", "controllers",
-               "bridge", "rate_hz"}
+               "bridge", "rate_hz", "allow_implausible"}
+RATE_HZ_RANGE = (1.0, 20_000.0)  # the loop's rate, a preset's rate_hz as --rate-hz
 
 
-def load_preset(name_or_path: str) -> Preset:
-    """Load and validate a preset (``bench``, ``paper-literal`` or a path)."""
+def load_preset(name_or_path: str, allow_implausible: bool = False) -> Preset:
+    """Load and validate a preset (``bench``, ``paper-literal`` or a path).
+
+    A plant outside plant/plausible.py's ranges is refused unless ``allow_implausible``
+    (``--allow-implausible``) or the preset's own ``allow_implausible: true``.
+    """
     from plant import params as plant_params
 
     path = resolve("presets", name_or_path)
@@ -133,10 +147,18 @@ def load_preset(name_or_path: str) -> Preset:
         plant = plant_params.params_from_dict(plant_over, base=bases[base_name])
     except (ValueError, TypeError, KeyError) as exc:
         raise ConfigError(f"{path}: plant.{_strip_quotes(exc)}") from None
+    allow = data.get("allow_implausible", False)
+    if not isinstance(allow, bool):
+        raise ConfigError(f"{path}: allow_implausible must be true or false, got {allow!r}")
+    allow = allow or allow_implausible
+    try:
+        check_plant(plant, allow)
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
     model = model_from_section(data.get("model"), base_name, path)
     mismatch = mismatch_from_dict(data.get("mismatch"), path)
     try:
-        apply_mismatch(plant, mismatch)  # refused at load, not mid-run
+        implausible = _check_mismatched(plant, mismatch, allow, "mismatch:")  # at load
     except ConfigError as exc:
         raise ConfigError(f"{path}: {str(exc).removeprefix('--')}") from None
 
@@ -162,6 +184,9 @@ def load_preset(name_or_path: str) -> Preset:
         rate_hz = checks.number("rate_hz", data.get("rate_hz", 1000.0), low=0.0)
     except ValueError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    lo, hi = RATE_HZ_RANGE
+    if not lo <= rate_hz <= hi:
+        raise ConfigError(f"{path}: rate_hz must be in [{lo:g}, {hi:g}] Hz, got {rate_hz:g}")
 
     if not controllers:  # last: an error in what is given says more than what is not
         state = "is missing" if data.get("controllers") is None else "is empty"
@@ -177,6 +202,8 @@ def load_preset(name_or_path: str) -> Preset:
         controllers={k: dict(v) for k, v in controllers.items()},
         bridge=bridge,
         rate_hz=float(rate_hz),
+        allow_implausible=allow,
+        implausible=implausible,
     )
 
 
@@ -186,8 +213,22 @@ def with_mismatch(preset: Preset, spec: str | None) -> Preset:
     if spec is None:
         return preset
     mismatch = parse_mismatch(spec)
-    apply_mismatch(preset.plant, mismatch)
-    return dataclasses.replace(preset, mismatch=mismatch)
+    implausible = _check_mismatched(preset.plant, mismatch, preset.allow_implausible,
+                                    "--mismatch")
+    return dataclasses.replace(preset, mismatch=mismatch, implausible=implausible)
+
+
+def _check_mismatched(plant: PlantParams, mismatch: Mismatch, allow: bool,
+                      source: str) -> tuple[str, ...]:
+    """The plant as it runs (``mismatch`` applied) valid and plausible; ConfigError if not,
+    else what was allowed (hil/config/plausibility.py). ``source``: where the mismatch
+    came from, for the message."""
+    truth = apply_mismatch(plant, mismatch)
+    context = "" if mismatch.nominal else f"with {source} {mismatch.label()}, "
+    try:
+        return check_plant(truth, allow, context)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _validate_gains(name: str, gains: dict[str, Any], path: Path) -> None:

@@ -77,7 +77,10 @@ class DspChildConfig:
     def rebuild(self) -> tuple[Preset, Scenario, BusProfile, FaultSpec]:
         """The preset (with the parent's overrides, without any mismatch), scenario, bus and
         faults of the run."""
-        preset = dataclasses.replace(load_preset(self.preset_path), rate_hz=self.rate_hz,
+        # allow_implausible: the parent checked the plant (and may have allowed it); the DSP
+        # uses the model and gains only
+        preset = dataclasses.replace(load_preset(self.preset_path, allow_implausible=True),
+                                     rate_hz=self.rate_hz,
                                      bridge=BridgeSettings(**self.bridge), mismatch=NOMINAL)
         scenario = build(ScenarioSpec(**self.scenario), preset.dt_s)
         faults = dict(self.faults)

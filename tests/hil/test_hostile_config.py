@@ -319,3 +319,82 @@ def test_executor_dask_without_dask_says_the_extra_is_missing(tmp_path, extra):
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert "--executor dask needs dask[distributed]: pip install -e '.[cluster]'" in proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+# ------------------------------------------------------------------- plausibility ranges
+def implausible_preset(tmp_path: Path, plant: str, extra: str = "") -> Path:
+    return write(tmp_path / "imp.yaml", BENCH.replace("plant: {}", f"plant: {plant}") + extra)
+
+
+def test_an_implausible_mass_is_refused_naming_key_range_and_override(capsys, tmp_path):
+    bad = implausible_preset(tmp_path, "{body: {m1_kg: 1.0e+300}}")
+    line = sim(capsys, tmp_path, "--preset", str(bad))
+    assert f"{bad}: plant.body.m1_kg = 1e+300 kg is outside the plausible range" in line
+    assert "[520, 52000] kg" in line and "10x either way" in line
+    assert "--allow-implausible" in line and "allow_implausible: true" in line
+
+
+@pytest.mark.parametrize("plant, key", [
+    ("{actuator: {az: {gear_ratio: 1.0e+6}}}", "plant.actuator.az.gear_ratio"),
+    ("{sensors: {el: {encoder_bits: 4}}}", "plant.sensors.el.encoder_bits"),
+    ("{friction: {el: {viscous_nm_s_rad: 1.0e+9}}}", "plant.friction.el.viscous_nm_s_rad"),
+    ("{actuator: {el: {linkage: {a_m: 100}}}}", "plant.actuator.el.linkage.a_m"),
+])
+def test_other_implausible_parameters_are_refused(capsys, tmp_path, plant, key):
+    bad = implausible_preset(tmp_path, plant)
+    assert f"{bad}: {key} = " in sim(capsys, tmp_path, "--preset", str(bad))
+
+
+def test_allow_implausible_runs_it_and_says_so(capsys, tmp_path):
+    import json
+
+    bad = implausible_preset(tmp_path, "{body: {m1_kg: 60000}}")
+    out = tmp_path / "run"
+    code = main(["sim", "--preset", str(bad), "--allow-implausible", "--duration-s", "0.01",
+                 "--controller", "pid", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "hil: note: allowed implausible value: plant.body.m1_kg = 60000 kg" in err
+    assert json.loads((out / "summary.json").read_text())["ended"] != "config"
+
+
+def test_the_preset_key_allows_it_too_and_must_be_a_boolean(capsys, tmp_path):
+    from hil.config.preset import load_preset
+
+    ok = implausible_preset(tmp_path, "{body: {m1_kg: 60000}}", "allow_implausible: true\n")
+    preset = load_preset(str(ok))
+    assert preset.allow_implausible and preset.plant.body.m1_kg == 60000
+    assert preset.implausible == (preset.implausible[0],)
+    assert preset.implausible[0].startswith("plant.body.m1_kg = 60000 kg is outside")
+    bad = implausible_preset(tmp_path, "{}", "allow_implausible: yes please\n")
+    assert "allow_implausible must be true or false" in sim(capsys, tmp_path, "--preset",
+                                                           str(bad))
+
+
+def test_a_mismatch_that_makes_the_plant_implausible_is_refused(capsys, tmp_path):
+    line = sim(capsys, tmp_path, "--mismatch", "inertia=100")
+    assert "with --mismatch inertia=100, plant.body.m1_kg = 520000 kg is outside" in line
+    sec = write(tmp_path / "mm.yaml", BENCH.replace("plant: {}", "plant: {}\nmismatch: "
+                                                    "{friction: 50}"))
+    line = sim(capsys, tmp_path, "--preset", str(sec))
+    assert f"{sec}: with mismatch: friction=50, plant.friction.az.viscous_nm_s_rad" in line
+
+
+def test_a_sweep_case_that_makes_the_plant_implausible_is_refused(capsys, tmp_path):
+    spec = write(tmp_path / "s.yaml", "grid:\n  mismatch.inertia: [1, 100]\n")
+    line = one_line_error(capsys, "sweep", str(spec), "--dry-run")
+    assert f"{spec}: case 1 (mismatch.inertia=100.0): plant.body.m1_kg" in line
+
+
+def test_a_sweep_on_an_implausible_preset_is_refused_in_one_line(capsys, tmp_path):
+    bad = implausible_preset(tmp_path, "{body: {m2_kg: 1}}")
+    spec = write(tmp_path / "s.yaml", f"fixed: {{preset: {bad}}}\n")
+    line = one_line_error(capsys, "sweep", str(spec), "--dry-run")
+    assert f"{spec}: fixed.preset: {bad}: plant.body.m2_kg = 1 kg" in line
+
+
+@pytest.mark.parametrize("rate", ["1.0e+9", "0.5"])
+def test_a_preset_rate_outside_the_loops_range_is_refused(capsys, tmp_path, rate):
+    bad = write(tmp_path / "r.yaml", BENCH.replace("rate_hz: 1000", f"rate_hz: {rate}"))
+    assert f"{bad}: rate_hz must be in [1, 20000] Hz" in sim(capsys, tmp_path, "--preset",
+                                                              str(bad))

@@ -51,6 +51,7 @@ from typing import Any
 
 from hil.config import scenarios
 from hil.config.mismatch import Mismatch, apply_mismatch, parse_mismatch
+from hil.config.plausibility import check_plant
 from hil.config.preset import Preset, load_preset
 from hil.controllers import registry
 from hil.errors import ConfigError
@@ -283,8 +284,8 @@ def case_from_factors(index: int, values: Mapping[str, Any]) -> Case:
         raise ValueError(f"excitation cannot be read: {exc.strerror or exc}") from None
     case = Case(index=index, mismatch_text=text, scales=scales, files_digest=digest,
                 **{**v, "rate_hz": float(rate), "duration_s": float(duration)})
-    try:
-        case.plant_params()  # a mismatch that makes an invalid plant fails here, not later
+    try:  # a mismatch that makes an invalid or implausible plant fails here, not later
+        check_plant(case.plant_params(), preset.allow_implausible)
     except ConfigError as exc:
         raise ValueError(str(exc).removeprefix("--")) from None
     return case
