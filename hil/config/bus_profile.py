@@ -59,7 +59,7 @@ def load_bus_profile(name_or_path: str) -> BusProfile:
     if isinstance(bitrate, bool) or not isinstance(bitrate, int) or bitrate <= 0:
         raise ConfigError(f"{path}: bitrate must be a positive integer in bit/s, got {bitrate!r}")
     options = data.get("options") or {}
-    if not isinstance(options, dict):
+    if not isinstance(options, dict) or not all(isinstance(k, str) for k in options):
         raise ConfigError(f"{path}: options must be a mapping of can.Bus keyword arguments")
     host_dsp = data.get("host_dsp", "process")
     if host_dsp not in HOST_DSP:

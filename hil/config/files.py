@@ -98,6 +98,8 @@ def load_yaml(path: Path, empty: str | None = None) -> dict[str, Any]:
         data = strict_yaml.parse(text)
     except strict_yaml.DuplicateKeyError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid YAML: nested too deeply") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
@@ -115,9 +117,14 @@ def load_yaml(path: Path, empty: str | None = None) -> dict[str, Any]:
 
 def check_keys(data: dict[str, Any], allowed: set[str], where: str, path: Path) -> None:
     """Reject keys that are not in ``allowed`` (typos must not be silently ignored)."""
+    prefix = f"{where}." if where else ""
+    for key in data:
+        if not isinstance(key, str):
+            raise ConfigError(f"{path}: key {prefix}{key!r} must be a name, got "
+                              f"{type(key).__name__} (expected one of: "
+                              f"{', '.join(sorted(allowed))})")
     unknown = sorted(set(data) - allowed)
     if unknown:
-        prefix = f"{where}." if where else ""
         expected = ", ".join(sorted(allowed))
         raise ConfigError(f"{path}: unknown key {prefix}{unknown[0]} (expected one of: {expected})")
 

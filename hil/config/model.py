@@ -31,6 +31,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from hil.config.files import check_keys
 from hil.controllers.model import DspModel
 from hil.errors import ConfigError
 from plant import actuators, dynamics
@@ -66,10 +67,7 @@ def model_from_section(data: Any, plant_base: str, path: Path) -> DspModel:
         data = {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: model must be a mapping, got {type(data).__name__}")
-    unknown = sorted(set(data) - MODEL_KEYS)
-    if unknown:
-        raise ConfigError(f"{path}: unknown key model.{unknown[0]} (expected one of: "
-                          f"{', '.join(sorted(MODEL_KEYS))})")
+    check_keys(data, MODEL_KEYS, "model", path)
     base = data.get("base", plant_base)
     if base not in BASES:
         raise ConfigError(f"{path}: model.base must be one of {', '.join(BASES)}, got {base!r}")

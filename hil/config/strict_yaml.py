@@ -8,6 +8,7 @@ A merge key (``<<: *base``) still overrides what it merges: that is what merging
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import yaml
@@ -29,7 +30,10 @@ class DuplicateKeyError(yaml.YAMLError):
 
 
 class UniqueKeyLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` whose mappings refuse a duplicate key (:class:`DuplicateKeyError`)."""
+    """``yaml.SafeLoader`` whose mappings refuse a duplicate key (:class:`DuplicateKeyError`)
+    and which reads ``1e300`` and ``5e-4`` as numbers (YAML 1.2; 1.1 wants ``1.0e+300``
+    and left ``m1_kg: 1e300`` a string, refused as "not a number" beside what was meant).
+    """
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         if isinstance(node, yaml.MappingNode):
@@ -47,6 +51,18 @@ class UniqueKeyLoader(yaml.SafeLoader):
                     raise DuplicateKeyError(key, first, line)
                 seen[key] = line
         return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.2's floats: PyYAML's 1.1 pattern needs a dot, so 1e300 stayed a string
+UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                  |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                  |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                  |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
+                  |[-+]?\.(?:inf|Inf|INF)
+                  |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
 
 
 def parse(text: str) -> Any:

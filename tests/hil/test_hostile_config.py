@@ -398,3 +398,45 @@ def test_a_preset_rate_outside_the_loops_range_is_refused(capsys, tmp_path, rate
     bad = write(tmp_path / "r.yaml", BENCH.replace("rate_hz: 1000", f"rate_hz: {rate}"))
     assert f"{bad}: rate_hz must be in [1, 20000] Hz" in sim(capsys, tmp_path, "--preset",
                                                               str(bad))
+
+
+# ------------------------------------------------------------- odd YAML that parses fine
+@pytest.mark.parametrize("content, words", [
+    ("1: a\nb: c\n", "key 1 must be a name, got int"),
+    ("controllers:\n  pid: {}\n  5: {}\n  x: {}\n", "key controllers.5 must be a name"),
+    ("model: {1: 2, base: bench}\ncontrollers: {pid: {}}\n", "key model.1 must be a name"),
+    ("a: " + "[" * 100_000 + "]" * 100_000 + "\n", "nested too deeply"),
+    ("? [a, b]\n: 1\n", "not valid YAML"),
+    ("rate_hz: !!python/object:os.system echo\n", "not valid YAML"),
+])
+def test_odd_yaml_structures_are_one_line(capsys, tmp_path, content, words):
+    bad = write(tmp_path / "p.yaml", content)
+    assert words in sim(capsys, tmp_path, "--preset", str(bad))
+
+
+def test_a_bus_profile_with_non_name_options_is_one_line(capsys, tmp_path):
+    bad = write(tmp_path / "b.yaml", "interface: virtual\nchannel: x\noptions: {1: 2}\n")
+    assert "options must be a mapping of can.Bus keyword arguments" in one_line_error(
+        capsys, "loop", "--bus", str(bad), "--out", str(tmp_path / "o"))
+
+
+def test_exponent_floats_are_numbers_as_in_yaml_1_2(capsys, tmp_path):
+    """``m1_kg: 1e300`` (the issue's words) reaches the plausibility check: PyYAML's 1.1
+    floats need a dot, so it used to be the string '1e300'."""
+    from hil.config import strict_yaml
+
+    assert strict_yaml.parse("a: 1e300\nb: -5E-4\nc: 1e3x\nd: '1e3'\ne: 7\n") == {
+        "a": 1e300, "b": -5e-4, "c": "1e3x", "d": "1e3", "e": 7}
+    bad = write(tmp_path / "p.yaml", BENCH.replace("plant: {}", "plant: {body: {m1_kg: 1e300}}"))
+    assert "plant.body.m1_kg = 1e+300 kg is outside the plausible range" in sim(
+        capsys, tmp_path, "--preset", str(bad))
+
+
+def test_a_merge_key_still_overrides_what_it_merges():
+    from hil.config import strict_yaml
+
+    text = "base: &b {Kp: 1, Ki: 2}\npid:\n  <<: *b\n  Kp: 3\n"
+    assert strict_yaml.parse(text)["pid"] == {"Kp": 3, "Ki": 2}
+    with pytest.raises(strict_yaml.DuplicateKeyError) as exc:
+        strict_yaml.parse("pid:\n  <<: {Kp: 1}\n  Kp: 3\n  Kp: 4\n")
+    assert (exc.value.first_line, exc.value.line) == (3, 4)
