@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from operator import attrgetter
 from typing import Any
 
 from plant.params import ParamError, PlantParams
@@ -162,15 +163,6 @@ class ImplausibleError(ParamError):
         self.findings = found
 
 
-def _get(params: PlantParams, dotted: str) -> Any:
-    obj: Any = params
-    for part in dotted.split("."):
-        if obj is None:
-            return None
-        obj = getattr(obj, part)
-    return obj
-
-
 def _expand(key: str) -> Iterator[str]:
     if "*" in key:
         for axis in AXES:
@@ -179,15 +171,21 @@ def _expand(key: str) -> Iterator[str]:
         yield key
 
 
+#: (row, its condition's getter or None, [(key, getter)]): read once per case of a sweep,
+#: so the dotted keys are resolved here, not per call
+_CHECKS = tuple((row, attrgetter(row.when) if row.when else None,
+                 tuple((key, attrgetter(key)) for key in _expand(row.key))) for row in RANGES)
+
+
 def findings(params: PlantParams) -> list[Finding]:
     """Every parameter of ``params`` outside its range, in :data:`RANGES` order."""
     out = []
-    for row in RANGES:
-        if row.when is not None and not _get(params, row.when):
+    for row, when, keys in _CHECKS:
+        if when is not None and not when(params):
             continue
-        for key in _expand(row.key):
-            value = _get(params, key)
-            if value is not None and not row.holds(value):
+        for key, get in keys:
+            value = get(params)
+            if not row.holds(value):
                 out.append(Finding(key, float(value), row))
     return out
 

@@ -4,6 +4,7 @@ override honoured, and docs/plant.md's table the module's own."""
 from __future__ import annotations
 
 import math
+from operator import attrgetter
 from pathlib import Path
 
 import pytest
@@ -66,7 +67,7 @@ def test_every_row_names_a_real_parameter_and_holds_the_bench_value():
     for row in plausible.RANGES:
         for key in keys_of(row):
             params = params_from_dict(overlay(*enabling(row)))
-            value = plausible._get(params, key)
+            value = attrgetter(key)(params)
             assert isinstance(value, (int, float)), key
             assert row.holds(value), (key, value, row.describe())
 

@@ -59,7 +59,7 @@ __all__ = ["DISTRIBUTIONS", "MAX_CASES", "Sample", "SweepSpec", "load_spec"]
 
 SPEC_KEYS = {"sweep", "description", "chunk_size", "engine", "fixed", "grid", "sample"}
 SAMPLE_KEYS = {"n", "seed", "factors"}
-MAX_CASES = 5_000_000  # docs/sweep.md: about 540 B and 70 us per case to expand (measured)
+MAX_CASES = 5_000_000  # docs/sweep.md: about 540 B and 80 us per case to expand (measured)
 #: what the message of a spec without factors says it needs
 NEEDS = ("a sweep spec needs grid:, sample: or fixed: with at least one factor; "
          "configs/sweeps/smoke.yaml is one")
