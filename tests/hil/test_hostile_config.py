@@ -440,3 +440,16 @@ def test_a_merge_key_still_overrides_what_it_merges():
     with pytest.raises(strict_yaml.DuplicateKeyError) as exc:
         strict_yaml.parse("pid:\n  <<: {Kp: 1}\n  Kp: 3\n  Kp: 4\n")
     assert (exc.value.first_line, exc.value.line) == (3, 4)
+
+
+@pytest.mark.parametrize("dist, words", [
+    ("integers: [0, 1000000000000000000000000000000]", "both within int64"),
+    ("uniform: [0, .inf]", "of finite numbers"),
+    ("uniform: [-1.0e+308, 1.0e+308]", "high - low finite"),
+    ("normal: [0, .inf]", "of finite numbers"),
+    ("loguniform: [1.0e-300, .inf]", "of finite numbers"),
+])
+def test_a_distribution_numpy_cannot_draw_from_is_one_line(capsys, tmp_path, dist, words):
+    bad = write(tmp_path / "s.yaml", f"sample:\n  n: 3\n  factors:\n    seed: {{{dist}}}\n")
+    line = one_line_error(capsys, "sweep", str(bad), "--dry-run")
+    assert f"{bad}: sample.factors.seed." in line and words in line

@@ -70,13 +70,16 @@ def _pair(v: Any, what: str) -> tuple[float, float]:
     if (not isinstance(v, list) or len(v) != 2
             or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)):
         raise ValueError(f"must be {what}, got {v!r}")
+    if not all(math.isfinite(x) for x in v):
+        raise ValueError(f"must be {what} of finite numbers, got {v!r}")
     return float(v[0]), float(v[1])
 
 
 def _uniform(v: Any) -> Callable[[np.random.Generator, int], list[Any]]:
     lo, hi = _pair(v, "[low, high]")
-    if not lo <= hi:
-        raise ValueError(f"must be [low, high] with low <= high, got {v!r}")
+    if not lo <= hi or not math.isfinite(hi - lo):
+        raise ValueError(f"must be [low, high] with low <= high (and high - low finite), "
+                         f"got {v!r}")
     return lambda rng, n: rng.uniform(lo, hi, n).tolist()
 
 
@@ -97,8 +100,10 @@ def _normal(v: Any) -> Callable[[np.random.Generator, int], list[Any]]:
 
 def _integers(v: Any) -> Callable[[np.random.Generator, int], list[Any]]:
     if not (isinstance(v, list) and len(v) == 2 and all(
-            isinstance(x, int) and not isinstance(x, bool) for x in v) and v[0] < v[1]):
-        raise ValueError(f"must be [low, high) integers with low < high, got {v!r}")
+            isinstance(x, int) and not isinstance(x, bool) for x in v) and v[0] < v[1]
+            and -2**63 <= v[0] and v[1] <= 2**63 - 1):
+        raise ValueError(f"must be [low, high) integers with low < high, both within int64, "
+                         f"got {v!r}")
     return lambda rng, n: rng.integers(v[0], v[1], n).tolist()
 
 
@@ -287,7 +292,10 @@ def _sample(path: Path, d: Any, taken: dict[str, str], grid_cases: int) -> Sampl
             draw = DISTRIBUTIONS[kind](args)
         except ValueError as exc:
             raise _err(path, f"{key}.{kind}", exc) from None
-        drawn = draw(rng, n)
+        try:
+            drawn = draw(rng, n)
+        except (ValueError, OverflowError) as exc:  # numpy's own refusal, as one line
+            raise ConfigError(f"{path}: {key}.{kind}: cannot draw from {args!r}: {exc}") from None
         out = []
         for i, x in enumerate(drawn):
             try:
