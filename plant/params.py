@@ -403,6 +403,11 @@ def _field_class(cls: type, name: str) -> type | None:
     return None
 
 
+def _optional(cls: type, name: str) -> bool:
+    """Field ``name`` of ``cls`` may be None (``X | None``)."""
+    return type(None) in typing.get_args(typing.get_type_hints(cls)[name])
+
+
 def _build(cls: type, base: Any, d: Any, path: str) -> Any:
     if not isinstance(d, dict):
         raise ParamError(path, f"must be a mapping, got {d!r}")
@@ -413,14 +418,16 @@ def _build(cls: type, base: Any, d: Any, path: str) -> Any:
         if key not in names:
             raise ParamError(dotted, f"is not a known key (expected one of {', '.join(names)})")
         sub = _field_class(cls, key)
-        if sub is not None and (value is None or isinstance(value, dict)):
-            if value is None:
-                changes[key] = None
-                continue
+        if sub is None:
+            changes[key] = value
+        elif isinstance(value, dict):
             cur = getattr(base, key) if base is not None else None
             changes[key] = _build(sub, cur, value, dotted)
-        else:
-            changes[key] = value
+        elif value is None and _optional(cls, key):
+            changes[key] = None  # e.g. linkage: null, the ideal joint-torque source
+        else:  # a section given as a number, a list, ...: it would fail far from here
+            none = " or null" if _optional(cls, key) else ""
+            raise ParamError(dotted, f"must be a mapping{none}, got {value!r}")
     try:
         if base is None:
             return cls(**changes)

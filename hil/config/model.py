@@ -69,7 +69,7 @@ def model_from_section(data: Any, plant_base: str, path: Path) -> DspModel:
         raise ConfigError(f"{path}: model must be a mapping, got {type(data).__name__}")
     check_keys(data, MODEL_KEYS, "model", path)
     base = data.get("base", plant_base)
-    if base not in BASES:
+    if not isinstance(base, str) or base not in BASES:
         raise ConfigError(f"{path}: model.base must be one of {', '.join(BASES)}, got {base!r}")
     derived = model_from_plant(BASES[base])
     overrides = {k: tuple(v) if isinstance(v, list) else v

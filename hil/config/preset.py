@@ -138,7 +138,7 @@ def load_preset(name_or_path: str, allow_implausible: bool = False) -> Preset:
 
     base_name = data.get("plant_base", "bench")
     bases = {"bench": plant_params.BENCH, "paper": plant_params.PAPER}
-    if base_name not in bases:
+    if not isinstance(base_name, str) or base_name not in bases:
         raise ConfigError(f"{path}: plant_base must be one of bench, paper; got {base_name!r}")
     plant_over = data.get("plant") or {}
     if not isinstance(plant_over, dict):

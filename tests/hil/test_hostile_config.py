@@ -453,3 +453,26 @@ def test_a_distribution_numpy_cannot_draw_from_is_one_line(capsys, tmp_path, dis
     bad = write(tmp_path / "s.yaml", f"sample:\n  n: 3\n  factors:\n    seed: {{{dist}}}\n")
     line = one_line_error(capsys, "sweep", str(bad), "--dry-run")
     assert f"{bad}: sample.factors.seed." in line and words in line
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ("plant: {}", "plant: {body: 5}", "plant.body must be a mapping, got 5"),
+    ("plant: {}", "plant: {body: null}", "plant.body must be a mapping, got None"),
+    ("plant: {}", "plant: {friction: {az: [1]}}", "plant.friction.az must be a mapping"),
+    ("plant: {}", "plant: {actuator: {el: {linkage: 3}}}",
+     "plant.actuator.el.linkage must be a mapping or null, got 3"),
+    ("plant: {}", "plant: {actuator: {az: {backlash: true}}}",
+     "plant.actuator.az.backlash must be a mapping"),
+    ("model: {base: bench}", "model: {base: [1]}", "model.base must be one of"),
+    ("plant_base: bench", "plant_base: [bench]", "plant_base must be one of"),
+])
+def test_a_section_of_the_wrong_shape_is_one_line(capsys, tmp_path, old, new, words):
+    assert old in BENCH
+    bad = write(tmp_path / "p.yaml", BENCH.replace(old, new))
+    assert words in sim(capsys, tmp_path, "--preset", str(bad))
+
+
+def test_linkage_null_is_still_the_ideal_joint():
+    from hil.config.preset import load_preset
+
+    assert load_preset("paper-literal").plant.actuator.el.linkage is None
