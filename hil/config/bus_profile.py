@@ -66,6 +66,9 @@ def load_bus_profile(name_or_path: str) -> BusProfile:
         raise ConfigError(
             f"{path}: host_dsp must be one of {', '.join(HOST_DSP)}, got {host_dsp!r}"
         )
+    echoes_own = data.get("echoes_own", False)
+    if not isinstance(echoes_own, bool):
+        raise ConfigError(f"{path}: echoes_own must be true or false, got {echoes_own!r}")
     return BusProfile(
         name=path.stem,
         interface=interface,
@@ -74,5 +77,5 @@ def load_bus_profile(name_or_path: str) -> BusProfile:
         options=dict(options),
         path=path,
         host_dsp=host_dsp,
-        echoes_own=bool(data.get("echoes_own", False)),
+        echoes_own=echoes_own,
     )

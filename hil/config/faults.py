@@ -37,6 +37,7 @@ class FaultSpec:
     dsp_kill_at_s: float | None = None
 
     def __post_init__(self) -> None:
+        self._check_types()
         for name in ("drop", "delay", "duplicate", "corrupt"):
             p = getattr(self, name)
             if not 0.0 <= p <= 1.0:
@@ -56,6 +57,27 @@ class FaultSpec:
             at = getattr(self, name)
             if at is not None and not (math.isfinite(at) and at >= 0):
                 raise ConfigError(f"--faults {name} is a time in the run, >= 0 s, got {at:g}")
+
+    def _check_types(self) -> None:
+        """Numbers where numbers are meant (a YAML file can hand any type: ``seed: x`` was
+        taken, ``drop: x`` failed on Python's own comparison message)."""
+        def real(v: Any) -> bool:
+            return not isinstance(v, bool) and isinstance(v, (int, float))
+
+        for name in ("drop", "delay", "duplicate", "corrupt", "dsp_stall_for_s"):
+            if not real(getattr(self, name)):
+                raise ConfigError(f"--faults {name} must be a number, got {getattr(self, name)!r}")
+        for name in ("dsp_stall_at_s", "dsp_kill_at_s"):
+            at = getattr(self, name)
+            if at is not None and not real(at):
+                raise ConfigError(f"--faults {name} must be a time in s, got {at!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ConfigError(f"--faults seed must be an integer, got {self.seed!r}")
+        ticks = self.delay_ticks
+        if (not isinstance(ticks, tuple) or len(ticks) != 2
+                or not all(isinstance(t, int) and not isinstance(t, bool) for t in ticks)):
+            raise ConfigError(f"--faults delay_ticks must be N or N-M ticks (integers), got "
+                              f"{ticks!r}")
 
     @property
     def on_bus(self) -> bool:
@@ -77,7 +99,9 @@ def parse_faults(text: str | None) -> FaultSpec:
     for key, value in key_values(text, "--faults", known):
         try:
             if key == "delay_ticks":
-                lo, _, hi = value.partition("-")
+                lo, sep, hi = value.partition("-")
+                if sep and not hi.strip():
+                    raise ValueError(value)  # "5-": the upper end is missing
                 kwargs[key] = (int(lo), int(hi or lo))
             elif key == "direction":
                 kwargs[key] = value.strip()
@@ -97,6 +121,12 @@ def _faults_from_yaml(path_text: str) -> FaultSpec:
     if "delay_ticks" in data:
         ticks = data["delay_ticks"]
         data["delay_ticks"] = tuple(ticks) if isinstance(ticks, list) else (ticks, ticks)
+        if isinstance(ticks, str):  # the flag's N-M, written in the file
+            try:
+                lo, _, hi = ticks.partition("-")
+                data["delay_ticks"] = (int(lo), int(hi or lo))
+            except ValueError:
+                pass  # refused, with the value, by FaultSpec
     try:
         return FaultSpec(**data)
     except (TypeError, ValueError) as exc:

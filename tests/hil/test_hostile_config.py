@@ -476,3 +476,32 @@ def test_linkage_null_is_still_the_ideal_joint():
     from hil.config.preset import load_preset
 
     assert load_preset("paper-literal").plant.actuator.el.linkage is None
+
+
+@pytest.mark.parametrize("content, words", [
+    ("drop: x\n", "drop must be a number, got 'x'"),
+    ("delay_ticks: a\n", "delay_ticks must be N or N-M ticks"),
+    ("delay_ticks: [1, 2, 3]\n", "delay_ticks must be N or N-M ticks"),
+    ("dsp_stall_at_s: x\n", "dsp_stall_at_s must be a time in s, got 'x'"),
+    ("seed: x\n", "seed must be an integer, got 'x'"),
+    ("seed: 1.5\n", "seed must be an integer, got 1.5"),
+])
+def test_a_fault_file_of_the_wrong_types_names_the_key(capsys, tmp_path, content, words):
+    bad = write(tmp_path / "f.yaml", content)
+    line = one_line_error(capsys, "loop", "--faults", str(bad), "--out", str(tmp_path / "o"))
+    assert f"{bad}: {words}" in line
+
+
+def test_fault_delay_ticks_as_text_in_a_file_and_a_flag_without_its_end(capsys, tmp_path):
+    from hil.config.faults import parse_faults
+
+    path = write(tmp_path / "f.yaml", "delay_ticks: 2-4\n")
+    assert parse_faults(str(path)).delay_ticks == (2, 4)
+    assert "--faults: delay_ticks needs a number, got '5-'" in one_line_error(
+        capsys, "loop", "--faults", "delay_ticks=5-", "--out", str(tmp_path / "o"))
+
+
+def test_a_bus_profile_echoes_own_must_be_a_boolean(capsys, tmp_path):
+    bad = write(tmp_path / "b.yaml", "interface: virtual\nchannel: x\nechoes_own: x\n")
+    assert f"{bad}: echoes_own must be true or false, got 'x'" in one_line_error(
+        capsys, "loop", "--bus", str(bad), "--out", str(tmp_path / "o"))
