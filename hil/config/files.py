@@ -2,7 +2,9 @@
 
 Files are looked up by name in ``configs/<kind>/`` (``HIL_CONFIG_DIR`` overrides the folder)
 or taken as a path when the argument contains a ``/`` or ends in ``.yaml``. Every error
-names the file (and the line, for a YAML syntax error).
+names the file (and the line, for a YAML syntax error or a key given twice): a directory,
+an unreadable file, UTF-16/32 or binary content, a top level that is not a mapping, keys
+that are not names. The YAML itself is read by hil/config/strict_yaml.py.
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
 """Issue 26: no traceback on any configuration input. Every hostile preset, bus profile,
-fault/mismatch file, ``key=value`` flag and sweep spec goes through the real command line
+fault/mismatch file, ``key=value`` flag and sweep spec (the sweep's own inputs:
+tests/campaign/test_hostile_sweep.py) goes through the real command line
 (``hil.cli.main.main``, in process: an exception that escapes it fails the test; a few
 through ``python -m hil`` too) and must give exactly one line on stderr, ``hil: error:``,
 exit code 2, naming the file or flag and what was expected."""
@@ -14,34 +15,7 @@ from pathlib import Path
 import pytest
 
 from hil.cli.main import main
-
-REPO = Path(__file__).resolve().parents[2]
-BENCH = (REPO / "configs" / "presets" / "bench.yaml").read_text(encoding="utf-8")
-
-
-def one_line_error(capsys: pytest.CaptureFixture[str], *argv: str) -> str:
-    """Run ``hil ARGV`` in process; assert exit 2 and one ``hil: error:`` line; return it."""
-    code = main(list(argv))
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert code == 2, err
-    assert len(lines) == 1, err
-    assert lines[0].startswith("hil: error: "), lines[0]
-    return lines[0]
-
-
-def sim(capsys: pytest.CaptureFixture[str], tmp_path: Path, *argv: str) -> str:
-    return one_line_error(capsys, "sim", "--duration-s", "0.01", "--out",
-                          str(tmp_path / "out"), *argv)
-
-
-def write(path: Path, data: str | bytes) -> Path:
-    if isinstance(data, bytes):
-        path.write_bytes(data)
-    else:
-        path.write_text(data, encoding="utf-8")
-    return path
-
+from tests.hil.hostile_cli import BENCH, one_line_error, sim, write
 
 # ------------------------------------------------------------------ files that are not YAML
 NOT_TEXT = {
@@ -202,125 +176,6 @@ def test_a_preset_without_the_chosen_controller_says_so(capsys, tmp_path):
     assert "controllers.smc_rbf is not in the preset (it gives pid)" in line
 
 
-# ----------------------------------------------------------------------------- sweep inputs
-SMOKE = str(REPO / "configs" / "sweeps" / "smoke.yaml")
-
-
-@pytest.mark.parametrize("content, words", [
-    ("", "the file is empty"),
-    ("# nothing\n", "the file is empty"),
-    ("{}\n", "the spec has no factors"),
-    ("sweep: x\ndescription: nothing to vary\n", "the spec has no factors"),
-    ("grid: {}\nsample:\n", "the spec has no factors"),
-])
-def test_an_empty_sweep_spec_is_refused(capsys, tmp_path, content, words):
-    bad = write(tmp_path / "s.yaml", content)
-    for extra in ([], ["--dry-run"]):
-        line = one_line_error(capsys, "sweep", str(bad), "--out", str(tmp_path / "o"), *extra)
-        assert f"{bad}: {words}" in line and "grid:, sample: or fixed:" in line
-    assert not (tmp_path / "o").exists()  # refused before the campaign directory
-
-
-@pytest.mark.parametrize("content, words", [
-    ("sample:\n  n: 1000000000000\n  factors: {seed: {integers: [0, 10]}}\n",
-     "sample.n is 1000000000000, more than a campaign's 5000000 cases"),
-    ("grid: {controller: [pid, smc]}\n"
-     "sample:\n  n: 3000000\n  factors: {seed: {integers: [0, 10]}}\n",
-     "sample.n is 3000000 x 2 grid points = 6000000 cases"),
-    ("grid:\n  seed: {range: [0, 1000000000000]}\n", "grid.seed.range has 1000000000000 levels"),
-    ("grid:\n  speed_kmh: {linspace: [1, 100, 1000000000000]}\n",
-     "grid.speed_kmh.linspace has 1000000000000 levels"),
-    ("grid:\n  seed: {range: [0, 3000]}\n  rate_hz: {range: [1, 3000]}\n",
-     "the grid expands to 8997000 cases"),
-    ("grid:\n  seed: {range: [0, 10, 0]}\n", "step not 0"),
-])
-def test_a_sweep_too_large_is_refused_before_anything_is_allocated(capsys, tmp_path, content,
-                                                                   words):
-    import tracemalloc
-
-    bad = write(tmp_path / "s.yaml", content)
-    tracemalloc.start()
-    try:
-        line = one_line_error(capsys, "sweep", str(bad), "--dry-run")
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    assert str(bad) in line and words in line
-    assert peak < 50e6  # refused on its counts: nothing of its size was built
-
-
-def test_a_sweep_dry_run_holds_no_case_list(monkeypatch, capsys):
-    """--dry-run counts the cases one at a time: it never asks for the whole list."""
-    from hil.campaign.sweep import spec as spec_mod
-
-    def no_list(self):  # noqa: ANN001, ANN202
-        raise AssertionError("the dry run built the whole case list")
-
-    monkeypatch.setattr(spec_mod.SweepSpec, "cases", no_list)
-    monkeypatch.setattr(spec_mod.SweepSpec, "points", no_list)
-    assert main(["sweep", SMOKE, "--dry-run", "--kernel", "numpy"]) == 0
-    assert "60 cases (smc_rbf 20, smc 20, pid 20) in 12 chunks" in capsys.readouterr().out
-
-
-def test_the_dry_run_counts_what_the_run_plans():
-    """The streamed count of chunks is plan_chunks' for every grouping of the cases."""
-    from hil.campaign.sweep import campaign
-    from hil.campaign.sweep.spec import load_spec
-
-    spec = load_spec(SMOKE)
-    cases = spec.cases()
-    for chunk_size in (1, 3, 7, 19, 20, 500):
-        planned = campaign.plan_chunks(cases, chunk_size)
-        sizes = {}
-        for c in cases:
-            key = campaign.group_key(c)
-            sizes[key] = sizes.get(key, 0) + 1
-        streamed = sum(-(-n // campaign._chunk_length(n, chunk_size)) for n in sizes.values())
-        assert streamed == len(planned), chunk_size
-        assert max(len(ch) for ch in planned) <= chunk_size
-
-
-@pytest.mark.parametrize("workers", ["0", "-2"])
-def test_sweep_workers_below_one_is_refused(capsys, tmp_path, workers):
-    for extra in ([], ["--dry-run"]):
-        line = one_line_error(capsys, "sweep", SMOKE, "--workers", workers, "--out",
-                              str(tmp_path / "o"), *extra)
-        assert f"--workers must be >= 1, got {workers}" in line
-    assert not (tmp_path / "o").exists()
-
-
-def test_sweep_scheduler_without_dask_is_refused_on_a_dry_run(capsys):
-    line = one_line_error(capsys, "sweep", SMOKE, "--scheduler", "tcp://127.0.0.1:1",
-                          "--dry-run")
-    assert "--scheduler needs --executor dask" in line
-
-
-HIDE_DASK = """
-import importlib.abc, sys
-class Hide(importlib.abc.MetaPathFinder):
-    def find_spec(self, name, path=None, target=None):
-        if name.split(".")[0] in ("dask", "distributed"):
-            raise ImportError(f"No module named {name!r} (hidden by the test)")
-        return None
-sys.meta_path.insert(0, Hide())
-for m in [m for m in sys.modules if m.split(".")[0] in ("dask", "distributed")]:
-    del sys.modules[m]
-from hil.cli.main import main
-sys.exit(main(sys.argv[1:]))
-"""
-
-
-@pytest.mark.parametrize("extra", [["--dry-run"], []])
-def test_executor_dask_without_dask_says_the_extra_is_missing(tmp_path, extra):
-    proc = subprocess.run([sys.executable, "-c", HIDE_DASK, "sweep", SMOKE, "--executor",
-                           "dask", "--out", str(tmp_path / "o"), *extra],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2, proc.stderr
-    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
-    assert "--executor dask needs dask[distributed]: pip install -e '.[cluster]'" in proc.stderr
-    assert not (tmp_path / "o").exists()
-
-
 # ------------------------------------------------------------------- plausibility ranges
 def implausible_preset(tmp_path: Path, plant: str, extra: str = "") -> Path:
     return write(tmp_path / "imp.yaml", BENCH.replace("plant: {}", f"plant: {plant}") + extra)
@@ -380,19 +235,6 @@ def test_a_mismatch_that_makes_the_plant_implausible_is_refused(capsys, tmp_path
     assert f"{sec}: with mismatch: friction=50, plant.friction.az.viscous_nm_s_rad" in line
 
 
-def test_a_sweep_case_that_makes_the_plant_implausible_is_refused(capsys, tmp_path):
-    spec = write(tmp_path / "s.yaml", "grid:\n  mismatch.inertia: [1, 100]\n")
-    line = one_line_error(capsys, "sweep", str(spec), "--dry-run")
-    assert f"{spec}: case 1 (mismatch.inertia=100.0): plant.body.m1_kg" in line
-
-
-def test_a_sweep_on_an_implausible_preset_is_refused_in_one_line(capsys, tmp_path):
-    bad = implausible_preset(tmp_path, "{body: {m2_kg: 1}}")
-    spec = write(tmp_path / "s.yaml", f"fixed: {{preset: {bad}}}\n")
-    line = one_line_error(capsys, "sweep", str(spec), "--dry-run")
-    assert f"{spec}: fixed.preset: {bad}: plant.body.m2_kg = 1 kg" in line
-
-
 @pytest.mark.parametrize("rate", ["1.0e+9", "0.5"])
 def test_a_preset_rate_outside_the_loops_range_is_refused(capsys, tmp_path, rate):
     bad = write(tmp_path / "r.yaml", BENCH.replace("rate_hz: 1000", f"rate_hz: {rate}"))
@@ -440,19 +282,6 @@ def test_a_merge_key_still_overrides_what_it_merges():
     with pytest.raises(strict_yaml.DuplicateKeyError) as exc:
         strict_yaml.parse("pid:\n  <<: {Kp: 1}\n  Kp: 3\n  Kp: 4\n")
     assert (exc.value.first_line, exc.value.line) == (3, 4)
-
-
-@pytest.mark.parametrize("dist, words", [
-    ("integers: [0, 1000000000000000000000000000000]", "both within int64"),
-    ("uniform: [0, .inf]", "of finite numbers"),
-    ("uniform: [-1.0e+308, 1.0e+308]", "high - low finite"),
-    ("normal: [0, .inf]", "of finite numbers"),
-    ("loguniform: [1.0e-300, .inf]", "of finite numbers"),
-])
-def test_a_distribution_numpy_cannot_draw_from_is_one_line(capsys, tmp_path, dist, words):
-    bad = write(tmp_path / "s.yaml", f"sample:\n  n: 3\n  factors:\n    seed: {{{dist}}}\n")
-    line = one_line_error(capsys, "sweep", str(bad), "--dry-run")
-    assert f"{bad}: sample.factors.seed." in line and words in line
 
 
 @pytest.mark.parametrize("old, new, words", [
