@@ -44,7 +44,7 @@ class BusProfile:
 def load_bus_profile(name_or_path: str) -> BusProfile:
     """Read and validate ``configs/buses/<name>.yaml`` (or a path)."""
     path = resolve("buses", name_or_path)
-    data = load_yaml(path)
+    data = load_yaml(path, empty="the bus profile is empty (it needs interface: and channel:)")
     check_keys(data, PROFILE_KEYS, "", path)
     for key in ("interface", "channel"):
         if not isinstance(data.get(key), (str, int)) or data.get(key) == "":
@@ -59,13 +59,16 @@ def load_bus_profile(name_or_path: str) -> BusProfile:
     if isinstance(bitrate, bool) or not isinstance(bitrate, int) or bitrate <= 0:
         raise ConfigError(f"{path}: bitrate must be a positive integer in bit/s, got {bitrate!r}")
     options = data.get("options") or {}
-    if not isinstance(options, dict):
+    if not isinstance(options, dict) or not all(isinstance(k, str) for k in options):
         raise ConfigError(f"{path}: options must be a mapping of can.Bus keyword arguments")
     host_dsp = data.get("host_dsp", "process")
     if host_dsp not in HOST_DSP:
         raise ConfigError(
             f"{path}: host_dsp must be one of {', '.join(HOST_DSP)}, got {host_dsp!r}"
         )
+    echoes_own = data.get("echoes_own", False)
+    if not isinstance(echoes_own, bool):
+        raise ConfigError(f"{path}: echoes_own must be true or false, got {echoes_own!r}")
     return BusProfile(
         name=path.stem,
         interface=interface,
@@ -74,5 +77,5 @@ def load_bus_profile(name_or_path: str) -> BusProfile:
         options=dict(options),
         path=path,
         host_dsp=host_dsp,
-        echoes_own=bool(data.get("echoes_own", False)),
+        echoes_own=echoes_own,
     )
