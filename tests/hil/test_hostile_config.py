@@ -245,7 +245,7 @@ def test_a_preset_rate_outside_the_loops_range_is_refused(capsys, tmp_path, rate
 # ------------------------------------------------------------- odd YAML that parses fine
 @pytest.mark.parametrize("content, words", [
     ("1: a\nb: c\n", "key 1 must be a name, got int"),
-    ("controllers:\n  pid: {}\n  5: {}\n  x: {}\n", "key controllers.5 must be a name"),
+    ("controllers:\n  pid: {}\n  5: {}\n  x: {}\n", "controllers.5: not a controller"),
     ("model: {1: 2, base: bench}\ncontrollers: {pid: {}}\n", "key model.1 must be a name"),
     ("a: " + "[" * 100_000 + "]" * 100_000 + "\n", "nested too deeply"),
     ("? [a, b]\n: 1\n", "not valid YAML"),

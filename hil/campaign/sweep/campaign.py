@@ -147,7 +147,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
             "chunk_size": chunk_size or spec.chunk_size,
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds"), "resumed_with_done": len(cases) - len(todo)}
-    notes = fallback_notes(scalar_fallback(cases, engine))
+    notes = fallback_notes(scalar_fallback((c.controller for c in cases), engine))
     if notes:  # said once: here, in summary.md and on the console (hil sweep)
         meta["notes"] = notes
     (out_dir / META).write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
@@ -249,4 +249,4 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
             "plant_steps": sum(steps.values()), "by_controller": dict(by_controller),
             "rates_plant_steps_per_s": rates, "loop_s": seconds, "roads_s": road_s,
             "estimated_s": (seconds + road_s) / parallel, "workers": workers,
-            "notes": fallback_notes(scalar_fallback(cases, spec.engine))}
+            "notes": fallback_notes(scalar_fallback(by_controller.elements(), spec.engine))}

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -84,16 +84,17 @@ def road_hulls(cases: Sequence[Case], dt_s: float, duration_s: float) -> HullMot
     return HullMotionBatch(t_s, samples)
 
 
-def scalar_fallback(cases: Sequence[Case], engine: str = "batched") -> dict[str, int]:
-    """Controller -> how many of ``cases`` the batched engine runs one by one on the scalar
-    loop, for want of a batched twin (hil/campaign/sweep/batched_registry.py); empty with
-    the scalar engine (every case runs so) or when every controller has a twin."""
+def scalar_fallback(controllers: Iterable[str], engine: str = "batched") -> dict[str, int]:
+    """Controller -> how many of the cases (one controller name per case) the batched
+    engine runs one by one on the scalar loop, for want of a batched twin
+    (hil/campaign/sweep/batched_registry.py); empty with the scalar engine (every case runs
+    so) or when every controller has a twin."""
     if engine != "batched":
         return {}
     out: dict[str, int] = {}
-    for c in cases:
-        if not has_batched_twin(c.controller):
-            out[c.controller] = out.get(c.controller, 0) + 1
+    for name in controllers:
+        if not has_batched_twin(name):
+            out[name] = out.get(name, 0) + 1
     return out
 
 
