@@ -1,8 +1,8 @@
 """One row per tick: the columns of the signals file, the row, and the writer base.
 
 Row k is the plant at t = k*dt_s (before it is stepped with the command of that tick).
-The formats (hil.record.signals_file: CSV; hil.record.columnar: Parquet, MDF 4) write
-these rows through :class:`SignalWriter`'s hooks.
+The formats (hil.record.formats: one module each, CSV, Parquet, MDF 4) write these rows
+through :class:`SignalWriter`'s hooks.
 """
 
 from __future__ import annotations
@@ -46,6 +46,8 @@ COLUMNS: tuple[str, ...] = (
 INDEX = {name: i for i, name in enumerate(COLUMNS)}
 
 Observer = Callable[[Sequence[float]], None]
+DURABLE_EVERY_S = 0.25  # of run (row time): what was written is handed to the OS this often,
+# so a process killed at any moment (SIGKILL, the OOM killer) loses less than 0.5 s of rows
 
 
 def signal_row(
@@ -98,7 +100,9 @@ class SignalWriter:
     (takes the pending rows, hands each to the observers, counts) and a format writes only
     the hooks :meth:`_write` and :meth:`_finish`. The real-time loop appends a tuple per
     tick (cheap) and calls ``flush`` in its slack time; ``close`` flushes whatever is left,
-    so a run that ends on a fault still has every tick it made.
+    so a run that ends on a fault still has every tick it made. Whenever the rows written
+    reach :data:`DURABLE_EVERY_S` of run past the last time, the format's :meth:`_sync`
+    hands what it buffers to the OS (the loop's slack again: flush is where it happens).
     """
 
     def __init__(self, path: Path, observers: Sequence[Observer] = ()) -> None:
@@ -107,6 +111,7 @@ class SignalWriter:
         self._observers = tuple(observers)
         self.rows_written = 0
         self.closed = False
+        self._synced_t_s = -math.inf  # row time of the last hand-over to the OS
 
     def append(self, row: Sequence[float]) -> None:
         self._pending.append(row)
@@ -123,6 +128,10 @@ class SignalWriter:
                 observe(row)
         self._write(rows)
         self.rows_written += n
+        t_s = rows[-1][0]
+        if t_s - self._synced_t_s >= DURABLE_EVERY_S:
+            self._sync()
+            self._synced_t_s = t_s
 
     @property
     def pending(self) -> int:
@@ -138,6 +147,11 @@ class SignalWriter:
             self.flush()
 
     def _write(self, rows: list[Sequence[float]]) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _sync(self) -> None:  # pragma: no cover - abstract
+        """Hand every row written so far to the OS (not fsync: a process's death, not a
+        power cut, is what this survives)."""
         raise NotImplementedError
 
     def _finish(self) -> None:  # pragma: no cover - abstract

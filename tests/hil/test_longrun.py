@@ -17,7 +17,7 @@ from hil.config.bus_profile import load_bus_profile
 from hil.config.faults import FaultSpec
 from hil.config.preset import load_preset
 from hil.loop.clock import FakeClock
-from hil.record import columnar
+from hil.record.formats import mf4, spool
 from hil.record.metrics import RunMetrics
 from hil.record.signals_file import COLUMNS, count_rows, iter_signals, read_signals
 from hil.run import bridge, sim
@@ -50,8 +50,8 @@ def _peak(fn):
 
 @pytest.mark.parametrize("signals", FORMATS)
 def test_hil_sim_memory_is_flat_in_the_run_length(tmp_path, monkeypatch, signals):
-    monkeypatch.setattr(columnar, "CHUNK_ROWS", 500)  # the conversion's chunk, in small
-    monkeypatch.setattr(columnar, "MDF_FRAGMENT_BYTES", 1 << 16)
+    monkeypatch.setattr(spool, "CHUNK_ROWS", 500)  # the conversion's chunk, in small
+    monkeypatch.setattr(mf4, "MDF_FRAGMENT_BYTES", 1 << 16)
     p, short = _step(1.0)
     _, long = _step(10.0)
 
