@@ -48,6 +48,9 @@ from plant import Plant
 LOG_FIRST = 20
 LOG_EVERY = 1000
 MAX_SEND_ERRORS_IN_ROW = 50
+# Rows waiting in memory are lost if the process is killed: the slack writes them once this
+# much run is waiting even before the command is in, the tick itself at twice it.
+PENDING_ROWS_S = 0.1
 
 
 @dataclass
@@ -84,6 +87,8 @@ class PlantSide:
         *,
         idle: Callable[[], None] | None = None,
         on_tick: Callable[[int], None] | None = None,
+        refresh: Callable[[int], None] | None = None,
+        refresh_every_s: float = 0.5,
     ) -> None:
         self.bus = bus
         self.bridge = bridge
@@ -93,6 +98,12 @@ class PlantSide:
         self.on_tick = on_tick
         self.dt_s = plant.dt_s
         self.plant = plant
+        # refresh(k): the running summary.json (hil.run.progress), in the slack, at most
+        # every refresh_every_s of run
+        self._refresh = refresh
+        self._refresh_every = max(1, round(refresh_every_s / plant.dt_s))
+        self._refresh_next_k = self._refresh_every
+        self._rows_bound = max(1, round(PENDING_ROWS_S / plant.dt_s))
         self._tick = PlantTick(plant, reference, plant.dt_s)
         self.receiver = protocol.Receiver(max_delta_counter=bridge.max_delta_counter)
         self.stats = LoopStats()
@@ -312,19 +323,32 @@ class PlantSide:
 
     def _slack_poll(self, timeout_s: float) -> None:
         """The wait between ticks: write the recording once this tick's command is in
-        (or when too much has piled up), one item per call while slack remains; otherwise
-        take frames (and let an inline DSP answer)."""
+        (or when too much has piled up), one item per call while slack remains, then
+        refresh the running summary when due and the slack is ample; otherwise take frames
+        (and let an inline DSP answer)."""
         rec = self.rec
         answered = self.cmd is not None and self.cmd.tick_echo == self.k
         if answered and self._status_due:
             self.send_due_status()
             return
-        if rec.pending and (self._deadline - self.clock.now() > self._flush_margin_s) and (
-            answered or rec.pending > 1000
+        remaining = self._deadline - self.clock.now()
+        if rec.pending and remaining > self._flush_margin_s and (
+            answered or rec.pending > 1000 or rec.signals.pending >= self._rows_bound
         ):
             rec.flush(1)
             return
+        if (self._refresh is not None and self.k >= self._refresh_next_k
+                and remaining > self._refresh_margin_s
+                and ((answered and not rec.pending)
+                     or self.k >= self._refresh_next_k + self._refresh_every)):
+            self._refresh_now()
+            return
         self.poll(timeout_s)
+
+    def _refresh_now(self) -> None:
+        assert self._refresh is not None
+        self._refresh_next_k = self.k + self._refresh_every
+        self._refresh(self.k)
 
     def _stop_requested(self) -> bool:
         return bool(self.stop_reason)
@@ -334,6 +358,7 @@ class PlantSide:
         clock = self.clock
         period = self.dt_s
         self._flush_margin_s = max(0.2 * period, 150e-6)
+        self._refresh_margin_s = max(0.5 * period, 400e-6)  # a refresh: ~0.1 ms measured
         self.send_measurement()
         self._deadline = self._t0
         next_status_line = self._t0 + 1.0
@@ -353,9 +378,9 @@ class PlantSide:
             self.supervisor.check(self._now_s())
             self.advance(late_us)
             self.send_measurement()
-            if self.rec.pending > 4000:
+            if self.rec.pending > 4000 or self.rec.signals.pending >= 2 * self._rows_bound:
                 # no slack for many ticks (a loop that is behind): write anyway, the
-                # recording must stream to disk and memory stay bounded
+                # recording must stream to disk, memory stay bounded and a kill lose little
                 self.rec.flush(400)
             end = clock.now()
             self.stats.work_us.add((end - start) * 1e6)
@@ -393,8 +418,11 @@ class PlantSide:
             self.supervisor.check(k * self.dt_s)
             self.advance(0.0)
             self.send_measurement()
-            if self.rec.pending >= 512:
+            if self.rec.pending >= 512 or self.rec.signals.pending >= self._rows_bound:
                 self.rec.flush()
+            if self._refresh is not None and self.k >= self._refresh_next_k:
+                self.rec.flush()
+                self._refresh_now()
         self.stats.loop_s = self.clock.now() - self._t0
 
     def finish(self) -> None:

@@ -10,7 +10,9 @@ lateness and command round trip with the deadline marked, bridge runs only) and
 The signals file (any format, hil.record.signals_file) is read in chunks, twice: once for
 the row count and the timing columns' range, once for the figures, which draw each
 signal's envelope (min and max per bucket of rows, :data:`POINTS` buckets): memory is flat
-whatever the run's length, and a spike of one tick still shows.
+whatever the run's length, and a spike of one tick still shows. A damaged file is read
+around its bad lines (hil.record.formats.ReadNotes), which report.md and the console name
+(hil.record.notices); a file with no readable row is one line, exit 2.
 """
 
 from __future__ import annotations
@@ -22,8 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from hil.errors import ConfigError
 from hil.record import findings
-from hil.record.signals_file import find_signals, iter_signals
+from hil.record.notices import no_rows_message, signals_notices
+from hil.record.signals_file import ReadNotes, find_signals, iter_signals
 
 AXES = (("az", "azimuth"), ("el", "elevation"))
 POINTS = 4000  # buckets per trace
@@ -86,11 +90,13 @@ def _title(run_dir: Path, summary: dict[str, Any], what: str) -> str:
             f"{summary.get('mode', '')}")
 
 
-def _scan(path: Path) -> tuple[int, dict[str, tuple[float, float]], set[str]]:
-    """Rows, (min, max) of the finite timing values, and the file's columns."""
+def _scan(path: Path,
+          notes: ReadNotes) -> tuple[int, dict[str, tuple[float, float]], set[str]]:
+    """Rows, (min, max) of the finite timing values, and the file's columns; what could
+    not be read goes to ``notes``, and a file with no readable row is a ConfigError."""
     rows, ranges = 0, {n: (math.inf, -math.inf) for n in TIMING}
     have: set[str] = set()
-    for chunk in iter_signals(path, chunk_rows=CHUNK_ROWS, columns=None):
+    for chunk in iter_signals(path, chunk_rows=CHUNK_ROWS, columns=None, notes=notes):
         have = set(chunk)
         rows += len(chunk["t_s"])
         for n in TIMING:
@@ -98,7 +104,17 @@ def _scan(path: Path) -> tuple[int, dict[str, tuple[float, float]], set[str]]:
             if x.size:
                 lo, hi = ranges[n]
                 ranges[n] = (min(lo, float(x.min())), max(hi, float(x.max())))
+    if not rows:
+        raise ConfigError(no_rows_message(path, notes))
     return rows, ranges, have
+
+
+def signals_path(run_dir: Path, summary: dict[str, Any]) -> Path:
+    """The run's signals file, or one line saying there is none."""
+    path = find_signals(run_dir, signals_name(summary))
+    if path is None:
+        raise ConfigError(f"{run_dir}: not a run directory (no signals.csv, .parquet or .mf4)")
+    return path
 
 
 def _zoom_start_s(summary: dict[str, Any]) -> float:
@@ -113,14 +129,15 @@ def _zoom_start_s(summary: dict[str, Any]) -> float:
     return float(step["time_s"] + after) if after is not None else float(w0)
 
 
-def build_figures(run_dir: Path) -> dict[str, Any]:
-    """The figures of ``run_dir`` as matplotlib Figures, by file name (not yet saved)."""
+def build_figures(run_dir: Path, notes: ReadNotes | None = None) -> dict[str, Any]:
+    """The figures of ``run_dir`` as matplotlib Figures, by file name (not yet saved);
+    ``notes`` gets what the signals file held (rows, lines it could not read)."""
     plt = _plt()
     run_dir = Path(run_dir)
     summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
-    path = find_signals(run_dir, signals_name(summary))
-    assert path is not None
-    rows, ranges, have = _scan(path)
+    path = signals_path(run_dir, summary)
+    notes = notes if notes is not None else ReadNotes()
+    rows, ranges, have = _scan(path, notes)
     bucket = max(1, math.ceil(rows / POINTS))
     hull = tuple(n for n in HULL if n in have)
     env = Envelope(bucket, tuple(n for n in PLOTTED if n != "t_s") + hull)
@@ -128,7 +145,8 @@ def build_figures(run_dir: Path) -> dict[str, Any]:
              for n, (lo, hi) in ranges.items() if math.isfinite(lo)}
     counts = {n: np.zeros(BINS, dtype=np.int64) for n in edges}
     hull_moves = False
-    for chunk in iter_signals(path, chunk_rows=max(bucket, CHUNK_ROWS // bucket * bucket)):
+    for chunk in iter_signals(path, chunk_rows=max(bucket, CHUNK_ROWS // bucket * bucket),
+                              notes=ReadNotes()):  # the same bad lines skipped again
         env.add(chunk)
         for n in edges:
             x = chunk[n]
@@ -234,11 +252,11 @@ def _timing_figure(plt: Any, summary: dict[str, Any], edges: dict[str, np.ndarra
     return fig
 
 
-def plot_run(run_dir: Path) -> list[Path]:
-    """Write the figures of ``run_dir``; returns their paths."""
+def plot_run(run_dir: Path, notes: ReadNotes | None = None) -> list[Path]:
+    """Write the figures of ``run_dir``; returns their paths (``notes``: build_figures)."""
     plt = _plt()
     written = []
-    for name, fig in build_figures(run_dir).items():
+    for name, fig in build_figures(run_dir, notes).items():
         path = Path(run_dir) / name
         fig.tight_layout()
         fig.savefig(path, dpi=110)
@@ -247,11 +265,17 @@ def plot_run(run_dir: Path) -> list[Path]:
     return written
 
 
-def markdown_summary(run_dir: Path) -> str:
+def markdown_summary(run_dir: Path, notes: ReadNotes | None = None) -> str:
+    """report.md; ``notes`` (from :func:`plot_run`) puts what the recording lacks first."""
     summary = json.loads((run_dir / "summary.json").read_text())
+    notices = []
+    if notes is not None:
+        notices = signals_notices(summary, signals_path(run_dir, summary), notes)
     lines = [
         f"# Run {run_dir.name}",
         "",
+        *[f"> **{x}**" for x in notices],
+        *([""] if notices else []),
         f"- mode: {summary.get('mode')}, preset: {summary.get('preset')}, scenario: "
         f"{summary.get('scenario')}, controller: {summary.get('controller')}",
         f"- {findings.ended_text(summary).replace('ended=', 'ended: **', 1)}**" + (

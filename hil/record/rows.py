@@ -46,7 +46,7 @@ COLUMNS: tuple[str, ...] = (
 INDEX = {name: i for i, name in enumerate(COLUMNS)}
 
 Observer = Callable[[Sequence[float]], None]
-DURABLE_EVERY_S = 0.25  # of run (row time): what was written is handed to the OS this often,
+DURABLE_EVERY_S = 0.2  # of run (row time): what was written is handed to the OS this often,
 # so a process killed at any moment (SIGKILL, the OOM killer) loses less than 0.5 s of rows
 
 

@@ -40,6 +40,7 @@ from hil.record.recorder import Recorder
 from hil.run import dsp_child, factory
 from hil.run.dsp import EXIT_FAULT, EXIT_INTERRUPTED, EXIT_OK, SoftwareDsp, make_dsp
 from hil.run.interrupt import stop_on_signals
+from hil.run.progress import running_summary
 from hil.run.summary import cut_off, loop_section, plant_counters, run_summary
 
 MODES = ("realtime", "lockstep")
@@ -79,6 +80,10 @@ def run_plant(
     metrics = RunMetrics(scenario, wire_limit_nm=protocol.TORQUE_RANGE_NM[1])
     recorder = Recorder(out_dir, traffic_name, channel=traffic_channel,
                         signals_name=signals_name, observers=(metrics.add,))
+    # summary.json from the start ("ended": "running"), refreshed in the loop's slack: a
+    # process killed outright leaves a directory hil recover makes whole (hil.run.recover)
+    running = running_summary(preset, scenario, out_dir, mode=mode, labels=labels or {},
+                              signals_name=signals_name)
     side: PlantSide | None = None
     wrapped = bus
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -89,7 +94,8 @@ def run_plant(
             wrapped = FaultyBus(bus, faults, tick=lambda: side.k if side else 0)
         plant = factory.make_plant(preset, scenario, seed=seed)
         side = PlantSide(wrapped, plant, scenario.reference, preset.bridge, recorder, clock,
-                         idle=idle, on_tick=on_tick)
+                         idle=idle, on_tick=on_tick,
+                         refresh=lambda k: running.refresh(k, recorder.signals.rows_written))
 
         def request_stop(name: str) -> None:
             assert side is not None

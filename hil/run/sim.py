@@ -32,9 +32,11 @@ from hil.record.signals_file import COLUMNS, signal_writer
 from hil.run import factory
 from hil.run.dsp import EXIT_INTERRUPTED, EXIT_OK
 from hil.run.interrupt import stop_on_signals
+from hil.run.progress import running_summary
 from hil.run.summary import cut_off, plant_counters, run_summary
 
-FLUSH_EVERY = 256  # rows handed to the signals file at a time
+FLUSH_EVERY = 256  # rows handed to the signals file at a time (at most 0.1 s of run: rows
+# still in memory are what a killed process loses)
 
 
 @dataclass
@@ -70,9 +72,18 @@ def run_offline(
     metrics = RunMetrics(scenario, wire_limit_nm=protocol.TORQUE_RANGE_NM[1])
     run_dir = Path(out_dir) if out_dir is not None else None
     writer = None
+    running = None
+    flush_every = max(1, min(FLUSH_EVERY, round(0.1 / dt_s)))
     if run_dir is not None:
         run_dir.mkdir(parents=True, exist_ok=True)
         writer = signal_writer(run_dir / signals_name, observers=(metrics.add,))
+        # summary.json from the start ("ended": "running"), refreshed every 0.5 s of run
+        # between ticks: what hil recover needs after a kill (hil.run.recover)
+        running = running_summary(preset, scenario, run_dir, mode="offline",
+                                  labels={"controller": controller_name},
+                                  signals_name=signals_name, quantize_wire=quantize_wire,
+                                  seed=seed)
+    refresh_at = running.every_ticks if running is not None else n_ticks + 1
     observe = metrics.add if writer is None else None
     rows: list[tuple[float, ...]] | None = [] if keep_signals else None
     stop: list[str] = []
@@ -89,8 +100,12 @@ def run_offline(
                     rows.append(row)
                 if writer is not None:
                     writer.append(row)
-                    if writer.pending >= FLUSH_EVERY:
+                    if writer.pending >= flush_every:
                         writer.flush()
+                    if k >= refresh_at and running is not None:
+                        writer.flush()
+                        running.refresh(k + 1, writer.rows_written)
+                        refresh_at = running.next_tick
                 elif observe is not None:
                     observe(row)
             else:
