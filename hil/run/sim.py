@@ -102,7 +102,7 @@ def run_offline(
                     writer.append(row)
                     if writer.pending >= flush_every:
                         writer.flush()
-                    if k >= refresh_at and running is not None:
+                    if k + 1 >= refresh_at and running is not None:  # k + 1 ticks made
                         writer.flush()
                         running.refresh(k + 1, writer.rows_written)
                         refresh_at = running.next_tick
