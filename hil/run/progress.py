@@ -81,6 +81,14 @@ class RunningSummary:
         }, "ended": "running"})
 
 
+    def crashed(self, ticks: int, exc: BaseException, **sections: Any) -> None:
+        """The run ended on an exception its process caught: summary.json says so
+        (``"ended": "fault"``, ``"cause"`` kind ``crash``) instead of "running"."""
+        write_json(self.path, {**self.head, **sections, "ticks": ticks, "cause": {
+            "kind": "crash", "t_s": ticks * self.dt_s,
+            "detail": f"{type(exc).__name__}: {exc}"}, "ended": "fault", "exit_code": 1})
+
+
 def running_summary(preset: Preset, scenario: Scenario, out_dir: Path, *, mode: str,
                     labels: dict[str, Any], signals_name: str,
                     **sections: Any) -> RunningSummary:

@@ -111,6 +111,12 @@ def run_offline(
             else:
                 k = n_ticks
             loop_s = time.perf_counter() - wall0
+        except Exception as exc:
+            if writer is not None and running is not None:
+                writer.close()  # every row made, then a summary that is not "running"
+                running.crashed(k, exc, metrics=metrics.result(), plant=plant_counters(plant),
+                                cut_off=cut_off(scenario, k, dt_s))
+            raise
         finally:
             if writer is not None:
                 writer.close()

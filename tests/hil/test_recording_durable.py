@@ -197,3 +197,26 @@ def test_recover_outside_a_run_directory_is_one_line(tmp_path):
     proc = subprocess.run([*HIL, "recover", str(tmp_path)], capture_output=True, text=True)
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"hil: error: {tmp_path}: not a run directory (no summary.json)"
+
+
+def test_hil_sim_ending_on_an_exception_leaves_no_running_summary(tmp_path, monkeypatch):
+    from hil.controllers import ControllerError
+    from hil.loop.closed_loop import ClosedLoop
+
+    tick = ClosedLoop.tick
+
+    def failing(self, k):
+        if k == 1234:
+            raise ControllerError("non-finite torque (nan, 0.0) at t = 1.234 s")
+        return tick(self, k)
+
+    monkeypatch.setattr(ClosedLoop, "tick", failing)
+    p, sc = _step(3.0)
+    with pytest.raises(ControllerError):
+        sim.run_offline(p, sc, "pid", tmp_path, keep_signals=False)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["ended"] == "fault" and s["exit_code"] == 1 and "running" not in s
+    assert s["cause"] == {"kind": "crash", "t_s": pytest.approx(1.234),
+                          "detail": "ControllerError: non-finite torque (nan, 0.0) at t = 1.234 s"}
+    assert s["ticks"] == 1234 == count_rows(tmp_path / "signals.csv")
+    assert s["metrics"]["az"]["peak_torque_nm"] is not None
