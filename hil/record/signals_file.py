@@ -60,14 +60,14 @@ def require_module(module: str, extra: str, what: str) -> None:
 
 def signal_format(path: Path | str, what: str | None = None) -> SignalFormat:
     """The format of ``path`` (by suffix), its extra checked; one-line errors otherwise."""
-    what = what or f"{path}:"
     suffix = Path(path).suffix.lower()
     fmt = SIGNAL_FORMATS.get(suffix)
     if fmt is None:
-        raise ConfigError(f"{what} unknown signals format {suffix or '(no suffix)'!r} "
+        where = f"{what}: unknown format" if what else f"{path}: unknown signals format"
+        raise ConfigError(f"{where} {suffix or '(no suffix)'!r} "
                           f"(known: {', '.join(SIGNAL_FORMATS)})")
     if fmt.module is not None and fmt.extra is not None:
-        require_module(fmt.module, fmt.extra, what)
+        require_module(fmt.module, fmt.extra, what or f"{path}:")
     return fmt
 
 
