@@ -34,7 +34,11 @@ def recover_if_killed(run_dir: Path, summary: dict[str, Any]) -> dict[str, Any]:
 
     if not is_killed_run(summary):
         return summary
-    summary = recover_run(run_dir, summary)
+    try:
+        summary = recover_run(run_dir, summary)
+    except (KeyError, TypeError, ValueError, IndexError) as exc:  # a hand-edited summary
+        raise ConfigError(f"{run_dir}/summary.json: not a running summary this version can "
+                          f"recover ({type(exc).__name__}: {exc})") from None
     print(f"recovered {run_dir}: {killed_line(summary)}; {summary['killed']['signals']}")
     return summary
 
