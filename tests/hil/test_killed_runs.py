@@ -49,10 +49,11 @@ def _summary(out: Path) -> dict | None:
 
 
 def _kill_when(out: Path, marker: Path, args: list[str], min_ticks: int,
-               timeout_s: float = 240.0) -> tuple[int, dict, list[int]]:
-    """Start ``hil ARGS`` under the marker, SIGKILL it once its running summary reports
-    ``min_ticks``; returns (last row computed, the summary left behind, ticks of each
-    running summary seen)."""
+               after_s: float = 0.0, timeout_s: float = 240.0) -> tuple[int, dict, list[int]]:
+    """Start ``hil ARGS`` under the marker, SIGKILL it ``after_s`` after its running
+    summary reports ``min_ticks`` (a refresh flushes the rows: killing at one would hide
+    the loss between two); returns (last row computed, the summary left behind, ticks of
+    each running summary seen)."""
     proc = subprocess.Popen([sys.executable, str(CHILD), str(marker), *args],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     seen: list[int] = []
@@ -69,6 +70,7 @@ def _kill_when(out: Path, marker: Path, args: list[str], min_ticks: int,
             time.sleep(0.05)
         else:
             pytest.fail(f"the run did not reach {min_ticks} ticks within {timeout_s} s")
+        time.sleep(after_s)
         proc.send_signal(signal.SIGKILL)
         assert proc.wait(timeout=30) == -signal.SIGKILL
     finally:
@@ -117,7 +119,8 @@ def _report(out: Path) -> subprocess.CompletedProcess:
 def test_a_killed_hil_sim_is_recovered_to_within_half_a_second(tmp_path, name):
     out, marker = tmp_path / "run", tmp_path / "marker"
     last, left, seen = _kill_when(out, marker, ["sim", "--duration-s", "3600", "--out",
-                                                str(out), "--signals", name], 12_000)
+                                                str(out), "--signals", name], 12_000,
+                                   after_s=0.13)
     assert seen == sorted(seen) and left["running"]["ticks"] <= last + 1
     assert left["running"]["refresh_every_s"] == 0.5
     rec = subprocess.run([*HIL, "recover", str(out)], capture_output=True, text=True,
@@ -147,7 +150,8 @@ def test_a_killed_hil_sim_is_recovered_to_within_half_a_second(tmp_path, name):
 def test_a_killed_hil_loop_is_recovered_by_hil_report(tmp_path, name):
     out, marker = tmp_path / "run", tmp_path / "marker"
     last, left, _ = _kill_when(out, marker, ["loop", "--duration-s", "3600", "--quiet",
-                                             "--out", str(out), "--signals", name], 1500)
+                                             "--out", str(out), "--signals", name], 1500,
+                                   after_s=0.37)
     assert left["mode"] == "realtime"
     rep = _report(out)  # recovers by itself, and says so
     assert rep.returncode == 0, rep.stderr
