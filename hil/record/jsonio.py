@@ -26,9 +26,20 @@ def json_safe(obj: Any) -> Any:
     return value if math.isfinite(value) else None
 
 
-def write_json(path: Path, data: dict[str, Any]) -> None:
-    """Write ``data`` as indented strict JSON, replacing the file atomically."""
+def json_text(data: dict[str, Any]) -> str:
+    """``data`` as indented strict JSON text, with its final newline."""
+    return json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n"
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Replace ``path`` with ``text`` atomically: a temporary file beside it, then a rename,
+    so a reader (or a process killed mid-write) never sees half a file."""
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    tmp.write_text(text, encoding="utf-8")
     tmp.replace(path)
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write ``data`` as indented strict JSON, replacing the file atomically."""
+    write_text_atomic(path, json_text(data))

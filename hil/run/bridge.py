@@ -83,7 +83,7 @@ def run_plant(
     # summary.json from the start ("ended": "running"), refreshed in the loop's slack: a
     # process killed outright leaves a directory hil recover makes whole (hil.run.recover)
     running = running_summary(preset, scenario, out_dir, mode=mode, labels=labels or {},
-                              signals_name=signals_name)
+                              signals_name=signals_name, background=True)
     side: PlantSide | None = None
     wrapped = bus
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -122,6 +122,7 @@ def run_plant(
             with contextlib.suppress(Exception):
                 side.finish()
         recorder.close()
+        running.close()  # its thread's last write done: the final summary replaces it
         with contextlib.suppress(Exception):
             if wrapped is not bus:
                 wrapped.shutdown()

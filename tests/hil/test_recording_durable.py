@@ -65,6 +65,8 @@ def _step(duration_s: float):
 
 
 def _spy_refresh(monkeypatch, out):
+    """(ticks, rows written, summary.json as then on disk) of every refresh; the bridge's
+    are written by a thread, so there the file is what the writer had written by then."""
     seen = []
     original = progress.RunningSummary.refresh
 
@@ -75,6 +77,19 @@ def _spy_refresh(monkeypatch, out):
 
     monkeypatch.setattr(progress.RunningSummary, "refresh", spy)
     return seen
+
+
+def _spy_writes(monkeypatch):
+    """The texts the summary writer puts on disk, parsed (from whichever thread)."""
+    written = []
+    original = progress.write_text_atomic
+
+    def spy(path, text):
+        original(path, text)
+        written.append(json.loads(text))
+
+    monkeypatch.setattr(progress, "write_text_atomic", spy)
+    return written
 
 
 def test_hil_sim_writes_a_running_summary_first_and_every_half_second(tmp_path, monkeypatch):
@@ -105,23 +120,31 @@ def test_the_bridge_refreshes_in_the_slack_every_half_second(tmp_path, monkeypat
 
     monkeypatch.setattr(PlantSide, "_refresh_now", spy)
     seen = _spy_refresh(monkeypatch, tmp_path)
+    written = _spy_writes(monkeypatch)
     p, sc = _step(3.0)
     summary, _ = run_fake(p, sc, tmp_path)
     assert summary["ended"] == "completed"
-    assert seen[0][0] == 0 and seen[0][2]["ended"] == "running"
+    assert json.loads((tmp_path / "summary.json").read_text())["ended"] == "completed"
+    assert seen[0][0] == 0 and seen[0][2]["ended"] == "running"  # on disk before tick 0
+    # the writer thread wrote running summaries only, the newest it was offered each time
+    ticks_written = [w["running"]["ticks"] for w in written]
+    assert ticks_written == sorted(set(ticks_written)) and ticks_written[0] == 0
+    assert set(ticks_written) <= {t for t, _, _ in seen} and len(ticks_written) >= 2
+    assert all(w["ended"] == "running" and w["preset"] == "bench" for w in written)
     period = p.dt_s
     ks = [k for k, _, _ in calls]
     assert len(ks) >= 4 and all(500 <= g <= 1000 for g in np.diff([0, *ks])), ks
     for _, margin, answered in calls:  # never in a tick's work: with half a period to spare
         assert margin > 0.5 * period and answered
     for ticks, rows, s in seen[1:]:
-        assert s["mode"] == "realtime" and rows <= ticks == s["running"]["ticks"]
+        assert s["mode"] == "realtime" and rows <= ticks and s["running"]["ticks"] <= ticks
 
 
 def test_the_lockstep_bridge_refreshes_too(tmp_path, monkeypatch):
     seen = _spy_refresh(monkeypatch, tmp_path)
     p, sc = _step(2.0)
     summary, _ = run_fake(p, sc, tmp_path, mode="lockstep")
+    assert json.loads((tmp_path / "summary.json").read_text())["ended"] == "completed"
     assert summary["ended"] == "completed"
     assert [t for t, _, _ in seen] == [0, 500, 1000, 1500, 2000]
     assert all(rows == ticks for ticks, rows, _ in seen)  # the rows written first
