@@ -358,7 +358,7 @@ class PlantSide:
         clock = self.clock
         period = self.dt_s
         self._flush_margin_s = max(0.2 * period, 150e-6)
-        self._refresh_margin_s = max(0.5 * period, 400e-6)  # a refresh: ~0.1 ms measured
+        self._refresh_margin_s = max(0.5 * period, 400e-6)  # a refresh: ~0.2 ms measured
         self.send_measurement()
         self._deadline = self._t0
         next_status_line = self._t0 + 1.0
