@@ -83,7 +83,8 @@ def run_plant(
     # summary.json from the start ("ended": "running"), refreshed in the loop's slack: a
     # process killed outright leaves a directory hil recover makes whole (hil.run.recover)
     running = running_summary(preset, scenario, out_dir, mode=mode, labels=labels or {},
-                              signals_name=signals_name, background=True)
+                              signals_name=signals_name, background=True,
+                              traffic_file=recorder.traffic_path.name)
     side: PlantSide | None = None
     wrapped = bus
     cpu0, wall0 = time.process_time(), time.perf_counter()

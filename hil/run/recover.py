@@ -28,6 +28,7 @@ from typing import Any
 
 import protocol
 from hil.errors import ConfigError
+from hil.record.formats.csv import cut_torn_line
 from hil.record.jsonio import write_json
 from hil.record.metrics import RunMetrics
 from hil.record.rows import COLUMNS
@@ -36,6 +37,7 @@ from hil.run.progress import wall_text
 from hil.run.summary import cut_off
 
 EXIT_KILLED = 137  # 128 + SIGKILL, what a shell reports for a killed process
+TEXT_TRAFFIC = (".log", ".asc", ".csv")  # python-can's line-per-frame traffic formats
 
 
 def process_alive(pid: int) -> bool:
@@ -70,6 +72,18 @@ def check_not_alive(run_dir: Path, summary: dict[str, Any]) -> None:
                           "run): wait for it, or recover it once its process has died")
 
 
+def _cut_traffic(run_dir: Path, name: Any) -> str | None:
+    """A torn last frame line of a text traffic log cut (canplayer reads the rest); binary
+    ones (.blf, .mf4) are left as the kill left them. None if the run has no traffic log."""
+    if not isinstance(name, str) or not (run_dir / name).is_file():
+        return None
+    path = run_dir / name
+    if path.suffix.lower() not in TEXT_TRAFFIC:
+        return f"{name}: left as it is (binary: what the kill left may not open)"
+    cut = cut_torn_line(path)
+    return f"{name}: " + (f"a torn last line of {cut} bytes cut" if cut else "whole lines")
+
+
 def _scenario_of(summary: dict[str, Any]) -> SimpleNamespace:
     """What the metrics and cut_off need of the scenario, from the summary's head."""
     step = summary.get("step") or {}
@@ -93,6 +107,7 @@ def recover_run(run_dir: Path, summary: dict[str, Any],
     if not path.exists() and not any(p.exists() for p in fmt.pending(path)):
         raise ConfigError(f"{run_dir}: no {name} (nor its spool): nothing to recover")
     salvage = fmt.recover(path)
+    traffic = _cut_traffic(run_dir, summary.get("traffic_file"))
 
     scenario = _scenario_of(summary)
     offline = summary.get("mode") == "offline"
@@ -124,6 +139,7 @@ def recover_run(run_dir: Path, summary: dict[str, Any],
             "started_at": running.get("started_at"),
             "pid": running.get("pid"),
             "signals": salvage.note,
+            "traffic": traffic,
             "unreadable_lines": notes.bad_lines,
             "recovered_at": wall_text(wall()),
         },

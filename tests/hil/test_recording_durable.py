@@ -243,3 +243,19 @@ def test_hil_sim_ending_on_an_exception_leaves_no_running_summary(tmp_path, monk
                           "detail": "ControllerError: non-finite torque (nan, 0.0) at t = 1.234 s"}
     assert s["ticks"] == 1234 == count_rows(tmp_path / "signals.csv")
     assert s["metrics"]["az"]["peak_torque_nm"] is not None
+
+
+def test_a_torn_traffic_log_line_is_cut_so_canplayer_reads_the_rest(tmp_path):
+    torn = "(1797780000.001000) can0 10"
+
+    def write(path):
+        signal_writer(path).close()
+        (path.parent / "traffic.log").write_text(
+            "(1797780000.000000) can0 101#0011223344556677\n" + torn)
+
+    out = _running_dir(tmp_path, "signals.csv", write)
+    s = json.loads((out / "summary.json").read_text())
+    s["traffic_file"] = "traffic.log"
+    s = recover_run(out, s)
+    assert (out / "traffic.log").read_text() == "(1797780000.000000) can0 101#0011223344556677\n"
+    assert s["killed"]["traffic"] == f"traffic.log: a torn last line of {len(torn)} bytes cut"

@@ -124,13 +124,10 @@ def count_rows(path: Path) -> int:
     return max(0, n - 1)
 
 
-def recover(path: Path) -> Salvage:
-    """Cut a torn last line (the process died inside a write); a file killed before its
-    header reached the disk gets the header."""
-    size = path.stat().st_size if path.exists() else 0
-    if size == 0:
-        path.write_text(",".join(COLUMNS) + "\n", encoding="utf-8")
-        return Salvage(0, 0, f"{path.name}: empty, header written")
+def cut_torn_line(path: Path) -> int:
+    """Cut a text file after its last end of line (a process killed inside a write leaves
+    the start of a line); returns the bytes cut."""
+    size = path.stat().st_size
     with open(path, "rb+") as fh:
         pos, block = size, 1 << 16
         end = -1
@@ -140,14 +137,21 @@ def recover(path: Path) -> Salvage:
             i = fh.read(pos - lo).rfind(b"\n")
             end = lo + i if i >= 0 else -1
             pos = lo
-        keep = end + 1
-        fh.truncate(keep)
-        if keep == 0:  # not even the header is whole
-            fh.seek(0)
-            fh.write((",".join(COLUMNS) + "\n").encode())
-        os.fsync(fh.fileno())
+        if end + 1 < size:
+            fh.truncate(end + 1)
+            os.fsync(fh.fileno())
+    return size - (end + 1)
+
+
+def recover(path: Path) -> Salvage:
+    """Cut a torn last line (the process died inside a write); a file killed before its
+    header reached the disk gets the header."""
+    size = path.stat().st_size if path.exists() else 0
+    dropped = cut_torn_line(path) if size else 0
+    if size == dropped:  # not even the header is whole
+        path.write_text(",".join(COLUMNS) + "\n", encoding="utf-8")
+        return Salvage(0, dropped, f"{path.name}: no whole line, header written")
     rows = count_rows(path)
-    dropped = size - keep
     note = (f"{path.name}: {rows} rows" + (f", a torn last line of {dropped} bytes cut"
                                            if dropped else ""))
     return Salvage(rows, dropped, note)
