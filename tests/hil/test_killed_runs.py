@@ -36,9 +36,12 @@ needs = {
     "mf4": pytest.mark.skipif(importlib.util.find_spec("asammdf") is None,
                               reason="the mdf extra (asammdf) is not installed"),
 }
+# each kill is 10-20 s of processes: the csv kill of hil sim stays in the fast tier, the
+# rest are marked slow (the suite's slow tier runs them)
 FORMATS = [pytest.param("signals.csv", id="csv"),
-           pytest.param("signals.parquet", id="parquet", marks=needs["parquet"]),
-           pytest.param("signals.mf4", id="mf4", marks=needs["mf4"])]
+           pytest.param("signals.parquet", id="parquet",
+                        marks=[needs["parquet"], pytest.mark.slow]),
+           pytest.param("signals.mf4", id="mf4", marks=[needs["mf4"], pytest.mark.slow])]
 
 
 def _summary(out: Path) -> dict | None:
@@ -146,6 +149,7 @@ def test_a_killed_hil_sim_is_recovered_to_within_half_a_second(tmp_path, name):
     assert "KILLED" in (out / "report.md").read_text()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FORMATS)
 def test_a_killed_hil_loop_is_recovered_by_hil_report(tmp_path, name):
     out, marker = tmp_path / "run", tmp_path / "marker"

@@ -22,7 +22,9 @@ from hil.record.signals_file import count_rows, read_signals, signal_writer
 from hil.run import progress, sim
 from hil.run.recover import recover_run
 from hil.testing.faketime import run_fake
-from tests.hil.test_killed_runs import FORMATS
+from tests.hil.test_signal_formats import FORMATS as TABLE
+
+FORMATS = [pytest.param(f"signals{p.values[0].suffix}", id=p.id, marks=p.marks) for p in TABLE]
 
 HIL = [sys.executable, "-m", "hil"]
 
