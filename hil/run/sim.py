@@ -32,9 +32,11 @@ from hil.record.signals_file import COLUMNS, signal_writer
 from hil.run import factory
 from hil.run.interrupt import stop_on_signals
 from hil.run.outcome import exit_code_of
+from hil.run.progress import running_summary
 from hil.run.summary import cut_off, plant_counters, run_summary
 
-FLUSH_EVERY = 256  # rows handed to the signals file at a time
+FLUSH_EVERY = 256  # rows handed to the signals file at a time (at most 0.1 s of run: rows
+# still in memory are what a killed process loses)
 
 
 def _controller(preset: Preset, scenario: Scenario, name: str, dsp_impl: str) -> Any:
@@ -59,26 +61,46 @@ def _compiled(plant: Any, controller: Any, quantize_wire: bool) -> Any:
         plant, controller, quantize_wire) else None
 
 
-def _run_ticks(loop: ClosedLoop, n_ticks: int, stop: list[str], rows: list | None,
-               writer: Any, observe: Any) -> int:
+class _Sink:
+    """Where the rows go, in the order made: the kept columns, the signals file (handed to
+    the OS at most 0.1 s of run behind) or, without one, the streaming metrics; and every
+    0.5 s of run the running summary.json (hil.run.progress: what hil recover needs after
+    a kill). ``ticks`` counts the rows taken."""
+
+    def __init__(self, rows: list | None, writer: Any, observe: Any, running: Any,
+                 flush_every: int) -> None:
+        self.rows, self.writer, self.observe, self.running = rows, writer, observe, running
+        self.flush_every = flush_every
+        self.refresh_at = running.every_ticks if running is not None else None
+        self.ticks = 0
+
+    def add(self, row: Any) -> None:
+        if self.rows is not None:
+            self.rows.append(row)
+        writer = self.writer
+        if writer is not None:
+            writer.append(row)
+            if writer.pending >= self.flush_every:
+                writer.flush()
+        elif self.observe is not None:
+            self.observe(row)
+        self.ticks += 1
+        if self.refresh_at is not None and self.ticks >= self.refresh_at:
+            writer.flush()
+            self.running.refresh(self.ticks, writer.rows_written)
+            self.refresh_at = self.running.next_tick
+
+
+def _run_ticks(loop: ClosedLoop, n_ticks: int, stop: list[str], sink: _Sink) -> int:
     """The closed loop tick by tick; the ticks run (fewer only on SIGINT/SIGTERM)."""
     for k in range(n_ticks):
         if stop:
             return k
-        row = loop.tick(k)
-        if rows is not None:
-            rows.append(row)
-        if writer is not None:
-            writer.append(row)
-            if writer.pending >= FLUSH_EVERY:
-                writer.flush()
-        elif observe is not None:
-            observe(row)
+        sink.add(loop.tick(k))
     return n_ticks
 
 
-def _run_compiled(loop: Any, n_ticks: int, stop: list[str], rows: list | None,
-                  writer: Any, observe: Any) -> int:
+def _run_compiled(loop: Any, n_ticks: int, stop: list[str], sink: _Sink) -> int:
     """The compiled loop a block at a time, each block's rows handed on as the tick loop
     hands them; the ticks run (a block ends early only on SIGINT/SIGTERM)."""
     from hil.dspkit.sim_block import BLOCK_TICKS
@@ -87,15 +109,10 @@ def _run_compiled(loop: Any, n_ticks: int, stop: list[str], rows: list | None,
     while k < n_ticks and not stop:
         block = loop.block(min(BLOCK_TICKS, n_ticks - k)).tolist()
         k += len(block)
-        if rows is not None:
-            rows.extend(block)
-        if writer is not None:
-            for row in block:
-                writer.append(row)
-            writer.flush()
-        elif observe is not None:
-            for row in block:
-                observe(row)
+        for row in block:
+            sink.add(row)
+        if sink.writer is not None:
+            sink.writer.flush()
     return k
 
 
@@ -135,11 +152,19 @@ def run_offline(
     metrics = RunMetrics(scenario, wire_limit_nm=protocol.TORQUE_RANGE_NM[1])
     run_dir = Path(out_dir) if out_dir is not None else None
     writer = None
+    running = None
     if run_dir is not None:
         run_dir.mkdir(parents=True, exist_ok=True)
         writer = signal_writer(run_dir / signals_name, observers=(metrics.add,))
-    observe = metrics.add if writer is None else None
+        # summary.json from the start ("ended": "running"), refreshed every 0.5 s of run
+        # between ticks: what hil recover needs after a kill (hil.run.recover)
+        running = running_summary(preset, scenario, run_dir, mode="offline",
+                                  labels={"controller": controller_name},
+                                  signals_name=signals_name, quantize_wire=quantize_wire,
+                                  seed=seed)
     rows: list[tuple[float, ...]] | None = [] if keep_signals else None
+    sink = _Sink(rows, writer, metrics.add if writer is None else None, running,
+                 max(1, min(FLUSH_EVERY, round(0.1 / dt_s))))
     stop: list[str] = []
 
     compiled = _compiled(plant, controller, quantize_wire)
@@ -148,8 +173,15 @@ def run_offline(
     with stop_on_signals(stop.append):
         try:
             run = _run_ticks if compiled is None else _run_compiled
-            k = run(compiled or loop, n_ticks, stop, rows, writer, observe)
+            k = run(compiled or loop, n_ticks, stop, sink)
             loop_s = time.perf_counter() - wall0
+        except Exception as exc:
+            if writer is not None and running is not None:
+                writer.close()  # every row made, then a summary that is not "running"
+                running.crashed(sink.ticks, exc, metrics=metrics.result(),
+                                plant=plant_counters(plant if compiled is None else compiled),
+                                cut_off=cut_off(scenario, sink.ticks, dt_s))
+            raise
         finally:
             if writer is not None:
                 writer.close()
