@@ -44,10 +44,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
     """The sub-commands, one module each (imported here, not at start-up cost)."""
-    from hil.cli import bench, bridge, doctor, dspkit, report, reproduce, sim, sweep
+    from hil.cli import bench, bridge, doctor, dspkit, report, reproduce, scope, sim, sweep
 
     return [sim.register, bridge.register, report.register, reproduce.register, sweep.register,
-            bench.register, dspkit.register, doctor.register]
+            bench.register, dspkit.register, doctor.register, scope.register]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

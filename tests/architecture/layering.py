@@ -12,7 +12,7 @@ package). Packages of one rank are peers and never import each other.
     hil.dspkit               the DSP kit in C, and the C DSP for in-process buses
     hil.run                  composition of a run (offline, over the bus), its summary
     hil.testing, hil.campaign   harnesses for tests; campaigns (reproduction, sweeps)
-    hil.bench                every benchmark
+    hil.bench, hil.scope     every benchmark; the run in the browser
     hil.doctor               inspection of the bench PC
     hil.cli                  argument parsing and printing only
     hil.__main__             ``python -m hil``
@@ -43,6 +43,7 @@ RANKS: dict[str, int] = {
     "hil.testing": 8,
     "hil.campaign": 8,
     "hil.bench": 9,
+    "hil.scope": 9,
     "hil.doctor": 10,
     "hil.cli": 11,
     "hil.__main__": 12,
