@@ -19,6 +19,7 @@ from bokeh.document import Document
 from bokeh.layouts import column, row
 from bokeh.models import (
     ColumnDataSource,
+    CustomJSTickFormatter,
     DataRange1d,
     Div,
     FactorRange,
@@ -32,39 +33,38 @@ from bokeh.plotting import figure
 from hil.scope.limits import torque_limits_nm
 from hil.scope.state import ScopeState
 
-UPDATE_MS = 250  # a page's streaming period
+UPDATE_MS = 400  # a page's streaming period
 WHOLE_REFRESH_S = 3.0  # the whole-run view's refresh while the run goes on
 AXES = (("az", "azimuth"), ("el", "elevation"))
 SOURCE_NAME = "signals"  # the ColumnDataSource the data endpoint reads
+PLOTTED = ("t_s", "tick", "ref_az_rad", "ref_el_rad", "theta_az_rad", "theta_el_rad",
+           "err_az_rad", "err_el_rad", "tau_cmd_az_nm", "tau_cmd_el_nm", "tau_applied_az_nm",
+           "tau_applied_el_nm", "hull_yaw_rad", "hull_pitch_rad", "tick_late_us")
 EVENT_KINDS = ("safe_state", "fault", "reenable", "rejected", "no_dsp", "crash",
                "send_error", "recv_error")
 MODES = ("last", "whole")
 
 
-def derived(state: ScopeState, values: np.ndarray) -> dict[str, Any]:
-    """The page's columns for ``values``: the file's columns as they are, plus the same
-    quantities in the plotted units (mrad, kN*m)."""
-    data: dict[str, Any] = state.column_data(values)
-    for axis, _ in AXES:
-        if f"err_{axis}_rad" in data:
-            data[f"err_{axis}_mrad"] = data[f"err_{axis}_rad"] * 1e3
-        for kind in ("cmd", "applied"):
-            name = f"tau_{kind}_{axis}_nm"
-            if name in data:
-                data[f"tau_{kind}_{axis}_knm"] = data[name] * 1e-3
-    for name in ("hull_yaw_rad", "hull_pitch_rad"):
-        if name in data:
-            data[name.replace("_rad", "_mrad")] = data[name] * 1e3
-    return data
+def page_columns(state: ScopeState, values: np.ndarray) -> dict[str, Any]:
+    """The columns the page draws, as the file has them (rad, N*m, us: the axes show mrad
+    and kN*m through their tick labels, so no scaled copy is sent to the browser)."""
+    return {name: values[:, i] for i, name in enumerate(state.columns) if name in PLOTTED}
+
+
+def _scaled_ticks(factor: float) -> CustomJSTickFormatter:
+    return CustomJSTickFormatter(
+        args={"k": factor}, code="return Number((tick * k).toPrecision(6)).toString();")
 
 
 def _time_figure(title: str, y_label: str, x_range: DataRange1d, height: int = 190,
-                 y_range: Any = None) -> Any:
+                 y_range: Any = None, y_scale: float = 1.0) -> Any:
     kw: dict[str, Any] = {"y_range": y_range} if y_range is not None else {}
     fig = figure(title=title, height=height, sizing_mode="stretch_width", x_range=x_range,
                  x_axis_label="t [s]", y_axis_label=y_label, tools="xpan,xwheel_zoom,reset,save",
                  **kw)
     fig.toolbar.logo = None
+    if y_scale != 1.0:
+        fig.yaxis.formatter = _scaled_ticks(y_scale)
     return fig
 
 
@@ -109,16 +109,17 @@ class Page:
                      color="black", legend_label="reference")
             ang.line("t_s", f"theta_{axis}_rad", source=src, color="navy",
                      legend_label="inertial")
-            err = _time_figure(f"{label}: error", "[mrad]", x)
-            err.line("t_s", f"err_{axis}_mrad", source=src, color="firebrick")
-            self.residual_ranges[axis] = Range1d(-1.0, 1.0)
+            err = _time_figure(f"{label}: error", "[mrad]", x, y_scale=1e3)
+            err.line("t_s", f"err_{axis}_rad", source=src, color="firebrick")
+            self.residual_ranges[axis] = Range1d(-1e-3, 1e-3)
             res = _time_figure(f"{label}: residual (zoomed)", "[mrad]", x,
-                               y_range=self.residual_ranges[axis])
-            res.line("t_s", f"err_{axis}_mrad", source=src, color="firebrick")
-            tau = _time_figure(f"{label}: torque, commanded (dashed) and applied", "[kN*m]", x)
-            tau.line("t_s", f"tau_cmd_{axis}_knm", source=src, line_dash="dashed",
+                               y_range=self.residual_ranges[axis], y_scale=1e3)
+            res.line("t_s", f"err_{axis}_rad", source=src, color="firebrick")
+            tau = _time_figure(f"{label}: torque, commanded (dashed) and applied", "[kN*m]", x,
+                               y_scale=1e-3)
+            tau.line("t_s", f"tau_cmd_{axis}_nm", source=src, line_dash="dashed",
                      color="darkorange", legend_label="commanded")
-            tau.line("t_s", f"tau_applied_{axis}_knm", source=src, color="darkgreen",
+            tau.line("t_s", f"tau_applied_{axis}_nm", source=src, color="darkgreen",
                      legend_label="applied")
             for sign in (1, -1):
                 span = Span(dimension="width", location=float("nan"), line_color="grey",
@@ -134,9 +135,9 @@ class Page:
         marks.scatter("t_s", "kind", source=self.events, size=9, marker="triangle",
                       color="crimson")
         marks.add_tools(HoverTool(tooltips=[("t", "@t_s{0.000} s"), ("", "@kind: @detail")]))
-        hull = _time_figure("hull motion: yaw and pitch", "[mrad]", x)
-        hull.line("t_s", "hull_yaw_mrad", source=src, color="purple", legend_label="yaw")
-        hull.line("t_s", "hull_pitch_mrad", source=src, color="teal", legend_label="pitch")
+        hull = _time_figure("hull motion: yaw and pitch", "[mrad]", x, y_scale=1e3)
+        hull.line("t_s", "hull_yaw_rad", source=src, color="purple", legend_label="yaw")
+        hull.line("t_s", "hull_pitch_rad", source=src, color="teal", legend_label="pitch")
         late = _time_figure("loop: tick start - deadline (dashed: one period)", "[us]", x)
         late.line("t_s", "tick_late_us", source=src, color="black")
         late.add_layout(self.deadline)
@@ -162,9 +163,9 @@ class Page:
         else:
             rows, contiguous = state.rows_since(self.cursor)
             if not contiguous or self.cursor < 0 or not self.source.data:
-                self.source.data = derived(state, state.window)
+                self.source.data = page_columns(state, state.window)
             elif len(rows):
-                self.source.stream(derived(state, rows), rollover=state.window_rows or None)
+                self.source.stream(page_columns(state, rows), rollover=state.window_rows or None)
             self.cursor = state.rows_total
             self._zoom(state.window)
         self._events()
@@ -177,7 +178,7 @@ class Page:
         if self.cursor == state.rows_total or not due or state.envelope is None:
             return
         _t, values = state.envelope.trace()
-        self.source.data = derived(state, values)
+        self.source.data = page_columns(state, values)
         self.cursor = state.rows_total
         self._whole_at_s = self._clock_s
         self._zoom(values)
@@ -190,12 +191,12 @@ class Page:
             name = f"err_{axis}_rad"
             if name not in self.state.columns or not len(values):
                 continue
-            err = values[:, self.state.columns.index(name)] * 1e3
+            err = values[:, self.state.columns.index(name)]
             err = err[np.isfinite(err)]
             if not err.size:
                 continue
             mid = float(np.median(err))
-            half = 8.0 * float(np.median(np.abs(err - mid))) + 1e-3
+            half = 8.0 * float(np.median(np.abs(err - mid))) + 1e-6  # at least 1 urad
             rng = self.residual_ranges[axis]
             rng.start, rng.end = mid - half, mid + half
 
@@ -219,7 +220,7 @@ class Page:
         if limits is None:
             return
         for axis, sign, span in self.limit_spans:
-            span.location = sign * limits[0 if axis == "az" else 1] * 1e-3
+            span.location = sign * limits[0 if axis == "az" else 1]
         self._limits_known = True
 
     def _header(self) -> None:

@@ -56,18 +56,19 @@ class DataHandler(RequestHandler):
         body: dict[str, Any] = {"run_dir": str(self.state.run_dir),
                                 "ended": self.state.source.ended,
                                 "rows_read": self.state.rows_total,
-                                "columns": list(self.state.columns), "session": sid}
+                                "session": sid}
         if sid is None:
-            body.update(mode=None, rows=0, data={})
+            body.update(mode=None, rows=0, columns=[], data={})
             self._reply(200, body)
             return
         page = self.pages[sid]
         data = page.source.data
         n = len(data.get("t_s", []))
         start = max(0, n - last)
-        body.update(mode=page.mode, rows=n - start, page_rows=n,
+        names = [name for name in self.state.columns if name in data]
+        body.update(mode=page.mode, rows=n - start, page_rows=n, columns=names,
                     data={name: _clean([float(v) for v in data[name][start:]])
-                          for name in self.state.columns if name in data})
+                          for name in names})
         self._reply(200, body)
 
     def _reply(self, status: int, body: dict[str, Any]) -> None:

@@ -79,8 +79,11 @@ class Envelope:
     def trace(self) -> tuple[np.ndarray, np.ndarray]:
         """(t_s, values): min then max of each bucket in turn, then the open bucket's (its
         merged part as min and max, its rows as they are)."""
-        t = np.repeat(self.t_s, 2)
-        vals = np.stack([self.lo, self.hi], axis=1).reshape(-1, self.lo.shape[1])
+        if self.bucket_rows == 1:  # a bucket is a row: the rows as they are
+            t, vals = self.t_s, self.lo
+        else:
+            t = np.repeat(self.t_s, 2)
+            vals = np.stack([self.lo, self.hi], axis=1).reshape(-1, self.lo.shape[1])
         extra = []
         if self._open is not None:
             t0, lo0, hi0, _ = self._open
