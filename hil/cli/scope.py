@@ -20,7 +20,7 @@ def cmd_scope(args: argparse.Namespace) -> int:
         raise ConfigError(f"--window-s must be > 0, got {args.window_s:g}")
     require_module("bokeh", "scope", "hil scope")
     from hil.scope.launch import URL_PREFIX
-    from hil.scope.server import make_server, url_of
+    from hil.scope.server import make_server, remote_hint, url_of
 
     try:
         server = make_server(run_dir, args.host, args.port, args.window_s)
@@ -28,7 +28,8 @@ def cmd_scope(args: argparse.Namespace) -> int:
         raise ConfigError(f"cannot listen on {args.host}:{args.port}: "
                           f"{exc.strerror or exc}") from None
     url = url_of(server, args.host)
-    print(f"{URL_PREFIX}{url} (rows: {url}data?last=N); Ctrl-C stops", flush=True)
+    print(f"{URL_PREFIX}{url} (rows: {url}data?last=N){remote_hint(server, args.host)}; "
+          "Ctrl-C stops", flush=True)
     server.start()
     try:
         server.io_loop.start()

@@ -31,7 +31,7 @@ from bokeh.models import (
 from bokeh.plotting import figure
 
 from hil.scope.limits import torque_limits_nm
-from hil.scope.state import ScopeState
+from hil.scope.state import MAX_EVENTS, ScopeState
 
 UPDATE_MS = 400  # a page's streaming period
 WHOLE_REFRESH_S = 3.0  # the whole-run view's refresh while the run goes on
@@ -89,6 +89,7 @@ class Page:
         self.choice.on_change("active", self._on_mode)
         self.residual_ranges: dict[str, Range1d] = {}
         self.limit_spans: list[tuple[str, int, Span]] = []
+        self.torque_figures: dict[str, Any] = {}
         self.deadline = Span(dimension="width", location=float("nan"), line_color="red",
                              line_dash="dashed")
         self._limits_known = False
@@ -104,7 +105,8 @@ class Page:
         src = self.source
         grid = []
         for axis, label in AXES:
-            ang = _time_figure(f"{label}: reference (dashed) and inertial angle", "[rad]", x)
+            ang = _time_figure(f"{label}: reference (dashed) and inertial angle", "[mrad]", x,
+                               y_scale=1e3)
             ang.line("t_s", f"ref_{axis}_rad", source=src, line_dash="dashed",
                      color="black", legend_label="reference")
             ang.line("t_s", f"theta_{axis}_rad", source=src, color="navy",
@@ -121,6 +123,7 @@ class Page:
                      color="darkorange", legend_label="commanded")
             tau.line("t_s", f"tau_applied_{axis}_nm", source=src, color="darkgreen",
                      legend_label="applied")
+            self.torque_figures[axis] = tau
             for sign in (1, -1):
                 span = Span(dimension="width", location=float("nan"), line_color="grey",
                             line_dash="dotted", line_width=2)
@@ -138,8 +141,12 @@ class Page:
         hull = _time_figure("hull motion: yaw and pitch", "[mrad]", x, y_scale=1e3)
         hull.line("t_s", "hull_yaw_rad", source=src, color="purple", legend_label="yaw")
         hull.line("t_s", "hull_pitch_rad", source=src, color="teal", legend_label="pitch")
-        late = _time_figure("loop: tick start - deadline (dashed: one period)", "[us]", x)
-        late.line("t_s", "tick_late_us", source=src, color="black")
+        late = _time_figure("loop: tick start - deadline (dashed: one period)", "[ms]", x,
+                            y_scale=1e-3)
+        lateness = late.line("t_s", "tick_late_us", source=src, color="black")
+        # the time axis spans the signals shown (the window or the whole run), not the
+        # events, which go back to the start of the run
+        x.renderers = [lateness]
         late.add_layout(self.deadline)
         return column(row(*grid, sizing_mode="stretch_width"), marks, hull, late,
                       sizing_mode="stretch_width")
@@ -155,7 +162,8 @@ class Page:
         """Stream what the page has not shown yet (called every UPDATE_MS)."""
         state = self.state
         self._clock_s += UPDATE_MS / 1e3
-        if not state.columns:
+        if not state.columns:  # no rows yet: the marks and the header still show
+            self._events()
             self._header()
             return
         if self.mode == "whole":
@@ -201,14 +209,21 @@ class Page:
             rng.start, rng.end = mid - half, mid + half
 
     def _events(self) -> None:
-        events = self.state.events
-        if len(events) == self._events_shown:
+        """Stream the events the page has not shown (all of them anew if it fell behind)."""
+        st = self.state
+        new = st.events_total - self._events_shown
+        if new <= 0:
             return
-        shown = [e for e in events if e["kind"] in EVENT_KINDS]
-        self.events.data = {"t_s": [e["t_s"] for e in shown],
-                            "kind": [e["kind"] for e in shown],
-                            "detail": [e["detail"][:120] for e in shown]}
-        self._events_shown = len(events)
+        behind = new > len(st.events)
+        shown = [e for e in (st.events if behind else st.events[-new:])
+                 if e["kind"] in EVENT_KINDS]
+        data = {"t_s": [e["t_s"] for e in shown], "kind": [e["kind"] for e in shown],
+                "detail": [e["detail"][:120] for e in shown]}
+        if behind:
+            self.events.data = data
+        elif shown:
+            self.events.stream(data, rollover=MAX_EVENTS)
+        self._events_shown = st.events_total
 
     def _limits(self) -> None:
         state = self.state
@@ -221,6 +236,8 @@ class Page:
             return
         for axis, sign, span in self.limit_spans:
             span.location = sign * limits[0 if axis == "az" else 1]
+        for i, fig in enumerate(self.torque_figures.values()):
+            fig.title.text += f" (dotted: the controller's limit +-{limits[i] / 1e3:.4g} kN*m)"
         self._limits_known = True
 
     def _header(self) -> None:

@@ -118,3 +118,11 @@ def free_port(host: str) -> int:
 def url_of(server: Server, host: str) -> str:
     shown = "127.0.0.1" if host in ("0.0.0.0", "") else host
     return f"http://{shown}:{server.port}/"
+
+
+def remote_hint(server: Server, host: str) -> str:
+    """Where another machine finds the page, when it is served to them."""
+    if host in ("127.0.0.1", "localhost", "::1"):
+        return ""
+    name = socket.gethostname() if host in ("0.0.0.0", "", "::") else host
+    return f"; from other machines: http://{name}:{server.port}/"

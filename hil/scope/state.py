@@ -121,12 +121,14 @@ class ScopeState:
         self.rows_total = 0
         self.dt_s = math.nan
         self.envelope: Envelope | None = None
-        self.events: list[dict[str, Any]] = []
+        self.events: list[dict[str, Any]] = []  # the last MAX_EVENTS
+        self.events_total = 0
 
     def poll(self) -> int:
         """Read what the run wrote since the last poll; the number of new rows."""
         rows, events = self.source.poll()
         self.events = (self.events + events)[-MAX_EVENTS:]
+        self.events_total += len(events)
         if rows is None or not len(rows.data):
             return 0
         self._take(rows)

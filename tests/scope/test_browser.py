@@ -38,9 +38,9 @@ WAIT_S = 240.0  # generous: the machine is shared; no speed is asserted
 LIVE_S = 600  # the live run's length: SIGINTed long before
 
 
-def _loop(out: Path, duration_s: float) -> subprocess.Popen[bytes]:
+def _loop(out: Path, duration_s: float, *extra: str) -> subprocess.Popen[bytes]:
     return subprocess.Popen([sys.executable, "-m", "hil", "loop", "--duration-s",
-                             str(duration_s), "--out", str(out)],
+                             str(duration_s), "--out", str(out), *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 
@@ -142,7 +142,8 @@ def test_scope_follows_a_live_run_and_its_sigint(tmp_path, cleanup):
     from hil.scope.launch import start_scope
 
     out = tmp_path / "live"
-    loop = _loop(out, LIVE_S)
+    # a road (the hull moves) with corrupted frames (rejected: marks on the time axis)
+    loop = _loop(out, LIVE_S, "--scenario", "road", "--faults", "corrupt=0.002")
     cleanup.append(loop)
     signals = out / "signals.csv"
     _wait(lambda: signals.is_file() and len(_file_rows(signals)) > 500, "the run writes rows")
@@ -169,6 +170,8 @@ def test_scope_follows_a_live_run_and_its_sigint(tmp_path, cleanup):
     rows_now = _file_rows(signals)
     _same_as_file(body, rows_now)
     _browser_matches_file(browser, rows_now)
+    if '"rejected"' in (out / "events.jsonl").read_text():
+        assert "rejected" in browser.wait_for(BROWSER_EVENT_KINDS, WAIT_S)
     assert loop.poll() is None, "the run ended before the live checks: not a live test"
 
     # SIGINT: the run closes its recording; the page ends on the file's last rows
@@ -205,11 +208,14 @@ def test_scope_of_a_finished_run_and_its_whole_run_view(tmp_path, cleanup):
     assert loop.wait(WAIT_S) in (0, 1), loop.stderr.read().decode() if loop.stderr else ""
     rows = _file_rows(out / "signals.csv")
     assert len(rows) == 3000
-    scope = start_scope(out, port=0, window_s=10.0)
+    # served to other machines: --host 0.0.0.0, the page opened through another address
+    # than the one the server printed (127.0.0.2, loopback too: no traffic leaves)
+    scope = start_scope(out, port=0, host="0.0.0.0", window_s=10.0)
     cleanup.append(scope)
     browser = Browser()
     cleanup.append(browser)
-    browser.open(scope.url)
+    assert scope.url.startswith("http://127.0.0.1:")
+    browser.open(scope.url.replace("127.0.0.1", "127.0.0.2"))
     got = browser.wait_for(BROWSER_ROWS % 5000, WAIT_S)
     assert got["rows"] == 3000  # all of a run shorter than the window
     _browser_matches_file(browser, rows, last=5000)
