@@ -102,6 +102,10 @@ def make_server(run_dir: Path, host: str, port: int, window_s: float,
     origins = [f"localhost:{port}", f"127.0.0.1:{port}"] if loopback else ["*"]
     server = Server({"/": Application(FunctionHandler(new_page))}, address=host, port=port,
                     allow_websocket_origin=origins, num_procs=1,
+                    # a closed tab's page stops being fed within seconds (Bokeh's default
+                    # keeps streaming to it, and warning, for ~30 s)
+                    check_unused_sessions_milliseconds=2000,
+                    unused_session_lifetime_milliseconds=5000,
                     extra_patterns=[("/data", DataHandler, {"state": state, "pages": pages})])
     server.scope_state = state  # type: ignore[attr-defined]
     PeriodicCallback(state.poll, POLL_MS).start()

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ from hil.record.signals_file import find_signals, iter_signals
 log = logging.getLogger(__name__)
 
 MAX_READ_BYTES = 8 << 20  # per poll: a finished run of hours is caught up in steps
+COLUMNAR_CHUNK_ROWS = 1 << 16
 
 
 @dataclass
@@ -73,8 +75,9 @@ class RunSource:
     note: str = ""  # why nothing shows yet (no signals file, a format read at the end)
     _signals_tail: Tail | None = None
     _events_tail: Tail | None = None
-    _summary_mtime_ns: int = -1
+    _summary_stamp: tuple[int, int] = (-1, -1)
     _columnar_done: bool = False
+    _columnar: Iterator[dict[str, np.ndarray]] | None = None
 
     @property
     def ended(self) -> str:
@@ -106,10 +109,11 @@ class RunSource:
     def _read_summary(self) -> None:
         path = self.run_dir / "summary.json"
         try:
-            mtime = path.stat().st_mtime_ns
+            st = path.stat()
         except FileNotFoundError:
             return
-        if mtime == self._summary_mtime_ns:
+        stamp = (st.st_mtime_ns, st.st_size)  # a coarse clock can give two writes one mtime
+        if stamp == self._summary_stamp:
             return
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
@@ -117,7 +121,7 @@ class RunSource:
             return  # caught half-written: the next poll reads it whole
         if isinstance(data, dict):
             self.summary = data
-            self._summary_mtime_ns = mtime
+            self._summary_stamp = stamp
 
     # ------------------------------------------------------------------------ events
     def _read_events(self) -> list[dict[str, Any]]:
@@ -177,6 +181,7 @@ class RunSource:
         return np.array(good, dtype=float).reshape(-1, width)
 
     def _read_columnar(self) -> Rows | None:
+        """One chunk per poll (memory flat, the server answering between chunks)."""
         assert self.signals_path is not None
         if self._columnar_done:
             return None
@@ -184,11 +189,12 @@ class RunSource:
             self.note = (f"{self.signals_path.name}: shown when the run ends (the live view "
                          f"of .parquet/.mf4 comes with the spool reader); .csv is live")
             return None
-        chunks = list(iter_signals(self.signals_path))
-        self._columnar_done = True
-        self.note = ""
-        if not chunks:
+        if self._columnar is None:
+            self._columnar = iter_signals(self.signals_path, chunk_rows=COLUMNAR_CHUNK_ROWS)
+            self.note = ""
+        chunk = next(self._columnar, None)
+        if chunk is None:
+            self._columnar_done = True
             return None
-        self.columns = tuple(chunks[0])
-        data = np.column_stack([np.concatenate([c[n] for c in chunks]) for n in self.columns])
-        return Rows(self.columns, data)
+        self.columns = tuple(chunk)
+        return Rows(self.columns, np.column_stack([chunk[n] for n in self.columns]))

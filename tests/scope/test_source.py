@@ -130,3 +130,28 @@ def test_state_window_is_the_last_rows_and_cursors_see_each_row_once(tmp_path):
     assert_array_equal(state.window[:, 1], np.arange(700, 1200))
     rows, contiguous = state.rows_since(0)  # a page 1200 rows behind: the window anew
     assert not contiguous and len(rows) == 500
+
+
+def test_a_finished_parquet_run_is_read_through_the_public_readers(tmp_path):
+    """.parquet / .mf4: nothing while running, then every row once the run has ended."""
+    import pytest
+
+    pytest.importorskip("pyarrow", reason="needs the parquet extra")
+    from hil.record.signals_file import read_signals, signal_writer
+
+    writer = signal_writer(tmp_path / "signals.parquet")
+    rows = [[float(x) for x in _row_text(k).split(",")] for k in range(1000)]
+    for row in rows:
+        writer.append(row)
+    writer.flush()
+    writer.close()
+    (tmp_path / "summary.json").write_text(json.dumps({"ended": "running"}))
+    state = ScopeState(tmp_path, window_s=100.0)
+    assert state.poll() == 0 and "spool reader" in state.source.note
+    (tmp_path / "summary.json").write_text(json.dumps({"ended": "completed",
+                                                       "signals_file": "signals.parquet"}))
+    while state.poll():
+        pass
+    expected = read_signals(tmp_path / "signals.parquet")
+    assert state.rows_total == 1000
+    assert_array_equal(state.window, np.column_stack([expected[c] for c in COLUMNS]))
