@@ -107,7 +107,6 @@ def make_server(run_dir: Path, host: str, port: int, window_s: float,
                     check_unused_sessions_milliseconds=2000,
                     unused_session_lifetime_milliseconds=5000,
                     extra_patterns=[("/data", DataHandler, {"state": state, "pages": pages})])
-    server.scope_state = state  # type: ignore[attr-defined]
     PeriodicCallback(state.poll, POLL_MS).start()
     return server
 
