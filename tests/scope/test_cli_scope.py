@@ -51,3 +51,23 @@ def test_a_port_in_use_is_one_line(capsys, tmp_path):
 def test_start_scope_reports_what_the_scope_said(tmp_path):
     with pytest.raises(ScopeStartError, match="did not start"):
         start_scope(tmp_path / "nope", timeout_s=120)
+
+
+def test_ctrl_c_stops_the_scope_without_a_traceback(tmp_path):
+    import signal
+    import subprocess
+
+    pytest.importorskip("bokeh", reason="needs the scope extra (bokeh)")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hil", "scope", str(tmp_path), "--port", "0"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        assert proc.stdout.readline().startswith("scope: http://127.0.0.1:")
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(120) == 0
+        assert "Traceback" not in proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
