@@ -46,8 +46,19 @@ def build_parser() -> HilParser:
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
     """The sub-commands, one module each (imported here, not at start-up cost)."""
-    from hil.cli import (bench, bridge, doctor, dspkit, fmu, recover, report, reproduce, scope,
-                         sim, sweep)
+    from hil.cli import (
+        bench,
+        bridge,
+        doctor,
+        dspkit,
+        fmu,
+        recover,
+        report,
+        reproduce,
+        scope,
+        sim,
+        sweep,
+    )
 
     return [sim.register, bridge.register, report.register, recover.register, reproduce.register,
             sweep.register, bench.register, dspkit.register, doctor.register, fmu.register,
