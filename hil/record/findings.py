@@ -26,11 +26,8 @@ def _counts(d: dict[str, Any] | None) -> str:
     return ", ".join(f"{k} {v}" for k, v in sorted((d or {}).items()) if v) or "none"
 
 
-def ended_text(summary: dict[str, Any]) -> str:
-    """``ended=... (exit N)``, then the cause and the safe state, in the same words."""
-    ended = summary.get("ended", "?")
-    code = summary.get("exit_code")
-    text = f"ended={ended}" + (f" (exit {code})" if code is not None else "")
+def ended_said(summary: dict[str, Any]) -> list[str]:
+    """What follows ``ended``: the cause with its time, then the safe state, in words."""
     said = []
     c = summary.get("cause")
     if c:
@@ -46,6 +43,14 @@ def ended_text(summary: dict[str, Any]) -> str:
         back = (f", re-enabled {loop.get('reenables')} time(s)" if loop.get("reenables") else
                 ", still safe at the end")
         said.append(f"IN SAFE STATE{at} ({fault}){again}{back}")
+    return said
+
+
+def ended_text(summary: dict[str, Any]) -> str:
+    """``ended=... (exit N)``, then the cause and the safe state, in the same words."""
+    code = summary.get("exit_code")
+    text = f"ended={summary.get('ended', '?')}" + (f" (exit {code})" if code is not None else "")
+    said = ended_said(summary)
     return text + (": " + "; ".join(said) if said else "")
 
 

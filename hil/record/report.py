@@ -328,8 +328,10 @@ def markdown_summary(run_dir: Path, notes: ReadNotes | None = None) -> str:
         *([""] if notices else []),
         f"- mode: {summary.get('mode')}, preset: {summary.get('preset')}, scenario: "
         f"{summary.get('scenario')}, controller: {summary.get('controller')}",
-        f"- {findings.ended_text(summary).replace('ended=', 'ended: **', 1)}**" + (
-            f" (exit code {summary['exit_code']})" if "exit_code" in summary else ""),
+        f"- ended: **{summary.get('ended', '?')}**" + (
+            f" (exit code {summary['exit_code']})" if "exit_code" in summary else "") + (
+            ": " + "; ".join(findings.ended_said(summary)) if findings.ended_said(summary)
+            else ""),
         "",
         "| axis | settling [s] | overshoot [%] | peak torque [kN*m] | mu_theta [mrad] |",
         "|---|---|---|---|---|",
