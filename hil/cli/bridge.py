@@ -3,13 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import math
 import sys
-from pathlib import Path
 from typing import Any
-
-from hil.errors import ConfigError
 
 
 def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
@@ -77,84 +72,6 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
                         "SocketCAN (default: python)")
 
 
-def _preset(args: argparse.Namespace) -> Any:
-    from hil.cli.common import preset_from_args
-
-    preset = preset_from_args(args)
-    if getattr(args, "watchdog_ms", None) is not None:
-        if not (math.isfinite(args.watchdog_ms) and args.watchdog_ms > 0):
-            raise ConfigError(f"--watchdog-ms must be > 0, got {args.watchdog_ms:g}")
-        preset = dataclasses.replace(
-            preset, bridge=dataclasses.replace(preset.bridge, watchdog_ms=args.watchdog_ms))
-    period_ms = 1e3 / preset.rate_hz
-    if preset.bridge.watchdog_ms < 2 * period_ms:
-        raise ConfigError(
-            f"{preset.path}: bridge.watchdog_ms = {preset.bridge.watchdog_ms:g} ms is less than "
-            f"2 ticks at {preset.rate_hz:g} Hz ({2 * period_ms:g} ms): it would trip between "
-            f"commands; give --watchdog-ms"
-        )
-    return preset
-
-
-def _check_plant_options(args: argparse.Namespace) -> None:
-    """The plant side's own flags (hil loop, hil run)."""
-    from hil.record.recorder import check_traffic_name
-    from hil.record.signals_file import check_signals_name
-
-    if not (math.isfinite(args.wait_dsp_s) and args.wait_dsp_s > 0):
-        raise ConfigError(f"--wait-dsp-s must be a number of seconds > 0, got "
-                          f"{args.wait_dsp_s:g}")
-    if not (math.isfinite(args.spin_ms) and args.spin_ms >= 0):
-        raise ConfigError(f"--spin-ms must be >= 0, got {args.spin_ms:g}")
-    check_traffic_name(args.traffic)
-    check_signals_name(args.signals)
-
-
-def _check_dsp_options(args: argparse.Namespace) -> None:
-    """The software DSP's own flags (hil loop, hil dsp)."""
-    after = getattr(args, "reenable_after_ms", None)
-    if after is not None and not (math.isfinite(after) and after >= 0):
-        raise ConfigError(f"--reenable-after-ms must be a number of ms >= 0, got {after:g}")
-    idle = getattr(args, "idle_timeout_s", None)
-    if idle is not None and not (math.isfinite(idle) and idle > 0):
-        raise ConfigError(f"--idle-timeout-s must be a number of seconds > 0, got {idle:g}")
-
-
-def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
-    from hil.cli.common import check_ticks, scenario_spec
-    from hil.config import scenarios
-    from hil.config.bus_profile import load_bus_profile
-    from hil.config.faults import parse_faults
-
-    if args.controller != "dsp":  # hil loop, hil dsp: the software DSP's controller
-        from hil.cli.common import check_controller
-
-        impl_c = getattr(args, "dsp_impl", "python") == "c"
-        flag = "--dsp-impl c" if hasattr(args, "dsp_cpu") else "--impl c"
-        check_controller(args, c_port_flag=flag if impl_c else None)
-    preset = _preset(args)
-    if hasattr(args, "wait_dsp_s"):  # the plant side: hil loop, hil run
-        _check_plant_options(args)
-    scenario = scenarios.build(scenario_spec(args), preset.dt_s)
-    if hasattr(args, "wait_dsp_s"):
-        check_ticks(scenario.duration_s, preset.rate_hz)
-    _check_dsp_options(args)
-    profile = load_bus_profile(args.bus)
-    faults = parse_faults(args.faults)
-    if hasattr(args, "dsp_cpu"):  # hil loop
-        if args.dsp_cpu is not None and profile.host_dsp != "process":
-            raise ConfigError(f"--dsp-cpu: on bus {profile.describe()} the software DSP runs "
-                              "in the plant's own thread (host_dsp: inline); use --cpu")
-        if args.cpu is not None and args.dsp_cpu is None and profile.host_dsp == "process":
-            raise ConfigError(f"--cpu {args.cpu} on bus {profile.describe()} needs --dsp-cpu "
-                              "too: the DSP process would inherit CPU "
-                              f"{args.cpu} and share it with the plant")
-    from hil.loop import rt
-
-    rt.apply(args.rt_priority, args.lock_memory, args.cpu)
-    return preset, scenario, profile, faults
-
-
 def _status_line(enabled: bool) -> Any:
     if not enabled or not sys.stderr.isatty():
         return None
@@ -171,65 +88,32 @@ def _status_line(enabled: bool) -> Any:
     return show
 
 
-def _out(args: argparse.Namespace, command: str, preset: Any, scenario: Any) -> Path:
-    from hil.cli.common import prepare_out
-
-    return prepare_out(args, command, scenario.spec.label, duration_s=scenario.duration_s,
-                       rate_hz=preset.rate_hz, traffic=True)
-
-
 def cmd_loop(args: argparse.Namespace) -> int:
+    from hil.api import compose
     from hil.cli.common import print_summary
-    from hil.run import bridge
 
-    preset, scenario, profile, faults = _common(args)
-    if args.dsp_impl == "c" and profile.host_dsp == "process":
-        from hil.dspkit.process import check_bus
-
-        check_bus(profile)
-    out = _out(args, "loop", preset, scenario)
-    summary = bridge.run_loop(
-        preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
-        traffic_name=args.traffic, signals_name=args.signals, wait_dsp_s=args.wait_dsp_s,
-        reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
-        status_line=_status_line(not args.quiet), dsp_cpu=args.dsp_cpu, dsp_impl=args.dsp_impl,
-        dsp_rt=(args.rt_priority, args.lock_memory),
-    )
+    summary, out = compose.loop(args, _status_line(not args.quiet))
     _end_status_line(args)
     print_summary(summary, out)
     return int(summary["exit_code"])
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from hil.bus.open import open_bus
+    from hil.api import compose
     from hil.cli.common import print_summary
-    from hil.run import bridge
 
-    args.controller = "dsp"
-    preset, scenario, profile, faults = _common(args)
-    out = _out(args, "run", preset, scenario)
-    bus = open_bus(profile)
-    try:
-        summary = bridge.run_plant(
-            preset, scenario, bus, out, mode=args.mode, faults=faults,
-            wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
-            traffic_name=args.traffic, traffic_channel=profile.channel,
-            signals_name=args.signals,
-            status_line=_status_line(not args.quiet),
-            labels={"controller": "external DSP", "bus": profile.describe(),
-                    "faults": faults.as_dict()},
-        )
-    finally:
-        bus.shutdown()
+    summary, out = compose.plant(args, _status_line(not args.quiet))
     _end_status_line(args)
     print_summary(summary, out)
     return int(summary["exit_code"])
 
 
 def cmd_dsp(args: argparse.Namespace) -> int:
+    from hil.api.compose import prepare_bridge
     from hil.run.dsp import dsp_outcome, run_dsp
 
-    preset, scenario, profile, faults = _common(args)
+    p = prepare_bridge(args)
+    preset, scenario, profile, faults = p.preset, p.scenario, p.profile, p.faults
     if args.dsp_impl == "c":
         from hil.dspkit import process
         from hil.run.factory import nominal_model

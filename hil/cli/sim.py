@@ -4,36 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from hil.cli.common import (
-    add_run_options,
-    check_controller,
-    check_ticks,
-    prepare_out,
-    preset_from_args,
-    print_summary,
-    scenario_spec,
-)
+from hil.cli.common import add_run_options, print_summary
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    from hil.config import scenarios
-    from hil.record.signals_file import check_signals_name
-    from hil.run import sim
+    from hil.api import compose
 
-    check_controller(args)
-    preset = preset_from_args(args)
-    spec = scenario_spec(args)
-    check_signals_name(args.signals)
-    scenario = scenarios.build(spec, preset.dt_s)
-    check_ticks(scenario.duration_s, preset.rate_hz)
-    out = prepare_out(args, "sim", spec.label, duration_s=scenario.duration_s,
-                      rate_hz=preset.rate_hz, traffic=False)
-    result = sim.run_offline(
-        preset, scenario, args.controller, out, quantize_wire=args.quantize_wire, seed=args.seed,
-        keep_signals=False, signals_name=args.signals, dsp_impl=args.dsp_impl,
-    )
-    print_summary(result.summary, out)
-    return int(result.summary["exit_code"])
+    summary, out = compose.sim(args)
+    print_summary(summary, out)
+    return int(summary["exit_code"])
 
 
 def register(sub: argparse._SubParsersAction) -> None:

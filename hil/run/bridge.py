@@ -126,7 +126,9 @@ def run_plant(
         running.close()  # its thread's last write done: the final summary replaces it
         with contextlib.suppress(Exception):
             if wrapped is not bus:
-                wrapped.shutdown()
+                # the caller owns ``bus`` (a hil.api.Bench runs many runs on it): end the
+                # fault wrapper only, not through BusWrapper.shutdown, which shuts the inner
+                can.BusABC.shutdown(wrapped)
     wall_s = time.perf_counter() - wall0
     cpu_s = time.process_time() - cpu0
     summary = plant_summary(preset, scenario, side, recorder, metrics, mode, crash,
@@ -207,6 +209,12 @@ def run_with_inline_dsp(
     return summary, dsp
 
 
+def inline_buses(profile: BusProfile) -> tuple[can.BusABC, can.BusABC]:
+    """The plant's and the DSP's ends of a channel private to this process and moment."""
+    channel = f"{profile.channel}-{os.getpid()}-{time.monotonic_ns()}"
+    return open_bus(profile, channel), open_bus(profile, channel)
+
+
 def run_loop(
     preset: Preset,
     scenario: Scenario,
@@ -226,8 +234,13 @@ def run_loop(
     dsp_rt: tuple[int | None, bool] = (None, False),
     signals_name: str = "signals.csv",
     wait_dsp_s: float = WAIT_DSP_S,
+    buses: tuple[can.BusABC, can.BusABC] | None = None,
 ) -> dict[str, Any]:
     """Plant and software DSP on one bus profile (hil loop).
+
+    ``buses`` (inline profiles only): the plant's and the DSP's ends of one channel, open
+    already (hil.api.Bench opens them once for many runs); without them a private channel
+    is opened for this run and shut after it.
 
     ``host_dsp: inline`` profiles run the DSP in the plant's thread; the others start it
     as a child process (:mod:`hil.run.dsp_child`, pinned to ``dsp_cpu`` if given, with the
@@ -244,18 +257,20 @@ def run_loop(
         "labels": labels, "traffic_name": traffic_name, "traffic_channel": profile.channel,
         "signals_name": signals_name, "wait_dsp_s": wait_dsp_s}
     if profile.host_dsp == "inline":
-        channel = f"{profile.channel}-{os.getpid()}-{time.monotonic_ns()}"  # private to this run
-        plant_bus = open_bus(profile, channel)
-        dsp_bus = open_bus(profile, channel)
+        plant_bus, dsp_bus = buses or inline_buses(profile)
         try:
             summary, _ = run_with_inline_dsp(
                 preset, scenario, plant_bus, dsp_bus, controller_name, out_dir, clock=clock,
                 faults=faults, reenable_after_ms=reenable_after_ms, dsp_impl=dsp_impl,
                 **plant_options)
         finally:
-            plant_bus.shutdown()
-            dsp_bus.shutdown()
+            if buses is None:
+                plant_bus.shutdown()
+                dsp_bus.shutdown()
         return summary
+    if buses is not None:
+        raise ValueError(f"buses are for a profile whose DSP runs inline, not "
+                         f"{profile.describe()}")
 
     # the DSP in its own process, on the same bus
     plant_bus = open_bus(profile)

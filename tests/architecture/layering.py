@@ -15,6 +15,8 @@ package). Packages of one rank are peers and never import each other.
     hil.testing, hil.campaign   harnesses for tests; campaigns (reproduction, sweeps)
     hil.bench                every benchmark
     hil.doctor               inspection of the bench PC
+    hil.api                  the documented Python API (Bench, Run), the pytest plugin,
+                             the domain assertions; the composition the CLI calls
     hil.cli                  argument parsing and printing only
     hil.__main__             ``python -m hil``
 
@@ -46,8 +48,9 @@ RANKS: dict[str, int] = {
     "hil.campaign": 8,
     "hil.bench": 9,
     "hil.doctor": 10,
-    "hil.cli": 11,
-    "hil.__main__": 12,
+    "hil.api": 11,
+    "hil.cli": 12,
+    "hil.__main__": 13,
 }
 CHECKED = ("plant", "protocol", "hil")
 
