@@ -5,7 +5,14 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
-from tests.architecture.layering import RANKS, lines_over, package_of, violations
+from tests.architecture.layering import (
+    RANKS,
+    all_modules,
+    imports_of,
+    lines_over,
+    package_of,
+    violations,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -69,3 +76,14 @@ def test_ranks_put_plant_and_protocol_at_the_bottom_and_cli_at_the_top() -> None
     assert RANKS["plant"] == RANKS["protocol"] == min(RANKS.values())
     assert RANKS["hil.cli"] > max(v for k, v in RANKS.items() if k not in ("hil.cli",
                                                                            "hil.__main__"))
+
+
+def test_the_cli_runs_through_hil_api() -> None:
+    """hil sim, loop and run compose nothing themselves: they call hil.api.compose."""
+    root = Path(__file__).resolve().parents[2]
+    modules = set(all_modules(root))
+    for cli in ("hil/cli/sim.py", "hil/cli/bridge.py"):
+        imported = {i.imported for i in imports_of(root, root / cli, modules)}
+        assert "hil.api.compose" in imported, cli
+        assert not imported & {"hil.run.sim", "hil.run.bridge"}, cli
+    assert RANKS["hil.cli"] - 1 == RANKS["hil.api"] > RANKS["hil.doctor"]

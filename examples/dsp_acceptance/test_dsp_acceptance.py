@@ -1,0 +1,113 @@
+"""Acceptance tests of a DSP against the plant: run them unchanged against the software DSP
+(``--hil-dsp python``), the DSP kit's C (``--hil-dsp c``), stabilizer-dsp on vcan0
+(``--hil-bus vcan0 --hil-dsp c``) or the bench DSP (``--hil-bus can0 --hil-dsp external``).
+docs/testing-a-dsp.md says how.
+
+Every run is in real time (what the bench runs); the run directories are attached to each
+test's report (``--junitxml`` names them).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from bounds import BOUNDS
+
+from hil.api.asserts import (
+    assert_commands_on_time,
+    assert_mu_theta_below,
+    assert_no_rejected_frames,
+    assert_no_safe_state,
+    assert_settles_within,
+)
+
+# a loaded CI machine misses a tick now and then; at the bench, ask 1.0
+ON_TIME_MIN = 0.98
+# faults only a software DSP can be told to do (the bench DSP stalls when it stalls)
+SOFTWARE_DSP = pytest.mark.hil_needs(dsp=("python", "c"))
+
+
+@pytest.fixture
+def bounds(hil_bench):
+    if hil_bench.preset not in BOUNDS:
+        pytest.skip(f"no acceptance bounds for preset {hil_bench.preset!r} in bounds.py")
+    return BOUNDS[hil_bench.preset]
+
+
+def test_one_answer_per_measurement_pair_within_the_tick(hil_bench):
+    run = hil_bench.run(duration_s=1.0)
+    loop = run.loop
+    assert loop["commands_missing"] == 0, f"{loop['commands_missing']} ticks unanswered; {run}"
+    assert loop["commands_ahead"] == 0, f"{loop['commands_ahead']} answers ahead; {run}"
+    assert_commands_on_time(run, ON_TIME_MIN)
+
+
+def test_no_rejected_frame_on_a_clean_bus(hil_bench):
+    run = hil_bench.run(duration_s=1.0)
+    assert_no_rejected_frames(run)
+    assert_no_safe_state(run)
+
+
+def test_the_step_settles_within_the_bounds(hil_bench, bounds):
+    run = hil_bench.run(scenario="step", duration_s=bounds["step_duration_s"])
+    assert_no_safe_state(run)
+    for axis, max_s in bounds["settling_s"].items():
+        assert_settles_within(run, max_s, axes=(axis,))
+
+
+def test_a_road_run_within_the_mu_theta_bound(hil_bench, bounds):
+    run = hil_bench.run(scenario="road", duration_s=bounds["road_duration_s"])
+    assert_no_safe_state(run)
+    for axis, bound_rad in bounds["road_mu_theta_rad"].items():
+        assert_mu_theta_below(run, bound_rad, axes=(axis,))
+
+
+def _safe_rows(run):
+    signals = run.signals
+    safe = signals["safe_state"].to_numpy() > 0.5
+    assert safe.any(), f"the plant never went safe; {run}"
+    return signals, safe
+
+
+@SOFTWARE_DSP
+def test_a_stalled_dsp_trips_the_watchdog_and_the_torque_is_zero_after(hil_bench):
+    run = hil_bench.run(duration_s=1.0, faults="dsp_stall_at_s=0.3,dsp_stall_for_s=0.5")
+    assert run.ended == "fault" and run.exit_code == 1, run
+    assert run.loop["first_fault"] == "watchdog", f"first fault {run.loop['first_fault']}; {run}"
+    t_trip = run.loop["safe_states"][0]["t_s"]
+    watchdog_s = 5e-3  # the bench preset's bridge.watchdog_ms
+    assert 0.3 < t_trip <= 0.3 + watchdog_s + 2e-3, f"tripped at {t_trip} s; {run}"
+    signals, safe = _safe_rows(run)
+    first = int(np.argmax(safe))
+    assert safe[first:].all(), f"the plant left its safe state by itself; {run}"
+    for axis in ("az", "el"):
+        tau = signals[f"tau_cmd_{axis}_nm"].to_numpy()[first:]
+        assert np.all(tau == 0.0), f"{axis} torque {np.abs(tau).max():g} N*m in safe state; {run}"
+
+
+@SOFTWARE_DSP
+def test_the_reenable_handshake_brings_the_plant_back(hil_bench):
+    run = hil_bench.run(duration_s=1.5, faults="dsp_stall_at_s=0.3,dsp_stall_for_s=0.2",
+                        reenable_after_ms=100)
+    assert run.loop["reenables"] == 1, f"{run.loop['reenables']} re-enables; {run}"
+    kinds = [e["kind"] for e in run.events]
+    assert kinds.index("safe_state") < kinds.index("reenable"), f"events {kinds}; {run}"
+    signals, safe = _safe_rows(run)
+    back = int(np.argmax(safe)) + int(np.argmin(safe[np.argmax(safe):]))
+    assert not safe[back:].any(), f"safe again after the re-enable; {run}"
+    assert np.abs(signals["tau_cmd_el_nm"].to_numpy()[back:]).max() > 0, run
+
+
+def test_a_crc_corrupted_command_burst_goes_safe_and_is_counted(hil_bench):
+    # 80 % of the frames the plant receives get one bit flipped (their CRC fails): ten
+    # rejected in a row (bridge.max_bad_frames_in_row) come within a few ticks
+    # (a 50 ms watchdog: the 5 ms one would trip first, on the missing valid commands)
+    run = hil_bench.run(duration_s=1.0, faults="corrupt=0.8,direction=rx,seed=3",
+                        watchdog_ms=50)
+    assert run.ended == "fault", run
+    assert run.loop["first_fault"] == "bad_frames", f"first fault {run.loop['first_fault']}; {run}"
+    crc = run.loop["rejected"].get("bad_crc", 0)
+    assert crc >= 10, f"{crc} CRC rejections counted (bound >= 10); {run}"
+    assert crc <= run.loop["injected"]["corrupted"], run
+    signals, safe = _safe_rows(run)
+    assert np.all(signals["tau_cmd_az_nm"].to_numpy()[safe] == 0.0), run
