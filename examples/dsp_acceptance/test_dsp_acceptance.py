@@ -20,11 +20,19 @@ from hil.api.asserts import (
     assert_no_safe_state,
     assert_settles_within,
 )
+from hil.config.preset import load_preset
 
 # a loaded CI machine misses a tick now and then; at the bench, ask 1.0
 ON_TIME_MIN = 0.98
 # faults only a software DSP can be told to do (the bench DSP stalls when it stalls)
 SOFTWARE_DSP = pytest.mark.hil_needs(dsp=("python", "c"))
+
+
+@pytest.fixture
+def bridge(hil_bench):
+    """The preset's rate and watchdog (the timing bounds are in its ticks)."""
+    preset = load_preset(hil_bench.preset)
+    return {"tick_s": 1.0 / preset.rate_hz, "watchdog_s": preset.bridge.watchdog_ms / 1e3}
 
 
 @pytest.fixture
@@ -70,13 +78,15 @@ def _safe_rows(run):
 
 
 @SOFTWARE_DSP
-def test_a_stalled_dsp_trips_the_watchdog_and_the_torque_is_zero_after(hil_bench):
-    run = hil_bench.run(duration_s=1.0, faults="dsp_stall_at_s=0.3,dsp_stall_for_s=0.5")
+def test_a_stalled_dsp_trips_the_watchdog_and_the_torque_is_zero_after(hil_bench, bridge):
+    stall_s = 0.3
+    run = hil_bench.run(duration_s=stall_s + 3 * bridge["watchdog_s"] + 0.4,
+                        faults=f"dsp_stall_at_s={stall_s},dsp_stall_for_s=5")
     assert run.ended == "fault" and run.exit_code == 1, run
     assert run.loop["first_fault"] == "watchdog", f"first fault {run.loop['first_fault']}; {run}"
     t_trip = run.loop["safe_states"][0]["t_s"]
-    watchdog_s = 5e-3  # the bench preset's bridge.watchdog_ms
-    assert 0.3 < t_trip <= 0.3 + watchdog_s + 2e-3, f"tripped at {t_trip} s; {run}"
+    latest_s = stall_s + bridge["watchdog_s"] + 2 * bridge["tick_s"]
+    assert stall_s < t_trip <= latest_s, f"tripped at {t_trip} s, bound {latest_s:g} s; {run}"
     signals, safe = _safe_rows(run)
     first = int(np.argmax(safe))
     assert safe[first:].all(), f"the plant left its safe state by itself; {run}"
@@ -86,9 +96,10 @@ def test_a_stalled_dsp_trips_the_watchdog_and_the_torque_is_zero_after(hil_bench
 
 
 @SOFTWARE_DSP
-def test_the_reenable_handshake_brings_the_plant_back(hil_bench):
-    run = hil_bench.run(duration_s=1.5, faults="dsp_stall_at_s=0.3,dsp_stall_for_s=0.2",
-                        reenable_after_ms=100)
+def test_the_reenable_handshake_brings_the_plant_back(hil_bench, bridge):
+    stall_for_s = 2 * bridge["watchdog_s"] + 0.1  # long enough to trip the watchdog
+    run = hil_bench.run(duration_s=0.3 + stall_for_s + 1.0, reenable_after_ms=100,
+                        faults=f"dsp_stall_at_s=0.3,dsp_stall_for_s={stall_for_s:g}")
     assert run.loop["reenables"] == 1, f"{run.loop['reenables']} re-enables; {run}"
     kinds = [e["kind"] for e in run.events]
     assert kinds.index("safe_state") < kinds.index("reenable"), f"events {kinds}; {run}"
@@ -98,12 +109,14 @@ def test_the_reenable_handshake_brings_the_plant_back(hil_bench):
     assert np.abs(signals["tau_cmd_el_nm"].to_numpy()[back:]).max() > 0, run
 
 
-def test_a_crc_corrupted_command_burst_goes_safe_and_is_counted(hil_bench):
+def test_a_crc_corrupted_command_burst_goes_safe_and_is_counted(hil_bench, bridge):
     # 80 % of the frames the plant receives get one bit flipped (their CRC fails): ten
-    # rejected in a row (bridge.max_bad_frames_in_row) come within a few ticks
-    # (a 50 ms watchdog: the 5 ms one would trip first, on the missing valid commands)
-    run = hil_bench.run(duration_s=1.0, faults="corrupt=0.8,direction=rx,seed=3",
-                        watchdog_ms=50)
+    # rejected in a row (bridge.max_bad_frames_in_row) come within a few ticks. The
+    # watchdog is given 50 ticks (at least 50 ms): the preset's 5 ms would trip first, on
+    # the missing valid commands
+    watchdog_ms = max(50.0, 50e3 * bridge["tick_s"])
+    run = hil_bench.run(duration_s=1.0 + 2 * watchdog_ms / 1e3, watchdog_ms=watchdog_ms,
+                        faults="corrupt=0.8,direction=rx,seed=3")
     assert run.ended == "fault", run
     assert run.loop["first_fault"] == "bad_frames", f"first fault {run.loop['first_fault']}; {run}"
     crc = run.loop["rejected"].get("bad_crc", 0)

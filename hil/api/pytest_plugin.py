@@ -6,7 +6,8 @@ is installed). The same test file runs against the software DSP and the bench:
     pytest --hil-bus vcan0 --hil-dsp c            # stabilizer-dsp on vcan0 (the VM)
     pytest --hil-bus can0 --hil-dsp external      # the bench DSP on can0
 
-Options: ``--hil-bus``, ``--hil-dsp``, ``--hil-preset``, ``--hil-out DIR`` (where the run
+Options: ``--hil-bus``, ``--hil-dsp``, ``--hil-preset``, ``--hil-controller`` (the software
+DSP's), ``--hil-out DIR`` (where the run
 directories go; default under pytest's basetemp). Fixture ``hil_bench``: the session's
 :class:`hil.api.Bench` (its bus opened once), whose ``run(...)`` also attaches each run
 directory to the test's report (``user_properties`` ``hil_run_dir``: the JUnit XML of
@@ -38,6 +39,8 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                      "the plant side only)")
     g.addoption("--hil-preset", default="bench", metavar="PRESET",
                 help="preset name or YAML path (default: bench)")
+    g.addoption("--hil-controller", default=None, metavar="NAME",
+                help="the software DSP's controller (python, c; default: hil loop's, smc_rbf)")
     g.addoption("--hil-out", default=None, metavar="DIR",
                 help="where the run directories go (default: under pytest's basetemp)")
 
@@ -121,9 +124,11 @@ def hil_session_bench(request: pytest.FixtureRequest,
     config = request.config
     out = config.getoption("--hil-out")
     root = Path(out) if out else tmp_path_factory.mktemp("hil-runs")
+    controller = config.getoption("--hil-controller")
+    options = {} if controller is None else {"controller": controller}
     try:
         bench = Bench(bus=config.getoption("--hil-bus"), dsp=config.getoption("--hil-dsp"),
-                      preset=config.getoption("--hil-preset"), out_dir=root)
+                      preset=config.getoption("--hil-preset"), out_dir=root, **options)
     except ConfigError as exc:
         raise pytest.UsageError(f"hil: {exc}") from None
     with bench:
