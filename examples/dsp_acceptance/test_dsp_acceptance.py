@@ -9,6 +9,8 @@ test's report (``--junitxml`` names them).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from bounds import BOUNDS
@@ -22,8 +24,6 @@ from hil.api.asserts import (
 )
 from hil.config.preset import load_preset
 
-# a loaded CI machine misses a tick now and then; at the bench, ask 1.0
-ON_TIME_MIN = 0.98
 # faults only a software DSP can be told to do (the bench DSP stalls when it stalls)
 SOFTWARE_DSP = pytest.mark.hil_needs(dsp=("python", "c"))
 
@@ -37,17 +37,23 @@ def bridge(hil_bench):
 
 @pytest.fixture
 def bounds(hil_bench):
-    if hil_bench.preset not in BOUNDS:
-        pytest.skip(f"no acceptance bounds for preset {hil_bench.preset!r} in bounds.py")
-    return BOUNDS[hil_bench.preset]
+    """``bounds(key)``: bounds.py's bound for this preset, or the test skipped saying so."""
+    name = Path(hil_bench.preset).stem
+
+    def bound(key):
+        if key not in BOUNDS.get(name, {}):
+            pytest.skip(f"no {key} bound for preset {name!r} in bounds.py")
+        return BOUNDS[name][key]
+
+    return bound
 
 
-def test_one_answer_per_measurement_pair_within_the_tick(hil_bench):
+def test_one_answer_per_measurement_pair_within_the_tick(hil_bench, bounds):
     run = hil_bench.run(duration_s=1.0)
     loop = run.loop
     assert loop["commands_missing"] == 0, f"{loop['commands_missing']} ticks unanswered; {run}"
     assert loop["commands_ahead"] == 0, f"{loop['commands_ahead']} answers ahead; {run}"
-    assert_commands_on_time(run, ON_TIME_MIN)
+    assert_commands_on_time(run, bounds("on_time_min"))
 
 
 def test_no_rejected_frame_on_a_clean_bus(hil_bench):
@@ -57,16 +63,18 @@ def test_no_rejected_frame_on_a_clean_bus(hil_bench):
 
 
 def test_the_step_settles_within_the_bounds(hil_bench, bounds):
-    run = hil_bench.run(scenario="step", duration_s=bounds["step_duration_s"])
+    settling_s = bounds("settling_s")
+    run = hil_bench.run(scenario="step", duration_s=bounds("step_duration_s"))
     assert_no_safe_state(run)
-    for axis, max_s in bounds["settling_s"].items():
+    for axis, max_s in settling_s.items():
         assert_settles_within(run, max_s, axes=(axis,))
 
 
 def test_a_road_run_within_the_mu_theta_bound(hil_bench, bounds):
-    run = hil_bench.run(scenario="road", duration_s=bounds["road_duration_s"])
+    mu_theta_rad = bounds("road_mu_theta_rad")
+    run = hil_bench.run(scenario="road", duration_s=bounds("road_duration_s"))
     assert_no_safe_state(run)
-    for axis, bound_rad in bounds["road_mu_theta_rad"].items():
+    for axis, bound_rad in mu_theta_rad.items():
         assert_mu_theta_below(run, bound_rad, axes=(axis,))
 
 

@@ -184,6 +184,9 @@ def plant(args: argparse.Namespace, status_line: StatusLine = None,
     from hil.bus.open import open_bus
     from hil.run import bridge
 
+    # the plant side alone: no software DSP to name or pin (hil run has neither flag; a
+    # Namespace of hil.api.options.namespace carries every option)
+    args = argparse.Namespace(**{k: v for k, v in vars(args).items() if k != "dsp_cpu"})
     args.controller = "dsp"
     p = prepare_bridge(args)
     out = bridge_out(args, "run", p)
