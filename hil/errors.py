@@ -23,3 +23,16 @@ class BusError(HilError):
     """A CAN bus could not be opened or failed while running (exit code 3)."""
 
     exit_code = 3
+
+
+class PlantFault(HilError):
+    """The plant failed while running (an FMU plant's doStep error or NaN output,
+    hil.fmi.plant_fmu): at plant time ``t_s``; ``row`` is the signals row of the tick
+    whose step failed (made before the step), for the recording to keep."""
+
+    exit_code = 1
+
+    def __init__(self, t_s: float, detail: str) -> None:
+        super().__init__(detail)
+        self.t_s = t_s
+        self.row: tuple[float, ...] | None = None

@@ -55,6 +55,9 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
                    help="how long to wait for the DSP to be heard before tick 0 (default: 10; "
                         "a DSP in its own process can take longer to start)")
     g.add_argument("--quiet", action="store_true", help="no live status line")
+    from hil.cli.plant_fmu import add_plant_fmu_options
+
+    add_plant_fmu_options(p)
     g.add_argument("--traffic", default="traffic.log", metavar="NAME",
                    help="file name of the frame recording in the run directory; python-can "
                         "picks the format by suffix: .log (candump -L, default), .asc, .blf, "
@@ -187,13 +190,16 @@ def cmd_loop(args: argparse.Namespace) -> int:
         from hil.dspkit.process import check_bus
 
         check_bus(profile)
+    from hil.cli.plant_fmu import plant_fmu_from_args
+
+    plant_fmu = plant_fmu_from_args(args, preset, scenario)
     out = _out(args, "loop", preset, scenario)
     summary = bridge.run_loop(
         preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
         traffic_name=args.traffic, signals_name=args.signals, wait_dsp_s=args.wait_dsp_s,
         reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
         status_line=_status_line(not args.quiet), dsp_cpu=args.dsp_cpu, dsp_impl=args.dsp_impl,
-        dsp_rt=(args.rt_priority, args.lock_memory),
+        dsp_rt=(args.rt_priority, args.lock_memory), plant_fmu=plant_fmu,
     )
     _end_status_line(args)
     print_summary(summary, out)
@@ -207,6 +213,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     args.controller = "dsp"
     preset, scenario, profile, faults = _common(args)
+    from hil.cli.plant_fmu import plant_fmu_from_args
+
+    plant_fmu = plant_fmu_from_args(args, preset, scenario)
     out = _out(args, "run", preset, scenario)
     bus = open_bus(profile)
     try:
@@ -214,7 +223,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             preset, scenario, bus, out, mode=args.mode, faults=faults,
             wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
             traffic_name=args.traffic, traffic_channel=profile.channel,
-            signals_name=args.signals,
+            signals_name=args.signals, plant_fmu=plant_fmu,
             status_line=_status_line(not args.quiet),
             labels={"controller": "external DSP", "bus": profile.describe(),
                     "faults": faults.as_dict()},

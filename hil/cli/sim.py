@@ -13,6 +13,7 @@ from hil.cli.common import (
     print_summary,
     scenario_spec,
 )
+from hil.cli.plant_fmu import add_plant_fmu_options, plant_fmu_from_args
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -26,11 +27,13 @@ def cmd_sim(args: argparse.Namespace) -> int:
     check_signals_name(args.signals)
     scenario = scenarios.build(spec, preset.dt_s)
     check_ticks(scenario.duration_s, preset.rate_hz)
+    plant_fmu = plant_fmu_from_args(args, preset, scenario)
     out = prepare_out(args, "sim", spec.label, duration_s=scenario.duration_s,
                       rate_hz=preset.rate_hz, traffic=False)
     result = sim.run_offline(
         preset, scenario, args.controller, out, quantize_wire=args.quantize_wire, seed=args.seed,
         keep_signals=False, signals_name=args.signals, dsp_impl=args.dsp_impl,
+        plant_fmu=plant_fmu,
     )
     print_summary(result.summary, out)
     return int(result.summary["exit_code"])
@@ -44,6 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "bus, as fast as possible.",
     )
     add_run_options(p)
+    add_plant_fmu_options(p)
     p.add_argument(
         "--quantize-wire",
         action="store_true",

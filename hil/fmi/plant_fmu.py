@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hil.errors import ConfigError
+from hil.errors import ConfigError, PlantFault
 from hil.fmi.plant_map import COUNTERS, HULL_PORTS, Binding, bind, read_map
 from hil.fmi.slave import FmuCallError, Slave, open_slave
 from plant.excitation import HullMotion
@@ -35,12 +35,8 @@ _OUT_PORTS = ("q_az_enc", "q_el_enc", "omega_az_gyro", "omega_el_gyro", "theta_a
               "theta_el", "q_az", "q_el", "tau_az_applied", "tau_el_applied") + HULL_PORTS
 
 
-class PlantFmuError(RuntimeError):
+class PlantFmuError(PlantFault):
     """The plant FMU failed at plant time ``t_s`` (``str``: what, with its log message)."""
-
-    def __init__(self, t_s: float, detail: str) -> None:
-        super().__init__(detail)
-        self.t_s = t_s
 
 
 @dataclass
@@ -181,8 +177,11 @@ class FmuPlant:
         self._sat = (False, False)
         self._cmd = (0.0, 0.0)
         self._hull_now: tuple[float, ...] = (0.0,) * 7
-        self._set_hull(0.0)
-        self._read()
+        try:
+            self._set_hull(0.0)
+        except FmuCallError as exc:
+            raise PlantFmuError(0.0, str(exc)) from None
+        self._read(0.0)
 
     @property
     def saturations(self) -> int:
@@ -203,25 +202,31 @@ class FmuPlant:
         self._slave.set_reals(self._hull_vr, vals)
 
     def step(self, tau_cmd_az_nm: float, tau_cmd_el_nm: float) -> None:
-        """One tick of dt_s with the torque demands held (inputs set, doStep, outputs read)."""
+        """One tick of dt_s with the torque demands held (inputs set, doStep, outputs read);
+        PlantFmuError if the FMU fails (the plant then stays at its last good tick)."""
         t = self.t_s
+        t_next = (self.tick + 1) * self.dt_s
         tau = self._tau
         tau[0] = tau_cmd_az_nm * self._tau_scale[0]
         tau[1] = tau_cmd_el_nm * self._tau_scale[1]
-        self._cmd = (float(tau_cmd_az_nm), float(tau_cmd_el_nm))
         try:
             self._slave.set_reals(self._tau_vr, tau)
             self._slave.do_step(t, self.dt_s)
-            self.tick += 1
-            self.t_s = self.tick * self.dt_s
-            self._set_hull(self.t_s)
-            self._read()
+            self._set_hull(t_next)
         except FmuCallError as exc:
-            raise PlantFmuError(t, f"the plant FMU failed at t = {t:.6g} s: {exc}") from None
+            raise PlantFmuError(t, f"the plant FMU failed in the step from t = {t:.6g} s: "
+                                f"{exc}") from None
+        self._read(t_next)
+        self._cmd = (float(tau_cmd_az_nm), float(tau_cmd_el_nm))
+        self.tick += 1
+        self.t_s = t_next
 
-    def _read(self) -> None:
+    def _read(self, t_s: float) -> None:
         s, out = self._slave, self._out
-        s.get_reals(self._out_vr, out)
+        try:
+            s.get_reals(self._out_vr, out)
+        except FmuCallError as exc:
+            raise PlantFmuError(t_s, f"the plant FMU failed at t = {t_s:.6g} s: {exc}") from None
         vals = out[:]
         for i, f, o in self._conv:
             vals[i] = f * vals[i] + o
@@ -230,11 +235,15 @@ class FmuPlant:
             bad = [p for p, v in zip(self._out_ports, vals, strict=True) if not math.isfinite(v)]
             said = list(s.log)[-3:]
             log = f": {' / '.join(said)}" if said else " (it logged nothing)"
-            raise PlantFmuError(self.t_s, f"the plant FMU gave {', '.join(bad)} = "
-                                f"{vals[self._idx[bad[0]]]!r} at t = {self.t_s:.6g} s{log}")
-        self._vals = vals
+            raise PlantFmuError(t_s, f"the plant FMU gave {', '.join(bad)} = "
+                                f"{vals[self._idx[bad[0]]]!r} at t = {t_s:.6g} s{log}")
         if self._counters:
-            self._read_counters()
+            try:
+                self._read_counters()
+            except FmuCallError as exc:
+                raise PlantFmuError(t_s, f"the plant FMU failed at t = {t_s:.6g} s: "
+                                    f"{exc}") from None
+        self._vals = vals
 
     def _read_counters(self) -> None:
         got: dict[str, int] = {}

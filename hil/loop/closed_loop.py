@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 from hil.controllers import Controller, MeasurementLike, Reference
+from hil.errors import PlantFault
 from hil.loop import wire
 from hil.record.signals_file import signal_row
 from plant import Plant, PlantTruth
@@ -72,5 +73,9 @@ class ClosedLoop(PlantTick):
         """The whole tick k; returns its signals.csv row."""
         meas, tau = self.control(k)
         row = self.record(k, meas, tau)
-        self.step(tau)
+        try:
+            self.step(tau)
+        except PlantFault as exc:  # a failed FMU plant: row k was made, it is kept
+            exc.row = row
+            raise
         return row

@@ -18,7 +18,7 @@ DRIFT_R2 = 0.5  # the error's straight line over the window explains at least th
 CAUSE_WORDS = {
     "dsp_died": "DSP died", "dsp_silent": "DSP silent", "dsp_fault": "DSP fault",
     "bad_frames": "bad frames", "bus_error": "bus error", "no_dsp": "no DSP",
-    "crash": "crash", "config": "bad configuration",
+    "crash": "crash", "config": "bad configuration", "plant_fmu": "plant FMU failed",
 }
 
 

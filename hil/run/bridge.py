@@ -32,6 +32,7 @@ from hil.config.bus_profile import BusProfile
 from hil.config.faults import FaultSpec
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
+from hil.errors import PlantFault
 from hil.loop.clock import Clock, MonotonicClock
 from hil.loop.plant_side import PlantSide, wait_for_dsp
 from hil.record.jsonio import write_json
@@ -66,8 +67,13 @@ def run_plant(
     on_tick: Callable[[int], None] | None = None,
     traffic_channel: str = "can0",
     signals_name: str = "signals.csv",
+    plant_fmu: Any = None,
 ) -> dict[str, Any]:
     """Run the plant side until the scenario ends or a fatal fault; returns the summary.
+
+    ``plant_fmu`` (hil.fmi.plant_fmu.FmuSource) is the plant as an FMU; one that fails
+    mid-run is handled as a dying DSP is: the safe state (zero torque, fault
+    ``plant_fmu``), an event with the FMU's message, the run ended, every row kept.
 
     ``on_tick(k)`` is called after every step (tests and tools inject frames with it).
     The metrics are accumulated as the recorder writes each row (in the loop's slack), so
@@ -88,7 +94,7 @@ def run_plant(
     try:
         if faults.on_bus:
             wrapped = FaultyBus(bus, faults, tick=lambda: side.k if side else 0)
-        plant = factory.make_plant(preset, scenario, seed=seed)
+        plant = factory.make_plant(preset, scenario, seed=seed, plant_fmu=plant_fmu)
         side = PlantSide(wrapped, plant, scenario.reference, preset.bridge, recorder, clock,
                          idle=idle, on_tick=on_tick)
 
@@ -106,6 +112,11 @@ def run_plant(
                 side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_s, spin_s)
         if side.stop_reason == "interrupted":
             side.supervisor.trip(side.k * preset.dt_s, "interrupted", "SIGINT/SIGTERM")
+    except PlantFault as exc:  # the FMU plant failed: safe state, as for a dying DSP
+        assert side is not None
+        side.event("plant_fmu", str(exc))
+        side.supervisor.trip(exc.t_s, "plant_fmu", str(exc))
+        side.stop_reason = "plant_fmu"
     except Exception as exc:  # noqa: BLE001 - every way out must leave a complete record
         crash = crash_cause(exc, side.k * preset.dt_s if side else 0.0)
         error = crash["detail"]
@@ -123,6 +134,8 @@ def run_plant(
     cpu_s = time.process_time() - cpu0
     summary = plant_summary(preset, scenario, side, recorder, metrics, mode, crash,
                             wall_s, cpu_s, n_ticks, wrapped, labels or {})
+    if plant_fmu is not None:
+        summary["plant_fmu"] = plant_fmu.describe()
     write_json(Path(out_dir) / "summary.json", summary)
     return summary
 
@@ -218,6 +231,7 @@ def run_loop(
     dsp_rt: tuple[int | None, bool] = (None, False),
     signals_name: str = "signals.csv",
     wait_dsp_s: float = WAIT_DSP_S,
+    plant_fmu: Any = None,
 ) -> dict[str, Any]:
     """Plant and software DSP on one bus profile (hil loop).
 
@@ -234,7 +248,7 @@ def run_loop(
     plant_options: dict[str, Any] = {
         "mode": mode, "spin_s": spin_s, "seed": seed, "status_line": status_line,
         "labels": labels, "traffic_name": traffic_name, "traffic_channel": profile.channel,
-        "signals_name": signals_name, "wait_dsp_s": wait_dsp_s}
+        "signals_name": signals_name, "wait_dsp_s": wait_dsp_s, "plant_fmu": plant_fmu}
     if profile.host_dsp == "inline":
         channel = f"{profile.channel}-{os.getpid()}-{time.monotonic_ns()}"  # private to this run
         plant_bus = open_bus(profile, channel)

@@ -8,6 +8,8 @@ own nominal model) and never sees the plant's parameters.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from hil.config.mismatch import apply_mismatch
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
@@ -17,10 +19,18 @@ from hil.controllers.registry import ControllerEntry, ControllerLookupError, res
 from hil.errors import ConfigError
 from plant import Plant
 
+if TYPE_CHECKING:
+    from hil.fmi.plant_fmu import FmuPlant, FmuSource
 
-def make_plant(preset: Preset, scenario: Scenario, seed: int = 0) -> Plant:
+
+def make_plant(preset: Preset, scenario: Scenario, seed: int = 0,
+               plant_fmu: FmuSource | None = None) -> Plant | FmuPlant:
     """The plant of ``preset`` (with its ``mismatch`` applied: the truth) driven by the
-    scenario's hull excitation."""
+    scenario's hull excitation; with ``plant_fmu`` (``--plant-fmu``, hil.fmi.plant_fmu) an
+    instance of that FMU at the preset's tick instead, fed the hull where it has hull
+    inputs (the preset's plant values and mismatch are then the FMU's business)."""
+    if plant_fmu is not None:
+        return plant_fmu.plant(preset.dt_s, scenario.excitation)
     params = apply_mismatch(preset.plant, preset.mismatch)
     return Plant(params, dt_s=preset.dt_s, excitation=scenario.excitation, seed=seed)
 

@@ -6,7 +6,8 @@
 ========== ==== ==============================================================
 completed  0    every tick made, no fault
 fault      1    a fault: a safe state was entered (watchdog, bad frames, the DSP's
-                own fault, a lock-step timeout), no DSP was heard, or the run crashed
+                own fault, a lock-step timeout, the plant FMU failing), no DSP was
+                heard, or the run crashed
 config     2    a bad configuration found once the run had started
 bus        3    the bus failed while running
 interrupted 130 SIGINT/SIGTERM
@@ -36,10 +37,11 @@ FAULT_CAUSE = {
     "bad_frames": "bad_frames",
     "dsp_fault": "dsp_fault",  # the DSP reported a fault (its controller failed)
     "bus_error": "bus_error",
+    "plant_fmu": "plant_fmu",  # the plant FMU failed (hil.fmi.plant_fmu)
 }
 #: the cause kinds (their words on the console: hil.record.findings.CAUSE_WORDS)
 CAUSE_KINDS = ("dsp_died", "dsp_silent", "dsp_fault", "bad_frames", "bus_error", "no_dsp",
-               "crash", "config")
+               "crash", "config", "plant_fmu")
 
 
 def exit_code_of(ended: str) -> int:
@@ -87,6 +89,13 @@ def crash_cause(exc: BaseException, t_s: float) -> dict[str, Any]:
     kind = ("config" if isinstance(exc, ConfigError)
             else "bus_error" if isinstance(exc, BusError) else "crash")
     return cause(kind, t_s, f"{type(exc).__name__}: {exc}")
+
+
+def plant_fault_cause(exc: BaseException | None) -> dict[str, Any] | None:
+    """The cause of an offline run ended by its plant FMU failing (None if it did not)."""
+    if exc is None:
+        return None
+    return cause("plant_fmu", getattr(exc, "t_s", 0.0), str(exc))
 
 
 def dsp_died(summary: dict[str, Any], t_s: float, detail: str) -> None:

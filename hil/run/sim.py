@@ -25,14 +25,16 @@ import numpy as np
 import protocol
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
+from hil.errors import PlantFault
 from hil.loop.closed_loop import ClosedLoop
 from hil.record.jsonio import write_json
 from hil.record.metrics import RunMetrics
 from hil.record.signals_file import COLUMNS, signal_writer
 from hil.run import factory
 from hil.run.interrupt import stop_on_signals
-from hil.run.outcome import exit_code_of
+from hil.run.outcome import exit_code_of, plant_fault_cause
 from hil.run.summary import cut_off, plant_counters, run_summary
+from plant import Plant
 
 FLUSH_EVERY = 256  # rows handed to the signals file at a time
 
@@ -50,8 +52,9 @@ def _controller(preset: Preset, scenario: Scenario, name: str, dsp_impl: str) ->
 
 def _compiled(plant: Any, controller: Any, quantize_wire: bool) -> Any:
     """hil sim's compiled path (the C law and the C plant, hil.dspkit.sim_block) when it
-    applies: --dsp-impl c without --quantize-wire, a C compiler for the plant kernel."""
-    if not hasattr(controller, "host"):
+    applies: --dsp-impl c without --quantize-wire, a C compiler for the plant kernel, the
+    built-in plant (not an FMU)."""
+    if not hasattr(controller, "host") or not isinstance(plant, Plant):
         return None
     from hil.dspkit import sim_block
 
@@ -75,6 +78,16 @@ def _run_ticks(loop: ClosedLoop, n_ticks: int, stop: list[str], rows: list | Non
         elif observe is not None:
             observe(row)
     return n_ticks
+
+
+def _keep(row: tuple[float, ...], rows: list | None, writer: Any, observe: Any) -> None:
+    """One row more (the last of a run ended by a failing plant)."""
+    if rows is not None:
+        rows.append(row)
+    if writer is not None:
+        writer.append(row)
+    elif observe is not None:
+        observe(row)
 
 
 def _run_compiled(loop: Any, n_ticks: int, stop: list[str], rows: list | None,
@@ -117,6 +130,7 @@ def run_offline(
     keep_signals: bool = True,
     signals_name: str = "signals.csv",
     dsp_impl: str = "python",
+    plant_fmu: Any = None,
 ) -> SimResult:
     """Run the closed loop for ``scenario.duration_s`` and write the run directory.
 
@@ -124,10 +138,12 @@ def run_offline(
     signal columns; with ``out_dir`` None nothing is written (``loop_time_s`` is the closed
     loop alone, ``wall_time_s`` includes writing the run directory). ``dsp_impl`` "c" runs
     the law's C port (the DSP kit's double build, hil.dspkit.controller) instead of the
-    Python class.
+    Python class. ``plant_fmu`` (hil.fmi.plant_fmu.FmuSource) is the plant as an FMU; if it
+    fails mid-run the run ends there (``ended: fault``, cause ``plant_fmu``), every row
+    made so far written.
     """
     dt_s = preset.dt_s
-    plant = factory.make_plant(preset, scenario, seed=seed)
+    plant = factory.make_plant(preset, scenario, seed=seed, plant_fmu=plant_fmu)
     controller = _controller(preset, scenario, controller_name, dsp_impl)
     controller.reset()
     loop = ClosedLoop(plant, controller, scenario.reference, dt_s, quantize_wire=quantize_wire)
@@ -145,16 +161,21 @@ def run_offline(
     compiled = _compiled(plant, controller, quantize_wire)
     wall0 = time.perf_counter()
     k = 0
+    failed: PlantFault | None = None
     with stop_on_signals(stop.append):
         try:
             run = _run_ticks if compiled is None else _run_compiled
             k = run(compiled or loop, n_ticks, stop, rows, writer, observe)
-            loop_s = time.perf_counter() - wall0
+        except PlantFault as exc:  # a failed FMU plant: its last row is kept, then the end
+            failed, k = exc, plant.tick + 1
+            if exc.row is not None:
+                _keep(exc.row, rows, writer, observe)
         finally:
+            loop_s = time.perf_counter() - wall0
             if writer is not None:
                 writer.close()
     ticks = k
-    ended = "interrupted" if stop else "completed"
+    ended = "interrupted" if stop else "fault" if failed else "completed"
     signals = None
     if rows is not None:
         data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
@@ -170,10 +191,13 @@ def run_offline(
         commands_clipped_by_controller=controller.saturation_count,
         commands_at_wire_limit=metrics.commands_at_wire_limit(),
         loop_time_s=loop_s, wall_time_s=wall_s,
-        exit_code=exit_code_of(ended), cause=None,
+        exit_code=exit_code_of(ended), cause=plant_fault_cause(failed),
         dsp_model=preset.model.as_dict(), dsp_impl=dsp_impl,
         plant_impl="python" if compiled is None else "c",
     )
+    if plant_fmu is not None:
+        summary["plant_impl"] = "fmu"
+        summary["plant_fmu"] = plant_fmu.describe()
     if run_dir is not None:
         write_json(run_dir / "summary.json", summary)
     return SimResult(summary, signals, run_dir)
