@@ -80,15 +80,15 @@ def load_plant_fmu(path: Path, map_path: Path | None, dt_s: float,
     if not path.is_file():
         raise _fail(path, "no such file")
     names = read_map(map_path)
+    version = _fmi_version(path)
+    if not version.startswith(("2.", "3.")):
+        raise _fail(path, f"FMI {version}: only FMI 2.0 and 3.0 co-simulation FMUs are "
+                          "supported")
     try:
         md = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:  # noqa: BLE001 - FMPy raises anything for a bad file
         raise _fail(path, f"not a readable FMU ({type(exc).__name__}: "
                           f"{str(exc).splitlines()[0] if str(exc) else ''})") from None
-    version = str(md.fmiVersion)
-    if not version.startswith(("2.", "3.")):
-        raise _fail(path, f"FMI {version}: only FMI 2.0 and 3.0 co-simulation FMUs are "
-                          "supported")
     if md.coSimulation is None:
         raise _fail(path, "no co-simulation interface (model exchange only): a plant FMU must "
                           "be exported for co-simulation")
@@ -114,6 +114,21 @@ def load_plant_fmu(path: Path, map_path: Path | None, dt_s: float,
         src.notes.append(f"the FMU's default step is {float(step):g} s; it runs at the "
                          f"preset's tick, {dt_s:g} s (accepted by a trial step)")
     return src
+
+
+def _fmi_version(path: Path) -> str:
+    """The ``fmiVersion`` of the model description in the zip at ``path`` (read before FMPy
+    parses it: FMI 1.0 is refused by its version, whatever else its file holds)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        with zipfile.ZipFile(path) as zf, zf.open("modelDescription.xml") as f:
+            for _, elem in ET.iterparse(f, events=("start",)):
+                return str(elem.get("fmiVersion", "?"))
+    except (zipfile.BadZipFile, KeyError, ET.ParseError, OSError) as exc:
+        raise _fail(path, f"not an FMU (a zip with a modelDescription.xml): "
+                          f"{type(exc).__name__}: {exc}") from None
+    raise _fail(path, "its modelDescription.xml is empty")
 
 
 def _probe(src: FmuSource, dt_s: float, excitation: HullMotion | None) -> None:
@@ -181,7 +196,7 @@ class FmuPlant:
             self._set_hull(0.0)
         except FmuCallError as exc:
             raise PlantFmuError(0.0, str(exc)) from None
-        self._read(0.0)
+        self._read(0.0, 0.0)
 
     @property
     def saturations(self) -> int:
@@ -212,21 +227,24 @@ class FmuPlant:
         try:
             self._slave.set_reals(self._tau_vr, tau)
             self._slave.do_step(t, self.dt_s)
-            self._set_hull(t_next)
+            self._set_hull(t + self.dt_s)  # plant.Plant's sample time of the hull, to the bit
         except FmuCallError as exc:
             raise PlantFmuError(t, f"the plant FMU failed in the step from t = {t:.6g} s: "
                                 f"{exc}") from None
-        self._read(t_next)
+        self._read(t_next, t)
         self._cmd = (float(tau_cmd_az_nm), float(tau_cmd_el_nm))
         self.tick += 1
         self.t_s = t_next
 
-    def _read(self, t_s: float) -> None:
+    def _read(self, t_s: float, step_from_s: float) -> None:
+        """The outputs at ``t_s``; a failure is dated ``step_from_s``, the start of the
+        step that made them (the tick whose step failed, as for a doStep error)."""
         s, out = self._slave, self._out
         try:
             s.get_reals(self._out_vr, out)
         except FmuCallError as exc:
-            raise PlantFmuError(t_s, f"the plant FMU failed at t = {t_s:.6g} s: {exc}") from None
+            raise PlantFmuError(step_from_s, f"the plant FMU failed at t = {t_s:.6g} s: "
+                                f"{exc}") from None
         vals = out[:]
         for i, f, o in self._conv:
             vals[i] = f * vals[i] + o
@@ -235,13 +253,13 @@ class FmuPlant:
             bad = [p for p, v in zip(self._out_ports, vals, strict=True) if not math.isfinite(v)]
             said = list(s.log)[-3:]
             log = f": {' / '.join(said)}" if said else " (it logged nothing)"
-            raise PlantFmuError(t_s, f"the plant FMU gave {', '.join(bad)} = "
+            raise PlantFmuError(step_from_s, f"the plant FMU gave {', '.join(bad)} = "
                                 f"{vals[self._idx[bad[0]]]!r} at t = {t_s:.6g} s{log}")
         if self._counters:
             try:
                 self._read_counters()
             except FmuCallError as exc:
-                raise PlantFmuError(t_s, f"the plant FMU failed at t = {t_s:.6g} s: "
+                raise PlantFmuError(step_from_s, f"the plant FMU failed at t = {t_s:.6g} s: "
                                     f"{exc}") from None
         self._vals = vals
 
