@@ -28,6 +28,9 @@ mismatch                  preset's    a ``--mismatch`` text (``inertia=1.3,frict
                                       ``nominal``; default: the preset's ``mismatch:``
 mismatch.inertia ...      1           one factor of hil/config/mismatch.py, multiplying the
                                       text's (inertia, friction, unbalance, lag, gyro_bias)
+plant_fmu                 -           an FMU as the plant (``--plant-fmu``; runs on the
+                                      scalar loop: hil/campaign/sweep/fmu_plant.py)
+plant_map                 -           its ``--plant-map`` YAML
 ========================  ==========  =====================================================
 
 The mismatch is :mod:`hil.config.mismatch`'s, as ``hil sim --mismatch`` applies it: it
@@ -56,6 +59,8 @@ from hil.config.preset import Preset, load_preset
 from hil.controllers import registry
 from hil.errors import ConfigError
 from plant.params import PlantParams
+
+from .fmu_plant import check_fmu_factors
 
 __all__ = ["FACTORS", "MISMATCH_KEYS", "Case", "case_from_factors", "check_factor",
            "load_case_preset", "sensor_scaled_params"]
@@ -150,7 +155,11 @@ FACTORS: Mapping[str, tuple[Callable[[Any], Any], Any]] = {
     "gyro_noise_scale": (_number(0.0, False), 1.0),
     "mismatch": (_mismatch_text, None),
     **{f"mismatch.{k}": (_number(0.0, True), 1.0) for k in MISMATCH_KEYS},
+    "plant_fmu": (_text, None),
+    "plant_map": (_text, None),
 }
+#: factors left out of a case's key while unset (added after keys were in use: --resume)
+_KEY_IF_SET = ("plant_fmu", "plant_map")
 
 
 def check_factor(name: str, value: Any) -> Any:
@@ -203,7 +212,9 @@ class Case:
     gyro_noise_scale: float
     mismatch_text: str | None = None  # the ``mismatch`` factor
     scales: tuple[float, ...] = (1.0,) * len(MISMATCH_KEYS)  # the ``mismatch.<key>`` ones
-    files_digest: str = ""  # of the preset (and replay) files: part of the key
+    files_digest: str = ""  # of the preset (and replay, FMU) files: part of the key
+    plant_fmu: str | None = None
+    plant_map: str | None = None
 
     def factors(self) -> dict[str, Any]:
         """Factor name -> value (the result columns), in :data:`FACTORS` order."""
@@ -230,7 +241,9 @@ class Case:
     @property
     def key(self) -> str:
         """A hash of every factor and of the files read: equal keys, equal results."""
-        text = json.dumps([self.factors(), self.files_digest], sort_keys=True)
+        factors = {k: v for k, v in self.factors().items()
+                   if v is not None or k not in _KEY_IF_SET}
+        text = json.dumps([factors, self.files_digest], sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     @property
@@ -285,6 +298,8 @@ def case_from_factors(index: int, values: Mapping[str, Any]) -> Case:
         if v["excitation"] is None:
             raise ValueError("excitation must be a hull-motion CSV for scenario replay")
         files.append(v["excitation"])
+    check_fmu_factors(v, 1.0 / rate)
+    files += [v[k] for k in _KEY_IF_SET if v[k] is not None]
     duration = v["duration_s"]
     if duration is None:
         duration = _default_duration(v["scenario"], v["excitation"], v["excitation_scale"],

@@ -27,6 +27,7 @@ import numpy as np
 import protocol
 from hil.config import scenarios
 from hil.controllers import ControllerError
+from hil.errors import PlantFault
 from hil.loop.closed_loop import ClosedLoop
 from hil.record.metrics import AXES, run_metrics
 from hil.record.signals_file import COLUMNS
@@ -39,6 +40,7 @@ from .batched_loop import run_batch
 from .batched_metrics import AT_LIMIT_RTOL, time_at_limit_s
 from .batched_registry import has_batched_twin, make_batch_controller
 from .cases import Case
+from .fmu_plant import FALLBACK_PREFIX, fmu_source
 
 __all__ = ["AT_LIMIT_RTOL", "AXIS_METRICS", "ENGINES", "METRICS", "fallback_notes",
            "group_key", "run_case_scalar", "run_chunk", "scalar_fallback", "scalar_run",
@@ -85,23 +87,36 @@ def road_hulls(cases: Sequence[Case], dt_s: float, duration_s: float) -> HullMot
 
 
 def scalar_fallback(cases: Sequence[Case], engine: str = "batched") -> dict[str, int]:
-    """Controller -> how many of ``cases`` the batched engine runs one by one on the scalar
-    loop, for want of a batched twin (hil/campaign/sweep/batched_registry.py); empty with
-    the scalar engine (every case runs so) or when every controller has a twin."""
+    """Controller (or ``plant_fmu FILE``) -> how many of ``cases`` the batched engine runs
+    one by one on the scalar loop, for want of a batched twin
+    (hil/campaign/sweep/batched_registry.py) or because an FMU is the plant
+    (hil/campaign/sweep/fmu_plant.py); empty with the scalar engine (every case runs so)
+    or when every case batches."""
     if engine != "batched":
         return {}
     out: dict[str, int] = {}
     for c in cases:
-        if not has_batched_twin(c.controller):
-            out[c.controller] = out.get(c.controller, 0) + 1
+        if not _batches(c):
+            name = c.controller if c.plant_fmu is None else FALLBACK_PREFIX + c.plant_fmu
+            out[name] = out.get(name, 0) + 1
     return out
+
+
+def _batches(case: Case) -> bool:
+    """Whether the batched engine runs ``case`` in a batch (else on the scalar loop)."""
+    return case.plant_fmu is None and has_batched_twin(case.controller)
 
 
 def fallback_notes(counts: dict[str, int]) -> list[str]:
     """The one line per controller that :func:`scalar_fallback` counted (summary.md,
     campaign.json, the console)."""
-    return [f"controller {name}: no batched twin, {n} case{'s' * (n != 1)} run one by one "
-            "on the scalar loop" for name, n in counts.items()]
+    def why(name: str) -> str:
+        if name.startswith(FALLBACK_PREFIX):
+            return f"plant FMU {name.removeprefix(FALLBACK_PREFIX)}: no batched FMU plant"
+        return f"controller {name}: no batched twin"
+
+    return [f"{why(name)}, {n} case{'s' * (n != 1)} run one by one on the scalar loop"
+            for name, n in counts.items()]
 
 
 def _rows(cases: Sequence[Case], results: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -152,14 +167,19 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None
     dt = preset.dt_s
     scenario = scenarios.build(case.scenario_spec(), dt)
     t1 = time.perf_counter()
-    plant = Plant(case.plant_params(), dt_s=dt, excitation=scenario.excitation, seed=case.seed)
+    plant: Any
+    if case.plant_fmu is None:
+        plant = Plant(case.plant_params(), dt_s=dt, excitation=scenario.excitation,
+                      seed=case.seed)
+    else:
+        plant = fmu_source(case.plant_fmu, case.plant_map, dt).plant(dt, scenario.excitation)
     controller = factory.make_controller(preset, scenario, case.controller)
     controller.reset()
     loop = ClosedLoop(plant, controller, scenario.reference, dt,
                       quantize_wire=case.quantize_wire)
     n_ticks = int(round(scenario.duration_s / dt))
     rows = []
-    failed = False
+    failed = plant_failed = False
     for k in range(n_ticks):
         if not failed:
             try:
@@ -169,7 +189,11 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None
         if failed:  # safe state: zero torque to the end
             meas, tau = plant.measure(), (0.0, 0.0)
         rows.append(loop.record(k, meas, tau))
-        loop.step(tau)
+        try:
+            loop.step(tau)
+        except PlantFault:  # an FMU plant failed: the case ends here, its rows scored
+            plant_failed = True
+            break
     if timings is not None:
         timings.update(roads_s=t1 - t0, loop_s=time.perf_counter() - t1)
     data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
@@ -186,8 +210,9 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None
         "end_stop_hits": plant.end_stop_hits,
         "controller_clipped_ticks": controller.saturation_count,
         "wire_clipped_commands": loop.clipped,
-        "safe_state_entries": int(failed),
-        "ended": "controller_failed" if failed else ("diverged" if diverged else "completed"),
+        "safe_state_entries": int(failed or plant_failed),
+        "ended": ("plant_fmu_failed" if plant_failed else "controller_failed" if failed
+                  else "diverged" if diverged else "completed"),
     })
     return _rows([case], [row])[0], signals
 
@@ -209,9 +234,9 @@ def run_chunk(cases: Sequence[Case], engine: str = "batched",
         groups: dict[tuple[Any, ...], list[int]] = defaultdict(list)
         rows_at: list[dict[str, Any] | None] = [None] * len(cases)
         for i, c in enumerate(cases):
-            if has_batched_twin(c.controller):
+            if _batches(c):
                 groups[group_key(c)].append(i)
-            else:  # no batched twin: the scalar reference, case by case
+            else:  # no batched twin, or an FMU plant: the scalar reference, case by case
                 rows_at[i] = run_case_scalar(c)
         for idx in groups.values():
             tm: dict[str, float] = {}

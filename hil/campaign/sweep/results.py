@@ -43,7 +43,7 @@ COLUMNS: tuple[str, ...] = ("index", "case", *FACTORS, *METRICS)
 
 # the text columns: "mismatch" is the factor's normalised text ("nominal", "inertia=1.3,...")
 _STR = {"case", "controller", "preset", "scenario", "road_class", "excitation", "mismatch",
-        "ended"}
+        "ended", "plant_fmu", "plant_map"}
 _INT = {"index", "seed", "end_stop_hits", "controller_clipped_ticks", "wire_clipped_commands",
         "safe_state_entries"}
 _BOOL = {"quantize_wire", "az.diverged", "el.diverged"}
