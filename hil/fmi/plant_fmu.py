@@ -54,9 +54,15 @@ class FmuSource:
     def describe(self) -> dict[str, Any]:
         """summary.json's ``plant_fmu``: the file, the version, the ports used and the notes
         (conversions, the ports it lacks and what stands in for them)."""
+        ports = self.binding.ports
+        theta = {axis: (ports[f"theta_{axis}"].name if f"theta_{axis}" in ports
+                        else f"{ports[f'q_{axis}'].name} + hull" if f"q_{axis}" in ports
+                        else f"{ports[f'q_{axis}_enc'].name} (encoder) + hull")
+                 for axis in ("az", "el")}
         return {"file": str(self.path), "fmi_version": str(self.md.fmiVersion),
                 "model": self.md.modelName, "map": str(self.map_path) if self.map_path else None,
-                "ports": {p: v.name for p, v in self.binding.ports.items()},
+                "ports": {p: v.name for p, v in ports.items()},
+                "metrics_theta_from": theta,  # what the metrics scored as the true angle
                 "notes": list(self.binding.notes) + self.notes}
 
     def plant(self, dt_s: float, excitation: HullMotion | None) -> FmuPlant:

@@ -206,6 +206,8 @@ def test_without_true_angles_the_metrics_say_what_they_used(tmp_path):
     notes = s["plant_fmu"]["notes"]
     assert "theta_el: the FMU has no true angle; the metrics use the encoder q_el_enc + hull" \
         in notes
+    assert s["plant_fmu"]["metrics_theta_from"] == {"az": "q_az_enc (encoder) + hull",
+                                                    "el": "q_el_enc (encoder) + hull"}
     from hil.record.signals_file import read_signals
 
     x = read_signals(out / "signals.csv")

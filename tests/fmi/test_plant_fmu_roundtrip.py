@@ -153,3 +153,24 @@ def test_the_realtime_loop_in_fake_time_with_the_fmu_equals_lockstep(tmp_path):
     np.testing.assert_array_equal(a["theta_el_rad"], b["theta_el_rad"])
     np.testing.assert_array_equal(a["tau_cmd_el_nm"], b["tau_cmd_el_nm"])
     assert np.max(np.abs(a["theta_el_rad"])) > 1e-3
+
+
+def test_hil_loop_and_the_c_law_take_the_fmu_from_the_command_line(tmp_path):
+    """hil loop --plant-fmu (lock-step, virtual bus) runs on the FMU; hil sim --dsp-impl c
+    with it steps the FMU (not the compiled C plant) and equals the built-in run of the C
+    law (the compiled path) on the noise-free preset."""
+    fmu = tmp_path / "paper.fmu"
+    assert hil(["fmu-export", str(fmu), "--preset", "paper-literal"]) == 0
+    out = tmp_path / "loop"
+    assert hil(["loop", "--mode", "lockstep", "--preset", "paper-literal", "--controller",
+                "smc_rbf_paper", "--duration-s", "0.5", "--plant-fmu", str(fmu), "--quiet",
+                "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["ended"] == "completed" and s["plant_fmu"]["file"] == str(fmu)
+    assert s["plant_fmu"]["metrics_theta_from"] == {"az": "theta_az", "el": "theta_el"}
+    run = ("--preset", "paper-literal", "--controller", "smc_rbf_paper", "--dsp-impl", "c",
+           "--duration-s", "2.5")
+    compiled = sim(tmp_path / "c", *run)
+    imported = sim(tmp_path / "c-fmu", *run, "--plant-fmu", str(fmu))
+    assert compiled[0]["plant_impl"] == "c" and imported[0]["plant_impl"] == "fmu"
+    assert_same_run(compiled, imported)
