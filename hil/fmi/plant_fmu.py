@@ -115,6 +115,9 @@ def load_plant_fmu(path: Path, map_path: Path | None, dt_s: float,
     weakref.finalize(src, shutil.rmtree, unzip_dir, True)
     fmpy.extract(str(path), unzip_dir)
     _probe(src, dt_s, excitation)
+    if excitation is not None and not any(binding.has(p) for p in HULL_PORTS):
+        src.notes.append("the scenario moves the hull, and the FMU has no hull port: it is "
+                         "not applied (the recorded hull is zero)")
     step = md.defaultExperiment.stepSize if md.defaultExperiment else None
     if step is not None and abs(float(step) - dt_s) > 1e-12 * dt_s:
         src.notes.append(f"the FMU's default step is {float(step):g} s; it runs at the "

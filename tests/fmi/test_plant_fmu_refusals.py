@@ -217,6 +217,8 @@ def test_without_true_angles_the_metrics_say_what_they_used(tmp_path):
 def test_hull_inputs_are_fed_the_scenario_hull(tmp_path):
     """The toy with hull inputs adds the pitch it is fed to its gun angle: the recorded
     hull equals the built-in run's on the same road, and theta_el = q_el + hull pitch."""
+    import json
+
     from hil.record.signals_file import read_signals
 
     fmu = toy.build(tmp_path, vars_=toy.PORTS + toy.HULL_INPUTS)
@@ -233,3 +235,9 @@ def test_hull_inputs_are_fed_the_scenario_hull(tmp_path):
     np.testing.assert_allclose(f["theta_el_rad"], f["q_el_rad"] + f["hull_pitch_rad"],
                                rtol=0, atol=1e-15)
     assert float(abs(f["theta_el_rad"] - f["q_el_rad"]).max()) > 1e-4
+    # without hull ports, the road is not applied, and the summary says so
+    bare = toy.build(tmp_path / "bare")
+    assert hil(["sim", "--out", str(tmp_path / "n"), *road, "--plant-fmu", str(bare)]) == 0
+    notes = json.loads((tmp_path / "n" / "summary.json").read_text())["plant_fmu"]["notes"]
+    assert any("no hull port: it is not applied" in n for n in notes)
+    assert (read_signals(tmp_path / "n" / "signals.csv")["hull_pitch_rad"] == 0).all()
