@@ -82,6 +82,7 @@ def test_hil_run_with_an_fmu_plant_against_stabilizer_dsp_lockstep_no_safe_state
     r = results["fmu_lockstep"]
     assert r["ok"], f"fmu_lockstep failed in the guest:\n{r['detail']}"
     detail = r["detail"]
+    print(f"guest {results['_guest']}: fmu_lockstep in {r['elapsed_s']} s")
     assert detail["run_rc"] == 0 and detail["dsp_rc"] == 0, detail
     assert any("[C kit]" in line for line in detail["dsp_said"]), detail["dsp_said"]
     d = guest["share"] / "fmu_lockstep"
