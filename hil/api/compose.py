@@ -44,6 +44,24 @@ class Prepared:
     faults: FaultSpec
 
 
+def plant_fmu_from_args(args: argparse.Namespace, preset: Any, scenario: Any) -> Any:
+    """The checked FMU of ``--plant-fmu`` (hil.fmi.plant_fmu.FmuSource), None without it."""
+    fmu = getattr(args, "plant_fmu", None)
+    map_path = getattr(args, "plant_map", None)
+    if fmu is None:
+        if map_path is not None:
+            raise ConfigError("--plant-map is for --plant-fmu (it maps an FMU's variables to "
+                              "the plant's ports)")
+        return None
+    if getattr(args, "mismatch", None) is not None:
+        raise ConfigError("--mismatch scales the built-in plant; with --plant-fmu it would be "
+                          "ignored (export the FMU with it: hil fmu-export --mismatch)")
+    from hil.fmi.plant_fmu import load_plant_fmu
+
+    return load_plant_fmu(Path(fmu), Path(map_path) if map_path else None, preset.dt_s,
+                          scenario.excitation)
+
+
 def bridge_preset(args: argparse.Namespace) -> Preset:
     """The preset with ``--mismatch``, ``--rate-hz`` and ``--watchdog-ms`` applied; a
     watchdog shorter than two ticks is refused (it would trip between commands)."""
@@ -139,11 +157,13 @@ def sim(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
     check_signals_name(args.signals)
     scenario = scenarios.build(spec, preset.dt_s)
     check_ticks(scenario.duration_s, preset.rate_hz)
+    plant_fmu = plant_fmu_from_args(args, preset, scenario)
     out = prepare_out(args, "sim", spec.label, duration_s=scenario.duration_s,
                       rate_hz=preset.rate_hz, traffic=False)
     result = offline.run_offline(
         preset, scenario, args.controller, out, quantize_wire=args.quantize_wire, seed=args.seed,
         keep_signals=False, signals_name=args.signals, dsp_impl=args.dsp_impl,
+        plant_fmu=plant_fmu,
     )
     return result.summary, out
 
@@ -159,13 +179,14 @@ def loop(args: argparse.Namespace, status_line: StatusLine = None,
         from hil.dspkit.process import check_bus
 
         check_bus(p.profile)
+    plant_fmu = plant_fmu_from_args(args, p.preset, p.scenario)
     out = bridge_out(args, "loop", p)
     summary = bridge.run_loop(
         p.preset, p.scenario, p.profile, args.controller, out, mode=args.mode, faults=p.faults,
         traffic_name=args.traffic, signals_name=args.signals, wait_dsp_s=args.wait_dsp_s,
         reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
         status_line=status_line, dsp_cpu=args.dsp_cpu, dsp_impl=args.dsp_impl,
-        dsp_rt=(args.rt_priority, args.lock_memory), buses=buses,
+        dsp_rt=(args.rt_priority, args.lock_memory), buses=buses, plant_fmu=plant_fmu,
     )
     return summary, out
 
@@ -189,6 +210,7 @@ def plant(args: argparse.Namespace, status_line: StatusLine = None,
     args = argparse.Namespace(**{k: v for k, v in vars(args).items() if k != "dsp_cpu"})
     args.controller = "dsp"
     p = prepare_bridge(args)
+    plant_fmu = plant_fmu_from_args(args, p.preset, p.scenario)
     out = bridge_out(args, "run", p)
     own = bus is None
     bus = open_bus(p.profile) if bus is None else bus
@@ -198,6 +220,7 @@ def plant(args: argparse.Namespace, status_line: StatusLine = None,
             wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
             traffic_name=args.traffic, traffic_channel=p.profile.channel,
             signals_name=args.signals, status_line=status_line, labels=plant_labels(p),
+            plant_fmu=plant_fmu,
             **run_options,
         )
     finally:

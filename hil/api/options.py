@@ -38,6 +38,8 @@ DEFAULTS: dict[str, Any] = {
     "dsp_cpu": None, "reenable_after_ms": None, "dsp_impl": "python",
     # hil sim
     "quantize_wire": False,
+    # the plant: an FMU instead of the built-in one (hil/cli/plant_fmu.py)
+    "plant_fmu": None, "plant_map": None,
 }
 
 

@@ -50,6 +50,9 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
                    help="how long to wait for the DSP to be heard before tick 0 (default: 10; "
                         "a DSP in its own process can take longer to start)")
     g.add_argument("--quiet", action="store_true", help="no live status line")
+    from hil.cli.plant_fmu import add_plant_fmu_options
+
+    add_plant_fmu_options(p)
     g.add_argument("--traffic", default="traffic.log", metavar="NAME",
                    help="file name of the frame recording in the run directory; python-can "
                         "picks the format by suffix: .log (candump -L, default), .asc, .blf, "

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from hil.cli.common import add_run_options, print_summary
+from hil.cli.plant_fmu import add_plant_fmu_options
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -23,6 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "bus, as fast as possible.",
     )
     add_run_options(p)
+    add_plant_fmu_options(p)
     p.add_argument(
         "--quantize-wire",
         action="store_true",

@@ -25,15 +25,17 @@ import numpy as np
 import protocol
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
+from hil.errors import PlantFault
 from hil.loop.closed_loop import ClosedLoop
 from hil.record.jsonio import write_json
 from hil.record.metrics import RunMetrics
 from hil.record.signals_file import COLUMNS, signal_writer
 from hil.run import factory
 from hil.run.interrupt import stop_on_signals
-from hil.run.outcome import exit_code_of
+from hil.run.outcome import exit_code_of, plant_fault_cause
 from hil.run.progress import running_summary
 from hil.run.summary import cut_off, plant_counters, run_summary
+from plant import Plant
 
 FLUSH_EVERY = 256  # rows handed to the signals file at a time (at most 0.1 s of run: rows
 # still in memory are what a killed process loses)
@@ -52,8 +54,9 @@ def _controller(preset: Preset, scenario: Scenario, name: str, dsp_impl: str) ->
 
 def _compiled(plant: Any, controller: Any, quantize_wire: bool) -> Any:
     """hil sim's compiled path (the C law and the C plant, hil.dspkit.sim_block) when it
-    applies: --dsp-impl c without --quantize-wire, a C compiler for the plant kernel."""
-    if not hasattr(controller, "host"):
+    applies: --dsp-impl c without --quantize-wire, a C compiler for the plant kernel, the
+    built-in plant (not an FMU)."""
+    if not hasattr(controller, "host") or not isinstance(plant, Plant):
         return None
     from hil.dspkit import sim_block
 
@@ -134,6 +137,7 @@ def run_offline(
     keep_signals: bool = True,
     signals_name: str = "signals.csv",
     dsp_impl: str = "python",
+    plant_fmu: Any = None,
 ) -> SimResult:
     """Run the closed loop for ``scenario.duration_s`` and write the run directory.
 
@@ -141,10 +145,12 @@ def run_offline(
     signal columns; with ``out_dir`` None nothing is written (``loop_time_s`` is the closed
     loop alone, ``wall_time_s`` includes writing the run directory). ``dsp_impl`` "c" runs
     the law's C port (the DSP kit's double build, hil.dspkit.controller) instead of the
-    Python class.
+    Python class. ``plant_fmu`` (hil.fmi.plant_fmu.FmuSource) is the plant as an FMU; if it
+    fails mid-run the run ends there (``ended: fault``, cause ``plant_fmu``), every row
+    made so far written.
     """
     dt_s = preset.dt_s
-    plant = factory.make_plant(preset, scenario, seed=seed)
+    plant = factory.make_plant(preset, scenario, seed=seed, plant_fmu=plant_fmu)
     controller = _controller(preset, scenario, controller_name, dsp_impl)
     controller.reset()
     loop = ClosedLoop(plant, controller, scenario.reference, dt_s, quantize_wire=quantize_wire)
@@ -170,11 +176,16 @@ def run_offline(
     compiled = _compiled(plant, controller, quantize_wire)
     wall0 = time.perf_counter()
     k = 0
+    failed: PlantFault | None = None
     with stop_on_signals(stop.append):
         try:
             run = _run_ticks if compiled is None else _run_compiled
             k = run(compiled or loop, n_ticks, stop, sink)
-            loop_s = time.perf_counter() - wall0
+        except PlantFault as exc:  # a failed FMU plant: its last row is kept, then the end
+            failed = exc
+            if exc.row is not None:
+                sink.add(exc.row)
+            k = sink.ticks
         except Exception as exc:
             if writer is not None and running is not None:
                 writer.close()  # every row made, then a summary that is not "running"
@@ -183,10 +194,11 @@ def run_offline(
                                 cut_off=cut_off(scenario, sink.ticks, dt_s))
             raise
         finally:
+            loop_s = time.perf_counter() - wall0
             if writer is not None:
                 writer.close()
     ticks = k
-    ended = "interrupted" if stop else "completed"
+    ended = "interrupted" if stop else "fault" if failed else "completed"
     signals = None
     if rows is not None:
         data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
@@ -202,10 +214,13 @@ def run_offline(
         commands_clipped_by_controller=controller.saturation_count,
         commands_at_wire_limit=metrics.commands_at_wire_limit(),
         loop_time_s=loop_s, wall_time_s=wall_s,
-        exit_code=exit_code_of(ended), cause=None,
+        exit_code=exit_code_of(ended), cause=plant_fault_cause(failed),
         dsp_model=preset.model.as_dict(), dsp_impl=dsp_impl,
         plant_impl="python" if compiled is None else "c",
     )
+    if plant_fmu is not None:
+        summary["plant_impl"] = "fmu"
+        summary["plant_fmu"] = plant_fmu.describe()
     if run_dir is not None:
         write_json(run_dir / "summary.json", summary)
     return SimResult(summary, signals, run_dir)

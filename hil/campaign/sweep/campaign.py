@@ -147,7 +147,7 @@ def run_sweep(spec: SweepSpec, out_dir: Path, executor: Executor, *, resume: boo
             "chunk_size": chunk_size or spec.chunk_size,
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds"), "resumed_with_done": len(cases) - len(todo)}
-    notes = fallback_notes(scalar_fallback((c.controller for c in cases), engine))
+    notes = fallback_notes(scalar_fallback(cases, engine))
     if notes:  # said once: here, in summary.md and on the console (hil sweep)
         meta["notes"] = notes
     (out_dir / META).write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
@@ -209,9 +209,11 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
     builds: dict[tuple[str, float, str], Case] = {}
     roads = 0
     first_road: Case | None = None
+    fallback: Counter[str] = Counter()
     for c in spec.iter_cases():
         steps[c.controller] += c.ticks
         by_controller[c.controller] += 1
+        fallback.update(scalar_fallback((c,), spec.engine))
         per_group[group_key(c)] += 1
         first.setdefault(c.controller, c)
         builds.setdefault((c.preset, c.rate_hz, c.controller), c)
@@ -249,4 +251,4 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
             "plant_steps": sum(steps.values()), "by_controller": dict(by_controller),
             "rates_plant_steps_per_s": rates, "loop_s": seconds, "roads_s": road_s,
             "estimated_s": (seconds + road_s) / parallel, "workers": workers,
-            "notes": fallback_notes(scalar_fallback(by_controller.elements(), spec.engine))}
+            "notes": fallback_notes(dict(fallback))}
