@@ -28,10 +28,10 @@ def cmd_scope(args: argparse.Namespace) -> int:
         raise ConfigError(f"cannot listen on {args.host}:{args.port}: "
                           f"{exc.strerror or exc}") from None
     url = url_of(server, args.host)
-    print(f"{URL_PREFIX}{url} (rows: {url}data?last=N){remote_hint(server, args.host)}; "
-          "Ctrl-C stops", flush=True)
-    server.start()
-    try:
+    try:  # from here on Ctrl-C is a clean stop (exit 0), however early it comes
+        server.start()
+        print(f"{URL_PREFIX}{url} (rows: {url}data?last=N){remote_hint(server, args.host)}; "
+              "Ctrl-C stops", flush=True)
         server.io_loop.start()
     except KeyboardInterrupt:
         pass
