@@ -72,7 +72,7 @@ def run_all(presets: tuple[str, ...] = PRESETS, seed: int = 0,
                 key = (pname, spec.label, c)
                 runs.metrics[key] = res.summary["metrics"]
                 runs.plant[key] = res.summary["plant"]
-                if spec.name == "step":
+                if scenario.step_time_s is not None:
                     runs.step_signals[(pname, c)] = res.signals
     runs.wall_s = time.perf_counter() - t0
     return runs

@@ -37,24 +37,7 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
                    help="run a plant outside the plausible ranges of docs/plant.md (another "
                         "tank's numbers; also allow_implausible: true in the preset); each "
                         "value outside is still said on stderr")
-    g.add_argument("--scenario", default="step", choices=("step", "road", "replay"),
-                   help="step: Eq. 16 step command; road: hold 0 on an ISO 8608 road; "
-                        "replay: hold 0 under a measured hull-motion file (default: step)")
-    g.add_argument("--road-class", default=None, metavar="A-H",
-                   help="ISO 8608 road class for --scenario road (default: D)")
-    g.add_argument("--speed-kmh", type=float, default=None,
-                   help="vehicle speed for --scenario road (default: 20)")
-    g.add_argument("--excitation", metavar="FILE",
-                   help="hull-motion file for --scenario replay (CSV, also gzip, semicolon "
-                        "or tab separated; schema: docs/excitation.md)")
-    g.add_argument("--excitation-scale", type=float, default=None,
-                   help="scale applied to the replayed hull motion, > 0 (default: 1.0)")
-    g.add_argument("--excitation-hold", action="store_true",
-                   help="replay: when --duration-s runs past the file's end, hold the hull "
-                        "at rest in its last attitude (default: refused)")
-    g.add_argument("--allow-gaps", action="store_true",
-                   help="replay: bridge gaps in the file's time (steps over 5x the median) by "
-                        "linear interpolation (default: refused)")
+    add_scenario_options(g)
     g.add_argument("--duration-s", type=float, default=None,
                    help="run length, at most a day (default: 10 s, or the replay file's "
                         "length)")
@@ -87,6 +70,19 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
                             "extra): both ~3-5x smaller than CSV")
 
 
+def add_scenario_options(g: Any) -> None:
+    """``--scenario`` and every registered scenario's flags (hil/config/scenarios/)."""
+    from hil.config import scenarios
+
+    g.add_argument("--scenario", default=scenarios.DEFAULT, choices=scenarios.names(),
+                   help="; ".join(k.help for k in scenarios.REGISTRY.values())
+                        + f" (default: {scenarios.DEFAULT})")
+    for f in scenarios.fields():
+        kwargs = dict(f.cli)
+        kwargs.setdefault("default", None)
+        g.add_argument(f.flag, help=f.help, **kwargs)
+
+
 def check_controller(args: argparse.Namespace, *, c_port_flag: str | None = None) -> None:
     """``--controller`` resolves (hil/controllers/registry.py), before anything is written;
     with ``c_port_flag`` (the ``--dsp-impl c`` given) it must also have a C port."""
@@ -110,22 +106,15 @@ def scenario_spec(args: argparse.Namespace) -> Any:
     if d is not None and not (math.isfinite(d) and 0 < d <= MAX_DURATION_S):
         raise ConfigError(f"--duration-s must be a number of seconds in (0, "
                           f"{MAX_DURATION_S:g}], got {d:g}")
-    only = {"replay": [("--excitation", args.excitation is not None),
-                       ("--excitation-scale", args.excitation_scale is not None),
-                       ("--excitation-hold", args.excitation_hold),
-                       ("--allow-gaps", args.allow_gaps)],
-            "road": [("--road-class", args.road_class is not None),
-                     ("--speed-kmh", args.speed_kmh is not None)]}
-    for name, flags in only.items():
-        given = [flag for flag, on in flags if on]
-        if given and args.scenario != name:
-            raise ConfigError(f"{given[0]} is for --scenario {name}, not --scenario "
+    chosen = scenarios.kind(args.scenario)
+    own = {f.name for f in chosen.fields}
+    for k in scenarios.REGISTRY.values():
+        given = [f.flag for f in k.fields if f.name not in own and getattr(args, f.dest, None)
+                 not in (None, False)]
+        if given:
+            raise ConfigError(f"{given[0]} is for --scenario {k.name}, not --scenario "
                               f"{args.scenario} (it would be ignored)")
-    filled = argparse.Namespace(**vars(args))
-    filled.road_class = args.road_class or "D"
-    filled.speed_kmh = 20.0 if args.speed_kmh is None else args.speed_kmh
-    filled.excitation_scale = 1.0 if args.excitation_scale is None else args.excitation_scale
-    return scenarios.spec_from_args(filled)
+    return scenarios.spec_from_args(args)
 
 
 def check_ticks(duration_s: float, rate_hz: float) -> None:

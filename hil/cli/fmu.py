@@ -15,8 +15,9 @@ def cmd_fmu_export(args: argparse.Namespace) -> int:
 
     preset = preset_from_args(args)
     spec = scenario_spec(args)
-    if spec.name == "road":  # before a long road is synthesised
-        check_hull_length(int((spec.duration_s or 10.0) / preset.dt_s) + 3)
+    samples = scenarios.kind(spec.name).hull_samples(spec, preset.dt_s)
+    if samples is not None:  # before a long road is synthesised
+        check_hull_length(samples)
     model = export_model(preset, scenarios.build(spec, preset.dt_s))
     done = write_fmu(model, Path(args.out), fmi_version=args.fmi_version)
     hull = (f"hull table of {done.hull_samples} samples" if done.hull_samples

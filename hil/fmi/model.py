@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from hil.config import scenarios
 from hil.config.mismatch import Mismatch, apply_mismatch
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
@@ -87,13 +88,7 @@ def export_model(preset: Preset, scenario: Scenario) -> ExportModel:
     consts += _mismatch_constants(preset.mismatch)
     consts.append(Constant("scenario", spec.name, None,
                            "the scenario whose hull motion was tabled at export"))
-    if spec.name == "road":
-        consts += [Constant("road.class", spec.road_class, None, "ISO 8608 road class"),
-                   Constant("road.speed_kmh", spec.speed_kmh, "km/h", "vehicle speed"),
-                   Constant("road.seed", spec.seed, None, "seed of the road profile")]
-    if spec.name == "replay":
-        consts.append(Constant("replay.file", str(spec.excitation_path), None,
-                               "the hull-motion file replayed"))
+    consts += [Constant(*c) for c in scenarios.kind(spec.name).constants(spec)]
     hull = scenario.excitation
     if hull is not None:
         consts.append(Constant("hull.duration_s", hull.duration_s, "s",

@@ -59,7 +59,7 @@ class DspChildConfig:
         return cls(
             preset_path=str(preset.path), rate_hz=preset.rate_hz,
             bridge=dataclasses.asdict(preset.bridge),
-            scenario=dataclasses.asdict(scenario.spec), controller=controller,
+            scenario=scenario.spec.as_dict(), controller=controller,
             bus=str(profile.path or profile.name), faults=faults.as_dict(),
             reenable_after_ms=reenable_after_ms, cpu=cpu, impl=impl,
             rt_priority=rt_priority, lock_memory=lock_memory,

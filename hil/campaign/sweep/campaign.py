@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hil.config import scenarios
 from hil.errors import ConfigError
 from plant.batch import native
 
@@ -51,7 +52,7 @@ def plan_chunks(cases: Sequence[Case], chunk_size: int) -> list[list[Case]]:
         groups[group_key(c)].append(c)
     out = []
     for members in groups.values():
-        members.sort(key=lambda c: (c.road_class, c.speed_kmh, c.index))
+        members.sort(key=lambda c: (*c.per_case_key(), c.index))
         size = _chunk_length(len(members), chunk_size)
         out += [members[i:i + size] for i in range(0, len(members), size)]
     return out
@@ -215,7 +216,7 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
         per_group[group_key(c)] += 1
         first.setdefault(c.controller, c)
         builds.setdefault((c.preset, c.rate_hz, c.controller), c)
-        if c.scenario == "road":
+        if scenarios.kind(c.scenario).per_case_hull:
             roads += 1
             first_road = first_road or c
     spec.check_controllers(builds.values())
@@ -226,7 +227,9 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
         n = min(spec.chunk_size, by_controller[name])
         probe = [dataclasses.replace(c, index=i, seed=c.seed + i,
                                      duration_s=calibrate_ticks / c.rate_hz,
-                                     scenario="step" if c.scenario == "road" else c.scenario)
+                                     scenario=scenarios.DEFAULT
+                                     if scenarios.kind(c.scenario).per_case_hull
+                                     else c.scenario)
                  for i in range(n)]
         t0 = time.perf_counter()
         run_chunk(probe, spec.engine, kernel)
@@ -235,13 +238,13 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
         seconds += steps[name] / rate
     road_s = 0.0
     if first_road is not None:
-        from .engine import road_hulls
+        from .engine import case_hulls
 
         c = first_road
         n = min(spec.chunk_size, roads)
         probe_s = min(c.duration_s, 1.0)
         t0 = time.perf_counter()
-        road_hulls([dataclasses.replace(c, seed=i) for i in range(n)], 1.0 / c.rate_hz,
+        case_hulls([dataclasses.replace(c, seed=i) for i in range(n)], 1.0 / c.rate_hz,
                    probe_s)
         road_s = (time.perf_counter() - t0) / n * (c.duration_s / probe_s) * roads
     parallel = max(1, min(workers, n_chunks))

@@ -14,21 +14,26 @@ factor                    default     meaning
 controller                smc_rbf     a built-in, entry-point or module:Class name
                                       (hil/controllers/registry.py)
 preset                    bench       configs/presets/ name or YAML path
-scenario                  step        step | road | replay (hil/config/scenarios.py)
+scenario                  step        a registered scenario: step | road | replay
+                                      (hil/config/scenarios/)
 road_class                D           ISO 8608 class A-H (road)
 speed_kmh                 20          vehicle speed, km/h (road)
+excitation                -           hull-motion CSV (replay)
+excitation_scale          1           scale of the replayed hull motion
 seed                      0           road seed and gyro-noise seed (as ``hil sim --seed``)
 rate_hz                   preset's    loop (and plant) rate, Hz
 duration_s                scenario's  run length, s (10 s; a replay: its file's length)
 quantize_wire             false       round measurements and commands as the CAN frames do
-excitation                -           hull-motion CSV (replay)
-excitation_scale          1           scale of the replayed hull motion
 gyro_noise_scale          1           times the preset's gyro noise (0 = ideal gyros)
 mismatch                  preset's    a ``--mismatch`` text (``inertia=1.3,friction=2``) or
                                       ``nominal``; default: the preset's ``mismatch:``
 mismatch.inertia ...      1           one factor of hil/config/mismatch.py, multiplying the
                                       text's (inertia, friction, unbalance, lag, gyro_bias)
 ========================  ==========  =====================================================
+
+The rows after ``scenario`` up to ``seed`` are the scenarios' fields that are factors
+(:data:`SCENARIO_FIELDS`, from each scenario's module in hil/config/scenarios/): a new
+scenario's factors join them where it is registered.
 
 The mismatch is :mod:`hil.config.mismatch`'s, as ``hil sim --mismatch`` applies it: it
 changes the simulated plant (the truth) and never the controllers' model (the preset's
@@ -43,7 +48,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
@@ -54,6 +58,7 @@ from hil.config import scenarios
 from hil.config.mismatch import Mismatch, apply_mismatch, parse_mismatch
 from hil.config.plausibility import check_plant
 from hil.config.preset import Preset, load_preset
+from hil.config.scenarios import checks
 from hil.controllers import registry
 from hil.errors import ConfigError
 from plant.params import PlantParams
@@ -63,14 +68,8 @@ __all__ = ["FACTORS", "MISMATCH_KEYS", "Case", "case_from_factors", "check_facto
 
 #: the factors of hil.config.mismatch.Mismatch, one sweep factor ``mismatch.<key>`` each
 MISMATCH_KEYS = tuple(f.name for f in dataclasses.fields(Mismatch))
-
-
-def _choice(options: tuple[str, ...]) -> Callable[[Any], Any]:
-    def check(v: Any) -> Any:
-        if not isinstance(v, str) or v not in options:
-            raise ValueError(f"must be one of {', '.join(options)}, got {v!r}")
-        return v
-    return check
+#: the scenarios' fields that are sweep factors (hil/config/scenarios/), at import
+SCENARIO_FIELDS = tuple(f for f in scenarios.fields() if f.factor is not None)
 
 
 def _controller(v: Any) -> str:
@@ -86,21 +85,6 @@ def _controller(v: Any) -> str:
     return v
 
 
-def _number(low: float | None, strict: bool, *, none: bool = False,
-            top: float | None = None) -> Callable[[Any], Any]:
-    def check(v: Any) -> Any:
-        if v is None and none:
-            return None
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ValueError(f"must be a finite number, got {v!r}")
-        if low is not None and (v <= low if strict else v < low):
-            raise ValueError(f"must be {'>' if strict else '>='} {low:g}, got {v!r}")
-        if top is not None and v > top:
-            raise ValueError(f"must be <= {top:g}, got {v!r}")
-        return float(v)
-    return check
-
-
 def _seed(v: Any) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < 0:
         if isinstance(v, float) and v.is_integer() and v >= 0:
@@ -113,12 +97,6 @@ def _flag(v: Any) -> bool:
     if not isinstance(v, bool):
         raise ValueError(f"must be true or false, got {v!r}")
     return v
-
-
-def _text(v: Any) -> str | None:
-    if v is None or isinstance(v, str) and v:
-        return v
-    raise ValueError(f"must be a file name, got {v!r}")
 
 
 def _mismatch_text(v: Any) -> str | None:
@@ -138,19 +116,16 @@ def _mismatch_text(v: Any) -> str | None:
 #: factor name -> (check returning the normalised value, default)
 FACTORS: Mapping[str, tuple[Callable[[Any], Any], Any]] = {
     "controller": (_controller, "smc_rbf"),
-    "preset": (_text, "bench"),
-    "scenario": (_choice(scenarios.SCENARIOS), "step"),
-    "road_class": (_choice(scenarios.ROAD_CLASSES), "D"),
-    "speed_kmh": (_number(0.0, True, top=120.0), 20.0),
+    "preset": (checks.text, "bench"),
+    "scenario": (checks.choice(scenarios.names), scenarios.DEFAULT),
+    **{f.factor: (f.check, f.default) for f in SCENARIO_FIELDS},
     "seed": (_seed, 0),
-    "rate_hz": (_number(0.0, True, none=True), None),
-    "duration_s": (_number(0.0, True, none=True), None),
+    "rate_hz": (checks.number(0.0, True, none=True), None),
+    "duration_s": (checks.number(0.0, True, none=True), None),
     "quantize_wire": (_flag, False),
-    "excitation": (_text, None),
-    "excitation_scale": (_number(0.0, True), 1.0),
-    "gyro_noise_scale": (_number(0.0, False), 1.0),
+    "gyro_noise_scale": (checks.number(0.0, False), 1.0),
     "mismatch": (_mismatch_text, None),
-    **{f"mismatch.{k}": (_number(0.0, True), 1.0) for k in MISMATCH_KEYS},
+    **{f"mismatch.{k}": (checks.number(0.0, True), 1.0) for k in MISMATCH_KEYS},
 }
 
 
@@ -174,10 +149,10 @@ def _digest(path: str) -> str:
 
 
 @lru_cache(maxsize=64)
-def _default_duration(scenario: str, excitation: str | None, scale: float,
+def _default_duration(scenario: str, options: tuple[tuple[str, Any], ...],
                       rate_hz: float) -> float:
     """The scenario's own run length (hil.config.scenarios.build decides it)."""
-    spec = scenarios.ScenarioSpec(scenario, excitation_path=excitation, excitation_scale=scale)
+    spec = scenarios.ScenarioSpec(scenario, **_spec_options(options))
     return scenarios.build(spec, 1.0 / rate_hz).duration_s
 
 
@@ -193,22 +168,22 @@ class Case:
     controller: str
     preset: str
     scenario: str
-    road_class: str
-    speed_kmh: float
     seed: int
     rate_hz: float
     duration_s: float
     quantize_wire: bool
-    excitation: str | None
-    excitation_scale: float
     gyro_noise_scale: float
+    #: (factor, value) of every scenario field that is a factor (:data:`SCENARIO_FIELDS`)
+    scenario_factors: tuple[tuple[str, Any], ...] = ()
     mismatch_text: str | None = None  # the ``mismatch`` factor
     scales: tuple[float, ...] = (1.0,) * len(MISMATCH_KEYS)  # the ``mismatch.<key>`` ones
     files_digest: str = ""  # of the preset (and replay) files: part of the key
 
     def factors(self) -> dict[str, Any]:
         """Factor name -> value (the result columns), in :data:`FACTORS` order."""
-        out = {k: getattr(self, k) for k in FACTORS if not k.startswith("mismatch")}
+        out = dict(self.scenario_factors)
+        out.update({k: getattr(self, k) for k in FACTORS
+                    if not k.startswith("mismatch") and k not in out})
         out["mismatch"] = self.mismatch_text
         out.update({f"mismatch.{k}": v for k, v in zip(MISMATCH_KEYS, self.scales,
                                                          strict=True)})
@@ -253,11 +228,24 @@ class Case:
     def run_preset(self) -> Preset:
         return load_case_preset(self.preset, self.rate_hz)
 
+    def factor(self, name: str) -> Any:
+        """The value of scenario factor ``name`` (``road_class``, ``excitation``)."""
+        return dict(self.scenario_factors)[name]
+
     def scenario_spec(self) -> scenarios.ScenarioSpec:
-        return scenarios.ScenarioSpec(
-            self.scenario, road_class=self.road_class, speed_kmh=self.speed_kmh,
-            excitation_path=self.excitation, excitation_scale=self.excitation_scale,
-            duration_s=self.duration_s, seed=self.seed)
+        return scenarios.ScenarioSpec(self.scenario, duration_s=self.duration_s,
+                                      seed=self.seed, **_spec_options(self.scenario_factors))
+
+    def batch_key(self) -> tuple[Any, ...]:
+        """The scenario factors the runs of one batch must share (all but the per-case
+        ones: hil/config/scenarios/base.py Field.per_case)."""
+        return tuple(kv for kv, f in zip(self.scenario_factors, SCENARIO_FIELDS, strict=True)
+                     if not f.per_case)
+
+    def per_case_key(self) -> tuple[Any, ...]:
+        """The per-case scenario factors (a road's class and speed), to order a batch."""
+        return tuple(v for (_, v), f in zip(self.scenario_factors, SCENARIO_FIELDS,
+                                             strict=True) if f.per_case)
 
     def plant_params(self) -> PlantParams:
         """The simulated plant: the preset's with the mismatch and the noise scale (as
@@ -281,15 +269,11 @@ def case_from_factors(index: int, values: Mapping[str, Any]) -> Case:
             raise ValueError(f"{k} {exc}") from None
     preset = load_case_preset(v["preset"])
     rate = v["rate_hz"] if v["rate_hz"] is not None else preset.rate_hz
-    files = [str(preset.path)]
-    if v["scenario"] == "replay":
-        if v["excitation"] is None:
-            raise ValueError("excitation must be a hull-motion CSV for scenario replay")
-        files.append(v["excitation"])
+    files = [str(preset.path), *scenarios.kind(v["scenario"]).factor_files(v)]
+    factors = tuple((f.factor, v.pop(f.factor)) for f in SCENARIO_FIELDS)
     duration = v["duration_s"]
     if duration is None:
-        duration = _default_duration(v["scenario"], v["excitation"], v["excitation_scale"],
-                                     rate)
+        duration = _default_duration(v["scenario"], factors, rate)
     text = v.pop("mismatch")
     scales = tuple(float(v.pop(f"mismatch.{k}")) for k in MISMATCH_KEYS)
     try:
@@ -297,12 +281,18 @@ def case_from_factors(index: int, values: Mapping[str, Any]) -> Case:
     except OSError as exc:
         raise ValueError(f"excitation cannot be read: {exc.strerror or exc}") from None
     case = Case(index=index, mismatch_text=text, scales=scales, files_digest=digest,
+                scenario_factors=factors,
                 **{**v, "rate_hz": float(rate), "duration_s": float(duration)})
     try:  # a mismatch that makes an invalid or implausible plant fails here, not later
         check_plant(case.plant_params(), preset.allow_implausible)
     except ConfigError as exc:
         raise ValueError(str(exc).removeprefix("--")) from None
     return case
+
+
+def _spec_options(factors: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
+    """Scenario factors (factor -> value) as ScenarioSpec options (field -> value)."""
+    return {f.name: v for f, (_, v) in zip(SCENARIO_FIELDS, factors, strict=True)}
 
 
 def sensor_scaled_params(base: PlantParams, gyro_noise_scale: float) -> PlantParams:

@@ -32,7 +32,7 @@ from hil.record.metrics import AXES, run_metrics
 from hil.record.signals_file import COLUMNS
 from hil.run import factory
 from plant import Plant
-from plant.batch import HullMotionBatch, road_hull_motions
+from plant.batch import HullMotionBatch
 
 from . import ENGINES
 from .batched_loop import run_batch
@@ -57,31 +57,15 @@ METRICS = tuple(f"{ax}.{m}" for ax in AXES for m in AXIS_METRICS) + (
 def group_key(case: Case) -> tuple[Any, ...]:
     """What the runs of one BatchPlant must share."""
     return (case.controller, case.preset, case.scenario, case.rate_hz, case.duration_s,
-            case.quantize_wire, case.excitation, case.excitation_scale, case.files_digest)
+            case.quantize_wire, case.batch_key(), case.files_digest)
 
 
-def road_hulls(cases: Sequence[Case], dt_s: float, duration_s: float) -> HullMotionBatch:
-    """Each case's road (hil.config.scenarios' hull for scenario road, rebased), stacked.
-
-    One :func:`plant.batch.road_hull_motions` per road class and speed among the cases.
-    """
-    by: dict[tuple[str, float], list[int]] = defaultdict(list)
-    for i, c in enumerate(cases):
-        by[(c.road_class, c.speed_kmh)].append(i)
-    samples: np.ndarray | None = None
-    t_s: np.ndarray | None = None
-    for (road_class, speed), idx in by.items():
-        hb = road_hull_motions(road_class, speed, duration_s + 2 * dt_s, dt_s,
-                               [cases[i].seed for i in idx])
-        if samples is None:
-            t_s = hb.t_s
-            samples = np.empty((t_s.size, 7, len(cases)))
-        samples[:, :, idx] = hb.samples
-        del hb
-    assert samples is not None and t_s is not None
-    for ch in (0, 3):  # HullMotion.rebased: yaw and pitch zero at t = 0
-        samples[:, ch, :] -= samples[0, ch, :].copy()
-    return HullMotionBatch(t_s, samples)
+def case_hulls(cases: Sequence[Case], dt_s: float, duration_s: float
+               ) -> HullMotionBatch | None:
+    """Each case's hull motion, stacked (its scenario's batched excitation:
+    hil/config/scenarios/), or None when the cases share the built scenario's own."""
+    k = scenarios.kind(cases[0].scenario)
+    return k.batched_hull([c.scenario_spec() for c in cases], dt_s, duration_s)
 
 
 def scalar_fallback(controllers: Iterable[str], engine: str = "batched") -> dict[str, int]:
@@ -125,7 +109,7 @@ def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None,
     dt = preset.dt_s
     scenario = scenarios.build(first.scenario_spec(), dt)  # its road: the first case's only
     t0 = time.perf_counter()
-    hull = road_hulls(cases, dt, first.duration_s) if first.scenario == "road" else None
+    hull = case_hulls(cases, dt, first.duration_s)
     roads_s = time.perf_counter() - t0
     controller = make_batch_controller(preset, scenario, first.controller, len(cases),
                                        kernel)

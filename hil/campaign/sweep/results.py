@@ -31,7 +31,7 @@ from typing import Any, TextIO
 
 from hil.errors import ConfigError
 
-from .cases import FACTORS
+from .cases import FACTORS, SCENARIO_FIELDS
 from .engine import METRICS
 
 __all__ = ["COLUMNS", "Journal", "KINDS", "finalize", "have_pyarrow", "iter_rows"]
@@ -42,8 +42,8 @@ RESULTS_PARQUET = "results.parquet"
 COLUMNS: tuple[str, ...] = ("index", "case", *FACTORS, *METRICS)
 
 # the text columns: "mismatch" is the factor's normalised text ("nominal", "inertia=1.3,...")
-_STR = {"case", "controller", "preset", "scenario", "road_class", "excitation", "mismatch",
-        "ended"}
+_STR = {"case", "controller", "preset", "scenario", "mismatch", "ended",
+        *(f.factor for f in SCENARIO_FIELDS if f.kind == "str")}
 _INT = {"index", "seed", "end_stop_hits", "controller_clipped_ticks", "wire_clipped_commands",
         "safe_state_entries"}
 _BOOL = {"quantize_wire", "az.diverged", "el.diverged"}

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from hil.config.scenarios import commands_step
 from hil.controllers import registry
 
 from .cases import Case
@@ -70,7 +71,7 @@ def _stats_table(cols: dict[str, list[Any]], idx: np.ndarray, labels: dict[int, 
     for col, label, scale, unit in SUMMARY_METRICS:
         rows = idx
         if col.endswith(STEP_ONLY):  # only a step has them; None there is "never settled"
-            rows = np.array([i for i in idx if cols["scenario"][i] == "step"], dtype=int)
+            rows = np.array([i for i in idx if commands_step(cols["scenario"][i])], dtype=int)
         vals = [cols[col][i] for i in rows]
         have = [(v, int(i)) for v, i in zip(vals, rows, strict=True) if v is not None]
         name = f"{label} ({unit})" if unit else label
