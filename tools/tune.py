@@ -181,7 +181,7 @@ def simulate(preset: Any, spec: Any, controller: str, seed: int = 0,
     e_l: list[tuple[float, float]] = []
     u_l: list[tuple[float, float]] = []
     completed = True
-    # the road scenarios start with the hull level (hil/config/scenarios.py rebases its
+    # the road scenarios start with the hull level (hil/config/scenarios/road.py rebases its
     # attitude), so the inertial angle error is the one hil.record.metrics scores
     for k in range(n):
         try:

@@ -341,7 +341,7 @@ def render(runs: Runs, claims: list[Claim], figures: dict[str, str] | None = Non
          f"(physically consistent platform; gains {_bench_provenance()}, see docs/tuning.md)",
          "- settling: 2 % band, both axes (the paper gives one number); peak torque: applied "
          "joint torque in the step; μθ: Eq. 17 over 6–10 s, inertial angle error, mrad (the "
-         "road scenarios hold the gun's direction at t = 0: hil/config/scenarios.py)",
+         "road scenarios hold the gun's direction at t = 0: hil/config/scenarios/road.py)",
          "- verdicts: *holds* = direction and printed number reproduced (settling within "
          f"±{100 * SETTLING_TOL:.0f} % of each time, torque reduction within "
          f"±{100 * REDUCTION_TOL:.0f} points); *direction only* = the sign agrees, the size "

@@ -98,6 +98,9 @@ class ScenarioSpec:
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("ScenarioSpec is frozen")
 
+    def __reduce__(self) -> tuple[Any, ...]:  # pickle, copy: through the checks again
+        return (_spec_of, (self.as_dict(),))
+
     @property
     def options(self) -> dict[str, Any]:
         """The scenario's own fields, name -> value."""
@@ -125,6 +128,10 @@ class ScenarioSpec:
         opts = "".join(f", {k}={v!r}" for k, v in self._options.items())
         return (f"ScenarioSpec({self.name!r}, duration_s={self.duration_s!r}, "
                 f"seed={self.seed!r}{opts})")
+
+
+def _spec_of(d: dict[str, Any]) -> ScenarioSpec:
+    return ScenarioSpec(**d)
 
 
 @dataclass(frozen=True)
