@@ -16,9 +16,8 @@ from hil.controllers import registry as controllers
 from hil.controllers.plugins import GROUP
 from hil.errors import ConfigError
 
-__all__ = ["add_run_options", "check_controller", "check_ticks", "default_out", "prepare_out",
-           "preset_from_args",
-           "print_summary", "scenario_spec"]
+__all__ = ["add_run_options", "add_scenario_options", "check_controller", "check_ticks",
+           "default_out", "prepare_out", "preset_from_args", "print_summary", "scenario_spec"]
 
 MAX_DURATION_S = 86_400.0  # a day: a longer --duration-s is a typo (or milliseconds)
 # bytes one tick costs on disk, to refuse a run the disk cannot hold before it starts

@@ -1,5 +1,7 @@
-"""What every scenario is made of: its fields, its spec, the runnable Scenario, and the
-base class one scenario module subclasses (hil/config/scenarios/__init__.py registers it).
+"""What every scenario is made of: its fields, its spec, the runnable Scenario, the base
+class one scenario module subclasses, and the registry (:data:`REGISTRY`, :func:`register`;
+hil/config/scenarios/__init__.py registers the built-in ones). The registry lives here, with
+the spec that looks names up in it, so that the package has no import cycle.
 
 A scenario kind (:class:`ScenarioKind`) holds everything the rest of the code needs to
 know of one scenario: its name, its fields (type, default, checks, CLI flag, sweep
@@ -37,6 +39,9 @@ class Field:
         argparse default is None (or False for a switch) so that a given flag is known.
     from_cli : the flag's value as the spec takes it (``str.upper`` for a road class).
     factor : its sweep factor (also its result column), or None when a sweep cannot vary it.
+        The sweep takes the factors of the scenarios registered when
+        hil.campaign.sweep.cases is first imported (the package's own, registered at its
+        import); a scenario registered later runs in a sweep with its fields' defaults.
     check : the sweep factor's check: the normalised value, or ``ValueError("must be ...")``.
     kind : its value's type in a results table: "str", "float", "int" or "bool".
     per_case : whether the runs of one batch may differ in it (the road's class and speed:
