@@ -69,29 +69,23 @@ def check_controller(args: argparse.Namespace, *, c_port_flag: str | None = None
 
 
 def scenario_spec(args: argparse.Namespace) -> Any:
-    """The ScenarioSpec of the options, refusing the ones the scenario would ignore."""
+    """The ScenarioSpec of the options, refusing the ones the scenario would ignore (every
+    scenario's own fields and flags: hil/config/scenarios/)."""
     from hil.config import scenarios
 
     d = args.duration_s
     if d is not None and not (math.isfinite(d) and 0 < d <= MAX_DURATION_S):
         raise ConfigError(f"--duration-s must be a number of seconds in (0, "
                           f"{MAX_DURATION_S:g}], got {d:g}")
-    only = {"replay": [("--excitation", args.excitation is not None),
-                       ("--excitation-scale", args.excitation_scale is not None),
-                       ("--excitation-hold", args.excitation_hold),
-                       ("--allow-gaps", args.allow_gaps)],
-            "road": [("--road-class", args.road_class is not None),
-                     ("--speed-kmh", args.speed_kmh is not None)]}
-    for name, flags in only.items():
-        given = [flag for flag, on in flags if on]
-        if given and args.scenario != name:
-            raise ConfigError(f"{given[0]} is for --scenario {name}, not --scenario "
+    chosen = scenarios.kind(args.scenario)
+    own = {f.name for f in chosen.fields}
+    for k in scenarios.REGISTRY.values():
+        given = [f.flag for f in k.fields if f.name not in own and getattr(args, f.dest, None)
+                 not in (None, False)]
+        if given:
+            raise ConfigError(f"{given[0]} is for --scenario {k.name}, not --scenario "
                               f"{args.scenario} (it would be ignored)")
-    filled = argparse.Namespace(**vars(args))
-    filled.road_class = args.road_class or "D"
-    filled.speed_kmh = 20.0 if args.speed_kmh is None else args.speed_kmh
-    filled.excitation_scale = 1.0 if args.excitation_scale is None else args.excitation_scale
-    return scenarios.spec_from_args(filled)
+    return scenarios.spec_from_args(args)
 
 
 def check_ticks(duration_s: float, rate_hz: float) -> None:

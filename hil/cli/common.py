@@ -4,6 +4,7 @@ directory. Every flag does what it says or is refused with one line (exit 2)."""
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from hil.api.options import (
     check_controller,
@@ -17,9 +18,8 @@ from hil.cli.console import print_summary
 from hil.controllers import registry as controllers
 from hil.controllers.plugins import GROUP
 
-__all__ = ["add_run_options", "check_controller", "check_ticks", "default_out", "prepare_out",
-           "preset_from_args",
-           "print_summary", "scenario_spec"]
+__all__ = ["add_run_options", "add_scenario_options", "check_controller", "check_ticks",
+           "default_out", "prepare_out", "preset_from_args", "print_summary", "scenario_spec"]
 
 
 def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
@@ -33,24 +33,7 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
                    help="run a plant outside the plausible ranges of docs/plant.md (another "
                         "tank's numbers; also allow_implausible: true in the preset); each "
                         "value outside is still said on stderr")
-    g.add_argument("--scenario", default="step", choices=("step", "road", "replay"),
-                   help="step: Eq. 16 step command; road: hold 0 on an ISO 8608 road; "
-                        "replay: hold 0 under a measured hull-motion file (default: step)")
-    g.add_argument("--road-class", default=None, metavar="A-H",
-                   help="ISO 8608 road class for --scenario road (default: D)")
-    g.add_argument("--speed-kmh", type=float, default=None,
-                   help="vehicle speed for --scenario road (default: 20)")
-    g.add_argument("--excitation", metavar="FILE",
-                   help="hull-motion file for --scenario replay (CSV, also gzip, semicolon "
-                        "or tab separated; schema: docs/excitation.md)")
-    g.add_argument("--excitation-scale", type=float, default=None,
-                   help="scale applied to the replayed hull motion, > 0 (default: 1.0)")
-    g.add_argument("--excitation-hold", action="store_true",
-                   help="replay: when --duration-s runs past the file's end, hold the hull "
-                        "at rest in its last attitude (default: refused)")
-    g.add_argument("--allow-gaps", action="store_true",
-                   help="replay: bridge gaps in the file's time (steps over 5x the median) by "
-                        "linear interpolation (default: refused)")
+    add_scenario_options(g)
     g.add_argument("--duration-s", type=float, default=None,
                    help="run length, at most a day (default: 10 s, or the replay file's "
                         "length)")
@@ -81,3 +64,16 @@ def add_run_options(p: argparse.ArgumentParser, *, controller: bool = True,
                        help="file name of the per-tick signals; the format by suffix: .csv "
                             "(default), .parquet (parquet extra), .mf4 (ASAM MDF 4, mdf "
                             "extra): both ~3-5x smaller than CSV")
+
+
+def add_scenario_options(g: Any) -> None:
+    """``--scenario`` and every registered scenario's flags (hil/config/scenarios/)."""
+    from hil.config import scenarios
+
+    g.add_argument("--scenario", default=scenarios.DEFAULT, choices=scenarios.names(),
+                   help="; ".join(k.help for k in scenarios.REGISTRY.values())
+                        + f" (default: {scenarios.DEFAULT})")
+    for f in scenarios.fields():
+        kwargs = dict(f.cli)
+        kwargs.setdefault("default", None)
+        g.add_argument(f.flag, help=f.help, **kwargs)
