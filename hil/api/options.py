@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from hil.config import scenarios
 from hil.controllers import registry as controllers
 from hil.errors import ConfigError
 
@@ -24,9 +25,11 @@ TRAFFIC_BYTES_PER_TICK = 200  # candump -L lines of three frames
 # Every run option with the CLI's default (hil/cli/common.py, hil/cli/bridge.py, hil/cli/sim.py
 # give the same ones: tests/api/test_api_cli.py holds them equal).
 DEFAULTS: dict[str, Any] = {
-    "preset": "bench", "allow_implausible": False, "scenario": "step", "road_class": None,
-    "speed_kmh": None, "excitation": None, "excitation_scale": None, "excitation_hold": False,
-    "allow_gaps": False, "duration_s": None, "rate_hz": None, "seed": 0, "mismatch": None,
+    "preset": "bench", "allow_implausible": False, "scenario": scenarios.DEFAULT,
+    # every registered scenario's own flags, with the default the CLI gives them
+    # (hil.cli.common.add_scenario_options)
+    **{f.dest: dict(f.cli).get("default") for f in scenarios.fields()},
+    "duration_s": None, "rate_hz": None, "seed": 0, "mismatch": None,
     "controller": "smc_rbf", "out": None, "force": False, "signals": "signals.csv",
     # bridge
     "bus": "virtual", "watchdog_ms": None, "cpu": None, "rt_priority": None,
