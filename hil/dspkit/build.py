@@ -12,9 +12,12 @@ or C file builds anew and an unchanged one costs nothing.
 
 from __future__ import annotations
 
+import fcntl
+import os
 import subprocess
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -68,11 +71,16 @@ def build_root() -> Path:
 
 
 def _compile(cc: str, kit: Path, out: Path, sources: Sequence[str], extra: Sequence[str]) -> None:
+    # written beside and renamed into place: a process that loads or runs ``out`` meanwhile
+    # (the cache's fast path takes no lock) sees the old file or the new one, never half
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     argv = [*cc.split(), *CFLAGS, *extra, f"-I{kit / 'generated'}", f"-I{kit / 'src'}",
-            f"-I{kit / 'host'}", *(str(kit / s) for s in sources), "-o", str(out), "-lm"]
+            f"-I{kit / 'host'}", *(str(kit / s) for s in sources), "-o", str(tmp), "-lm"]
     p = subprocess.run(argv, capture_output=True, text=True)
     if p.returncode != 0:
+        tmp.unlink(missing_ok=True)
         raise DspKitError(f"{cc} failed building {out.name}:\n{p.stderr.strip()}")
+    os.replace(tmp, out)
 
 
 def build(kit: Path, out: Path, *, sanitize: bool = True) -> Built:
@@ -106,10 +114,25 @@ def ensure_built(nominal: NominalFactory, presets: Sequence[Preset] | None = Non
     stamp = out / (".built-asan" if sanitize else ".built")
     if stamp.is_file():
         return built
-    write_kit(kit, files)
-    built = build(kit, out, sanitize=sanitize)
-    stamp.write_text("ok\n")
+    with _locked(base / ".lock"):  # another process (a pytest-xdist worker) may be building
+        if not stamp.is_file():
+            write_kit(kit, files)
+            built = build(kit, out, sanitize=sanitize)
+            stamp.write_text("ok\n")
     return built
+
+
+@contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """An exclusive flock on ``path`` (created) for the block: two processes building one
+    hash would rewrite each other's sources and binaries while the other compiles or loads."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # closing the last descriptor releases the lock
 
 
 __all__ = ["Built", "CFLAGS", "DspKitError", "SANITIZE", "build", "build_root",
