@@ -1,0 +1,21 @@
+"""The fast tier's share of test_batched_loop.py's whole-case comparison.
+
+``test_batched_cases_equal_the_scalar_reference`` (slow tier) runs every controller on
+each of four kinds of case, 16 cases both ways. Here each controller runs one of them, a
+different kind each (step; road; road with every mismatch, noise scale and wire rounding;
+a 500 Hz step with the preset mismatch and wire rounding), so every controller and every
+kind of case is still compared in the fast tier, with the same tolerance.
+"""
+
+from __future__ import annotations
+
+from tests.campaign.test_batched_loop import assert_rows_equal, cases_both_ways
+
+
+def test_one_case_per_controller_equals_the_scalar_reference():
+    cases = cases_both_ways()
+    kinds = len(cases) // 4  # cases_both_ways: four kinds per controller, controller-major
+    picked = [cases[c * kinds + c % kinds] for c in range(4)]
+    assert len({c.controller for c in picked}) == 4
+    assert len({(c.scenario, c.quantize_wire, c.rate_hz) for c in picked}) == 4
+    assert_rows_equal(picked)
