@@ -60,7 +60,8 @@ TIER_MARKERS = ("slow", "bench", "vm")
 #: one parametrization; ``*`` matches anything. The longest matching pattern wins.
 #: Figures are seconds per test in a full run on the 2-core machine, loaded (2026-12-20).
 TIERS: dict[str, str] = {
-    "tests/vm/": "vm",
+    "tests/vm/": "vm",  # tests/vm/conftest.py skips (or fails) a vm test without the VM
+    "tests/vm/test_vm_tool.py": "fast",  # tools/vm's host side: no VM
     # the whole hil bench at its smallest sizes (one module fixture, 212 s)
     "tests/hil/test_bench.py": "bench",
     "tests/hil/test_bench.py::test_frame_bits_by_hand": "fast",
@@ -96,6 +97,9 @@ TIERS: dict[str, str] = {
     "tests/hil/test_cli.py::test_report_turns_a_run_directory_into_plots_and_markdown":
         "slow",  # test_report_figures.py draws the figures in-process
     "tests/hil/test_cli.py::test_cpu_pinning_errors_are_one_line": "slow",
+    "tests/hil/test_cli.py::test_traffic_format_by_suffix_and_faults_from_yaml": "slow",
+    "tests/hil/test_cli_longrun.py::test_a_missing_extra_is_one_line_naming_it[args2-mdf]":
+        "slow",  # mdf again, for hil run
     "tests/hil/test_cli_longrun.py::test_flags_that_cannot_do_what_they_say_are_refused":
         "slow",  # 9 subprocesses, 10 s
     "tests/hil/test_cli_longrun.py::test_the_gyro_drift_floor_is_named_where_it_sets_the_figures":
@@ -120,6 +124,8 @@ TIERS: dict[str, str] = {
         "slow",
     "tests/hil/test_report_figures.py::"
     "test_a_replay_plots_its_hull_motion_from_any_signals_format": "slow",
+    "tests/hil/test_report_figures.py::test_report_memory_is_flat_in_the_run_length": "slow",
+    "tests/hil/test_reproduction.py::test_table_road_claim_e30_matches_a_rerun": "slow",
     "tests/hil/test_report_figures.py::"
     "test_a_replay_plots_its_hull_motion_from_any_signals_format[signals.csv]": "fast",
     # -- the DSP kit and the DBC: C builds and their loops
