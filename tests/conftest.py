@@ -130,6 +130,8 @@ TIERS: dict[str, str] = {
     "test_a_replay_plots_its_hull_motion_from_any_signals_format[signals.csv]": "fast",
     # -- the DSP kit and the DBC: C builds and their loops
     "tests/dspkit/test_dspkit_controllers.py::test_lockstep_c_dsp_equals_python_dsp": "slow",
+    # 100 000 frames a message, 35 s; test_dspkit_codec_fast.py runs the same tests on 10 000
+    "tests/dspkit/test_dspkit_codec.py": "slow",
     "tests/dspkit/test_dspkit_kit.py::test_hil_loop_dsp_impl_c_realtime_and_killed": "slow",
     "tests/protocol/test_protocol_dbc.py::test_generate_c_source_for_dsp_compiles": "slow",
     # 2000 frames each; test_protocol_codec_fast.py runs the same bodies on 200
