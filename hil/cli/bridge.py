@@ -54,7 +54,9 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--wait-dsp-s", type=float, default=10.0,
                    help="how long to wait for the DSP to be heard before tick 0 (default: 10; "
                         "a DSP in its own process can take longer to start)")
-    g.add_argument("--quiet", action="store_true", help="no live status line")
+    g.add_argument("--quiet", action="store_true",
+                   help="no live status (default: redrawn in place on a terminal, a plain "
+                        "line per 10 %% of the run otherwise)")
     g.add_argument("--traffic", default="traffic.log", metavar="NAME",
                    help="file name of the frame recording in the run directory; python-can "
                         "picks the format by suffix: .log (candump -L, default), .asc, .blf, "
@@ -155,20 +157,19 @@ def _common(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     return preset, scenario, profile, faults
 
 
-def _status_line(enabled: bool) -> Any:
-    if not enabled or not sys.stderr.isatty():
+def _live(args: argparse.Namespace) -> Any:
+    """The live status (hil.live): None with --quiet."""
+    from hil.live.status import console_status
+
+    return console_status(args.quiet)
+
+
+def _plant_hook(status: Any, scenario: Any) -> Any:
+    if status is None:
         return None
+    from hil.live.status import plant_hook
 
-    def show(side: Any) -> None:
-        st = side.stats
-        rtt = st.rtt_us.percentile(99)
-        err = side.plant.truth()
-        print(f"\r tick {side.k:>8}  overruns {st.overruns:>4}  late cmds {st.commands_late:>5}  "
-              f"rtt p99 {rtt if rtt is not None else float('nan'):7.0f} us  "
-              f"theta az {err.theta_az_rad * 1e3:+8.3f} el {err.theta_el_rad * 1e3:+8.3f} mrad  "
-              f"{'SAFE' if side.supervisor.safe else 'run '}", end="", file=sys.stderr, flush=True)
-
-    return show
+    return plant_hook(status, scenario.duration_s, tuple(scenario.window_s))
 
 
 def _out(args: argparse.Namespace, command: str, preset: Any, scenario: Any) -> Path:
@@ -188,14 +189,18 @@ def cmd_loop(args: argparse.Namespace) -> int:
 
         check_bus(profile)
     out = _out(args, "loop", preset, scenario)
-    summary = bridge.run_loop(
-        preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
-        traffic_name=args.traffic, signals_name=args.signals, wait_dsp_s=args.wait_dsp_s,
-        reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
-        status_line=_status_line(not args.quiet), dsp_cpu=args.dsp_cpu, dsp_impl=args.dsp_impl,
-        dsp_rt=(args.rt_priority, args.lock_memory),
-    )
-    _end_status_line(args)
+    status = _live(args)
+    try:
+        summary = bridge.run_loop(
+            preset, scenario, profile, args.controller, out, mode=args.mode, faults=faults,
+            traffic_name=args.traffic, signals_name=args.signals, wait_dsp_s=args.wait_dsp_s,
+            reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3,
+            seed=args.seed, status_line=_plant_hook(status, scenario), dsp_cpu=args.dsp_cpu,
+            dsp_impl=args.dsp_impl, dsp_rt=(args.rt_priority, args.lock_memory),
+        )
+    finally:
+        if status is not None:
+            status.close()
     print_summary(summary, out)
     return int(summary["exit_code"])
 
@@ -209,19 +214,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     preset, scenario, profile, faults = _common(args)
     out = _out(args, "run", preset, scenario)
     bus = open_bus(profile)
+    status = _live(args)
     try:
         summary = bridge.run_plant(
             preset, scenario, bus, out, mode=args.mode, faults=faults,
             wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
             traffic_name=args.traffic, traffic_channel=profile.channel,
             signals_name=args.signals,
-            status_line=_status_line(not args.quiet),
+            status_line=_plant_hook(status, scenario),
             labels={"controller": "external DSP", "bus": profile.describe(),
                     "faults": faults.as_dict()},
         )
     finally:
         bus.shutdown()
-    _end_status_line(args)
+        if status is not None:
+            status.close()
     print_summary(summary, out)
     return int(summary["exit_code"])
 
@@ -237,18 +244,23 @@ def cmd_dsp(args: argparse.Namespace) -> int:
         return process.exec_c_dsp(process.c_dsp_argv(
             profile, preset, scenario.reference, args.controller, nominal_model, faults=faults,
             reenable_after_ms=args.reenable_after_ms, idle_timeout_s=args.idle_timeout_s))
-    how, dsp = run_dsp(preset, scenario, profile, args.controller, faults=faults,
-                              reenable_after_ms=args.reenable_after_ms,
-                              idle_timeout_s=args.idle_timeout_s,
-                              busy_poll=args.busy_poll)
+    status = _live(args)
+    hook = None
+    if status is not None:
+        from hil.live.status import dsp_hook
+
+        hook = dsp_hook(status, scenario.duration_s)
+    try:
+        how, dsp = run_dsp(preset, scenario, profile, args.controller, faults=faults,
+                           reenable_after_ms=args.reenable_after_ms,
+                           idle_timeout_s=args.idle_timeout_s, busy_poll=args.busy_poll,
+                           status_line=hook)
+    finally:
+        if status is not None:
+            status.close()
     line, code = dsp_outcome(how, dsp)
     print(line, file=sys.stderr)
     return code
-
-
-def _end_status_line(args: argparse.Namespace) -> None:
-    if not args.quiet and sys.stderr.isatty():
-        print(file=sys.stderr)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -284,6 +296,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_dsp_options(p)
     p.add_argument("--idle-timeout-s", type=float, default=None,
                    help="exit (code 1) after this long without measurements (default: never)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no live status (default: redrawn in place on a terminal, a plain "
+                        "line per 10 %% of the run otherwise)")
     p.add_argument("--busy-poll", action="store_true",
                    help="while measurements flow, poll the bus without blocking instead of "
                         "a 10 ms blocking receive: for a machine with a core to spare for "

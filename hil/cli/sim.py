@@ -28,10 +28,19 @@ def cmd_sim(args: argparse.Namespace) -> int:
     check_ticks(scenario.duration_s, preset.rate_hz)
     out = prepare_out(args, "sim", spec.label, duration_s=scenario.duration_s,
                       rate_hz=preset.rate_hz, traffic=False)
-    result = sim.run_offline(
-        preset, scenario, args.controller, out, quantize_wire=args.quantize_wire, seed=args.seed,
-        keep_signals=False, signals_name=args.signals,
-    )
+    from hil.live.status import console_status, sim_hook
+
+    status = console_status(args.quiet)
+    try:
+        result = sim.run_offline(
+            preset, scenario, args.controller, out, quantize_wire=args.quantize_wire,
+            seed=args.seed, keep_signals=False, signals_name=args.signals,
+            status_line=None if status is None else sim_hook(status, preset.dt_s,
+                                                              tuple(scenario.window_s)),
+        )
+    finally:
+        if status is not None:
+            status.close()
     print_summary(result.summary, out)
     return int(result.summary["exit_code"])
 
@@ -53,7 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--quiet",
         action="store_true",
-        help="no live status line, as for hil loop and hil run (hil sim has none: taken so "
-        "that one set of flags works for all three)",
+        help="no live status (default: a bar of ticks redrawn in place on a terminal, a "
+        "plain line per 10 %% of the run otherwise)",
     )
     p.set_defaults(func=cmd_sim)

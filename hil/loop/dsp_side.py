@@ -33,6 +33,7 @@ from hil.loop import wire
 from hil.loop.clock import Clock
 
 BUSY_POLL_HOLD_S = 0.1  # keep polling this long after the last answered measurement
+STATUS_EVERY_S = 0.25  # the live status, at most this often (hil.live)
 
 
 class DspSide:
@@ -207,7 +208,8 @@ class DspSide:
             self._send_status(self.last_tick)
 
     def serve(self, should_stop: Callable[[], bool], idle_timeout_s: float | None,
-              busy_poll: bool = False) -> str:
+              busy_poll: bool = False,
+              status_line: Callable[[DspSide], None] | None = None) -> str:
         """Run as its own process: answer until the plant finishes, a stop or idleness.
 
         The bus is read with a 10 ms blocking receive. With ``busy_poll`` it is polled
@@ -216,8 +218,13 @@ class DspSide:
         on this 2-core VM (10 s, udp_multicast, plant spinning on the other core), it made
         things worse: 509 overruns and 570 ms of steal time against 5-11 overruns and
         0-30 ms blocking, so it is off by default.
+
+        ``status_line(self)`` (the live status, hil.live) is called at most every
+        ``STATUS_EVERY_S``, right after the bus was drained: a measurement just answered,
+        the next not due for most of a tick.
         """
         last_activity = self.clock.now()
+        next_status_s = last_activity
         last_answer_s = -math.inf
         answered = self.answered
         while True:
@@ -229,6 +236,9 @@ class DspSide:
                 return "plant_finished"
             spin = busy_poll and self.clock.now() - last_answer_s < BUSY_POLL_HOLD_S
             self.service(0.0 if spin else 0.01)
+            if status_line is not None and self.clock.now() >= next_status_s:
+                next_status_s = self.clock.now() + STATUS_EVERY_S
+                status_line(self)
             if self.answered == answered:
                 self.heartbeat()
                 if idle_timeout_s is not None and self.clock.now() - last_activity > idle_timeout_s:

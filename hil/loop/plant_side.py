@@ -49,6 +49,12 @@ LOG_FIRST = 20
 LOG_EVERY = 1000
 MAX_SEND_ERRORS_IN_ROW = 50
 STALE_TICKS = 64  # a command answering a tick this far back counts as missing
+# The live status (hil.live) is taken in the slack, at most every STATUS_EVERY_S of the
+# loop's clock, and only once this tick's command is in, the recording written and at
+# least STATUS_MARGIN_S (or 0.3 of a period) left before the deadline: it is a snapshot
+# and a non-blocking write (~20-60 us), the rendering happens in another process.
+STATUS_EVERY_S = 0.25
+STATUS_MARGIN_S = 200e-6
 
 
 @dataclass
@@ -124,6 +130,10 @@ class PlantSide:
         self.dsp_seen = False
         self._meas: MeasurementLike | None = None
         self.saturation_flag = False
+        self._status_line: Callable[[PlantSide], None] | None = None  # the live status hook
+        self._next_status_s = 0.0
+        self._next_tenth_k = self._tenth_ticks = 1
+        self._status_margin_s = STATUS_MARGIN_S
 
     # -- events and frames ---------------------------------------------------------------
     def event(self, kind: str, detail: str) -> None:
@@ -336,7 +346,24 @@ class PlantSide:
         ):
             rec.flush(1)
             return
+        if answered and self._slack_status():
+            return
         self.poll(timeout_s)
+
+    def _slack_status(self) -> bool:
+        """Call the live status hook if it is due and the slack left is large; True if so."""
+        hook = self._status_line
+        if hook is None:
+            return False
+        now = self.clock.now()
+        if (now < self._next_status_s and self.k < self._next_tenth_k) or (
+                self._deadline - now <= self._status_margin_s):
+            return False
+        self._next_status_s = now + STATUS_EVERY_S
+        while self._next_tenth_k <= self.k:
+            self._next_tenth_k += self._tenth_ticks
+        hook(self)
+        return True
 
     def _stop_requested(self) -> bool:
         return bool(self.stop_reason)
@@ -346,9 +373,13 @@ class PlantSide:
         clock = self.clock
         period = self.dt_s
         self._flush_margin_s = max(0.2 * period, 150e-6)
+        self._status_margin_s = max(0.3 * period, STATUS_MARGIN_S)
+        self._status_line = status_line
+        self._next_status_s = self._t0
+        self._tenth_ticks = max(1, n_ticks // 10)  # and at each tenth (a log's plain lines)
+        self._next_tenth_k = self._tenth_ticks
         self.send_measurement()
         self._deadline = self._t0
-        next_status_line = self._t0 + 1.0
         for _ in range(n_ticks):
             if self.stop_reason:
                 break
@@ -373,15 +404,15 @@ class PlantSide:
             self.stats.work_us.add((end - start) * 1e6)
             if end > deadline + period:
                 self.stats.overruns += 1
-            if status_line is not None and end >= next_status_line:
-                next_status_line = end + 1.0
-                status_line(self)
 
-    def run_lockstep(self, n_ticks: int, timeout_s: float, spin_s: float = 0.0) -> None:
+    def run_lockstep(self, n_ticks: int, timeout_s: float, spin_s: float = 0.0,
+                     status_line: Callable[[PlantSide], None] | None = None) -> None:
         """Wait for the command answering each tick; poll without blocking for the first
         ``spin_s`` of each wait (a blocked process is woken late here, see run_realtime),
-        then block in steps of at most 50 ms until ``timeout_s``."""
+        then block in steps of at most 50 ms until ``timeout_s``. No deadline here: the
+        live status is called between ticks, at most every STATUS_EVERY_S."""
         self._t0 = self.clock.now()
+        next_status_s = self._t0
         self.send_measurement()
         for _ in range(n_ticks):
             if self.stop_reason:
@@ -407,6 +438,9 @@ class PlantSide:
             self.send_measurement()
             if self.rec.pending >= 512:
                 self.rec.flush()
+            if status_line is not None and self.clock.now() >= next_status_s:
+                next_status_s = self.clock.now() + STATUS_EVERY_S
+                status_line(self)
         self.stats.loop_s = self.clock.now() - self._t0
 
     def finish(self) -> None:

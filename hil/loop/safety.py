@@ -42,6 +42,7 @@ class Supervisor:
         self.safe_entries = 0
         self.reenables = 0
         self.first_fault: str | None = None
+        self.safe_since_s: float | None = None  # when the current safe state began
         self._reenable_seen = False
 
     @property
@@ -59,6 +60,7 @@ class Supervisor:
             self._reenable_seen = False
             self.state = RUNNING
             self.reenables += 1
+            self.safe_since_s = None
             self._on_event("reenable", f"re-enabled by the DSP; faults cleared: "
                                        f"{','.join(sorted(self.faults)) or 'none'}")
             self.faults.clear()
@@ -85,6 +87,7 @@ class Supervisor:
         self._reenable_seen = False
         if not self.safe:
             self.state = SAFE_STOP
+            self.safe_since_s = now_s
             self.safe_entries += 1
             self._on_event("safe_state", f"{fault}: {detail}")
         elif new:

@@ -179,6 +179,12 @@ class RunMetrics:
             return {axis: None for axis in AXES}
         return {axis: ax.result(self.rows) for axis, ax in zip(AXES, self.axes, strict=True)}
 
+    def mean_abs_error_so_far(self) -> tuple[float | None, float | None]:
+        """Per axis, Eq. 17's mu_theta over the rows so far that fall in its window (None
+        before the window starts or once an angle is not finite): O(1), for a live status."""
+        return tuple(ax.sum_abs_err / ax.n_window if ax.n_window and ax.finite else None
+                     for ax in self.axes)  # type: ignore[return-value]
+
     def error_trends(self) -> dict[str, tuple[float, float] | None]:
         """Per axis, (slope rad/s, R²) of the error over Eq. 17's window
         (hil.run.summary.gyro_drift)."""

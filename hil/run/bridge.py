@@ -60,7 +60,7 @@ def run_plant(
     wait_dsp_s: float = WAIT_DSP_S,
     spin_s: float = 0.002,
     seed: int = 0,
-    status_line: Callable[[PlantSide], None] | None = None,
+    status_line: Callable[[PlantSide, RunMetrics], None] | None = None,
     labels: dict[str, Any] | None = None,
     traffic_name: str = "traffic.log",
     on_tick: Callable[[int], None] | None = None,
@@ -70,6 +70,8 @@ def run_plant(
     """Run the plant side until the scenario ends or a fatal fault; returns the summary.
 
     ``on_tick(k)`` is called after every step (tests and tools inject frames with it).
+    ``status_line(side, metrics)`` is the live status (hil.live): called in the loop's
+    slack a few times a second (PlantSide), and once more after the last tick.
     The metrics are accumulated as the recorder writes each row (in the loop's slack), so
     nothing is read back at the end whatever the run's length.
     """
@@ -96,14 +98,15 @@ def run_plant(
             assert side is not None
             side.stop_reason = "interrupted"
 
+        hook = None if status_line is None else (lambda s: status_line(s, metrics))
         with stop_on_signals(request_stop):
             if not wait_for_dsp(side, wait_dsp_s):
                 side.stop_reason = "no_dsp"
                 side.event("no_dsp", f"no DSP heard on the bus within {wait_dsp_s:g} s")
             elif mode == "realtime":
-                side.run_realtime(n_ticks, spin_s, status_line)
+                side.run_realtime(n_ticks, spin_s, hook)
             else:
-                side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_s, spin_s)
+                side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_s, spin_s, hook)
         if side.stop_reason == "interrupted":
             side.supervisor.trip(side.k * preset.dt_s, "interrupted", "SIGINT/SIGTERM")
     except Exception as exc:  # noqa: BLE001 - every way out must leave a complete record
@@ -116,6 +119,9 @@ def run_plant(
             with contextlib.suppress(Exception):
                 side.finish()
         recorder.close()
+        if status_line is not None and side is not None:
+            with contextlib.suppress(Exception):  # the status must not lose the record
+                status_line(side, metrics)  # the last ticks, all rows written
         with contextlib.suppress(Exception):
             if wrapped is not bus:
                 wrapped.shutdown()
@@ -211,7 +217,7 @@ def run_loop(
     reenable_after_ms: float | None = None,
     spin_s: float = 0.002,
     seed: int = 0,
-    status_line: Callable[[PlantSide], None] | None = None,
+    status_line: Callable[[PlantSide, RunMetrics], None] | None = None,
     dsp_cpu: int | None = None,
     traffic_name: str = "traffic.log",
     dsp_impl: str = "python",

@@ -51,8 +51,10 @@ def run_dsp(
     reenable_after_ms: float | None = None,
     idle_timeout_s: float | None = None,
     busy_poll: bool = False,
+    status_line: Callable[[DspSide], None] | None = None,
 ) -> tuple[str, DspSide]:
-    """The software DSP as its own process (hil dsp); returns how it ended."""
+    """The software DSP as its own process (hil dsp); returns how it ended.
+    ``status_line``: the live status, called between measurements (DspSide.serve)."""
     bus = open_bus(profile)
     stop: list[str] = []
 
@@ -64,7 +66,9 @@ def run_dsp(
         dsp = make_dsp(bus, preset, scenario, controller_name, MonotonicClock(),
                        faults or FaultSpec(), reenable_after_ms, on_kill=kill)
         with stop_on_signals(stop.append):
-            how = dsp.serve(lambda: bool(stop), idle_timeout_s, busy_poll)
+            how = dsp.serve(lambda: bool(stop), idle_timeout_s, busy_poll, status_line)
+            if status_line is not None:
+                status_line(dsp)  # the last state
     except can.CanError as exc:
         raise BusError(f"bus {profile.describe()} failed: {exc}") from None
     finally:

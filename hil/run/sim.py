@@ -16,6 +16,7 @@ complete run directory (``ended: interrupted``, exit code 130), as on the bridge
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,8 @@ from hil.run.outcome import exit_code_of
 from hil.run.summary import cut_off, plant_counters, run_summary
 
 FLUSH_EVERY = 256  # rows handed to the signals file at a time
+STATUS_CHECK_TICKS = 64  # the clock is looked at for the live status every this many ticks
+STATUS_EVERY_S = 0.25
 
 
 @dataclass
@@ -54,12 +57,17 @@ def run_offline(
     seed: int = 0,
     keep_signals: bool = True,
     signals_name: str = "signals.csv",
+    status_line: Callable[[int, int, RunMetrics], None] | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> SimResult:
     """Run the closed loop for ``scenario.duration_s`` and write the run directory.
 
     Returns the summary (as written to ``summary.json``) and, with ``keep_signals``, the
     signal columns; with ``out_dir`` None nothing is written (``loop_time_s`` is the closed
     loop alone, ``wall_time_s`` includes writing the run directory).
+    ``status_line(k, n_ticks, metrics)`` (the live status, hil.live) is called at most every
+    ``STATUS_EVERY_S`` of ``clock`` (looked at every ``STATUS_CHECK_TICKS``), at each tenth
+    of the run and at the end.
     """
     dt_s = preset.dt_s
     plant = factory.make_plant(preset, scenario, seed=seed)
@@ -78,6 +86,8 @@ def run_offline(
     stop: list[str] = []
 
     wall0 = time.perf_counter()
+    next_status_s = clock()
+    next_tenth_k = n_ticks // 10  # and at each tenth of the run (the log's plain lines)
     k = 0
     with stop_on_signals(stop.append):
         try:
@@ -93,6 +103,12 @@ def run_offline(
                         writer.flush()
                 elif observe is not None:
                     observe(row)
+                if status_line is not None and k + 1 < n_ticks and (k + 1 >= next_tenth_k or (
+                        k % STATUS_CHECK_TICKS == 0 and clock() >= next_status_s)):
+                    next_status_s = clock() + STATUS_EVERY_S
+                    while next_tenth_k <= k + 1:
+                        next_tenth_k += max(1, n_ticks // 10)
+                    status_line(k + 1, n_ticks, metrics)
             else:
                 k = n_ticks
             loop_s = time.perf_counter() - wall0
@@ -100,6 +116,8 @@ def run_offline(
             if writer is not None:
                 writer.close()
     ticks = k
+    if status_line is not None:
+        status_line(ticks, n_ticks, metrics)
     ended = "interrupted" if stop else "completed"
     signals = None
     if rows is not None:

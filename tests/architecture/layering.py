@@ -10,7 +10,8 @@ package). Packages of one rank are peers and never import each other.
     hil.bus, hil.record      the bus wrappers; the recording, metrics and figures
     hil.loop                 clock, timing, safety, wire, plant side, DSP side
     hil.dspkit               the DSP kit in C, and the C DSP for in-process buses
-    hil.run                  composition of a run (offline, over the bus), its summary
+    hil.run, hil.live        composition of a run (offline, over the bus), its summary;
+                             the live status on the console (snapshots, the viewer)
     hil.testing, hil.campaign   harnesses for tests; campaigns (reproduction, sweeps)
     hil.bench                every benchmark
     hil.doctor               inspection of the bench PC
@@ -40,6 +41,7 @@ RANKS: dict[str, int] = {
     "hil.loop": 5,
     "hil.dspkit": 6,
     "hil.run": 7,
+    "hil.live": 7,
     "hil.testing": 8,
     "hil.campaign": 8,
     "hil.bench": 9,
