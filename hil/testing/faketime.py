@@ -56,12 +56,14 @@ def run_fake(
     wrap_plant_bus: Callable[[can.BusABC], can.BusABC] | None = None,
     patch_dsp: Callable[[Any], None] | None = None,
     labels: dict[str, Any] | None = None,
+    status_line: Callable[..., None] | None = None,
 ) -> tuple[dict[str, Any], Any]:
     """One run in fake time. Returns (summary, the software DSP).
 
     ``inject(k, rogue_bus)`` is called after every tick with a third bus on the same
     channel, to put arbitrary frames on the wire; ``wrap_plant_bus`` wraps the plant's bus
-    (a bus that dies, say); ``patch_dsp`` may alter the DSP before the run.
+    (a bus that dies, say); ``patch_dsp`` may alter the DSP before the run;
+    ``status_line(side, metrics)`` is the live status hook (hil.run.bridge.run_plant).
     """
     clock = FakeClock(1000.0)
     channel = f"fake-time-{next(_channels)}"
@@ -81,7 +83,7 @@ def run_fake(
         summary, dsp = bridge.run_with_inline_dsp(
             preset, scenario, plant_bus, dsp_bus, controller, out_dir, clock=clock,
             faults=faults, reenable_after_ms=reenable_after_ms, patch_dsp=patch_dsp,
-            mode=mode, spin_s=0.0002, seed=seed, on_tick=on_tick,
+            mode=mode, spin_s=0.0002, seed=seed, on_tick=on_tick, status_line=status_line,
             labels={"controller": controller, "time": "fake", **(labels or {})},
         )
     finally:
