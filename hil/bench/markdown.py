@@ -278,6 +278,7 @@ def _realtime(s: dict[str, Any]) -> list[str]:
             "as overruns, never skipped). On udp_multicast the DSP is a second process "
             "that blocks in its receive and has to be woken for every round trip.", ""]
     out += _rt_knobs(s.get("rt_knobs"))
+    out += _status_pair(s.get("status"))
     out += ["## 5. CAN bus load at 1 Mbit/s", "",
             "From the frames in each virtual-bus run's traffic.log; worst-case stuffed frame "
             "length incl. interframe space 47 + 8·DLC + floor((34 + 8·DLC − 1)/4) bits "
@@ -317,6 +318,32 @@ def _rt_knobs(s: dict[str, Any] | None) -> list[str]:
     out += _table(["knobs", "in force (summary.json loop.rt)", "floor: overruns / p99.9 / max µs",
                    "loop: overruns / p99.9 / max µs", "rtt µs p50 / p99", "run delay",
                    "involuntary switches"], rows)
+    return out
+
+
+def _status_pair(s: dict[str, Any] | None) -> list[str]:
+    """The realtime run without and with the live status, floor beside each."""
+    if not s:
+        return []
+    out = ["### Live status", "", s["what"] + ".", ""]
+    rows = []
+    for x in s["runs"]:
+        fl, os_ = x.get("floor") or {}, x.get("os") or {}
+        fj, j = fl.get("tick_late_us") or {}, x["jitter_us"]
+        show = x.get("show_us") or {}
+        rows.append([x["status"], f"{x['snapshots']} ({x['dropped']} dropped)",
+                     f"{_f(show.get('p50'), '.0f')} / {_f(show.get('max'), '.0f')}",
+                     f"{fl.get('overruns')} / {_f(fj.get('p99.9'), '.0f')} / "
+                     f"{_f(fj.get('max'), '.0f')}",
+                     f"{x['overruns']} / {_f(j['p50'], '.0f')} / {_f(j['p99'], '.0f')} / "
+                     f"{_f(j['p99.9'], '.0f')} / {_f(j['max'], '.0f')}",
+                     f"{_f(x['rtt_us']['p50'], '.0f')} / {_f(x['rtt_us']['p99'], '.0f')}",
+                     f"{x['commands_late']} late, {x['commands_missing']} missing",
+                     _f(os_.get("run_delay_ms"), ".1f", " ms")])
+    out += _table(["status", "snapshots", "loop's time per status µs p50 / max",
+                   "floor: overruns / p99.9 / max µs",
+                   "loop: overruns / lateness µs p50 / p99 / p99.9 / max", "rtt µs p50 / p99",
+                   "commands", "run delay"], rows)
     return out
 
 

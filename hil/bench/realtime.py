@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +24,13 @@ TARGETS = {"overruns": 0, "jitter_p99.9_us": 100.0, "rtt_p99_us": 300.0,
 
 
 def run(out_dir: Path, bus: str, rate_hz: float, duration_s: float, mode: str = "realtime",
-        spin_s: float = 0.002, cpus: tuple[int, int] | None = None) -> dict[str, Any]:
+        spin_s: float = 0.002, cpus: tuple[int, int] | None = None,
+        status: Any = None, timer: Any = None) -> dict[str, Any]:
     """One ``hil loop``-equivalent run; returns its summary.
+
+    ``status``: a :class:`hil.live.status.LiveStatus` fed from the loop's slack, as
+    ``hil loop`` does on a terminal (default: none, as with ``--quiet``); ``timer`` (a
+    :class:`_Timed`) times each call of its hook, snapshot included.
 
     ``cpus = (plant, dsp)`` pins this process for the run and the DSP process to its own
     (``hil loop --cpu P --dsp-cpu D``); the benchmark's own affinity is restored after.
@@ -38,12 +44,19 @@ def run(out_dir: Path, bus: str, rate_hz: float, duration_s: float, mode: str = 
     scenario = scenarios.build(scenarios.ScenarioSpec(name="step", duration_s=duration_s),
                                preset.dt_s)
     profile = load_bus_profile(bus)
+    hook = None
+    if status is not None:
+        from hil.live.status import plant_hook
+
+        hook = plant_hook(status, scenario.duration_s, tuple(scenario.window_s))
+        if timer is not None:
+            hook = timer.wrap(hook)
     saved = allowed_cpus()
     if cpus is not None:
         pin(cpus[0])
     try:
         summary = bridge.run_loop(preset, scenario, profile, "smc_rbf", out_dir, mode=mode,
-                                  spin_s=spin_s,
+                                  spin_s=spin_s, status_line=hook,
                                   dsp_cpu=cpus[1] if cpus is not None else None)
     finally:
         if cpus is not None and saved:
@@ -160,6 +173,102 @@ def rt_knobs_pair(out_root: Path, duration_s: float, rate_hz: float = 1000.0,
                 "for the loop thread, mlockall); a figure, not a target: RT throttling "
                 "(sched_rt_runtime_us) can stop a FIFO loop that busy-waits for up to 50 ms "
                 "a second",
+        "runs": runs,
+    }
+
+
+class _RichThread:
+    """The alternative not taken, measured beside it: rich's ``Live`` in the loop's own
+    process, redrawn by its auto_refresh thread 4 times a second (the hook only swaps the
+    renderable); that thread needs the GIL for each frame it draws."""
+
+    def __init__(self, screen: Any) -> None:
+        from rich.console import Console
+        from rich.live import Live
+
+        self.shown = self.dropped = 0
+        self.live = Live(console=Console(file=screen, force_terminal=True), auto_refresh=True,
+                         refresh_per_second=4, redirect_stdout=False, redirect_stderr=False)
+        self.live.start()
+
+    def show(self, snap: dict[str, Any]) -> None:
+        from hil.live.view import renderable
+
+        self.shown += 1
+        self.live.update(renderable(snap), refresh=False)
+
+    def close(self) -> None:
+        self.live.stop()
+
+
+class _Timed:
+    """Times each call of the status hook in the loop (snapshot and hand-over), in µs: what
+    the loop spends per status, in its slack."""
+
+    def __init__(self) -> None:
+        self.us: list[float] = []
+
+    def wrap(self, hook: Any) -> Any:
+        def timed(*args: Any) -> None:
+            t0 = time.perf_counter()
+            hook(*args)
+            self.us.append((time.perf_counter() - t0) * 1e6)
+
+        return timed
+
+    def figures(self) -> dict[str, Any]:
+        us = sorted(self.us)
+        return {"calls": len(us), "p50": us[len(us) // 2] if us else None,
+                "max": us[-1] if us else None}
+
+
+STATUS_WAYS = {"none": "none (--quiet)",
+               "viewer": "terminal: rich in the viewer process (hil.live.view)",
+               "thread": "not taken: rich Live auto_refresh thread in the loop's process"}
+
+
+def status_pair(out_root: Path, duration_s: float, rate_hz: float = 1000.0,
+                bus: str = "virtual", ways: tuple[str, ...] = ("none", "viewer", "thread")
+                ) -> dict[str, Any]:
+    """The same realtime run without the live status, with it as on a terminal, and with
+    the alternative not taken (:class:`_RichThread`), each after its floor. The status is
+    forced to terminal mode (``HIL_STATUS=tty``) and drawn into /dev/null: what a terminal
+    does with the bytes is not the loop's cost."""
+    from hil.live.status import ENV, LiveStatus
+
+    runs: list[dict[str, Any]] = []
+    for way in ways:
+        out = out_root / f"realtime-{bus}-{rate_hz:g}hz-status-{way}"
+        before = spin_floor(duration_s, rate_hz)
+        status: Any = None
+        saved = os.environ.get(ENV)
+        with open(os.devnull, "w") as screen:
+            try:
+                os.environ[ENV] = "tty"
+                if way == "viewer":
+                    status = LiveStatus("tty", screen)
+                elif way == "thread":
+                    status = _RichThread(screen)
+                timed = _Timed() if status is not None else None
+                summary = run(out, bus, rate_hz, duration_s, status=status, timer=timed)
+            finally:
+                if status is not None:
+                    status.close()
+                if saved is None:
+                    os.environ.pop(ENV, None)
+                else:
+                    os.environ[ENV] = saved
+        runs.append({**loop_figures(summary, out), "floor": before, "status": STATUS_WAYS[way],
+                     "snapshots": status.shown if status else 0,
+                     "dropped": status.dropped if status else 0,
+                     "show_us": timed.figures() if timed else None})
+    return {
+        "what": f"{bus} bus, {rate_hz:g} Hz, {duration_s:g} s each, unpinned, back to back: "
+                "the run and its floor without the live status (as --quiet), with it as on a "
+                "terminal (HIL_STATUS=tty: snapshots in the loop's slack every 250 ms and at "
+                "each tenth, drawn by the viewer process into /dev/null), and with the "
+                "alternative not taken (rich's Live auto_refresh thread in the loop's own "
+                "process, 4 frames a second)",
         "runs": runs,
     }
 

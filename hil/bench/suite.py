@@ -151,7 +151,8 @@ def _realtime(out: Path, s: Sizes) -> dict[str, Any]:
     from hil.bench import realtime
 
     return {**realtime.realtime_matrix(out, s.realtime_s),
-            "rt_knobs": realtime.rt_knobs_pair(out, s.realtime_s)}
+            "rt_knobs": realtime.rt_knobs_pair(out, s.realtime_s),
+            "status": realtime.status_pair(out, s.realtime_s)}
 
 
 def _lockstep(out: Path, s: Sizes) -> dict[str, Any]:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import select
 import subprocess
 import sys
 from collections.abc import Callable
@@ -31,6 +32,7 @@ from hil.record.metrics import RunMetrics
 
 ENV = "HIL_STATUS"  # "tty": the terminal display even where stdout is not a terminal
 MODES = ("tty", "plain")
+VIEWER_START_S = 10.0  # at most this long to wait for the viewer to be ready
 
 
 def choose_mode(stream: TextIO) -> str:
@@ -78,7 +80,17 @@ class LiveStatus:
             out = self.stream.fileno()
         except (AttributeError, ValueError, OSError):
             out = None
-        self._viewer = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=out)
+        ready_r, ready_w = os.pipe()
+        try:
+            self._viewer = subprocess.Popen([*argv, "--ready-fd", str(ready_w)],
+                                            stdin=subprocess.PIPE, stdout=out,
+                                            pass_fds=(ready_w,))
+            os.close(ready_w)
+            # before the run, not in it: the viewer's start (importing rich, ~0.5 s of CPU
+            # on this machine) must not overlap the loop's first ticks
+            select.select([ready_r], [], [], VIEWER_START_S)
+        finally:
+            os.close(ready_r)
         assert self._viewer.stdin is not None
         self._fd = self._viewer.stdin.fileno()
         os.set_blocking(self._fd, False)
