@@ -193,3 +193,37 @@ def test_snapshot_is_json_and_small(tmp_path: Path) -> None:
     run_fake_loop(tmp_path / "r", duration_s=0.3,
                   status_line=lambda side, m: snaps.append(snapshot.plant(side, m, 0.3)))
     assert len(json.dumps(snaps[-1])) < 4096  # one atomic pipe write (PIPE_BUF)
+
+
+def test_dsp_status_is_the_dsp_sides_and_spaced_by_its_clock() -> None:
+    """hil dsp: the hook sees what the DSP answered and rejected, every STATUS_EVERY_S of
+    its (fake) clock, never more often."""
+    from hil.config import scenarios
+    from hil.config.preset import load_preset
+    from hil.loop.clock import FakeClock
+    from hil.loop.dsp_side import STATUS_EVERY_S as DSP_EVERY_S
+    from hil.loop.dsp_side import DspSide
+    from hil.run import factory
+    from tests.hil.test_dsp_polling import ScriptedBus, _measurement_pair
+
+    preset = load_preset("bench")
+    scenario = scenarios.build(scenarios.ScenarioSpec(name="step", duration_s=1.0), preset.dt_s)
+    clock = FakeClock()
+    bus = ScriptedBus(clock, _measurement_pair())
+    dsp = DspSide(bus, factory.make_controller(preset, scenario, "pid"), preset.dt_s, clock)
+    seen: list[tuple[float, dict[str, Any]]] = []
+    calls = 0
+
+    def stop() -> bool:
+        nonlocal calls
+        calls += 1
+        return calls > 300  # 300 blocking receives of 10 ms: 3 s of fake time
+
+    dsp.serve(stop, None, status_line=lambda d: seen.append((clock.now(), snapshot.dsp(d, 1.0))))
+    bus.shutdown()
+    times = [t for t, _ in seen]
+    assert all(b - a >= DSP_EVERY_S - 1e-9 for a, b in zip(times, times[1:], strict=False))
+    assert 3.0 / DSP_EVERY_S - 2 <= len(seen) <= 3.0 / DSP_EVERY_S + 1
+    last = seen[-1][1]
+    assert last["answered"] == 1 and last["ticks"] == 1 and last["rejected"] == 0
+    assert "answered 1, rejected frames 0" in plain_line(last)
