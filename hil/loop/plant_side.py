@@ -52,7 +52,8 @@ STALE_TICKS = 64  # a command answering a tick this far back counts as missing
 # The live status (hil.live) is taken in the slack, at most every STATUS_EVERY_S of the
 # loop's clock, and only once this tick's command is in, the recording written and at
 # least STATUS_MARGIN_S (or 0.3 of a period) left before the deadline: it is a snapshot
-# and a non-blocking write (~20-60 us), the rendering happens in another process.
+# and a non-blocking write (88-95 us p50 on the loaded 2-core machine of BENCHMARKS.md),
+# the rendering happens in another process (hil.live.view).
 STATUS_EVERY_S = 0.25
 STATUS_MARGIN_S = 200e-6
 

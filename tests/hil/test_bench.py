@@ -9,6 +9,7 @@ exit code 2 and one line.
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 
@@ -185,3 +186,19 @@ def test_a_childs_peak_memory_is_its_own_not_the_benchmarks():
     assert code == 0
     assert 40 * 1024 < rss_kib < 200 * 1024, rss_kib
     assert len(ballast) == 400 * 1024 * 1024
+
+
+def test_realtime_runs_the_same_run_without_and_with_the_live_status(tiny_run):
+    _, result = tiny_run
+    runs = result["realtime"]["status"]["runs"]
+    assert [r["status"] for r in runs] == list(realtime.STATUS_WAYS.values())
+    ticks = round(1000 * suite.TINY.realtime_s)
+    for run in runs:  # the same run each way, each after its floor
+        assert run["ticks"] == ticks and run["ended"] == "completed"
+        assert run["floor"]["ticks"] == ticks
+    quiet, viewer, thread = runs
+    assert quiet["snapshots"] == 0 and quiet["show_us"] is None
+    for run in (viewer, thread):  # the status was really taken, and each call timed
+        assert run["snapshots"] >= 2 and run["show_us"]["calls"] == run["snapshots"]
+    assert "### Live status" in markdown.render(result, quick=True)
+    assert os.environ.get("HIL_STATUS") is None  # the forced terminal mode was put back
