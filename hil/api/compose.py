@@ -145,9 +145,11 @@ def bridge_out(args: argparse.Namespace, command: str, p: Prepared) -> Path:
                        rate_hz=p.preset.rate_hz, traffic=True)
 
 
-def sim(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
-    """``hil sim``: the offline closed loop; returns its summary and run directory."""
+def sim(args: argparse.Namespace, live: Any = None) -> tuple[dict[str, Any], Path]:
+    """``hil sim``: the offline closed loop; returns its summary and run directory.
+    ``live``: a live status (hil.live.status.LiveStatus) to show the run's progress on."""
     from hil.config import scenarios
+    from hil.live.status import sim_hook
     from hil.record.signals_file import check_signals_name
     from hil.run import sim as offline
 
@@ -163,18 +165,22 @@ def sim(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
     result = offline.run_offline(
         preset, scenario, args.controller, out, quantize_wire=args.quantize_wire, seed=args.seed,
         keep_signals=False, signals_name=args.signals, dsp_impl=args.dsp_impl,
-        plant_fmu=plant_fmu,
+        plant_fmu=plant_fmu, status_line=None if live is None else sim_hook(
+            live, preset.dt_s, tuple(scenario.window_s)),
     )
     return result.summary, out
 
 
 def loop(args: argparse.Namespace, status_line: StatusLine = None,
-         buses: tuple[can.BusABC, can.BusABC] | None = None) -> tuple[dict[str, Any], Path]:
+         buses: tuple[can.BusABC, can.BusABC] | None = None,
+         live: Any = None) -> tuple[dict[str, Any], Path]:
     """``hil loop``: plant and software DSP over the bus profile ``args.bus``; ``buses``:
-    the two ends of an inline profile's channel, open already (a Bench's)."""
+    the two ends of an inline profile's channel, open already (a Bench's); ``live``: a
+    live status (hil.live.status.LiveStatus) the loop's slack feeds."""
     from hil.run import bridge
 
     p = prepare_bridge(args)
+    status_line = _plant_hook(live, p) or status_line
     if args.dsp_impl == "c" and p.profile.host_dsp == "process":
         from hil.dspkit.process import check_bus
 
@@ -191,6 +197,15 @@ def loop(args: argparse.Namespace, status_line: StatusLine = None,
     return summary, out
 
 
+def _plant_hook(live: Any, p: Prepared) -> StatusLine:
+    """The plant side's hook into a live status (hil.live), None without one."""
+    if live is None:
+        return None
+    from hil.live.status import plant_hook
+
+    return plant_hook(live, p.scenario.duration_s, tuple(p.scenario.window_s))
+
+
 def plant_labels(p: Prepared) -> dict[str, Any]:
     """summary.json's labels of a plant-side run against an external DSP."""
     return {"controller": "external DSP", "bus": p.profile.describe(),
@@ -198,7 +213,8 @@ def plant_labels(p: Prepared) -> dict[str, Any]:
 
 
 def plant(args: argparse.Namespace, status_line: StatusLine = None,
-          bus: can.BusABC | None = None, **run_options: Any) -> tuple[dict[str, Any], Path]:
+          bus: can.BusABC | None = None, live: Any = None,
+          **run_options: Any) -> tuple[dict[str, Any], Path]:
     """``hil run``: the plant side only, against the DSP on the bus. ``bus`` is an open
     bus of ``args.bus`` (a :class:`hil.api.Bench`'s); without one it is opened and shut
     here. ``run_options`` go on to :func:`hil.run.bridge.run_plant` (``on_tick``)."""
@@ -210,6 +226,7 @@ def plant(args: argparse.Namespace, status_line: StatusLine = None,
     args = argparse.Namespace(**{k: v for k, v in vars(args).items() if k != "dsp_cpu"})
     args.controller = "dsp"
     p = prepare_bridge(args)
+    status_line = _plant_hook(live, p) or status_line
     plant_fmu = plant_fmu_from_args(args, p.preset, p.scenario)
     out = bridge_out(args, "run", p)
     own = bus is None

@@ -49,7 +49,9 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--wait-dsp-s", type=float, default=10.0,
                    help="how long to wait for the DSP to be heard before tick 0 (default: 10; "
                         "a DSP in its own process can take longer to start)")
-    g.add_argument("--quiet", action="store_true", help="no live status line")
+    g.add_argument("--quiet", action="store_true",
+                   help="no live status (default: redrawn in place on a terminal, a plain "
+                        "line per 10 %% of the run otherwise)")
     from hil.cli.plant_fmu import add_plant_fmu_options
 
     add_plant_fmu_options(p)
@@ -75,28 +77,23 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
                         "SocketCAN (default: python)")
 
 
-def _status_line(enabled: bool) -> Any:
-    if not enabled or not sys.stderr.isatty():
-        return None
+def _live(args: argparse.Namespace) -> Any:
+    """The live status (hil.live): None with --quiet."""
+    from hil.live.status import console_status
 
-    def show(side: Any) -> None:
-        st = side.stats
-        rtt = st.rtt_us.percentile(99)
-        err = side.plant.truth()
-        print(f"\r tick {side.k:>8}  overruns {st.overruns:>4}  late cmds {st.commands_late:>5}  "
-              f"rtt p99 {rtt if rtt is not None else float('nan'):7.0f} us  "
-              f"theta az {err.theta_az_rad * 1e3:+8.3f} el {err.theta_el_rad * 1e3:+8.3f} mrad  "
-              f"{'SAFE' if side.supervisor.safe else 'run '}", end="", file=sys.stderr, flush=True)
-
-    return show
+    return console_status(args.quiet)
 
 
 def cmd_loop(args: argparse.Namespace) -> int:
     from hil.api import compose
     from hil.cli.common import print_summary
 
-    summary, out = compose.loop(args, _status_line(not args.quiet))
-    _end_status_line(args)
+    status = _live(args)
+    try:
+        summary, out = compose.loop(args, live=status)
+    finally:
+        if status is not None:
+            status.close()
     print_summary(summary, out)
     return int(summary["exit_code"])
 
@@ -105,8 +102,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     from hil.api import compose
     from hil.cli.common import print_summary
 
-    summary, out = compose.plant(args, _status_line(not args.quiet))
-    _end_status_line(args)
+    status = _live(args)
+    try:
+        summary, out = compose.plant(args, live=status)
+    finally:
+        if status is not None:
+            status.close()
     print_summary(summary, out)
     return int(summary["exit_code"])
 
@@ -124,18 +125,23 @@ def cmd_dsp(args: argparse.Namespace) -> int:
         return process.exec_c_dsp(process.c_dsp_argv(
             profile, preset, scenario.reference, args.controller, nominal_model, faults=faults,
             reenable_after_ms=args.reenable_after_ms, idle_timeout_s=args.idle_timeout_s))
-    how, dsp = run_dsp(preset, scenario, profile, args.controller, faults=faults,
-                              reenable_after_ms=args.reenable_after_ms,
-                              idle_timeout_s=args.idle_timeout_s,
-                              busy_poll=args.busy_poll)
+    status = _live(args)
+    hook = None
+    if status is not None:
+        from hil.live.status import dsp_hook
+
+        hook = dsp_hook(status, scenario.duration_s)
+    try:
+        how, dsp = run_dsp(preset, scenario, profile, args.controller, faults=faults,
+                           reenable_after_ms=args.reenable_after_ms,
+                           idle_timeout_s=args.idle_timeout_s, busy_poll=args.busy_poll,
+                           status_line=hook)
+    finally:
+        if status is not None:
+            status.close()
     line, code = dsp_outcome(how, dsp)
     print(line, file=sys.stderr)
     return code
-
-
-def _end_status_line(args: argparse.Namespace) -> None:
-    if not args.quiet and sys.stderr.isatty():
-        print(file=sys.stderr)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -171,6 +177,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_dsp_options(p)
     p.add_argument("--idle-timeout-s", type=float, default=None,
                    help="exit (code 1) after this long without measurements (default: never)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no live status (default: redrawn in place on a terminal, a plain "
+                        "line per 10 %% of the run otherwise)")
     p.add_argument("--busy-poll", action="store_true",
                    help="while measurements flow, poll the bus without blocking instead of "
                         "a 10 ms blocking receive: for a machine with a core to spare for "

@@ -10,8 +10,14 @@ from hil.cli.plant_fmu import add_plant_fmu_options
 
 def cmd_sim(args: argparse.Namespace) -> int:
     from hil.api import compose
+    from hil.live.status import console_status
 
-    summary, out = compose.sim(args)
+    status = console_status(args.quiet)
+    try:
+        summary, out = compose.sim(args, live=status)
+    finally:
+        if status is not None:
+            status.close()
     print_summary(summary, out)
     return int(summary["exit_code"])
 
@@ -34,8 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--quiet",
         action="store_true",
-        help="no live status line, as for hil loop and hil run (hil sim has none: taken so "
-        "that one set of flags works for all three)",
+        help="no live status (default: a bar of ticks redrawn in place on a terminal, a "
+        "plain line per 10 %% of the run otherwise)",
     )
     p.add_argument(
         "--dsp-impl", choices=("python", "c"), default="python",

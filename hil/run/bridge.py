@@ -62,7 +62,7 @@ def run_plant(
     wait_dsp_s: float = WAIT_DSP_S,
     spin_s: float = 0.002,
     seed: int = 0,
-    status_line: Callable[[PlantSide], None] | None = None,
+    status_line: Callable[[PlantSide, RunMetrics], None] | None = None,
     labels: dict[str, Any] | None = None,
     traffic_name: str = "traffic.log",
     on_tick: Callable[[int], None] | None = None,
@@ -77,6 +77,8 @@ def run_plant(
     ``plant_fmu``), an event with the FMU's message, the run ended, every row kept.
 
     ``on_tick(k)`` is called after every step (tests and tools inject frames with it).
+    ``status_line(side, metrics)`` is the live status (hil.live): called in the loop's
+    slack a few times a second (PlantSide), and once more after the last tick.
     The metrics are accumulated as the recorder writes each row (in the loop's slack), so
     nothing is read back at the end whatever the run's length.
     """
@@ -109,14 +111,15 @@ def run_plant(
             assert side is not None
             side.stop_reason = "interrupted"
 
+        hook = None if status_line is None else (lambda s: status_line(s, metrics))
         with stop_on_signals(request_stop):
             if not wait_for_dsp(side, wait_dsp_s):
                 side.stop_reason = "no_dsp"
                 side.event("no_dsp", f"no DSP heard on the bus within {wait_dsp_s:g} s")
             elif mode == "realtime":
-                side.run_realtime(n_ticks, spin_s, status_line)
+                side.run_realtime(n_ticks, spin_s, hook)
             else:
-                side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_s, spin_s)
+                side.run_lockstep(n_ticks, preset.bridge.lockstep_timeout_s, spin_s, hook)
         if side.stop_reason == "interrupted":
             side.supervisor.trip(side.k * preset.dt_s, "interrupted", "SIGINT/SIGTERM")
     except PlantFault as exc:  # the FMU plant failed: safe state, as for a dying DSP
@@ -134,6 +137,9 @@ def run_plant(
             with contextlib.suppress(Exception):
                 side.finish()
         recorder.close()
+        if status_line is not None and side is not None:
+            with contextlib.suppress(Exception):  # the status must not lose the record
+                status_line(side, metrics)  # the last ticks, all rows written
         running.close()  # its thread's last write done: the final summary replaces it
         with contextlib.suppress(Exception):
             if wrapped is not bus:
@@ -240,7 +246,7 @@ def run_loop(
     reenable_after_ms: float | None = None,
     spin_s: float = 0.002,
     seed: int = 0,
-    status_line: Callable[[PlantSide], None] | None = None,
+    status_line: Callable[[PlantSide, RunMetrics], None] | None = None,
     dsp_cpu: int | None = None,
     traffic_name: str = "traffic.log",
     dsp_impl: str = "python",

@@ -16,6 +16,7 @@ complete run directory (``ended: interrupted``, exit code 130), as on the bridge
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,6 +40,8 @@ from plant import Plant
 
 FLUSH_EVERY = 256  # rows handed to the signals file at a time (at most 0.1 s of run: rows
 # still in memory are what a killed process loses)
+STATUS_CHECK_TICKS = 64  # the clock is looked at for the live status every this many ticks
+STATUS_EVERY_S = 0.25
 
 
 def _controller(preset: Preset, scenario: Scenario, name: str, dsp_impl: str) -> Any:
@@ -66,16 +69,21 @@ def _compiled(plant: Any, controller: Any, quantize_wire: bool) -> Any:
 
 class _Sink:
     """Where the rows go, in the order made: the kept columns, the signals file (handed to
-    the OS at most 0.1 s of run behind) or, without one, the streaming metrics; and every
-    0.5 s of run the running summary.json (hil.run.progress: what hil recover needs after
-    a kill). ``ticks`` counts the rows taken."""
+    the OS at most 0.1 s of run behind) or, without one, the streaming metrics; every 0.5 s
+    of run the running summary.json (hil.run.progress: what hil recover needs after a
+    kill); and the live status (``status``: ``status_line(k, n_ticks, metrics)``, at most
+    every STATUS_EVERY_S of ``clock``, looked at every STATUS_CHECK_TICKS, and at each
+    tenth of the run). ``ticks`` counts the rows taken."""
 
     def __init__(self, rows: list | None, writer: Any, observe: Any, running: Any,
-                 flush_every: int) -> None:
+                 flush_every: int, status: tuple[Any, Callable[[], float], int, Any]) -> None:
         self.rows, self.writer, self.observe, self.running = rows, writer, observe, running
         self.flush_every = flush_every
         self.refresh_at = running.every_ticks if running is not None else None
         self.ticks = 0
+        self.status_line, self.clock, self.n_ticks, self.metrics = status
+        self.next_status_s = self.clock()
+        self.next_tenth_k = self.n_ticks // 10  # and at each tenth (the log's plain lines)
 
     def add(self, row: Any) -> None:
         if self.rows is not None:
@@ -92,6 +100,17 @@ class _Sink:
             writer.flush()
             self.running.refresh(self.ticks, writer.rows_written)
             self.refresh_at = self.running.next_tick
+        if self.status_line is not None:
+            self._status()
+
+    def _status(self) -> None:
+        k = self.ticks
+        if k < self.n_ticks and (k >= self.next_tenth_k or (
+                (k - 1) % STATUS_CHECK_TICKS == 0 and self.clock() >= self.next_status_s)):
+            self.next_status_s = self.clock() + STATUS_EVERY_S
+            while self.next_tenth_k <= k:
+                self.next_tenth_k += max(1, self.n_ticks // 10)
+            self.status_line(k, self.n_ticks, self.metrics)
 
 
 def _run_ticks(loop: ClosedLoop, n_ticks: int, stop: list[str], sink: _Sink) -> int:
@@ -138,6 +157,8 @@ def run_offline(
     signals_name: str = "signals.csv",
     dsp_impl: str = "python",
     plant_fmu: Any = None,
+    status_line: Callable[[int, int, RunMetrics], None] | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> SimResult:
     """Run the closed loop for ``scenario.duration_s`` and write the run directory.
 
@@ -148,6 +169,9 @@ def run_offline(
     Python class. ``plant_fmu`` (hil.fmi.plant_fmu.FmuSource) is the plant as an FMU; if it
     fails mid-run the run ends there (``ended: fault``, cause ``plant_fmu``), every row
     made so far written.
+    ``status_line(k, n_ticks, metrics)`` (the live status, hil.live) is called at most every
+    ``STATUS_EVERY_S`` of ``clock`` (looked at every ``STATUS_CHECK_TICKS``), at each tenth
+    of the run and at the end.
     """
     dt_s = preset.dt_s
     plant = factory.make_plant(preset, scenario, seed=seed, plant_fmu=plant_fmu)
@@ -170,7 +194,8 @@ def run_offline(
                                   seed=seed)
     rows: list[tuple[float, ...]] | None = [] if keep_signals else None
     sink = _Sink(rows, writer, metrics.add if writer is None else None, running,
-                 max(1, min(FLUSH_EVERY, round(0.1 / dt_s))))
+                 max(1, min(FLUSH_EVERY, round(0.1 / dt_s))),
+                 (status_line, clock, n_ticks, metrics))
     stop: list[str] = []
 
     compiled = _compiled(plant, controller, quantize_wire)
@@ -198,6 +223,8 @@ def run_offline(
             if writer is not None:
                 writer.close()
     ticks = k
+    if status_line is not None:
+        status_line(ticks, n_ticks, metrics)
     ended = "interrupted" if stop else "fault" if failed else "completed"
     signals = None
     if rows is not None:

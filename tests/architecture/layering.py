@@ -11,7 +11,8 @@ package). Packages of one rank are peers and never import each other.
     hil.loop                 clock, timing, safety, wire, plant side, DSP side
     hil.dspkit, hil.fmi      the DSP kit in C, and the C DSP for in-process buses; the FMU
                              export of the plant (FMI co-simulation)
-    hil.run                  composition of a run (offline, over the bus), its summary
+    hil.run, hil.live        composition of a run (offline, over the bus), its summary;
+                             the live status on the console (snapshots, the viewer)
     hil.testing, hil.campaign   harnesses for tests; campaigns (reproduction, sweeps)
     hil.bench, hil.scope     every benchmark; the run in the browser
     hil.doctor               inspection of the bench PC
@@ -44,6 +45,7 @@ RANKS: dict[str, int] = {
     "hil.dspkit": 6,
     "hil.fmi": 6,
     "hil.run": 7,
+    "hil.live": 7,
     "hil.testing": 8,
     "hil.campaign": 8,
     "hil.bench": 9,
