@@ -52,11 +52,9 @@ STALE_TICKS = 64  # a command answering a tick this far back counts as missing
 # Rows waiting in memory are lost if the process is killed: the slack writes them once this
 # much run is waiting even before the command is in, the tick itself at twice it.
 PENDING_ROWS_S = 0.1
-# The live status (hil.live) is taken in the slack, at most every STATUS_EVERY_S of the
-# loop's clock, and only once this tick's command is in, the recording written and at
-# least STATUS_MARGIN_S (or 0.3 of a period) left before the deadline: it is a snapshot
-# and a non-blocking write (88-95 us p50 on the loaded 2-core machine of BENCHMARKS.md),
-# the rendering happens in another process (hil.live.view).
+# The live status (hil.live) in the slack: at most every STATUS_EVERY_S, once the command
+# is in and the recording written, with STATUS_MARGIN_S (or 0.3 period) left: a snapshot and
+# a non-blocking write (88-95 us p50, BENCHMARKS.md), drawn in another process (hil.live.view)
 STATUS_EVERY_S = 0.25
 STATUS_MARGIN_S = 200e-6
 
