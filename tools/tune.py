@@ -21,7 +21,7 @@ Usage::
     python tools/tune.py --executor dask --scheduler tcp://HOST:8786   # on a Dask cluster
 
 A generation's cost evaluations go through the executor of ``hil sweep``
-(hil.campaign.sweep.executors: the local process pool, or Dask), passed to scipy as its
+(hil.engine.executors: the local process pool, or Dask), passed to scipy as its
 map-like ``workers``; each evaluation runs the closed loop of hil.loop.closed_loop, the tick
 ``hil sim`` runs. The result does not depend on the executor or the number of workers.
 """
@@ -40,9 +40,9 @@ from typing import Any
 
 import numpy as np
 
-from hil.campaign.sweep.executors import EXECUTORS
 from hil.controllers import ControllerError
 from hil.controllers.registry import NAMES
+from hil.engine.executors import EXECUTORS
 
 REPO = Path(__file__).resolve().parent.parent
 BENCH_YAML = REPO / "configs" / "presets" / "bench.yaml"
@@ -353,13 +353,13 @@ def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers:
     dimension; returns gains, cost and budget.
 
     The cost evaluations of a generation go through ``executor`` (a
-    hil.campaign.sweep.executors.Executor: any map-like), or a local pool of ``workers``
+    hil.engine.executors.Executor: any map-like), or a local pool of ``workers``
     processes when it is None (1: in this process).
     """
     from scipy.optimize import differential_evolution
     from scipy.stats import qmc
 
-    from hil.campaign.sweep.executors import LocalExecutor
+    from hil.engine.executors import LocalExecutor
 
     space = space_of(controller)
     bounds = [(lo, hi) for _, _, lo, hi in space]
@@ -469,7 +469,7 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as exc:
             print(f"tune.py: error: --controllers {exc}", file=sys.stderr)
             return 2
-    from hil.campaign.sweep.executors import make_executor
+    from hil.engine.executors import make_executor
     from hil.errors import HilError
 
     try:

@@ -2,7 +2,7 @@
 
 Two figures. :func:`measure_batch` is the plant's: BatchPlant under a vectorised PD (below).
 :func:`measure_closed_loop` is the campaign engine's (``hil sweep``): the real controllers'
-batched twins (hil/campaign/sweep/batched_*.py) driving BatchPlant with per-run roads,
+batched twins (hil/engine/controllers) driving BatchPlant with per-run roads,
 parameters and gyro noise, against the scalar path (``hil sim``'s loop) on a subset of the
 same cases, per controller; then the same runs split over every core by the local executor.
 
@@ -10,7 +10,7 @@ Each run is a :class:`RunSpec` (road seed, parameter set); an *executor* is any 
 ``executor(specs, settings, timings=None) -> list[RunResult]``. :func:`local_executor`
 generates the runs' roads (:func:`plant.batch.road_hull_motions`, one per road seed) and
 steps them all as one BatchPlant with per-plant excitation in this process. (Campaigns of
-real cases go out in chunks through hil.campaign.sweep.executors: hil/bench/sweep.py.)
+real cases go out in chunks through hil.engine.executors: hil/bench/sweep.py.)
 
 The closed loop is a vectorised PD holding zero relative angle (numpy, in this module):
 no software controller of hil.controllers runs on arrays, and the figure is about the
@@ -237,15 +237,15 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
     Per controller: ``n_runs`` cases as one batch in this process (the loop alone: roads
     and set-up timed apart), median of ``repeats``, on the engine's kernels (the C plant
     and C law where they build) and on numpy alone; the first ``subset`` cases through the
-    scalar reference (hil.campaign.sweep.engine.scalar_run: plant.Plant, the scalar
+    scalar reference (hil.engine.runner.scalar_run: plant.Plant, the scalar
     controller, hil.loop.closed_loop's tick with its signals row, hil.record.metrics), the
     loop alone; the largest relative difference of their μθ. Then the ``n_runs`` cases in
     ``workers`` chunks on the local executor (all cores): the sum of the concurrent loops'
     rates and the end-to-end rate (roads, set-up and the pool included).
     """
-    from hil.campaign.sweep.engine import run_chunk, run_group, scalar_run
-    from hil.campaign.sweep.executors import LocalExecutor, cores
     from hil.controllers import registry
+    from hil.engine.executors import LocalExecutor, cores
+    from hil.engine.runner import run_chunk, run_group, scalar_run
     from plant.batch import native
 
     names = tuple(controllers or registry.NAMES)

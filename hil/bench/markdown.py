@@ -135,7 +135,7 @@ def _batch(s: dict[str, Any]) -> list[str]:
         for x in sc.get("sizes", [])])
     out += [f"Each run drives on its own road (per-plant excitation); generating the "
             f"{b['runs']} roads took {_f(b.get('batch_roads_s'), '.2f', ' s')} batched (not "
-            "in plant-steps/s). The campaign engine's executors (hil.campaign.sweep."
+            "in plant-steps/s). The campaign engine's executors (hil.engine."
             "executors: local pool, Dask) are measured below.", ""]
     if not b["target_met"]:
         out += ["Missed at this batch size: numpy's per-call overhead (~60 array operations "
@@ -160,7 +160,7 @@ def _sweep(s: dict[str, Any]) -> list[str]:
                 ""]
         kernels = {c.get("kernel", "numpy") for c in cl["controllers"].values()}
         out += [f"Kernel: {', '.join(sorted(kernels))} (the plant's tick, plant/batch/c, and "
-                "the three SMC laws, hil/campaign/sweep/c; PID stays on numpy); the numpy "
+                "the three SMC laws, hil/engine/c; PID stays on numpy); the numpy "
                 "column is the same loop with kernel numpy.", ""]
         rows = []
         for name, c in cl["controllers"].items():

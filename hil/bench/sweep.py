@@ -78,11 +78,12 @@ def _warm(_: Any) -> int:
     """A worker's start, done before the timing: the engine's imports and its C kernels
     loaded (what the first chunk on each worker would pay), then a short wait so that every
     worker takes one of these. Returns the worker's pid."""
-    from hil.campaign.sweep import batched_native, engine, noise  # noqa: F401
+    from hil.engine import noise, runner  # noqa: F401
+    from hil.engine.controllers import native as law
     from plant.batch import native
 
     native.native_available()
-    batched_native.available()
+    law.available()
     noise.box_muller(np.zeros((1, 2)) + 0.5)
     time.sleep(0.5)
     return os.getpid()
@@ -97,9 +98,9 @@ def executor_scaling(n_cases: int = 2000, duration_s: float = 2.0, chunk_size: i
     import io
 
     from hil.campaign.sweep.campaign import run_sweep
-    from hil.campaign.sweep.executors import DaskExecutor, LocalExecutor
     from hil.campaign.sweep.progress import Progress
     from hil.campaign.sweep.spec import load_spec
+    from hil.engine.executors import DaskExecutor, LocalExecutor
 
     out: dict[str, Any] = {"cases": n_cases, "duration_s": duration_s,
                            "chunk_size": chunk_size, "runs": {}}
@@ -211,8 +212,8 @@ def _run_measured(args: list[str], timeout_s: float, log_dir: Path) -> dict[str,
 def scale_campaign(n_cases: int = 10_000, duration_s: float = 10.0, workers: int | None = None,
                    timeout_s: float = 3600.0) -> dict[str, Any]:
     """``hil sweep`` on n_cases / 5 and n_cases cases: wall time and peak memory."""
-    from hil.campaign.sweep.executors import cores
     from hil.campaign.sweep.spec import load_spec
+    from hil.engine.executors import cores
 
     workers = workers or cores()
     # chunks of one size in both campaigns (a controller's cases in 2 chunks in the small

@@ -2,7 +2,7 @@
 
 The cases are the ``hil sweep`` campaign configs/sweeps/heldout.yaml (its ``grid`` and
 ``fixed`` factors, :mod:`hil.campaign.sweep.spec`); :func:`run_cases` runs any list of them
-through the sweep's engine (:func:`hil.campaign.sweep.engine.run_chunk`: the batched closed
+through the sweep's engine (:func:`hil.engine.runner.run_chunk`: the batched closed
 loop, held to the scalar reference ``hil sim`` runs by tests/campaign) on the local
 executor, with the case's mismatch on the plant and the preset's own DSP model in the
 controllers. ``hil sweep configs/sweeps/heldout.yaml`` gives the same rows in its results
@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from hil.campaign.sweep.batched_metrics import time_at_limit_s
+from hil.engine.metrics import time_at_limit_s
 
 REPO = Path(__file__).resolve().parents[2]
 GRID_PATH = REPO / "configs" / "sweeps" / "heldout.yaml"
@@ -142,7 +142,7 @@ def row_of(case: Case, sweep_row: Mapping[str, Any]) -> dict[str, Any]:
 def run_case(case: Case) -> dict[str, Any]:
     """Run one case through the sweep's scalar reference (``hil sim``'s loop); its row."""
     from hil.campaign.sweep.cases import case_from_factors
-    from hil.campaign.sweep.engine import run_case_scalar
+    from hil.engine.runner import run_case_scalar
 
     return row_of(case, run_case_scalar(case_from_factors(0, case.factors())))
 
@@ -152,8 +152,8 @@ def run_cases(cases: Sequence[Case], workers: int = 2) -> list[dict[str, Any]]:
     ``workers`` local processes, in chunks of one batch each."""
     from hil.campaign.sweep.campaign import plan_chunks
     from hil.campaign.sweep.cases import case_from_factors
-    from hil.campaign.sweep.engine import run_chunk
-    from hil.campaign.sweep.executors import LocalExecutor
+    from hil.engine.executors import LocalExecutor
+    from hil.engine.runner import run_chunk
 
     sweep_cases = [case_from_factors(i, c.factors()) for i, c in enumerate(cases)]
     # one batch per chunk, at least one chunk per worker

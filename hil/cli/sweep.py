@@ -29,9 +29,10 @@ examples:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from hil.campaign.sweep import campaign, executors
+    from hil.campaign.sweep import campaign
     from hil.campaign.sweep.progress import format_duration
     from hil.campaign.sweep.spec import load_spec
+    from hil.engine import executors
 
     # the options first, and for --dry-run too: a dry run must not pass what a run refuses
     executors.check_options(args.executor, scheduler=args.scheduler, workers=args.workers)
@@ -100,9 +101,9 @@ def _with_chunk(spec, chunk_size: int):  # noqa: ANN001, ANN202
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from hil.campaign.sweep import ENGINES
     from hil.campaign.sweep.campaign import KERNELS
-    from hil.campaign.sweep.executors import EXECUTORS
+    from hil.engine import ENGINES
+    from hil.engine.executors import EXECUTORS
 
     p = sub.add_parser("sweep", help="a campaign of closed-loop cases: batched, on all cores "
                        "or Dask; results.csv/.parquet, summary.md, figures",

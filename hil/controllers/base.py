@@ -256,7 +256,7 @@ class InertialEstimator:
                 raise ValueError(f"time ran backwards: t_s={t_s!r} after {self._t_prev_s!r}")
             half = 0.5 * dt
             # rebound, not +=: the same code runs on numpy arrays of N runs (the batched
-            # controllers of hil.campaign.sweep), where += would write into arrays others hold
+            # controllers of hil.engine), where += would write into arrays others hold
             self.theta_az_rad = self.theta_az_rad + half * (self._w_az_prev + w_az)
             self.theta_el_rad = self.theta_el_rad + half * (self._w_el_prev + w_el)
             nom = self.nominal_dt_s

@@ -49,9 +49,9 @@ class ControllerEntry:
     controller uses the nominal model's M(q) (the SMCs do). ``c_port``: the DSP kit's port
     of the law, ``hil/dspkit/c/ctrl_<c_port>.c`` (None: Python only; ``hil loop --dsp-impl
     c`` and ``hil dsp --impl c`` refuse it). ``batched``: the sweep engine has a batched
-    twin of it (hil/campaign/sweep/batched_registry.py; False: ``hil sweep`` runs its cases
+    twin of it (hil/engine/controllers/registry.py; False: ``hil sweep`` runs its cases
     one by one on the scalar loop). ``source``: "built-in", or where an outside one came
-    from. tests/dspkit/test_dspkit_kit.py and tests/campaign/test_batched_controllers.py
+    from. tests/dspkit/test_dspkit_kit.py and tests/engine/test_controllers.py
     hold the built-ins' ``c_port`` and ``batched`` to what exists.
     """
 

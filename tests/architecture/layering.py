@@ -12,7 +12,10 @@ package). Packages of one rank are peers and never import each other.
     hil.dspkit, hil.fmi      the DSP kit in C, and the C DSP for in-process buses; the FMU
                              export of the plant (FMI co-simulation)
     hil.run                  composition of a run (offline, over the bus), its summary
-    hil.testing, hil.campaign   harnesses for tests; campaigns (reproduction, sweeps)
+    hil.testing, hil.engine  harnesses for tests; the batched engine (N closed loops at
+                             once, the scalar reference, the executors)
+    hil.campaign             campaigns (reproduction, sweeps): they orchestrate, the engine
+                             simulates
     hil.bench                every benchmark
     hil.doctor               inspection of the bench PC
     hil.cli                  argument parsing and printing only
@@ -43,11 +46,12 @@ RANKS: dict[str, int] = {
     "hil.fmi": 6,
     "hil.run": 7,
     "hil.testing": 8,
-    "hil.campaign": 8,
-    "hil.bench": 9,
-    "hil.doctor": 10,
-    "hil.cli": 11,
-    "hil.__main__": 12,
+    "hil.engine": 8,
+    "hil.campaign": 9,
+    "hil.bench": 10,
+    "hil.doctor": 11,
+    "hil.cli": 12,
+    "hil.__main__": 13,
 }
 CHECKED = ("plant", "protocol", "hil")
 

@@ -69,3 +69,10 @@ def test_ranks_put_plant_and_protocol_at_the_bottom_and_cli_at_the_top() -> None
     assert RANKS["plant"] == RANKS["protocol"] == min(RANKS.values())
     assert RANKS["hil.cli"] > max(v for k, v in RANKS.items() if k not in ("hil.cli",
                                                                            "hil.__main__"))
+
+
+def test_the_engine_sits_below_the_campaigns_and_the_benchmarks() -> None:
+    """A campaign orchestrates, the engine simulates (issue 21 item 4): hil.engine ranks
+    below hil.campaign and hil.bench, and no batched twin is left under hil/campaign."""
+    assert RANKS["hil.engine"] < RANKS["hil.campaign"] < RANKS["hil.bench"]
+    assert not sorted(p.name for p in (ROOT / "hil" / "campaign").rglob("batched*"))

@@ -18,9 +18,9 @@ import pytest
 
 from hil.campaign.sweep import results
 from hil.campaign.sweep.campaign import plan_chunks, run_sweep
-from hil.campaign.sweep.executors import LocalExecutor, make_executor
 from hil.campaign.sweep.progress import Progress, format_duration
 from hil.campaign.sweep.spec import load_spec
+from hil.engine.executors import LocalExecutor, make_executor
 from hil.errors import ConfigError
 
 SPEC = """\
@@ -204,7 +204,7 @@ def test_the_kernel_choice_reaches_every_chunk_and_the_record(tmp_path, monkeypa
     import json
     import math
 
-    from hil.campaign.sweep import engine
+    from hil.engine import runner as engine
     from plant.batch import native
 
     if not native.native_available():

@@ -32,7 +32,7 @@ KILL_ONE_WORKER = textwrap.dedent("""
     import os, signal, sys, time
     from pathlib import Path
     from hil.campaign.sweep.campaign import run_sweep
-    from hil.campaign.sweep.executors import DaskExecutor
+    from hil.engine.executors import DaskExecutor
     from hil.campaign.sweep.spec import load_spec
 
     spec, out = load_spec(sys.argv[1]), Path(sys.argv[2])
@@ -102,7 +102,7 @@ def test_a_bad_scheduler_address_is_one_line():
 TUNE_BOTH_WAYS = textwrap.dedent("""
     import importlib.util, sys
     from pathlib import Path
-    from hil.campaign.sweep.executors import DaskExecutor, LocalExecutor
+    from hil.engine.executors import DaskExecutor, LocalExecutor
 
     spec = importlib.util.spec_from_file_location("tune", Path("tools/tune.py"))
     tune = importlib.util.module_from_spec(spec)

@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hil.engine.executors import Executor
+from hil.engine.runner import fallback_notes, group_key, run_chunk, scalar_fallback
 from hil.errors import ConfigError
 from plant.batch import native
 
 from .cases import Case
-from .engine import fallback_notes, group_key, run_chunk, scalar_fallback
-from .executors import Executor
 from .progress import Progress
 from .results import Journal, finalize
 from .spec import SweepSpec, load_spec
@@ -184,7 +184,7 @@ def run_spec_file(path: str | Path, out_dir: Path, *, workers: int | None = None
                   figures: bool = True, progress: Progress | None = None) -> SweepResult:
     """A committed campaign file run start to finish on this machine's cores (what a
     caller such as ``hil reproduce`` needs: the rows are then in ``out_dir``/results.csv)."""
-    from .executors import LocalExecutor
+    from hil.engine.executors import LocalExecutor
 
     with LocalExecutor(workers) as ex:
         return run_sweep(load_spec(path), Path(out_dir), ex, figures=figures,
@@ -235,7 +235,7 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
         seconds += steps[name] / rate
     road_s = 0.0
     if first_road is not None:
-        from .engine import road_hulls
+        from hil.engine.excitation import road_hulls
 
         c = first_road
         n = min(spec.chunk_size, roads)

@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from hil.engine.runner import scalar_run
+
 from .cases import Case
-from .engine import scalar_run
 from .spec import SweepSpec
 
 __all__ = ["make_figures"]

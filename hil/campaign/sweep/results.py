@@ -29,10 +29,10 @@ from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+from hil.engine.runner import METRICS
 from hil.errors import ConfigError
 
 from .cases import FACTORS
-from .engine import METRICS
 
 __all__ = ["COLUMNS", "Journal", "KINDS", "finalize", "have_pyarrow", "iter_rows"]
 

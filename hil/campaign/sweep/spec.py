@@ -49,10 +49,10 @@ import numpy as np
 
 from hil.config import scenarios
 from hil.config.files import check_keys, load_yaml, require_file
+from hil.engine import ENGINES
 from hil.errors import ConfigError, HilError
 from hil.run import factory
 
-from . import ENGINES
 from .cases import FACTORS, Case, case_from_factors, check_factor, load_case_preset
 
 __all__ = ["DISTRIBUTIONS", "MAX_CASES", "Sample", "SweepSpec", "load_spec"]

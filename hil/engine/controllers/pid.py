@@ -3,7 +3,7 @@
 A vectorised copy of :class:`hil.controllers.PidController` (``_axis`` and ``_compute``):
 the same per-axis law, the same anti-windup variants and integral clamp, the same order
 of operations;
-held equal to it by tests/campaign/test_batched_controllers.py (1e-9 on the same
+held equal to it by tests/engine/test_controllers.py (1e-9 on the same
 measurement sequences). It is built from a scalar controller (the one hil.run.factory
 builds), so the gains are validated once and the derived constants (the back-calculation
 tracking times, the torque limit) are the scalar's own.
@@ -17,7 +17,7 @@ import numpy as np
 
 from hil.controllers import PidController
 
-from .batched_base import BatchController, BatchTorques
+from .base import BatchController, BatchTorques
 
 __all__ = ["BatchPid"]
 

@@ -4,9 +4,9 @@ Tick k, for every run at once, in :class:`hil.loop.closed_loop.ClosedLoop`'s ord
 
 1. measure (BatchPlant: quantised encoders, noise-free gyros) and add each run's own gyro
    noise (:class:`.noise.GyroNoise`, the scalar Plant's numbers); with ``quantize_wire``
-   round as the frames do (:mod:`.batched_wire`);
+   round as the frames do (:mod:`.wire`);
 2. the controller's update; with ``quantize_wire`` saturate and round the command;
-3. score tick k from the plant's truth before the step (:mod:`.batched_metrics`: the
+3. score tick k from the plant's truth before the step (:mod:`.metrics`: the
    inertial angles and the applied torques, read without building the whole truth);
 4. one BatchPlant step with that torque.
 
@@ -28,9 +28,9 @@ from hil.config.scenarios import Scenario
 from plant.batch import BatchPlant, HullMotionBatch
 from plant.params import PlantParams
 
-from . import batched_wire
-from .batched_base import BatchController
-from .batched_metrics import AT_LIMIT_RTOL, AxisAccumulator
+from . import wire
+from .controllers.base import BatchController
+from .metrics import AT_LIMIT_RTOL, AxisAccumulator
 from .noise import GyroNoise
 
 __all__ = ["BatchClosedLoop", "noise_free", "run_batch"]
@@ -69,10 +69,10 @@ class BatchClosedLoop:
         q1, q2 = m.q_az_rad, m.q_el_rad
         om1, om2 = m.omega_az_rad_s + n_az, m.omega_el_rad_s + n_el
         if self.quantize_wire:
-            q1, q2, om1, om2 = batched_wire.through_wire(q1, q2, om1, om2)
+            q1, q2, om1, om2 = wire.through_wire(q1, q2, om1, om2)
         tau1, tau2 = self.controller.update(k * self.dt_s, q1, q2, om1, om2)
         if self.quantize_wire:
-            tau1, tau2, clipped = batched_wire.command_through_wire(tau1, tau2)
+            tau1, tau2, clipped = wire.command_through_wire(tau1, tau2)
             self.clipped += clipped
         return tau1, tau2
 

@@ -3,8 +3,8 @@
 hil/controllers/registry.py stays the one list of controller names; this maps each name to
 the class that runs it on N runs at once. A controller without a batched twin (an outside
 one, or a built-in whose row says ``batched=False``) runs in a sweep through the scalar
-reference (hil/campaign/sweep/engine.py falls back to it, case by case, and the campaign
-says so once); tests/campaign/test_batched_controllers.py checks that the twins here are
+reference (hil/engine/runner.py falls back to it, case by case, and the campaign
+says so once); tests/engine/test_controllers.py checks that the twins here are
 exactly the built-ins whose row says ``batched``.
 """
 
@@ -20,12 +20,12 @@ from hil.controllers import registry
 from hil.errors import ConfigError
 from hil.run import factory
 
-from .batched_base import BatchController
-from .batched_model import BatchNominalMass
-from .batched_pid import BatchPid
-from .batched_smc import BatchPlainSmc
-from .batched_smc_rbf import BatchSmcRbfNet
-from .batched_smc_rbf_paper import BatchPaperSmcRbf
+from .base import BatchController
+from .model import BatchNominalMass
+from .pid import BatchPid
+from .smc import BatchPlainSmc
+from .smc_rbf import BatchSmcRbfNet
+from .smc_rbf_paper import BatchPaperSmcRbf
 
 __all__ = ["BATCHED", "has_batched_twin", "make_batch_controller"]
 
@@ -58,7 +58,7 @@ BATCHED: Mapping[str, Callable[[Any, int, Preset, str], BatchController]] = Mapp
 def make_batch_controller(preset: Preset, scenario: Scenario, name: str,
                           n: int, kernel: str = "auto") -> BatchController:
     """Controller ``name`` with the preset's gains for this scenario, for ``n`` runs;
-    ``kernel`` "numpy", "c" or "auto" (smc and smc_rbf have a C law, .batched_native).
+    ``kernel`` "numpy", "c" or "auto" (smc and smc_rbf have a C law, .native).
 
     The scalar controller is built by :func:`hil.run.factory.make_controller` (the one
     ``hil sim`` runs); the batched twin copies it.

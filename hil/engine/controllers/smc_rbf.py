@@ -2,11 +2,11 @@
 
 A vectorised copy of :class:`hil.controllers.SmcRbfController` (``_rates``,
 ``_compensate``) and of its per-axis :class:`hil.controllers.smc_rbf.AxisNetwork`
-(``learn``, ``output``, ``hold``) on :class:`.batched_smc.BatchSlidingMode`: each axis'
+(``learn``, ``output``, ``hold``) on :class:`.smc.BatchSlidingMode`: each axis'
 weights are one (nodes + 1, N) array (row 0 the bias node), σ the same shape, and the
 relative-rate filter, the projection and the anti-windup freeze (N,) arrays. The
 equations, their order and the departures from the paper are the scalar module's (see its
-docstring); held equal to it by tests/campaign/test_batched_controllers.py (1e-9 on the
+docstring); held equal to it by tests/engine/test_controllers.py (1e-9 on the
 same measurement sequences).
 """
 
@@ -20,9 +20,9 @@ import numpy as np
 from hil.controllers import SmcRbfController
 from hil.controllers.smc_rbf import AxisNetwork, scaled_rate
 
-from .batched_base import sum_rows
-from .batched_model import BatchNominalMass
-from .batched_smc import BatchSlidingMode
+from .base import sum_rows
+from .model import BatchNominalMass
+from .smc import BatchSlidingMode
 
 __all__ = ["BatchAxisNetwork", "BatchSmcRbfNet"]
 

@@ -5,15 +5,15 @@ every state is a (N,) array; the equations, their order and the departures from 
 are the scalar module's (see its docstring). :class:`BatchSlidingMode` computes Eq. 14's u
 and asks the hook :meth:`BatchSlidingMode._compensate` for the network's P̂, as the scalar
 class does; :class:`BatchPlainSmc` is the hook returning nothing (the ablation), and the
-networks are hil/campaign/sweep/batched_smc_rbf_paper.py and batched_smc_rbf.py. Held equal
-to the scalar controllers by tests/campaign/test_batched_controllers.py (1e-9 on the same
+networks are hil/engine/controllers/smc_rbf_paper.py and smc_rbf.py. Held equal
+to the scalar controllers by tests/engine/test_controllers.py (1e-9 on the same
 measurement sequences).
 
 It is built from a scalar controller (the one hil.run.factory builds): the gains and the
 model are validated once, by the reference.
 
 With ``kernel`` "c" (or "auto" where a C compiler builds it) the law after the estimator
-runs in C, :class:`.batched_native.NativeSmcLaw` (the same equations, held to the scalar
+runs in C, :class:`.native.NativeSmcLaw` (the same equations, held to the scalar
 controllers by the same tests): plain SMC, smc_rbf with its network, smc_rbf_paper.
 """
 
@@ -25,9 +25,9 @@ import numpy as np
 
 from hil.controllers.smc import SlidingModeController
 
-from . import batched_native
-from .batched_base import BatchController, BatchTorques, batch_switch
-from .batched_model import BatchNominalMass
+from . import native
+from .base import BatchController, BatchTorques, batch_switch
+from .model import BatchNominalMass
 
 __all__ = ["BatchPlainSmc", "BatchSlidingMode"]
 
@@ -40,7 +40,7 @@ class BatchSlidingMode(BatchController):
     ``kernel`` "numpy", "c" or "auto" (the C law where this law has one and it builds).
     """
 
-    #: whether batched_native.NativeSmcLaw has this law (the subclass says)
+    #: whether native.NativeSmcLaw has this law (the subclass says)
     has_native_law = False
 
     def __init__(self, scalar: SlidingModeController, n: int, mass: BatchNominalMass,
@@ -49,7 +49,7 @@ class BatchSlidingMode(BatchController):
         if kernel not in ("numpy", "c", "auto"):
             raise ValueError(f"kernel must be 'numpy', 'c' or 'auto', got {kernel!r}")
         self._kernel = kernel
-        self._native: batched_native.NativeSmcLaw | None = None
+        self._native: native.NativeSmcLaw | None = None
         gains = scalar.gains
         self.mass_model = mass
         self._mass = mass.masses
@@ -69,8 +69,8 @@ class BatchSlidingMode(BatchController):
         if self._native is not None:
             self._native.reset()
         elif self.has_native_law and (self._kernel == "c" or (
-                self._kernel == "auto" and batched_native.available())):
-            self._native = batched_native.NativeSmcLaw(self)
+                self._kernel == "auto" and native.available())):
+            self._native = native.NativeSmcLaw(self)
 
     @property
     def kernel(self) -> str:
@@ -86,7 +86,7 @@ class BatchSlidingMode(BatchController):
         return self._s
 
     def native_numbers(self) -> dict[str, Any]:
-        """What the C law (:class:`.batched_native.NativeSmcLaw`) takes of this twin: the
+        """What the C law (:class:`.native.NativeSmcLaw`) takes of this twin: the
         law's kind (``network``), its switching function and its numbers by name."""
         m = self.mass_model.model
         return {"network": "none", "switching": self._sw, "robust": self._robust,

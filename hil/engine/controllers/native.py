@@ -1,6 +1,6 @@
-"""The sliding-mode law of the batched twins in C (hil/campaign/sweep/c/batch_smc.c).
+"""The sliding-mode law of the batched twins in C (hil/engine/c/batch_smc.c).
 
-:class:`NativeSmcLaw` runs what :meth:`.batched_smc.BatchSlidingMode._compute` does after
+:class:`NativeSmcLaw` runs what :meth:`.smc.BatchSlidingMode._compute` does after
 the estimator, for plain SMC, smc_rbf (the per-axis relative-rate network) and
 smc_rbf_paper (the paper's network on [e1, e2, q1, q2]), in one C call per tick: the numpy
 twin's arithmetic is ~60 small array operations per tick at smc_rbf's 10 nodes, mostly
@@ -9,7 +9,7 @@ BatchPlant's C kernel (one to eight runs per vector, as the CPU allows). It take
 twin's numbers from the twin's ``native_numbers()`` and keeps the state in the twin's own
 arrays (the networks' ``w``, ``sig``, ``frozen``, counters, the paper's Ŵ), updated in
 place, so the twin's attributes read the same either way.
-tests/campaign/test_batched_controllers.py holds it to the scalar controllers within 1e-9
+tests/engine/test_controllers.py holds it to the scalar controllers within 1e-9
 (kernel "c").
 """
 
@@ -27,7 +27,7 @@ from plant.batch import native
 
 __all__ = ["NETWORKS", "NativeSmcLaw", "SWITCH_KINDS"]
 
-SOURCE = Path(__file__).resolve().parent / "c" / "batch_smc.c"
+SOURCE = Path(__file__).resolve().parent.parent / "c" / "batch_smc.c"
 SWITCH_KINDS = {"sgn": 0, "sat": 1, "tanh": 2}
 GAINS = ("l1", "l2", "g1", "g2", "n1", "n2", "p1", "p2", "r1", "r2", "m11_0", "b", "c",
          "rotor_az", "m22", "tv", "v0", "tlim1", "tlim2", "kexp1", "gain1", "pmax1", "kexp2",

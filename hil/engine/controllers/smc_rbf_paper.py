@@ -1,11 +1,11 @@
 """The paper's SMC-RBF (hil/controllers/smc_rbf_paper.py) for N runs.
 
 A vectorised copy of :class:`hil.controllers.PaperSmcRbfController` (``_compensate``,
-``_adapt``, ``rbf_layer``) on :class:`.batched_smc.BatchSlidingMode`: the network's
+``_adapt``, ``rbf_layer``) on :class:`.smc.BatchSlidingMode`: the network's
 weights Ŵ are two (nodes, N) arrays (column 1 and column 2 of Ŵ for every run) and σ(x) a
 (nodes, N) array. The equations, their order and the departures from the paper are the
 scalar module's (see its docstring); held equal to it by
-tests/campaign/test_batched_controllers.py (1e-9 on the same measurement sequences).
+tests/engine/test_controllers.py (1e-9 on the same measurement sequences).
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ import numpy as np
 
 from hil.controllers import PaperSmcRbfController
 
-from .batched_base import sum_rows
-from .batched_model import BatchNominalMass
-from .batched_smc import BatchSlidingMode
+from .base import sum_rows
+from .model import BatchNominalMass
+from .smc import BatchSlidingMode
 
 __all__ = ["BatchPaperSmcRbf", "batch_rbf_layer"]
 
@@ -51,7 +51,7 @@ def batch_rbf_layer(x: tuple[np.ndarray, ...], centres: np.ndarray, b: float,
 class BatchPaperSmcRbf(BatchSlidingMode):
     """SMC with the paper's RBF compensation (Eq. 14) for N runs."""
 
-    has_native_law = True  # hil/campaign/sweep/c/batch_smc.c's use_net 2
+    has_native_law = True  # hil/engine/c/batch_smc.c's use_net 2
 
     def __init__(self, scalar: PaperSmcRbfController, n: int, mass: BatchNominalMass,
                  kernel: str = "auto") -> None:

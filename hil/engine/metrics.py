@@ -5,7 +5,7 @@ signals.csv is gigabytes), so :class:`AxisAccumulator` folds each tick into runn
 maxima and indices and :meth:`AxisAccumulator.result` gives what
 :class:`hil.record.metrics.AxisMetrics` computes from the recorded rows: the same
 definitions, the same window (inclusive, ±1e-12 s), the same None for a run that did not
-stay finite. Held equal to it by tests/campaign/test_batched_loop.py (the mean of Eq. 17 is
+stay finite. Held equal to it by tests/engine/test_loop.py (the mean of Eq. 17 is
 summed tick by tick here, pairwise by numpy there: equal to rounding).
 
 The error is reference minus inertial angle; after the step the reference is the target,

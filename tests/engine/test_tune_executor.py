@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hil.campaign.sweep.executors import LocalExecutor
+from hil.engine.executors import LocalExecutor
 from tests.hil.test_tuning import tune  # tools/tune.py, loaded by path as the tuner's tests do
 
 

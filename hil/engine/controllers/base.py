@@ -3,7 +3,7 @@
 A batched controller is the vectorised copy of one scalar controller of hil.controllers:
 the same equations in the same order, with every state a (N,) array (one entry per run) or
 a (nodes, N) array for a network. The scalar controllers stay the reference;
-tests/campaign/test_batched_controllers.py feeds both the same measurement sequences and
+tests/engine/test_controllers.py feeds both the same measurement sequences and
 holds their torques equal within 1e-9.
 
 :class:`BatchController` is :class:`hil.controllers.Controller` for N runs: :meth:`update`

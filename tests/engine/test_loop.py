@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from hil.campaign.sweep import batched_wire
-from hil.campaign.sweep.batched_metrics import AxisAccumulator
 from hil.campaign.sweep.cases import case_from_factors
-from hil.campaign.sweep.engine import METRICS, run_case_scalar, run_chunk
-from hil.campaign.sweep.noise import GyroNoise
 from hil.config import scenarios
+from hil.engine import wire as batched_wire
+from hil.engine.metrics import AxisAccumulator
+from hil.engine.noise import GyroNoise
+from hil.engine.runner import METRICS, run_case_scalar, run_chunk
 from hil.loop import wire
 from hil.record.metrics import AxisMetrics
 from hil.record.rows import INDEX

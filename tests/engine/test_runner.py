@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 
 from hil.campaign.sweep.cases import case_from_factors
-from hil.campaign.sweep.engine import group_key, run_chunk
+from hil.engine.runner import group_key, run_chunk
 
 
 def make(i: int, **f):
@@ -34,11 +34,11 @@ def test_a_case_gives_the_same_row_in_any_chunk(controller, kernel):
 
 
 def test_column_sums_do_not_depend_on_the_batch_size():
-    """The networks' Σ over nodes (batched_base.sum_rows) adds row after row for a batch of
+    """The networks' Σ over nodes (controllers.base.sum_rows) adds row after row for a batch of
     one too; numpy's own sum of one column is pairwise from 8 rows on."""
     import numpy as np
 
-    from hil.campaign.sweep.batched_base import sum_rows
+    from hil.engine.controllers.base import sum_rows
 
     rng = np.random.default_rng(5)
     for rows in (3, 8, 11, 40):

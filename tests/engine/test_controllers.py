@@ -1,6 +1,6 @@
 """The batched controllers equal the scalar ones on the same measurement sequences (1e-9).
 
-Each batched controller of hil/campaign/sweep is fed N measurement sequences at once and
+Each batched controller of hil/engine/controllers is fed N measurement sequences at once and
 N scalar twins (built by hil.run.factory, as ``hil sim`` builds them) are fed the same
 sequences one by one; every torque of every tick must agree within 1e-9 (relative, or
 absolute below 1 N·m), and so must the counters.
@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from hil.campaign.sweep.batched_model import BatchNominalMass
-from hil.campaign.sweep.batched_registry import BATCHED, make_batch_controller
 from hil.config import scenarios
 from hil.config.preset import load_preset
 from hil.controllers import InertialEstimator, registry
+from hil.engine.controllers.model import BatchNominalMass
+from hil.engine.controllers.registry import BATCHED, make_batch_controller
 from hil.run import factory
 
 N_RUNS = 5
@@ -48,7 +48,7 @@ def sequences(n_ticks: int, seed: int, scale: float = 1.0) -> np.ndarray:
 def compare(preset, scenario, name: str, meas: np.ndarray, kernel: str = "auto") -> tuple:
     batch = make_batch_controller(preset, scenario, name, N_RUNS, kernel)
     if kernel == "c" and name != "pid":
-        assert batch.kernel == "c"  # the C law (batched_native), not its numpy fallback
+        assert batch.kernel == "c"  # the C law (controllers.native), not its numpy fallback
     batch.reset()
     scal = [factory.make_controller(preset, scenario, name) for _ in range(N_RUNS)]
     for c in scal:

@@ -14,7 +14,7 @@ Box-Muller on two ``random()`` with the second value of each pair kept for the n
 numpy's legacy :class:`numpy.random.RandomState` has the same generator, the same
 ``init_by_array`` and the same 53-bit doubles, so the uniforms are bit-identical and the
 normals differ from ``math``'s by the last bit of ``cos``/``sin``/``log`` at most
-(tests/campaign/test_batched_loop.py compares them with a scalar Plant's).
+(tests/engine/test_loop.py compares them with a scalar Plant's).
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ rates saturated to the PLANT_Rates range and rounded) and of
 range and rounded). Rounding is half to even (``numpy.rint``, as Python's ``round`` in
 protocol's generated quantizers); the scales, ranges and widths are read from the DBC
 through protocol's public API. Held equal to the scalar functions, bit for bit, by
-tests/campaign/test_batched_wire.py.
+tests/engine/test_loop.py.
 
 A NaN passes through (the scalar functions raise ``NonFiniteError``): a run whose plant
 has diverged is scored as diverged, it does not stop the other runs of its batch.

@@ -1,12 +1,13 @@
 """Running cases: batched (the fast path) or one by one (the scalar reference).
 
-:func:`run_chunk` is what an executor ships to a worker: a list of :class:`.cases.Case`
-(plain data) in, one result row per case out. Within a chunk the cases that can share a
-BatchPlant (same controller, preset, scenario, rate, length and wire setting: a *group*)
-run as one batch, each with its own plant parameters, road, seeds and gyro noise
-(:func:`.batched_loop.run_batch`); a controller without a batched twin runs through the
+:func:`run_chunk` is what an executor ships to a worker: a list of cases (plain data,
+:class:`.case.EngineCase`: a campaign's hil.campaign.sweep.cases.Case) in, one result row
+per case out. Within a chunk the cases that can share a BatchPlant (same controller,
+preset, scenario, rate, length and wire setting: a *group*) run as one batch, each with its
+own plant parameters, road, seeds and gyro noise (:func:`.loop.run_batch`; the roads:
+:func:`.excitation.road_hulls`); a controller without a batched twin runs through the
 scalar reference. A case's result depends on nothing but the case: not on
-the chunk, the group or the worker it ran in (tests/campaign/test_engine.py).
+the chunk, the group or the worker it ran in (tests/engine/test_runner.py).
 
 :func:`run_case_scalar` is the reference: plant.Plant, the scalar controller and the one
 closed-loop tick of hil.loop.closed_loop, scored by hil.record.metrics from the recorded
@@ -32,17 +33,17 @@ from hil.record.metrics import AXES, run_metrics
 from hil.record.signals_file import COLUMNS
 from hil.run import factory
 from plant import Plant
-from plant.batch import HullMotionBatch, road_hull_motions
 
 from . import ENGINES
-from .batched_loop import run_batch
-from .batched_metrics import AT_LIMIT_RTOL, time_at_limit_s
-from .batched_registry import has_batched_twin, make_batch_controller
-from .cases import Case
+from .case import EngineCase as Case
+from .controllers.registry import has_batched_twin, make_batch_controller
+from .excitation import road_hulls
+from .loop import run_batch
+from .metrics import AT_LIMIT_RTOL, time_at_limit_s
 
 __all__ = ["AT_LIMIT_RTOL", "AXIS_METRICS", "ENGINES", "METRICS", "fallback_notes",
-           "group_key", "run_case_scalar", "run_chunk", "scalar_fallback", "scalar_run",
-           "time_at_limit_s"]
+           "group_key", "road_hulls", "run_case_scalar", "run_chunk", "scalar_fallback",
+           "scalar_run", "time_at_limit_s"]
 
 #: per axis (``az.<name>``, ``el.<name>``): summary.json's metrics of hil.record.metrics
 AXIS_METRICS = ("settling_time_s", "overshoot", "peak_torque_nm", "peak_torque_cmd_nm",
@@ -60,34 +61,10 @@ def group_key(case: Case) -> tuple[Any, ...]:
             case.quantize_wire, case.excitation, case.excitation_scale, case.files_digest)
 
 
-def road_hulls(cases: Sequence[Case], dt_s: float, duration_s: float) -> HullMotionBatch:
-    """Each case's road (hil.config.scenarios' hull for scenario road, rebased), stacked.
-
-    One :func:`plant.batch.road_hull_motions` per road class and speed among the cases.
-    """
-    by: dict[tuple[str, float], list[int]] = defaultdict(list)
-    for i, c in enumerate(cases):
-        by[(c.road_class, c.speed_kmh)].append(i)
-    samples: np.ndarray | None = None
-    t_s: np.ndarray | None = None
-    for (road_class, speed), idx in by.items():
-        hb = road_hull_motions(road_class, speed, duration_s + 2 * dt_s, dt_s,
-                               [cases[i].seed for i in idx])
-        if samples is None:
-            t_s = hb.t_s
-            samples = np.empty((t_s.size, 7, len(cases)))
-        samples[:, :, idx] = hb.samples
-        del hb
-    assert samples is not None and t_s is not None
-    for ch in (0, 3):  # HullMotion.rebased: yaw and pitch zero at t = 0
-        samples[:, ch, :] -= samples[0, ch, :].copy()
-    return HullMotionBatch(t_s, samples)
-
-
 def scalar_fallback(controllers: Iterable[str], engine: str = "batched") -> dict[str, int]:
     """Controller -> how many of the cases (one controller name per case) the batched
     engine runs one by one on the scalar loop, for want of a batched twin
-    (hil/campaign/sweep/batched_registry.py); empty with the scalar engine (every case runs
+    (hil/engine/controllers/registry.py); empty with the scalar engine (every case runs
     so) or when every controller has a twin."""
     if engine != "batched":
         return {}

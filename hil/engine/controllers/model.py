@@ -3,7 +3,7 @@
 :class:`BatchNominalMass` is the vectorised copy of
 :meth:`hil.controllers.model.DspModel.mass_floats` (Eq. 1's M11 and M22 plus the reflected
 rotor inertias; M12 = M21 = 0), held equal to it by
-tests/campaign/test_batched_controllers.py. It reads the same :class:`DspModel` the scalar
+tests/engine/test_controllers.py. It reads the same :class:`DspModel` the scalar
 controllers get from hil.run.factory.nominal_model (the preset's ``model:``, never its plant:
 a case's mismatch changes the plant and leaves this model alone).
 """
