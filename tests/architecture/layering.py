@@ -13,7 +13,10 @@ package). Packages of one rank are peers and never import each other.
                              export of the plant (FMI co-simulation)
     hil.run, hil.live        composition of a run (offline, over the bus), its summary;
                              the live status on the console (snapshots, the viewer)
-    hil.testing, hil.campaign   harnesses for tests; campaigns (reproduction, sweeps)
+    hil.testing, hil.engine  harnesses for tests; the batched engine (N closed loops at
+                             once, the scalar reference, the executors)
+    hil.campaign             campaigns (reproduction, sweeps): they orchestrate, the engine
+                             simulates
     hil.bench, hil.scope     every benchmark; the run in the browser
     hil.doctor               inspection of the bench PC
     hil.api                  the documented Python API (Bench, Run), the pytest plugin,
@@ -47,13 +50,14 @@ RANKS: dict[str, int] = {
     "hil.run": 7,
     "hil.live": 7,
     "hil.testing": 8,
-    "hil.campaign": 8,
-    "hil.bench": 9,
-    "hil.scope": 9,
-    "hil.doctor": 10,
-    "hil.api": 11,
-    "hil.cli": 12,
-    "hil.__main__": 13,
+    "hil.engine": 8,
+    "hil.campaign": 9,
+    "hil.bench": 10,
+    "hil.scope": 10,
+    "hil.doctor": 11,
+    "hil.api": 12,
+    "hil.cli": 13,
+    "hil.__main__": 14,
 }
 CHECKED = ("plant", "protocol", "hil")
 

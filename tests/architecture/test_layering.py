@@ -87,3 +87,10 @@ def test_the_cli_runs_through_hil_api() -> None:
         assert "hil.api.compose" in imported, cli
         assert not imported & {"hil.run.sim", "hil.run.bridge"}, cli
     assert RANKS["hil.cli"] - 1 == RANKS["hil.api"] > RANKS["hil.doctor"]
+
+
+def test_the_engine_sits_below_the_campaigns_and_the_benchmarks() -> None:
+    """A campaign orchestrates, the engine simulates (issue 21 item 4): hil.engine ranks
+    below hil.campaign and hil.bench, and no batched twin is left under hil/campaign."""
+    assert RANKS["hil.engine"] < RANKS["hil.campaign"] < RANKS["hil.bench"]
+    assert not sorted(p.name for p in (ROOT / "hil" / "campaign").rglob("batched*"))

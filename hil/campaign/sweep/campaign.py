@@ -24,12 +24,12 @@ from pathlib import Path
 from typing import Any
 
 from hil.config import scenarios
+from hil.engine.executors import Executor
+from hil.engine.runner import fallback_notes, group_key, run_chunk, scalar_fallback
 from hil.errors import ConfigError
 from plant.batch import native
 
 from .cases import Case
-from .engine import fallback_notes, group_key, run_chunk, scalar_fallback
-from .executors import Executor
 from .progress import Progress
 from .results import Journal, finalize
 from .spec import SweepSpec, load_spec
@@ -185,7 +185,7 @@ def run_spec_file(path: str | Path, out_dir: Path, *, workers: int | None = None
                   figures: bool = True, progress: Progress | None = None) -> SweepResult:
     """A committed campaign file run start to finish on this machine's cores (what a
     caller such as ``hil reproduce`` needs: the rows are then in ``out_dir``/results.csv)."""
-    from .executors import LocalExecutor
+    from hil.engine.executors import LocalExecutor
 
     with LocalExecutor(workers) as ex:
         return run_sweep(load_spec(path), Path(out_dir), ex, figures=figures,
@@ -240,7 +240,7 @@ def estimate(spec: SweepSpec, workers: int, calibrate_ticks: int = 60,
         seconds += steps[name] / rate
     road_s = 0.0
     if first_road is not None:
-        from .engine import case_hulls
+        from hil.engine.runner import case_hulls
 
         c = first_road
         n = min(spec.chunk_size, roads)

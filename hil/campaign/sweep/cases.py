@@ -30,7 +30,7 @@ mismatch                  preset's    a ``--mismatch`` text (``inertia=1.3,frict
 mismatch.inertia ...      1           one factor of hil/config/mismatch.py, multiplying the
                                       text's (inertia, friction, unbalance, lag, gyro_bias)
 plant_fmu                 -           an FMU as the plant (``--plant-fmu``; runs on the
-                                      scalar loop: hil/campaign/sweep/fmu_plant.py)
+                                      scalar loop: hil/engine/fmu_plant.py)
 plant_map                 -           its ``--plant-map`` YAML
 ========================  ==========  =====================================================
 
@@ -63,10 +63,9 @@ from hil.config.plausibility import check_plant
 from hil.config.preset import Preset, load_preset
 from hil.config.scenarios import checks
 from hil.controllers import registry
+from hil.engine.fmu_plant import check_fmu_factors
 from hil.errors import ConfigError
 from plant.params import PlantParams
-
-from .fmu_plant import check_fmu_factors
 
 __all__ = ["FACTORS", "MISMATCH_KEYS", "Case", "case_from_factors", "check_factor",
            "load_case_preset", "sensor_scaled_params"]

@@ -1,12 +1,14 @@
 """Running cases: batched (the fast path) or one by one (the scalar reference).
 
-:func:`run_chunk` is what an executor ships to a worker: a list of :class:`.cases.Case`
-(plain data) in, one result row per case out. Within a chunk the cases that can share a
-BatchPlant (same controller, preset, scenario, rate, length and wire setting: a *group*)
-run as one batch, each with its own plant parameters, road, seeds and gyro noise
-(:func:`.batched_loop.run_batch`); a controller without a batched twin runs through the
+:func:`run_chunk` is what an executor ships to a worker: a list of cases (plain data,
+:class:`.case.EngineCase`: a campaign's hil.campaign.sweep.cases.Case) in, one result row
+per case out. Within a chunk the cases that can share a BatchPlant (same controller,
+preset, scenario, rate, length and wire setting: a *group*) run as one batch, each with its
+own plant parameters, road, seeds and gyro noise (:func:`.loop.run_batch`; the roads:
+:func:`case_hulls`, each scenario's own, hil/config/scenarios/); a controller without a
+batched twin (or a case whose plant is an FMU) runs through the
 scalar reference. A case's result depends on nothing but the case: not on
-the chunk, the group or the worker it ran in (tests/campaign/test_engine.py).
+the chunk, the group or the worker it ran in (tests/engine/test_runner.py).
 
 :func:`run_case_scalar` is the reference: plant.Plant, the scalar controller and the one
 closed-loop tick of hil.loop.closed_loop, scored by hil.record.metrics from the recorded
@@ -36,15 +38,15 @@ from plant import Plant
 from plant.batch import HullMotionBatch
 
 from . import ENGINES
-from .batched_loop import run_batch
-from .batched_metrics import AT_LIMIT_RTOL, time_at_limit_s
-from .batched_registry import has_batched_twin, make_batch_controller
-from .cases import Case
+from .case import EngineCase as Case
+from .controllers.registry import has_batched_twin, make_batch_controller
 from .fmu_plant import FALLBACK_PREFIX, fmu_source
+from .loop import run_batch
+from .metrics import AT_LIMIT_RTOL, time_at_limit_s
 
 __all__ = ["AT_LIMIT_RTOL", "AXIS_METRICS", "ENGINES", "METRICS", "fallback_notes",
-           "group_key", "run_case_scalar", "run_chunk", "scalar_fallback", "scalar_run",
-           "time_at_limit_s"]
+           "case_hulls", "group_key", "run_case_scalar", "run_chunk", "scalar_fallback",
+           "scalar_run", "time_at_limit_s"]
 
 #: per axis (``az.<name>``, ``el.<name>``): summary.json's metrics of hil.record.metrics
 AXIS_METRICS = ("settling_time_s", "overshoot", "peak_torque_nm", "peak_torque_cmd_nm",
@@ -73,8 +75,8 @@ def case_hulls(cases: Sequence[Case], dt_s: float, duration_s: float
 def scalar_fallback(cases: Iterable[Case], engine: str = "batched") -> dict[str, int]:
     """Controller (or ``plant_fmu FILE``) -> how many of ``cases`` the batched engine runs
     one by one on the scalar loop, for want of a batched twin
-    (hil/campaign/sweep/batched_registry.py) or because an FMU is the plant
-    (hil/campaign/sweep/fmu_plant.py); empty with the scalar engine (every case runs so)
+    (hil/engine/controllers/registry.py) or because an FMU is the plant
+    (hil/engine/fmu_plant.py); empty with the scalar engine (every case runs so)
     or when every case batches."""
     if engine != "batched":
         return {}
