@@ -34,7 +34,6 @@ class EngineCase(Protocol):
     plant_fmu: str | None  # the plant is this FMU (the scalar loop), hil/engine/fmu_plant.py
     plant_map: str | None
 
-    @property
     def batch_key(self) -> tuple[Any, ...]:
         """The scenario fields a batch must share (hil/config/scenarios/)."""
         ...
