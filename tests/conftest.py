@@ -27,7 +27,7 @@ otherwise):
 
 What goes out of the fast tier: what costs seconds and is held at a smaller size there
 too (a test whose package has no other fast test needs a fast variant first, as
-tests/campaign/test_batched_loop_fast.py is for the batched loop). Measure with
+tests/engine/test_loop_fast.py is for the batched loop). Measure with
 ``pytest --all-tiers --durations=50``.
 
 Which tests a run takes:
@@ -69,22 +69,22 @@ TIERS: dict[str, str] = {
     "tests/hil/test_bench.py::test_a_childs_peak_memory_is_its_own_not_the_benchmarks": "fast",
     # -- campaign: the full matrices; the fast tier keeps each law's bench gains, a tiny
     # campaign, the chunk invariance, and test_batched_loop_fast.py
-    "tests/campaign/test_batched_controllers.py::"
+    "tests/engine/test_controllers.py::"
     "test_batched_equals_scalar_on_the_same_measurements": "slow",  # 56 cases, 43 s
-    "tests/campaign/test_batched_controllers.py::"
+    "tests/engine/test_controllers.py::"
     "test_batched_equals_scalar_on_the_same_measurements[step-* bench-c]": "fast",
-    "tests/campaign/test_batched_controllers.py::test_the_c_law_in_narrower_builds_too": "slow",
-    "tests/campaign/test_batched_controllers.py::test_paper_literal_gains_too": "slow",
-    "tests/campaign/test_engine.py::test_a_case_gives_the_same_row_in_any_chunk[*-numpy]":
+    "tests/engine/test_controllers.py::test_the_c_law_in_narrower_builds_too": "slow",
+    "tests/engine/test_controllers.py::test_paper_literal_gains_too": "slow",
+    "tests/engine/test_runner.py::test_a_case_gives_the_same_row_in_any_chunk[*-numpy]":
         "slow",  # the auto kernel's four stay
     "tests/campaign/test_campaign.py::test_the_kernel_choice_reaches_every_chunk_and_the_record":
         "slow",
-    "tests/campaign/test_batched_loop.py::test_batched_cases_equal_the_scalar_reference":
+    "tests/engine/test_loop.py::test_batched_cases_equal_the_scalar_reference":
         "slow",  # 16 cases of 3 s both ways, 12 s
     "tests/campaign/test_campaign.py::test_sigint_then_resume_writes_the_uninterrupted_files":
         "slow",  # a real hil sweep interrupted, twice, 11 s
     "tests/campaign/test_dask.py": "slow",  # LocalClusters, 20 s
-    "tests/campaign/test_tune_executor.py": "slow",  # a process pool, 5 s
+    "tests/engine/test_tune_executor.py": "slow",  # a process pool, 5 s
     "tests/hil/test_tuning.py::test_optimizer_is_deterministic_for_a_fixed_seed": "slow",  # 7 s
     "tests/hil/test_robustness.py::test_rows_through_the_engine_are_the_scalar_reference":
         "slow",  # 3 s

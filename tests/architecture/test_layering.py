@@ -93,4 +93,5 @@ def test_the_engine_sits_below_the_campaigns_and_the_benchmarks() -> None:
     """A campaign orchestrates, the engine simulates (issue 21 item 4): hil.engine ranks
     below hil.campaign and hil.bench, and no batched twin is left under hil/campaign."""
     assert RANKS["hil.engine"] < RANKS["hil.campaign"] < RANKS["hil.bench"]
-    assert not sorted(p.name for p in (ROOT / "hil" / "campaign").rglob("batched*"))
+    assert not sorted(p.name for p in (ROOT / "hil" / "campaign").rglob("batched*")
+                      if p.suffix in (".py", ".c", ".h"))  # the sources, not a stale cache

@@ -33,8 +33,7 @@ def test_a_second_builder_waits_for_the_first_and_takes_its_build(
             other.start()
             other.join(timeout=1.0)
         out.mkdir(parents=True, exist_ok=True)
-        return build.Built(kit, out / "libdspkit.so", out / "stabilizer-dsp",
-                           out / "test_dspkit", None)
+        return build.Built.at(kit, out, sanitize=False)
 
     monkeypatch.setattr(build, "build", fake_build)
     first = ensure()

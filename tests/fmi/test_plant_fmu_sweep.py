@@ -11,10 +11,10 @@ import pytest
 
 from hil.campaign.sweep import results
 from hil.campaign.sweep.campaign import run_sweep
-from hil.campaign.sweep.executors import LocalExecutor
 from hil.campaign.sweep.progress import Progress
 from hil.campaign.sweep.spec import load_spec
 from hil.cli.main import main as hil
+from hil.engine.executors import LocalExecutor
 from hil.errors import ConfigError
 
 pytest.importorskip("fmpy", reason="FMPy is not installed: pip install -e '.[fmi]'")

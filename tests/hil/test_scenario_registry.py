@@ -112,9 +112,9 @@ def test_a_scenario_not_registered_is_refused_in_one_line(tmp_path, capsys):
 
 def test_a_registered_scenario_runs_through_a_two_case_sweep(turn, tmp_path):
     from hil.campaign.sweep.campaign import run_sweep
-    from hil.campaign.sweep.executors import LocalExecutor
     from hil.campaign.sweep.results import iter_rows
     from hil.campaign.sweep.spec import load_spec
+    from hil.engine.executors import LocalExecutor
 
     spec_path = tmp_path / "turn.yaml"
     spec_path.write_text(

@@ -9,7 +9,7 @@ kind of case is still compared in the fast tier, with the same tolerance.
 
 from __future__ import annotations
 
-from tests.campaign.test_batched_loop import assert_rows_equal, cases_both_ways
+from tests.engine.test_loop import assert_rows_equal, cases_both_ways
 
 
 def test_one_case_per_controller_equals_the_scalar_reference():
