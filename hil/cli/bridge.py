@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
 
 
 def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
@@ -77,23 +76,13 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
                         "SocketCAN (default: python)")
 
 
-def _live(args: argparse.Namespace) -> Any:
-    """The live status (hil.live): None with --quiet."""
-    from hil.live.status import console_status
-
-    return console_status(args.quiet)
-
-
 def cmd_loop(args: argparse.Namespace) -> int:
     from hil.api import compose
     from hil.cli.common import print_summary
+    from hil.live.status import console
 
-    status = _live(args)
-    try:
+    with console(args.quiet) as status:
         summary, out = compose.loop(args, live=status)
-    finally:
-        if status is not None:
-            status.close()
     print_summary(summary, out)
     return int(summary["exit_code"])
 
@@ -101,13 +90,10 @@ def cmd_loop(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from hil.api import compose
     from hil.cli.common import print_summary
+    from hil.live.status import console
 
-    status = _live(args)
-    try:
+    with console(args.quiet) as status:
         summary, out = compose.plant(args, live=status)
-    finally:
-        if status is not None:
-            status.close()
     print_summary(summary, out)
     return int(summary["exit_code"])
 
@@ -125,20 +111,14 @@ def cmd_dsp(args: argparse.Namespace) -> int:
         return process.exec_c_dsp(process.c_dsp_argv(
             profile, preset, scenario.reference, args.controller, nominal_model, faults=faults,
             reenable_after_ms=args.reenable_after_ms, idle_timeout_s=args.idle_timeout_s))
-    status = _live(args)
-    hook = None
-    if status is not None:
-        from hil.live.status import dsp_hook
+    from hil.live.status import console, dsp_hook
 
-        hook = dsp_hook(status, scenario.duration_s)
-    try:
+    with console(args.quiet) as status:
         how, dsp = run_dsp(preset, scenario, profile, args.controller, faults=faults,
                            reenable_after_ms=args.reenable_after_ms,
                            idle_timeout_s=args.idle_timeout_s, busy_poll=args.busy_poll,
-                           status_line=hook)
-    finally:
-        if status is not None:
-            status.close()
+                           status_line=None if status is None
+                           else dsp_hook(status, scenario.duration_s))
     line, code = dsp_outcome(how, dsp)
     print(line, file=sys.stderr)
     return code

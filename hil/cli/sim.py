@@ -10,14 +10,10 @@ from hil.cli.plant_fmu import add_plant_fmu_options
 
 def cmd_sim(args: argparse.Namespace) -> int:
     from hil.api import compose
-    from hil.live.status import console_status
+    from hil.live.status import console
 
-    status = console_status(args.quiet)
-    try:
+    with console(args.quiet) as status:
         summary, out = compose.sim(args, live=status)
-    finally:
-        if status is not None:
-            status.close()
     print_summary(summary, out)
     return int(summary["exit_code"])
 

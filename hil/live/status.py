@@ -21,7 +21,7 @@ import os
 import select
 import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, TextIO
 
 from hil.live import snapshot
@@ -145,6 +145,17 @@ class LiveStatus:
 def console_status(quiet: bool) -> LiveStatus | None:
     """The status of a command run from the console: None with ``--quiet``."""
     return None if quiet else LiveStatus(choose_mode(sys.stdout))
+
+
+@contextlib.contextmanager
+def console(quiet: bool) -> Iterator[LiveStatus | None]:
+    """:func:`console_status` for the length of a command, closed on every way out."""
+    status = console_status(quiet)
+    try:
+        yield status
+    finally:
+        if status is not None:
+            status.close()
 
 
 def plant_hook(status: LiveStatus, total_s: float, window_s: tuple[float, float] | None
