@@ -138,6 +138,21 @@ TIERS: dict[str, str] = {
     "tests/protocol/test_protocol_codec.py::test_encode_is_byte_identical_to_cantools": "slow",
     "tests/protocol/test_protocol_codec.py::test_decode_matches_cantools": "slow",
     "tests/protocol/test_protocol_dbc.py::test_cantools_dump_succeeds": "slow",
+    # -- this wave's own (the fast tier measured 4 min 08 s, 1143 tests, at load ~1 on
+    # 2026-12-20, over the 3 min target): each keeps a smaller sibling in the fast tier
+    "tests/plant/test_plant_excitation_streaming.py::"
+    "test_the_sampler_interpolates_every_sample_across_its_cache_windows":
+        "slow",  # 18 s; the cache edges alone: ..._across_its_cache_window_edges
+    "tests/hil/test_killed_runs.py": "slow",  # real SIGKILLs, 15 s each; in-process:
+    # test_recording_durable.py (whole rows to the OS, recovery of torn files, refusals)
+    "tests/hil/test_report_damaged.py": "slow",  # one subprocess each, 4-7 s
+    "tests/hil/test_report_damaged.py::"
+    "test_a_file_cut_mid_line_is_plotted_up_to_the_cut_and_the_cut_is_named": "fast",
+    "tests/test_docs_controllers.py": "slow",  # the example through every command, 4-6 s
+    "tests/test_docs_controllers.py::"
+    "test_the_example_runs_in_hil_sim_and_is_the_law_that_ran": "fast",
+    "tests/scope/test_cli_scope.py::test_ctrl_c_stops_the_scope_without_a_traceback":
+        "slow",  # a scope server started and stopped, 5 s
 }
 
 #: node id pattern -> xdist group (patterns as in TIERS); the longest matching one wins.

@@ -139,3 +139,19 @@ def test_the_sampler_interpolates_every_sample_across_its_cache_windows():
         assert_allclose(got, [np.interp(t, m.t_s, c) for c in cols], rtol=0, atol=1e-12)
         i, f = interp_index(float(t), 0.0, 1000.0, m.t_s.size - 1)
         assert got == tuple(c[i] + f * (c[i + 1] - c[i]) for c in lists)  # bit for bit
+
+
+def test_the_sampler_interpolates_across_its_cache_window_edges():
+    """The fast tier's smaller sibling of the test above: every sample near each edge of
+    the sampler's cache windows (and a jump back), bit for bit as the whole-list sampler."""
+    m = _sine_motion(10.0, 1000.0)  # 10 001 samples: three cache windows
+    s = HullSampler(m)
+    cols = (m.yaw_rad, m.yaw_rate_rad_s, m.yaw_acc_rad_s2, m.pitch_rad, m.pitch_rate_rad_s,
+            m.pitch_acc_rad_s2, m.accel_z_m_s2)
+    lists = [c.tolist() for c in cols]
+    edges = [HullSampler.CHUNK * j / 1000.0 for j in (1, 2)]
+    times = np.concatenate([np.arange(e - 0.01, e + 0.01, 0.0003) for e in edges] + [[0.5]])
+    for t in times:
+        got = s.at(float(t))
+        i, f = interp_index(float(t), 0.0, 1000.0, m.t_s.size - 1)
+        assert got == tuple(c[i] + f * (c[i + 1] - c[i]) for c in lists)
