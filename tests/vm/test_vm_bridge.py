@@ -477,7 +477,13 @@ def test_realtime_in_the_vm_completes_and_reports_its_figures(guest, record_prop
     for label, sub in detail.items():
         d = guest.dir("realtime") / label
         s = summary(d)
-        assert s["mode"] == "realtime" and s["ended"] == "completed", (label, s["ended"])
+        # ran to its last tick; a watchdog trip from TCG's timing is a figure here, not a
+        # verdict (ended "fault" since summary.json's ended matches exit_code: it read
+        # "completed" beside exit code 1 before), so the run's end is what is asserted
+        assert s["mode"] == "realtime" and s["ended"] in ("completed", "fault"), (label, s)
+        assert s["loop"]["ticks"] == s["loop"]["ticks_planned"], (label, s["loop"]["ticks"])
+        assert s["ended"] == "completed" or (s["cause"] or {}).get("kind") == "dsp_silent", (
+            label, s["cause"])
         assert_recording_complete(d, s)
         loop = s["loop"]
         figures = {
