@@ -32,6 +32,7 @@ from hil.config.scenarios import Scenario
 from hil.errors import ConfigError
 
 StatusLine = Callable[[Any], None] | None
+OnOut = Callable[[Path], None] | None  # told the run directory before the run starts
 
 
 @dataclasses.dataclass(frozen=True)
@@ -173,10 +174,11 @@ def sim(args: argparse.Namespace, live: Any = None) -> tuple[dict[str, Any], Pat
 
 def loop(args: argparse.Namespace, status_line: StatusLine = None,
          buses: tuple[can.BusABC, can.BusABC] | None = None,
-         live: Any = None) -> tuple[dict[str, Any], Path]:
+         live: Any = None, on_out: OnOut = None) -> tuple[dict[str, Any], Path]:
     """``hil loop``: plant and software DSP over the bus profile ``args.bus``; ``buses``:
     the two ends of an inline profile's channel, open already (a Bench's); ``live``: a
-    live status (hil.live.status.LiveStatus) the loop's slack feeds."""
+    live status (hil.live.status.LiveStatus) the loop's slack feeds; ``on_out``: called
+    with the run directory once it exists, before the run starts (``--scope``)."""
     from hil.run import bridge
 
     p = prepare_bridge(args)
@@ -187,6 +189,8 @@ def loop(args: argparse.Namespace, status_line: StatusLine = None,
         check_bus(p.profile)
     plant_fmu = plant_fmu_from_args(args, p.preset, p.scenario)
     out = bridge_out(args, "loop", p)
+    if on_out is not None:
+        on_out(out)
     summary = bridge.run_loop(
         p.preset, p.scenario, p.profile, args.controller, out, mode=args.mode, faults=p.faults,
         traffic_name=args.traffic, signals_name=args.signals, wait_dsp_s=args.wait_dsp_s,
@@ -213,11 +217,12 @@ def plant_labels(p: Prepared) -> dict[str, Any]:
 
 
 def plant(args: argparse.Namespace, status_line: StatusLine = None,
-          bus: can.BusABC | None = None, live: Any = None,
+          bus: can.BusABC | None = None, live: Any = None, on_out: OnOut = None,
           **run_options: Any) -> tuple[dict[str, Any], Path]:
     """``hil run``: the plant side only, against the DSP on the bus. ``bus`` is an open
     bus of ``args.bus`` (a :class:`hil.api.Bench`'s); without one it is opened and shut
-    here. ``run_options`` go on to :func:`hil.run.bridge.run_plant` (``on_tick``)."""
+    here. ``on_out`` as for :func:`loop`. ``run_options`` go on to
+    :func:`hil.run.bridge.run_plant` (``on_tick``)."""
     from hil.bus.open import open_bus
     from hil.run import bridge
 
@@ -229,6 +234,8 @@ def plant(args: argparse.Namespace, status_line: StatusLine = None,
     status_line = _plant_hook(live, p) or status_line
     plant_fmu = plant_fmu_from_args(args, p.preset, p.scenario)
     out = bridge_out(args, "run", p)
+    if on_out is not None:
+        on_out(out)
     own = bus is None
     bus = open_bus(p.profile) if bus is None else bus
     try:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 
 def add_bridge_options(p: argparse.ArgumentParser, default_bus: str) -> None:
@@ -76,26 +77,57 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
                         "SocketCAN (default: python)")
 
 
-def cmd_loop(args: argparse.Namespace) -> int:
-    from hil.api import compose
+def add_scope_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("scope")
+    g.add_argument("--scope", action="store_true",
+                   help="start `hil scope` on the run directory beside the run (its own "
+                        "process: it costs the loop nothing but CPU) and print its address "
+                        "before tick 0; on a terminal it goes on serving the finished run "
+                        "until Ctrl-C, otherwise it ends with the run (docs/scope.md; needs "
+                        "the scope extra)")
+    g.add_argument("--scope-port", type=int, default=5006, metavar="N",
+                   help="the scope's TCP port (default 5006; 0: any free port)")
+    g.add_argument("--scope-host", default="127.0.0.1", metavar="ADDR",
+                   help="the scope's address (default 127.0.0.1; 0.0.0.0 serves other "
+                        "machines, e.g. the engineer's desk)")
+
+
+def _plant_command(args: argparse.Namespace, run: Any) -> int:
+    """hil loop / hil run: ``run(args, live=, on_out=)`` under the live status, the summary
+    printed, and the scope beside it with ``--scope``."""
     from hil.cli.common import print_summary
     from hil.live.status import console
 
-    with console(args.quiet) as status:
-        summary, out = compose.loop(args, live=status)
-    print_summary(summary, out)
+    scope = None
+    if args.scope:
+        from hil.record.signals_file import require_module
+
+        require_module("bokeh", "scope", "--scope")
+        from hil.scope.launch import ScopeBeside
+
+        scope = ScopeBeside(args.scope_port, args.scope_host)
+    try:
+        with console(args.quiet) as status:
+            summary, out = run(args, live=status, on_out=scope.start if scope else None)
+        print_summary(summary, out)
+        if scope is not None:
+            scope.linger(sys.stdout.isatty())
+    finally:
+        if scope is not None:
+            scope.stop()
     return int(summary["exit_code"])
+
+
+def cmd_loop(args: argparse.Namespace) -> int:
+    from hil.api import compose
+
+    return _plant_command(args, compose.loop)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hil.api import compose
-    from hil.cli.common import print_summary
-    from hil.live.status import console
 
-    with console(args.quiet) as status:
-        summary, out = compose.plant(args, live=status)
-    print_summary(summary, out)
-    return int(summary["exit_code"])
+    return _plant_command(args, compose.plant)
 
 
 def cmd_dsp(args: argparse.Namespace) -> int:
@@ -135,6 +167,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_run_options(p)
     add_bridge_options(p, "virtual")
     add_plant_options(p)
+    add_scope_options(p)
     add_dsp_options(p, child=True)
     p.set_defaults(func=cmd_loop)
 
@@ -145,6 +178,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_run_options(p, controller=False)
     add_bridge_options(p, "can0")
     add_plant_options(p)
+    add_scope_options(p)
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser(

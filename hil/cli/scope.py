@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import sys
+import threading
 from pathlib import Path
+from typing import Any
 
 from hil.errors import ConfigError
 from hil.record.signals_file import require_module
@@ -28,6 +32,8 @@ def cmd_scope(args: argparse.Namespace) -> int:
         raise ConfigError(f"cannot listen on {args.host}:{args.port}: "
                           f"{exc.strerror or exc}") from None
     url = url_of(server, args.host)
+    if args.tied:
+        _end_with_stdin(server)
     try:  # from here on Ctrl-C is a clean stop (exit 0), however early it comes
         server.start()
         print(f"{URL_PREFIX}{url} (rows: {url}data?last=N){remote_hint(server, args.host)}; "
@@ -38,6 +44,20 @@ def cmd_scope(args: argparse.Namespace) -> int:
     finally:
         server.stop()
     return 0
+
+
+def _end_with_stdin(server: Any) -> None:
+    """``--tied``: stop the server when stdin ends (the run that started it closed its
+    end, or is gone however it died)."""
+    io_loop = server.io_loop
+
+    def watch() -> None:
+        with contextlib.suppress(OSError, ValueError):
+            while sys.stdin.buffer.read(4096):
+                pass
+        io_loop.add_callback(io_loop.stop)
+
+    threading.Thread(target=watch, name="scope-tie", daemon=True).start()
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -54,4 +74,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "machines)")
     p.add_argument("--window-s", type=float, default=10.0,
                    help="seconds shown scrolling (default 10)")
+    # hil loop --scope / hil run --scope start it so (hil.scope.launch): end with stdin
+    p.add_argument("--tied", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=cmd_scope)
