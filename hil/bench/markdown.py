@@ -298,6 +298,7 @@ def _realtime(s: dict[str, Any]) -> list[str]:
             "that blocks in its receive and has to be woken for every round trip.", ""]
     out += _rt_knobs(s.get("rt_knobs"))
     out += _status_pair(s.get("status"))
+    out += _scope_pair(s.get("scope"))
     out += ["## 5. CAN bus load at 1 Mbit/s", "",
             "From the frames in each virtual-bus run's traffic.log; worst-case stuffed frame "
             "length incl. interframe space 47 + 8·DLC + floor((34 + 8·DLC − 1)/4) bits "
@@ -361,6 +362,34 @@ def _status_pair(s: dict[str, Any] | None) -> list[str]:
                      _f(os_.get("run_delay_ms"), ".1f", " ms")])
     out += _table(["status", "snapshots", "loop's time per status µs p50 / max",
                    "floor: overruns / p99.9 / max µs",
+                   "loop: overruns / lateness µs p50 / p99 / p99.9 / max", "rtt µs p50 / p99",
+                   "commands", "run delay"], rows)
+    return out
+
+
+def _scope_pair(s: dict[str, Any] | None) -> list[str]:
+    """The realtime run without and with the scope attached, floor beside each."""
+    if not s:
+        return []
+    out = ["### Scope attached", "", s["what"] + ".", ""]
+    if "skipped" in s:
+        return out + [f"Not measured: {s['skipped']}.", ""]
+    rows = []
+    for x in s["runs"]:
+        if "skipped" in x:
+            rows.append([x["scope"], f"not measured: {x['skipped']}", "", "", "", ""])
+            continue
+        fl, os_ = x.get("floor") or {}, x.get("os") or {}
+        fj, j = fl.get("tick_late_us") or {}, x["jitter_us"]
+        rows.append([x["scope"],
+                     f"{fl.get('overruns')} / {_f(fj.get('p99.9'), '.0f')} / "
+                     f"{_f(fj.get('max'), '.0f')}",
+                     f"{x['overruns']} / {_f(j['p50'], '.0f')} / {_f(j['p99'], '.0f')} / "
+                     f"{_f(j['p99.9'], '.0f')} / {_f(j['max'], '.0f')}",
+                     f"{_f(x['rtt_us']['p50'], '.0f')} / {_f(x['rtt_us']['p99'], '.0f')}",
+                     f"{x['commands_late']} late, {x['commands_missing']} missing",
+                     _f(os_.get("run_delay_ms"), ".1f", " ms")])
+    out += _table(["scope", "floor: overruns / p99.9 / max µs",
                    "loop: overruns / lateness µs p50 / p99 / p99.9 / max", "rtt µs p50 / p99",
                    "commands", "run delay"], rows)
     return out

@@ -150,11 +150,16 @@ def _dspkit(out: Path, s: Sizes) -> dict[str, Any]:
 
 
 def _realtime(out: Path, s: Sizes) -> dict[str, Any]:
-    from hil.bench import realtime
+    import importlib.util
 
+    from hil.bench import realtime, scope_pair
+
+    scope = (scope_pair.scope_pair(out, s.realtime_s) if importlib.util.find_spec("bokeh")
+             else {"what": "the realtime run with the scope attached", "skipped":
+                   "bokeh is not installed (pip install -e '.[scope]')"})
     return {**realtime.realtime_matrix(out, s.realtime_s),
             "rt_knobs": realtime.rt_knobs_pair(out, s.realtime_s),
-            "status": realtime.status_pair(out, s.realtime_s)}
+            "status": realtime.status_pair(out, s.realtime_s), "scope": scope}
 
 
 def _lockstep(out: Path, s: Sizes) -> dict[str, Any]:
