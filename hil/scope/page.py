@@ -47,8 +47,11 @@ MODES = ("last", "whole")
 
 def page_columns(state: ScopeState, values: np.ndarray) -> dict[str, Any]:
     """The columns the page draws, as the file has them (rad, N*m, us: the axes show mrad
-    and kN*m through their tick labels, so no scaled copy is sent to the browser)."""
-    return {name: values[:, i] for i, name in enumerate(state.columns) if name in PLOTTED}
+    and kN*m through their tick labels, so no scaled copy is sent to the browser); a
+    column the file lacks is NaN, so the page's glyphs always find theirs."""
+    have = {name: i for i, name in enumerate(state.columns)}
+    return {name: values[:, have[name]] if name in have else np.full(len(values), np.nan)
+            for name in PLOTTED}
 
 
 def _scaled_ticks(factor: float) -> CustomJSTickFormatter:
@@ -78,7 +81,10 @@ class Page:
         self.cursor = 0
         self._whole_at_s = -math.inf
         self._clock_s = 0.0
-        self.source = ColumnDataSource(name=SOURCE_NAME)
+        # every column from the start: a page opened before the first row (hil loop --scope
+        # and a browser already open) must not have glyphs without their columns (Bokeh's
+        # E-1001 on the run's console)
+        self.source = ColumnDataSource(name=SOURCE_NAME, data={name: [] for name in PLOTTED})
         self.events = ColumnDataSource(name="events",
                                        data={"t_s": [], "kind": [], "detail": []})
         self._events_shown = 0
@@ -170,7 +176,7 @@ class Page:
             self._update_whole()
         else:
             rows, contiguous = state.rows_since(self.cursor)
-            if not contiguous or self.cursor < 0 or not self.source.data:
+            if not contiguous or self.cursor <= 0:
                 self.source.data = page_columns(state, state.window)
             elif len(rows):
                 self.source.stream(page_columns(state, rows), rollover=state.window_rows or None)

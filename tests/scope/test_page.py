@@ -82,3 +82,31 @@ def test_whole_run_view_and_back(tmp_path):
     page.choice.active = 0
     assert page.mode == "last"
     assert_array_equal(np.asarray(page.source.data["tick"]), rows[-500:, 1])
+
+
+def _integrity_errors(doc) -> list[str]:
+    from bokeh.core.validation import check_integrity
+
+    issues = check_integrity([m for r in doc.roots for m in r.references()])
+    return [f"{e.code} {e.name}: {e.extra}" for e in issues.error]
+
+
+def test_a_page_opened_before_the_first_row_has_every_column(tmp_path):
+    """hil loop --scope with a browser already open: the page exists before the run has
+    written anything, and must validate then (Bokeh logged E-1001 BAD_COLUMN_NAME for
+    each glyph on the run's console), and when the rows come."""
+    from bokeh.document import Document
+
+    from hil.scope.page import PLOTTED, Page
+    from hil.scope.state import ScopeState
+
+    state = ScopeState(tmp_path, window_s=0.5)  # nothing written yet: not even a header
+    page = Page(Document(), state)
+    assert _integrity_errors(page.doc) == []
+    assert set(page.source.data) == set(PLOTTED)
+    (tmp_path / "signals.csv").write_text(",".join(COLUMNS) + "\n")
+    _append(tmp_path / "signals.csv", range(40))
+    state.poll()
+    page.update()
+    assert _integrity_errors(page.doc) == []
+    assert_array_equal(np.asarray(page.source.data["tick"]), np.arange(40))
