@@ -27,6 +27,8 @@ SUFFIXES = (".py", ".c", ".h", ".md", ".yaml", ".dbc")
 PATH_RE = re.compile(r"^[\w.-]+(?:/[\w.-]+)*/?$")
 REF_RE = re.compile(r"^([\w./-]+\.(?:py|c|h)):([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)$")
 LEAD_RE = re.compile(r"^\*\*`([^`]+)`\*\*")
+_TOPS = "|".join(map(re.escape, ROOTED))
+ROOTED_RE = re.compile(rf"(?<![\w/.-])((?:{_TOPS})[\w./-]*)")
 WALKS = ("Walk 1: one torque command", "Walk 2: one campaign case")
 MIN_REFS_PER_WALK = 20
 
@@ -84,8 +86,9 @@ def is_path(token: str) -> bool:
 
 
 def bad_paths(text: str, root: Path = ROOT) -> list[str]:
-    """Paths the page names that do not exist. Rooted ones anywhere; inside a package's
-    paragraph a bare ``name.py`` or ``c/`` is that package's; elsewhere a bare one is a
+    """Paths the page names that do not exist. A path from the root (``hil/...``,
+    ``docs/x.md``) counts anywhere, in backticks or not; inside a package's paragraph a
+    bare ``name.py`` or ``c/`` in backticks is that package's; elsewhere a bare one is a
     mistake (it names no place)."""
     bad: list[str] = []
     outside = text
@@ -93,19 +96,18 @@ def bad_paths(text: str, root: Path = ROOT) -> list[str]:
         outside = outside.replace(par, "")
         base = lead if lead.endswith("/") else ""
         for tok in code_spans(par):
-            if not is_path(tok):
+            if not is_path(tok) or tok.startswith(ROOTED):
                 continue
-            where = tok if tok.startswith(ROOTED) else base + tok
-            if not base and not tok.startswith(ROOTED):
+            if not base:
                 bad.append(f"{tok} (in the paragraph of {lead}, not a folder)")
-            elif not (root / where).exists():
-                bad.append(f"{tok} (in the paragraph of {lead}: {where})")
+            elif not (root / base / tok).exists():
+                bad.append(f"{tok} (in the paragraph of {lead}: {base}{tok})")
     for tok in code_spans(outside):
-        if not is_path(tok):
-            continue
-        if not tok.startswith(ROOTED):
+        if is_path(tok) and not tok.startswith(ROOTED):
             bad.append(f"{tok} (outside a package's paragraph: write it from the root)")
-        elif not (root / tok).exists():
+    for m in ROOTED_RE.finditer(text):
+        tok = m.group(1).rstrip(".")
+        if is_path(tok) and not (root / tok).exists():
             bad.append(tok)
     return sorted(set(bad))
 
@@ -226,9 +228,9 @@ def test_the_checker_refuses_what_is_not_there(tmp_path: Path):
 
     page = ("# T\n\n## The packages\n\n**`hil/room/`** — `mod.py`, `c/`, `gone.py`, "
             "`hil/room/c/k.c`.\n\n**`tools/`** — `x.py`.\n\n## Walk\n\n`hil/room/c/`, "
-            "`hil/nowhere/`, `mod.py`, `Plant.step`, `summary.json`.\n")
+            "`hil/nowhere/`, `mod.py`, `Plant.step`, `summary.json`, docs/gone.md.\n")
     assert bad_paths(doc_text(page), tmp_path) == [
-        "gone.py (in the paragraph of hil/room/: hil/room/gone.py)",
+        "docs/gone.md", "gone.py (in the paragraph of hil/room/: hil/room/gone.py)",
         "hil/nowhere/", "mod.py (outside a package's paragraph: write it from the root)",
         "x.py (in the paragraph of tools/: tools/x.py)"]
     assert list(package_paragraphs(doc_text(page))) == ["hil/room/", "tools/"]
