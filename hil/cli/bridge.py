@@ -73,7 +73,7 @@ def add_dsp_options(p: argparse.ArgumentParser, child: bool = False) -> None:
     g.add_argument("--dsp-impl" if child else "--impl", dest="dsp_impl", default="python",
                    choices=("python", "c"),
                    help="python: hil.loop.dsp_side; c: the DSP kit's C (docs/dsp-kit.md), "
-                        "through ctypes on in-process buses, else as stabilizer-dsp on "
+                        "through cffi on in-process buses, else as stabilizer-dsp on "
                         "SocketCAN (default: python)")
 
 

@@ -3,7 +3,7 @@
 One module per scenario (step.py, road.py, replay.py), each a :class:`ScenarioKind`
 registered here; the command line's scenario flags (hil/cli/common.py), the sweep's
 scenario factors (hil/campaign/sweep/cases.py) and the batched excitation
-(hil/campaign/sweep/engine.py) are derived from :data:`REGISTRY`. Adding a scenario is
+(hil/engine/runner.py case_hulls) are derived from :data:`REGISTRY`. Adding a scenario is
 one module plus its :func:`register` line (or a ``register`` call from outside).
 """
 
