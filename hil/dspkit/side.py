@@ -3,7 +3,8 @@
 hil/run/bridge.py wires it exactly like :class:`hil.loop.dsp_side.DspSide` (``service``,
 ``heartbeat``, ``answered``, ``rejected``, ``clipped``, ``error``, ``dead``): on buses
 python-can serves in-process (``virtual``) the compiled kit answers in the plant loop's own
-thread through the cffi bindings (hil.dspkit.native), every frame through the same C as ``stabilizer-dsp`` and the DSP.
+thread through the cffi bindings (hil.dspkit.native), every frame through the same C as
+``stabilizer-dsp`` and the DSP.
 """
 
 from __future__ import annotations
