@@ -377,7 +377,7 @@ def _scope_pair(s: dict[str, Any] | None) -> list[str]:
     rows = []
     for x in s["runs"]:
         if "skipped" in x:
-            rows.append([x["scope"], f"not measured: {x['skipped']}", "", "", "", ""])
+            rows.append([x["scope"], f"not measured: {x['skipped']}", "", "", "", "", ""])
             continue
         fl, os_ = x.get("floor") or {}, x.get("os") or {}
         fj, j = fl.get("tick_late_us") or {}, x["jitter_us"]
@@ -388,10 +388,12 @@ def _scope_pair(s: dict[str, Any] | None) -> list[str]:
                      f"{_f(j['p99.9'], '.0f')} / {_f(j['max'], '.0f')}",
                      f"{_f(x['rtt_us']['p50'], '.0f')} / {_f(x['rtt_us']['p99'], '.0f')}",
                      f"{x['commands_late']} late, {x['commands_missing']} missing",
-                     _f(os_.get("run_delay_ms"), ".1f", " ms")])
+                     _f(os_.get("run_delay_ms"), ".1f", " ms"),
+                     " / ".join(_f(x.get(k), ".2f", " s") for k in ("scope_cpu_s",
+                                                                     "browser_cpu_s"))])
     out += _table(["scope", "floor: overruns / p99.9 / max µs",
                    "loop: overruns / lateness µs p50 / p99 / p99.9 / max", "rtt µs p50 / p99",
-                   "commands", "run delay"], rows)
+                   "commands", "run delay", "CPU in the run: scope / browser"], rows)
     return out
 
 

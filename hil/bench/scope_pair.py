@@ -12,11 +12,14 @@ back to back, each after its own floor (hil.bench.floor.spin_floor):
   (docs/scope.md says to browse from the desk instead). Skipped, and said, without
   chromium.
 
-The figures are the run's own summary.json (loop_figures); nothing here is a test.
+The figures are the run's own summary.json (loop_figures), and beside them the CPU time
+the scope (and the browser: its whole process group) took during the run, which resolves
+a cost the overruns of a noisy machine cannot; nothing here is a test.
 """
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import tempfile
@@ -42,8 +45,25 @@ def _browser(url: str) -> tuple[subprocess.Popen[bytes], Path] | None:
     proc = subprocess.Popen([exe, "--headless=new", "--no-sandbox", "--disable-gpu",
                              "--no-first-run", "--disable-dev-shm-usage",
                              f"--user-data-dir={profile}", "--window-size=1400,1700", url],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)  # its renderers share its group: counted
     return proc, profile
+
+
+def _cpu_s(pgid: int) -> float:
+    """User + system CPU seconds of the processes of group ``pgid`` (Linux /proc)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            fields = Path(f"/proc/{d}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid:  # fields after the name: state ppid pgrp ...
+            total += int(fields[11]) + int(fields[12])  # utime stime
+    return total / tick
 
 
 def _page_open(url: str, timeout_s: float = 60.0) -> bool:
@@ -83,7 +103,11 @@ def scope_pair(out_root: Path, duration_s: float, rate_hz: float = 1000.0,
                     runs.append({"scope": WAYS[way], "skipped": "the page did not open"})
                     continue
             before = spin_floor(duration_s, rate_hz)
+            groups = {"scope": scope.process.pid if scope else None,
+                      "browser": browser[0].pid if browser else None}
+            cpu0 = {k: _cpu_s(g) for k, g in groups.items() if g is not None}
             summary = run(out, bus, rate_hz, duration_s)
+            cpu = {f"{k}_cpu_s": _cpu_s(groups[k]) - c for k, c in cpu0.items()}
         finally:
             if browser is not None:
                 browser[0].terminate()
@@ -91,7 +115,7 @@ def scope_pair(out_root: Path, duration_s: float, rate_hz: float = 1000.0,
                 shutil.rmtree(browser[1], ignore_errors=True)
             if scope is not None:
                 scope.stop()
-        runs.append({**loop_figures(summary, out), "floor": before, "scope": WAYS[way]})
+        runs.append({**loop_figures(summary, out), "floor": before, "scope": WAYS[way], **cpu})
     return {
         "what": f"{bus} bus, {rate_hz:g} Hz, {duration_s:g} s each, unpinned, back to back, "
                 "each after its floor: the run without the scope, with `hil scope` attached "

@@ -31,6 +31,7 @@ def test_each_way_runs_the_same_run_with_the_scope_it_names(tmp_path, monkeypatc
     assert started == [scope["run_dir"]]  # a scope on the second run's directory only
     for x in (none, scope):
         assert x["ticks"] == 50 and x["ended"] == "completed" and x["floor"]["overruns"] >= 0
+    assert "scope_cpu_s" not in none and scope["scope_cpu_s"] >= 0.0  # the scope's own CPU
     table = "\n".join(_scope_pair(res))
     assert table.count("\n|") >= 3 and "hil scope attached, no page open" in table
 
