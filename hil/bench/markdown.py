@@ -341,6 +341,18 @@ def _rt_knobs(s: dict[str, Any] | None) -> list[str]:
     return out
 
 
+def _paired_run_cells(x: dict[str, Any]) -> list[str]:
+    """One run of a with/without pair: its floor, lateness, round trip, commands, run delay."""
+    fl, os_ = x.get("floor") or {}, x.get("os") or {}
+    fj, j = fl.get("tick_late_us") or {}, x["jitter_us"]
+    return [f"{fl.get('overruns')} / {_f(fj.get('p99.9'), '.0f')} / {_f(fj.get('max'), '.0f')}",
+            f"{x['overruns']} / {_f(j['p50'], '.0f')} / {_f(j['p99'], '.0f')} / "
+            f"{_f(j['p99.9'], '.0f')} / {_f(j['max'], '.0f')}",
+            f"{_f(x['rtt_us']['p50'], '.0f')} / {_f(x['rtt_us']['p99'], '.0f')}",
+            f"{x['commands_late']} late, {x['commands_missing']} missing",
+            _f(os_.get("run_delay_ms"), ".1f", " ms")]
+
+
 def _status_pair(s: dict[str, Any] | None) -> list[str]:
     """The realtime run without and with the live status, floor beside each."""
     if not s:
@@ -348,18 +360,10 @@ def _status_pair(s: dict[str, Any] | None) -> list[str]:
     out = ["### Live status", "", s["what"] + ".", ""]
     rows = []
     for x in s["runs"]:
-        fl, os_ = x.get("floor") or {}, x.get("os") or {}
-        fj, j = fl.get("tick_late_us") or {}, x["jitter_us"]
         show = x.get("show_us") or {}
         rows.append([x["status"], f"{x['snapshots']} ({x['dropped']} dropped)",
                      f"{_f(show.get('p50'), '.0f')} / {_f(show.get('max'), '.0f')}",
-                     f"{fl.get('overruns')} / {_f(fj.get('p99.9'), '.0f')} / "
-                     f"{_f(fj.get('max'), '.0f')}",
-                     f"{x['overruns']} / {_f(j['p50'], '.0f')} / {_f(j['p99'], '.0f')} / "
-                     f"{_f(j['p99.9'], '.0f')} / {_f(j['max'], '.0f')}",
-                     f"{_f(x['rtt_us']['p50'], '.0f')} / {_f(x['rtt_us']['p99'], '.0f')}",
-                     f"{x['commands_late']} late, {x['commands_missing']} missing",
-                     _f(os_.get("run_delay_ms"), ".1f", " ms")])
+                     *_paired_run_cells(x)])
     out += _table(["status", "snapshots", "loop's time per status µs p50 / max",
                    "floor: overruns / p99.9 / max µs",
                    "loop: overruns / lateness µs p50 / p99 / p99.9 / max", "rtt µs p50 / p99",
@@ -379,16 +383,7 @@ def _scope_pair(s: dict[str, Any] | None) -> list[str]:
         if "skipped" in x:
             rows.append([x["scope"], f"not measured: {x['skipped']}", "", "", "", "", ""])
             continue
-        fl, os_ = x.get("floor") or {}, x.get("os") or {}
-        fj, j = fl.get("tick_late_us") or {}, x["jitter_us"]
-        rows.append([x["scope"],
-                     f"{fl.get('overruns')} / {_f(fj.get('p99.9'), '.0f')} / "
-                     f"{_f(fj.get('max'), '.0f')}",
-                     f"{x['overruns']} / {_f(j['p50'], '.0f')} / {_f(j['p99'], '.0f')} / "
-                     f"{_f(j['p99.9'], '.0f')} / {_f(j['max'], '.0f')}",
-                     f"{_f(x['rtt_us']['p50'], '.0f')} / {_f(x['rtt_us']['p99'], '.0f')}",
-                     f"{x['commands_late']} late, {x['commands_missing']} missing",
-                     _f(os_.get("run_delay_ms"), ".1f", " ms"),
+        rows.append([x["scope"], *_paired_run_cells(x),
                      " / ".join(_f(x.get(k), ".2f", " s") for k in ("scope_cpu_s",
                                                                      "browser_cpu_s"))])
     out += _table(["scope", "floor: overruns / p99.9 / max µs",

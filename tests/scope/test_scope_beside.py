@@ -22,21 +22,12 @@ from typing import Any
 
 import pytest
 
-from hil.cli.main import main
+from tests.scope.test_cli_scope import _one_line_error
 
 WAIT_S = 240.0
 URL = re.compile(rb"scope: (http://127\.0\.0\.1:\d+/) \(hil scope ")
 # 100 Hz leaves a wide slack on a loaded machine; the watchdog must cover 2 ticks
 LOOP = ["loop", "--rate-hz", "100", "--watchdog-ms", "50", "--scope", "--scope-port", "0"]
-
-
-def _one_line_error(capsys, argv: list[str]) -> str:
-    rc = main(argv)
-    err = capsys.readouterr().err
-    assert rc == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("hil: error: "), err
-    return lines[0]
 
 
 def test_a_bad_scope_port_is_refused_before_the_run(capsys, tmp_path):
