@@ -10,6 +10,13 @@ only, against whatever DSP is on the bus, as ``hil run``). Every option of ``hil
 ``hil run`` is a keyword, named as the flag without dashes (``duration_s``, ``faults``,
 ``watchdog_ms`` ...; hil.api.options.DEFAULTS lists them); the Bench's keywords are every
 run's defaults, a run's own override them.
+
+Between runs (hil.run.start_safe): with ``dsp="external"`` the DSP stays up from one run to
+the next and expects the re-enable handshake after a safe state, so a run that ended in a
+safe state makes the next run start in it (:attr:`Bench.carried`): zero torque until the
+DSP sends REENABLE_REQUEST, then ENABLE. A software DSP starts afresh with each run, so its
+Bench carries nothing unless made with ``carry_safe=True``; ``start_safe=True`` starts any
+one run safe.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ from hil.api import compose
 from hil.api.options import DEFAULTS, namespace
 from hil.api.run import Run
 from hil.errors import ConfigError
+from hil.run.start_safe import StartSafe, carried_from
 
 DSP_KINDS = ("python", "c", "external")
 
@@ -48,14 +56,24 @@ class Bench:
     preset : preset name (configs/presets/) or YAML path.
     out_dir : where the run directories go: ``out_dir/NNN-<scenario>`` per run (default
         ``runs/bench``); a run's ``out=`` names its own.
+    carry_safe : a run that ended in a safe state makes the next start in it (default: True
+        for ``dsp="external"``, which cannot be turned off: the bench DSP expects the
+        re-enable handshake; False for the software DSPs, which start afresh each run).
     options : defaults of every run (bridge options: ``watchdog_ms``, ``reenable_after_ms``,
-        ``wait_dsp_s``, ``spin_ms`` ...).
+        ``wait_dsp_s``, ``spin_ms``, ``start_safe`` ...).
     """
 
     def __init__(self, bus: str = "virtual", dsp: str = "python", preset: str = "bench", *,
-                 out_dir: str | Path = "runs/bench", **options: Any) -> None:
+                 out_dir: str | Path = "runs/bench", carry_safe: bool | None = None,
+                 **options: Any) -> None:
         if dsp not in DSP_KINDS:
             raise ConfigError(f"dsp must be one of {', '.join(DSP_KINDS)}, got {dsp!r}")
+        if carry_safe not in (None, True, False):
+            raise ConfigError(f"carry_safe must be True or False, got {carry_safe!r}")
+        if dsp == "external" and carry_safe is False:
+            raise ConfigError("carry_safe=False: a Bench on an external DSP always carries a "
+                              "run's safe state into the next (the DSP expects the re-enable "
+                              "handshake); a new Bench starts afresh")
         for name in ("bus", "dsp_impl"):
             if name in options:
                 raise ConfigError(f"{name} is the Bench's own (Bench(bus=..., dsp=...))")
@@ -67,6 +85,9 @@ class Bench:
         self.out_dir = Path(out_dir)
         self.options = options
         self.runs: list[Run] = []
+        self.carry_safe = dsp == "external" if carry_safe is None else carry_safe
+        #: the safe state the last run ended in, which the next run starts in (carry_safe)
+        self.carried: StartSafe | None = None
         self._count = itertools.count(1)
         self._plant_bus: can.BusABC | None = None
         self._buses: tuple[can.BusABC, can.BusABC] | None = None
@@ -122,16 +143,19 @@ class Bench:
         option raises :class:`hil.errors.ConfigError` (one line) before anything runs."""
         args = self.options_of(**options)
         self.open()
+        carried = self.carried if self.carry_safe else None
         if self.dsp == "external":
             assert self._plant_bus is not None
             drain(self._plant_bus)  # the last run's frames must not answer this run's ticks
-            summary, out = compose.plant(args, bus=self._plant_bus)
+            summary, out = compose.plant(args, bus=self._plant_bus, start_safe=carried)
         else:
             for bus in self._buses or ():
                 drain(bus)
-            summary, out = compose.loop(args, buses=self._buses)
+            summary, out = compose.loop(args, buses=self._buses, start_safe=carried)
         run = Run(summary, out, traffic_name=args.traffic)
         self.runs.append(run)
+        if self.carry_safe:
+            self.carried = carried_from(summary, out)
         return run
 
 

@@ -93,6 +93,18 @@ def check_plant_options(args: argparse.Namespace) -> None:
         raise ConfigError(f"--spin-ms must be >= 0, got {args.spin_ms:g}")
     check_traffic_name(args.traffic)
     check_signals_name(args.signals)
+    if not isinstance(getattr(args, "start_safe", False), bool):
+        raise ConfigError(f"start_safe must be True or False, got {args.start_safe!r}")
+
+
+def start_safe_of(args: argparse.Namespace, carried: Any = None) -> Any:
+    """The StartSafe of a plant run (hil.run.start_safe): ``carried`` (a Bench's previous
+    run ended safe), else "asked" by ``--start-safe``, else None (the run starts running)."""
+    from hil.run.start_safe import StartSafe
+
+    if carried is not None:
+        return carried
+    return StartSafe("asked") if getattr(args, "start_safe", False) else None
 
 
 def check_dsp_options(args: argparse.Namespace) -> None:
@@ -173,10 +185,11 @@ def sim(args: argparse.Namespace, live: Any = None) -> tuple[dict[str, Any], Pat
 
 def loop(args: argparse.Namespace, status_line: StatusLine = None,
          buses: tuple[can.BusABC, can.BusABC] | None = None,
-         live: Any = None) -> tuple[dict[str, Any], Path]:
+         live: Any = None, start_safe: Any = None) -> tuple[dict[str, Any], Path]:
     """``hil loop``: plant and software DSP over the bus profile ``args.bus``; ``buses``:
     the two ends of an inline profile's channel, open already (a Bench's); ``live``: a
-    live status (hil.live.status.LiveStatus) the loop's slack feeds."""
+    live status (hil.live.status.LiveStatus) the loop's slack feeds; ``start_safe``: a
+    safe state carried from a previous run (hil.run.start_safe.StartSafe)."""
     from hil.run import bridge
 
     p = prepare_bridge(args)
@@ -193,6 +206,7 @@ def loop(args: argparse.Namespace, status_line: StatusLine = None,
         reenable_after_ms=args.reenable_after_ms, spin_s=args.spin_ms / 1e3, seed=args.seed,
         status_line=status_line, dsp_cpu=args.dsp_cpu, dsp_impl=args.dsp_impl,
         dsp_rt=(args.rt_priority, args.lock_memory), buses=buses, plant_fmu=plant_fmu,
+        start_safe=start_safe_of(args, start_safe),
     )
     return summary, out
 
@@ -213,11 +227,13 @@ def plant_labels(p: Prepared) -> dict[str, Any]:
 
 
 def plant(args: argparse.Namespace, status_line: StatusLine = None,
-          bus: can.BusABC | None = None, live: Any = None,
+          bus: can.BusABC | None = None, live: Any = None, start_safe: Any = None,
           **run_options: Any) -> tuple[dict[str, Any], Path]:
     """``hil run``: the plant side only, against the DSP on the bus. ``bus`` is an open
     bus of ``args.bus`` (a :class:`hil.api.Bench`'s); without one it is opened and shut
-    here. ``run_options`` go on to :func:`hil.run.bridge.run_plant` (``on_tick``)."""
+    here. ``start_safe``: a safe state carried from the previous run (a Bench's,
+    hil.run.start_safe.StartSafe). ``run_options`` go on to
+    :func:`hil.run.bridge.run_plant` (``on_tick``)."""
     from hil.bus.open import open_bus
     from hil.run import bridge
 
@@ -237,7 +253,7 @@ def plant(args: argparse.Namespace, status_line: StatusLine = None,
             wait_dsp_s=args.wait_dsp_s, spin_s=args.spin_ms / 1e3, seed=args.seed,
             traffic_name=args.traffic, traffic_channel=p.profile.channel,
             signals_name=args.signals, status_line=status_line, labels=plant_labels(p),
-            plant_fmu=plant_fmu,
+            plant_fmu=plant_fmu, start_safe=start_safe_of(args, start_safe),
             **run_options,
         )
     finally:

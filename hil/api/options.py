@@ -36,7 +36,7 @@ DEFAULTS: dict[str, Any] = {
     "lock_memory": False, "faults": None,
     # plant loop
     "mode": "realtime", "spin_ms": 2.0, "wait_dsp_s": 10.0, "quiet": True,
-    "traffic": "traffic.log",
+    "traffic": "traffic.log", "start_safe": False,
     # software DSP
     "dsp_cpu": None, "reenable_after_ms": None, "dsp_impl": "python",
     # hil sim

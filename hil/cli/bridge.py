@@ -48,6 +48,11 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--wait-dsp-s", type=float, default=10.0,
                    help="how long to wait for the DSP to be heard before tick 0 (default: 10; "
                         "a DSP in its own process can take longer to start)")
+    g.add_argument("--start-safe", action="store_true",
+                   help="start in the safe state (zero torque) and leave it only by the "
+                        "DSP's re-enable handshake, REENABLE_REQUEST then ENABLE "
+                        "(docs/dsp-kit.md): for a run after one that ended in a safe state. "
+                        "A run never re-enabled ends fault (exit 1; default: start running)")
     g.add_argument("--quiet", action="store_true",
                    help="no live status (default: redrawn in place on a terminal, a plain "
                         "line per 10 %% of the run otherwise)")

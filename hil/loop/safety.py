@@ -8,6 +8,11 @@ States follow the status frame: RUNNING (commands applied) and SAFE_STOP (zero t
 Leaving SAFE_STOP needs an explicit re-enable from the DSP (protocol.Mode): a valid command
 with mode REENABLE_REQUEST, then the first valid ENABLE after it. It never resumes by
 itself; ENABLE commands alone while safe keep it safe (and at zero torque).
+
+A run may also *start* in SAFE_STOP (:meth:`Supervisor.start_safe`: the safe state a
+previous run ended in, carried into this one, or asked for): the same state, left the same
+way, but not a fault of this run (``first_fault`` and ``safe_entries`` stay untouched; the
+fault set holds ``start_safe`` until the re-enable clears it).
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from collections.abc import Callable
 
 RUNNING = "running"
 SAFE_STOP = "safe_stop"
+START_SAFE = "start_safe"  # the fault a run that starts in SAFE_STOP holds until re-enabled
 
 
 class Supervisor:
@@ -44,6 +50,18 @@ class Supervisor:
         self.first_fault: str | None = None
         self.safe_since_s: float | None = None  # when the current safe state began
         self._reenable_seen = False
+        self.started_safe = False
+        self.start_left_s: float | None = None  # when the starting safe state was left
+
+    def start_safe(self, now_s: float, detail: str) -> None:
+        """Begin the run in SAFE_STOP (zero torque), left only by the DSP's re-enable
+        (REENABLE_REQUEST, then ENABLE); an event ``start_safe`` says why (``detail``)."""
+        self.state = SAFE_STOP
+        self.safe_since_s = now_s
+        self.faults.add(START_SAFE)
+        self.started_safe = True
+        self._reenable_seen = False
+        self._on_event(START_SAFE, detail)
 
     @property
     def safe(self) -> bool:
@@ -61,6 +79,8 @@ class Supervisor:
             self.state = RUNNING
             self.reenables += 1
             self.safe_since_s = None
+            if self.started_safe and self.start_left_s is None:
+                self.start_left_s = now_s
             self._on_event("reenable", f"re-enabled by the DSP; faults cleared: "
                                        f"{','.join(sorted(self.faults)) or 'none'}")
             self.faults.clear()

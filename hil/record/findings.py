@@ -19,6 +19,7 @@ CAUSE_WORDS = {
     "dsp_died": "DSP died", "dsp_silent": "DSP silent", "dsp_fault": "DSP fault",
     "bad_frames": "bad frames", "bus_error": "bus error", "no_dsp": "no DSP",
     "crash": "crash", "config": "bad configuration", "plant_fmu": "plant FMU failed",
+    "not_reenabled": "never re-enabled",
 }
 
 
@@ -117,6 +118,13 @@ def _safe_state_lines(summary: dict[str, Any]) -> list[str]:
     if c:
         out.append(f"  CAUSE: {CAUSE_WORDS.get(c['kind'], c['kind'])} at {c['t_s']:.3f} s: "
                    f"{c['detail']}")
+    start = loop.get("start_safe")
+    if start:  # hil.run.start_safe
+        at = start["reenabled_at_s"]
+        out.append(f"  STARTED SAFE ({start['reason']}"
+                   + (f" from {start['from_run']}" if start.get("from_run") else "")
+                   + f"): zero torque for {start['ticks_held_safe']} ticks, "
+                   + ("never re-enabled" if at is None else f"until re-enabled at {at:.3f} s"))
     back = [e for e in loop.get("events") or [] if e["kind"] == "reenable"]
     for e in loop.get("safe_states") or []:
         again = next((r for r in back if r["t_s"] >= e["t_s"]), None)

@@ -39,6 +39,7 @@ from hil.record.jsonio import write_json
 from hil.record.metrics import RunMetrics
 from hil.record.recorder import Recorder
 from hil.run import dsp_child, factory
+from hil.run import start_safe as starting
 from hil.run.dsp import SoftwareDsp, make_dsp
 from hil.run.interrupt import stop_on_signals
 from hil.run.outcome import EXIT_CODES, crash_cause, dsp_died, exit_code_of, plant_outcome
@@ -69,8 +70,14 @@ def run_plant(
     traffic_channel: str = "can0",
     signals_name: str = "signals.csv",
     plant_fmu: Any = None,
+    start_safe: starting.StartSafe | None = None,
 ) -> dict[str, Any]:
     """Run the plant side until the scenario ends or a fatal fault; returns the summary.
+
+    ``start_safe`` (hil.run.start_safe): the run starts in the safe state, zero torque
+    until the DSP's re-enable handshake (a previous run's safe state, carried by
+    hil.api.Bench, or ``--start-safe``); summary.json's ``loop.start_safe`` says when it
+    was left, and a run that never left it ends ``fault`` (cause ``not_reenabled``).
 
     ``plant_fmu`` (hil.fmi.plant_fmu.FmuSource) is the plant as an FMU; one that fails
     mid-run is handled as a dying DSP is: the safe state (zero torque, fault
@@ -106,6 +113,8 @@ def run_plant(
         side = PlantSide(wrapped, plant, scenario.reference, preset.bridge, recorder, clock,
                          idle=idle, on_tick=on_tick,
                          refresh=lambda k: running.refresh(k, recorder.signals.rows_written))
+        if start_safe is not None:
+            side.supervisor.start_safe(0.0, start_safe.detail())
 
         def request_stop(name: str) -> None:
             assert side is not None
@@ -149,7 +158,7 @@ def run_plant(
     wall_s = time.perf_counter() - wall0
     cpu_s = time.process_time() - cpu0
     summary = plant_summary(preset, scenario, side, recorder, metrics, mode, crash,
-                            wall_s, cpu_s, n_ticks, wrapped, labels or {})
+                            wall_s, cpu_s, n_ticks, wrapped, labels or {}, start_safe)
     if plant_fmu is not None:
         summary["plant_fmu"] = plant_fmu.describe()
     write_json(Path(out_dir) / "summary.json", summary)
@@ -158,15 +167,21 @@ def run_plant(
 
 def plant_summary(preset: Preset, scenario: Scenario, side: PlantSide | None, recorder: Recorder,
                   metrics: RunMetrics, mode: str, crash: dict[str, Any] | None, wall_s: float,
-                  cpu_s: float, n_ticks: int, bus: can.BusABC,
-                  labels: dict[str, Any]) -> dict[str, Any]:
+                  cpu_s: float, n_ticks: int, bus: can.BusABC, labels: dict[str, Any],
+                  start_safe: starting.StartSafe | None = None) -> dict[str, Any]:
     """summary.json of a plant run; ``ended``, ``exit_code`` and ``cause`` by
-    hil.run.outcome from how the loop stopped, its first safe state, or ``crash``."""
+    hil.run.outcome from how the loop stopped, its first safe state, or ``crash``, and
+    (hil.run.start_safe) a safe state it started in and never left."""
     ended, found = plant_outcome(side.stop_reason if side else None, recorder.notable_events,
                                  crash)
     loop = loop_section(side, recorder, n_ticks, bus, wall_s, cpu_s) if side else {}
     if loop:
         loop["commands_at_wire_limit"] = metrics.commands_at_wire_limit()
+        loop["start_safe"] = starting.section(start_safe, side.supervisor, preset.dt_s,
+                                              loop["ticks"])
+        held = starting.not_reenabled(loop)
+        if held is not None and ended == "completed":
+            ended, found = "fault", held
     return run_summary(preset, scenario, mode=mode, labels=labels, metrics=metrics.result(),
                        error_trends=metrics.error_trends(),
                        plant=plant_counters(side.plant) if side else {}, ended=ended,
@@ -255,8 +270,10 @@ def run_loop(
     wait_dsp_s: float = WAIT_DSP_S,
     buses: tuple[can.BusABC, can.BusABC] | None = None,
     plant_fmu: Any = None,
+    start_safe: starting.StartSafe | None = None,
 ) -> dict[str, Any]:
-    """Plant and software DSP on one bus profile (hil loop).
+    """Plant and software DSP on one bus profile (hil loop); ``start_safe`` as for
+    :func:`run_plant`.
 
     ``buses`` (inline profiles only): the plant's and the DSP's ends of one channel, open
     already (hil.api.Bench opens them once for many runs); without them a private channel
@@ -275,7 +292,8 @@ def run_loop(
     plant_options: dict[str, Any] = {
         "mode": mode, "spin_s": spin_s, "seed": seed, "status_line": status_line,
         "labels": labels, "traffic_name": traffic_name, "traffic_channel": profile.channel,
-        "signals_name": signals_name, "wait_dsp_s": wait_dsp_s, "plant_fmu": plant_fmu}
+        "signals_name": signals_name, "wait_dsp_s": wait_dsp_s, "plant_fmu": plant_fmu,
+        "start_safe": start_safe}
     if profile.host_dsp == "inline":
         plant_bus, dsp_bus = buses or inline_buses(profile)
         try:

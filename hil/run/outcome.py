@@ -14,6 +14,9 @@ interrupted 130 SIGINT/SIGTERM
 killed     137  the process died (SIGKILL, OOM); written by the recovery of a run
 ========== ==== ==============================================================
 
+A run that started in the safe state (hil.run.start_safe) and was never re-enabled by the
+DSP ends ``fault`` too, cause ``not_reenabled``: its whole length was at zero torque.
+
 ``running`` is what a summary says while its run is alive. ``cause`` (None for a clean
 run) names what happened first and when, in plant time: ``{"kind", "t_s", "detail"}``,
 kind one of :data:`CAUSE_KINDS`. The safe state is how a cause was detected, not the
@@ -41,7 +44,7 @@ FAULT_CAUSE = {
 }
 #: the cause kinds (their words on the console: hil.record.findings.CAUSE_WORDS)
 CAUSE_KINDS = ("dsp_died", "dsp_silent", "dsp_fault", "bad_frames", "bus_error", "no_dsp",
-               "crash", "config", "plant_fmu")
+               "crash", "config", "plant_fmu", "not_reenabled")
 
 
 def exit_code_of(ended: str) -> int:

@@ -133,6 +133,7 @@ def loop_section(side: PlantSide, recorder: Recorder, n_ticks: int, bus: can.Bus
         "end_stop_hits_in_safe_state": st.end_stop_hits_safe,
         "first_end_stop_in_safe_state_s": st.first_end_stop_safe_s,
         "faults_active_at_end": faults,
+        "safe_at_end": side.supervisor.safe,  # what hil.api.Bench carries into the next run
         "frames_logged": recorder.frames_logged,
         "signals_file": recorder.signals.path.name,
         "rows_logged": recorder.signals.rows_written,
