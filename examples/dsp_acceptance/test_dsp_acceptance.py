@@ -132,3 +132,35 @@ def test_a_crc_corrupted_command_burst_goes_safe_and_is_counted(hil_bench, bridg
     assert crc <= run.loop["injected"]["corrupted"], run
     signals, safe = _safe_rows(run)
     assert np.all(signals["tau_cmd_az_nm"].to_numpy()[safe] == 0.0), run
+
+
+def test_the_reenable_handshake_between_runs(hil_bench, bridge):
+    """A run that ended in a safe state hands the next a plant in it: zero torque until the
+    DSP sends REENABLE_REQUEST, then ENABLE (docs/dsp-kit.md), then torque again.
+
+    The first run ends safe by a CRC burst injected on the plant's receive side (nothing
+    asked of the DSP). Against the bench DSP (``--hil-dsp external``) the Bench carries that
+    safe state into the second run, and the DSP must re-enable on its own. A software DSP
+    starts afresh with each run, so its second run is asked to start safe
+    (``start_safe=True``) and told to re-enable after 100 ms.
+    """
+    watchdog_ms = max(50.0, 50e3 * bridge["tick_s"])  # as in the CRC burst test above
+    first = hil_bench.run(duration_s=1.0 + 2 * watchdog_ms / 1e3, watchdog_ms=watchdog_ms,
+                          faults="corrupt=0.8,direction=rx,seed=3")
+    assert first.loop["safe_at_end"], f"the first run ended running, not safe; {first}"
+    software = hil_bench.dsp != "external"
+    second = hil_bench.run(duration_s=1.0, **({"start_safe": True, "reenable_after_ms": 100}
+                                              if software else {}))
+    start = second.loop["start_safe"]
+    assert start is not None, f"the second run did not start safe; {second}"
+    assert start["reason"] == ("asked" if software else "carried"), start
+    held = start["ticks_held_safe"]
+    assert start["reenabled_at_s"] is not None, (
+        f"the DSP never re-enabled: {held} ticks at zero torque; {second}")
+    signals = second.signals
+    safe = signals["safe_state"].to_numpy() > 0.5
+    tau = np.abs(signals[["tau_cmd_az_nm", "tau_cmd_el_nm"]].to_numpy())
+    assert held > 0 and safe[:held].all(), f"not safe from tick 0 to {held}; {second}"
+    assert np.all(tau[:held] == 0.0), f"{tau[:held].max():g} N*m before the re-enable; {second}"
+    assert not safe[held:].any(), f"safe again after the re-enable; {second}"
+    assert tau[held:].max() > 0.0, f"no torque after the re-enable; {second}"

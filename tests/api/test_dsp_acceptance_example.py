@@ -13,10 +13,11 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.slow  # seven real-time runs per DSP: ~35 s each here
+pytestmark = pytest.mark.slow  # eight tests, nine real-time runs per DSP: ~40 s each here
 
 SUITE = Path(__file__).resolve().parents[2] / "examples" / "dsp_acceptance"
-N_TESTS = 7
+N_TESTS = 8
+N_RUNS = 9  # the handshake between runs makes two
 
 
 @pytest.mark.parametrize("dsp", ["python", "c"])
@@ -35,4 +36,4 @@ def test_the_example_suite_passes(dsp: str, tmp_path: Path) -> None:
             int(suite["skipped"])) == (N_TESTS, 0, 0, 0), suite
     named = [p.attrib["value"] for p in ET.parse(xml).iter("property")
              if p.attrib["name"] == "hil_run_dir"]
-    assert len(named) == N_TESTS and all(Path(d, "summary.json").is_file() for d in named)
+    assert len(named) == N_RUNS and all(Path(d, "summary.json").is_file() for d in named)

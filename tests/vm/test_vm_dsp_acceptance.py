@@ -10,7 +10,8 @@ watchdog trip on a clean bus (the guest is woken up to ~150 ms late): it runs a 
 of bench.yaml at 20 Hz with a 1 s watchdog and the PID (the controller
 tests/vm/dspkit_checks.py runs at a low rate). bounds.py names that preset (bench-20hz)
 with an on-time bound only, so the step and road tests skip with that reason; the other
-five must pass. The JUnit XML the
+six must pass (the handshake between runs among them: stabilizer-dsp started for each run,
+re-enabling a plant that starts safe). The JUnit XML the
 guest writes is read back here. Nothing about wall-clock time is asserted.
 """
 
@@ -61,7 +62,7 @@ def test_the_example_suite_passes_against_stabilizer_dsp_on_vcan0(vm_run, tmp_pa
     said = f"exit {run.returncode}\n{run.stdout[-4000:]}\n{run.stderr[-2000:]}"
     assert xml.is_file(), said
     cases = {c.attrib["name"]: c for c in ET.parse(xml).iter("testcase")}
-    assert len(cases) == 7, said
+    assert len(cases) == 8, said
     failed = [n for n, c in cases.items() if c.find("failure") is not None
               or c.find("error") is not None]
     assert not failed, said
