@@ -9,7 +9,8 @@ from hil.record.findings import CAUSE_WORDS
 
 # the supervisor's fault names in the words of the end summary (hil.record.findings)
 FAULT_WORDS = {**CAUSE_WORDS, "watchdog": "watchdog: DSP silent",
-               "lockstep_timeout": "lock-step timeout", "interrupted": "interrupted"}
+               "lockstep_timeout": "lock-step timeout", "interrupted": "interrupted",
+               "start_safe": "started safe, waiting for the DSP's re-enable"}
 
 
 def fraction(snap: dict[str, Any]) -> float:
@@ -40,7 +41,7 @@ def safe_text(snap: dict[str, Any]) -> str:
     if not snap.get("safe"):
         again = snap.get("safe_entries") or 0
         return "torque applied" + (f" (re-enabled after {again} safe state(s))" if again else "")
-    fault = snap.get("fault") or "?"
+    fault = snap.get("fault") or next(iter(snap.get("faults") or []), "?")
     since = snap.get("safe_since_s")
     more = [f for f in snap.get("faults") or [] if f != fault]
     return (f"SAFE STATE: {FAULT_WORDS.get(fault, fault)}"

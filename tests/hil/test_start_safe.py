@@ -96,3 +96,18 @@ def test_what_a_run_hands_the_next(loop, faults) -> None:
         assert got == StartSafe("carried", Path("/runs/007-road"), faults)
         assert "carried from run /runs/007-road" in got.detail()
     assert carried_from({}, Path("x")) is None  # no loop section: no supervisor ran
+
+
+def test_the_live_status_names_a_starting_safe_state() -> None:
+    from types import SimpleNamespace
+
+    from hil.live import snapshot
+    from hil.live.text import safe_text
+    from hil.loop.plant_side import LoopStats
+
+    sup = supervisor([])
+    sup.start_safe(0.0, "why")
+    side = SimpleNamespace(stats=LoopStats(), supervisor=sup, k=0, dt_s=1e-3)
+    said = safe_text(snapshot.plant(side, None, 1.0))  # type: ignore[arg-type]
+    assert said.startswith("SAFE STATE: started safe, waiting for the DSP's re-enable"), said
+    assert "?" not in said and said.endswith("zero torque")
