@@ -166,6 +166,9 @@ def sim(args: argparse.Namespace, live: Any = None) -> tuple[dict[str, Any], Pat
     from hil.run import sim as offline
 
     check_controller(args)
+    if getattr(args, "start_safe", False):
+        raise ConfigError("start_safe is for a run over the bus (hil loop, hil run): the "
+                          "offline loop has no safety supervisor to start safe")
     preset = preset_from_args(args)
     spec = scenario_spec(args)
     check_signals_name(args.signals)

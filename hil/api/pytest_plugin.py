@@ -14,6 +14,10 @@ directory to the test's report (``user_properties`` ``hil_run_dir``: the JUnit X
 ``--junitxml`` names them; a failing test's report has a "hil runs" section). Marker
 ``hil_needs(bus=..., dsp=...)`` (a name or a tuple of names): the test is skipped with the
 reason on a session of another bus or DSP kind.
+
+With ``--hil-dsp external`` the session's Bench carries a safe state from one run into the
+next (docs/api.md, "Between runs"): after a test whose run ended safe, the next run starts
+at zero torque until the DSP's re-enable handshake.
 """
 
 from __future__ import annotations

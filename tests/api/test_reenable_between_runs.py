@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import protocol
-from hil.api import Bench
+from hil.api import Bench, simulate
 from hil.cli.main import main
 from hil.config import scenarios
 from hil.config.bus_profile import load_bus_profile
@@ -207,6 +207,7 @@ def test_start_safe_asked_of_one_run(tmp_path):
     (lambda p: Bench(dsp="python", carry_safe="yes", out_dir=p), "carry_safe must be True"),
     (lambda p: Bench(dsp="python", out_dir=p).run(duration_s=0.1, start_safe="yes"),
      "start_safe must be True or False"),
+    (lambda p: simulate(duration_s=0.1, start_safe=True, out=str(p)), "no safety supervisor"),
 ])
 def test_bad_carry_and_start_options_are_refused_in_one_line(tmp_path, make, words):
     with pytest.raises(ConfigError, match=words) as info:
