@@ -30,6 +30,7 @@ from hil.config.faults import FaultSpec
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
 from hil.errors import ConfigError
+from hil.run.start_safe import StartSafe
 
 StatusLine = Callable[[Any], None] | None
 
@@ -97,11 +98,10 @@ def check_plant_options(args: argparse.Namespace) -> None:
         raise ConfigError(f"start_safe must be True or False, got {args.start_safe!r}")
 
 
-def start_safe_of(args: argparse.Namespace, carried: Any = None) -> Any:
+def start_safe_of(args: argparse.Namespace,
+                  carried: StartSafe | None = None) -> StartSafe | None:
     """The StartSafe of a plant run (hil.run.start_safe): ``carried`` (a Bench's previous
     run ended safe), else "asked" by ``--start-safe``, else None (the run starts running)."""
-    from hil.run.start_safe import StartSafe
-
     if carried is not None:
         return carried
     return StartSafe("asked") if getattr(args, "start_safe", False) else None
@@ -188,7 +188,8 @@ def sim(args: argparse.Namespace, live: Any = None) -> tuple[dict[str, Any], Pat
 
 def loop(args: argparse.Namespace, status_line: StatusLine = None,
          buses: tuple[can.BusABC, can.BusABC] | None = None,
-         live: Any = None, start_safe: Any = None) -> tuple[dict[str, Any], Path]:
+         live: Any = None,
+         start_safe: StartSafe | None = None) -> tuple[dict[str, Any], Path]:
     """``hil loop``: plant and software DSP over the bus profile ``args.bus``; ``buses``:
     the two ends of an inline profile's channel, open already (a Bench's); ``live``: a
     live status (hil.live.status.LiveStatus) the loop's slack feeds; ``start_safe``: a
@@ -230,7 +231,8 @@ def plant_labels(p: Prepared) -> dict[str, Any]:
 
 
 def plant(args: argparse.Namespace, status_line: StatusLine = None,
-          bus: can.BusABC | None = None, live: Any = None, start_safe: Any = None,
+          bus: can.BusABC | None = None, live: Any = None,
+          start_safe: StartSafe | None = None,
           **run_options: Any) -> tuple[dict[str, Any], Path]:
     """``hil run``: the plant side only, against the DSP on the bus. ``bus`` is an open
     bus of ``args.bus`` (a :class:`hil.api.Bench`'s); without one it is opened and shut
