@@ -39,11 +39,21 @@ DSP_KINDS = ("python", "c", "external")
 
 def drain(bus: can.BusABC) -> int:
     """Read and drop every frame waiting on ``bus`` (a previous run's last answers and
-    heartbeats); returns how many."""
+    heartbeats); returns how many.
+
+    On a bus that hands a node its own frames back (udp_multicast: hil.bus.echo), a
+    receive that found only our echo returns None with more frames waiting: draining
+    stopped there, and a DSP heartbeat of the last run, left behind, made the next run
+    start before a DSP restarted for it was listening. It goes on while echoes were
+    dropped (``echoes_dropped`` grew).
+    """
     n = 0
-    while bus.recv(0.0) is not None:
-        n += 1
-    return n
+    while True:
+        echoes = getattr(bus, "echoes_dropped", 0)
+        if bus.recv(0.0) is not None:
+            n += 1
+        elif getattr(bus, "echoes_dropped", 0) == echoes:
+            return n
 
 
 class Bench:

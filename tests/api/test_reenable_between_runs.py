@@ -12,6 +12,9 @@ the frames on the wire (traffic.log), never how long anything took.
 from __future__ import annotations
 
 import itertools
+import os
+import subprocess
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -23,6 +26,9 @@ import pytest
 
 import protocol
 from hil.api import Bench, simulate
+from hil.api.bench import drain
+from hil.bus.echo import EchoSuppressingBus
+from hil.bus.open import open_bus
 from hil.cli.main import main
 from hil.config import scenarios
 from hil.config.bus_profile import load_bus_profile
@@ -227,3 +233,75 @@ def test_hil_run_start_safe_against_an_external_dsp(tmp_path, profile, capsys):
     said = capsys.readouterr().out
     assert "ended=fault (exit 1): never re-enabled" in said, said
     assert "300 ticks at zero torque" in said, said
+
+
+@pytest.mark.slow  # two `hil dsp` processes, each importing the package: ~6 s here
+def test_the_handshake_between_runs_with_hil_dsp_in_another_process(tmp_path):
+    """As above, the external DSP being ``hil dsp`` in a process of its own on a
+    udp_multicast bus (a group and port of this test's own, as configs/buses/udp.yaml)."""
+    port = 43200 + os.getpid() % 500
+    profile = tmp_path / "udp.yaml"
+    profile.write_text(f"interface: udp_multicast\nchannel: 239.74.163.9\noptions:\n"
+                       f"  port: {port}\n  hop_limit: 1\n  fd: false\nechoes_own: true\n")
+
+    def hil_dsp(*flags: str) -> subprocess.Popen:
+        return subprocess.Popen(
+            [sys.executable, "-m", "hil", "dsp", "--bus", str(profile), "--controller",
+             CONTROLLER, "--quiet", "--idle-timeout-s", "60", *flags],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def heard() -> None:
+        """Until the new DSP process's heartbeat is heard: a lock-step run's tick 0 must
+        not go out before it listens (a bench DSP is up all along)."""
+        bus = open_bus(load_bus_profile(str(profile)))
+        try:
+            for _ in range(240):
+                msg = bus.recv(0.25)
+                if msg is not None and isinstance(frame := protocol.decode(msg),
+                                                  protocol.Status):
+                    if frame.node == protocol.Node.DSP:
+                        return
+            raise AssertionError("the hil dsp process was never heard")
+        finally:
+            bus.shutdown()
+
+    with Bench(bus=str(profile), dsp="external", out_dir=tmp_path / "runs", spin_ms=0.0,
+               wait_dsp_s=60.0) as bench:
+        dsp = hil_dsp("--faults", STALL, "--duration-s", "0.5")
+        first = bench.run(duration_s=0.5)
+        assert dsp.wait(timeout=60) == 0, dsp.communicate()
+        dsp = hil_dsp("--reenable-after-ms", "100", "--duration-s", "0.6")
+        heard()
+        second = bench.run(duration_s=0.6, mode="lockstep")
+        assert dsp.wait(timeout=60) == 0, dsp.communicate()
+    assert first.loop["safe_at_end"], first
+    start = second.loop["start_safe"]
+    assert start["reason"] == "carried" and start["reenabled_at_s"] is not None, start
+    held = start["ticks_held_safe"]
+    signals = second.signals
+    tau = np.abs(signals[["tau_cmd_az_nm", "tau_cmd_el_nm"]].to_numpy())
+    assert held > 0 and np.all(tau[:held] == 0.0) and tau[held:].max() > 0.0, held
+    assert second.ended == "completed", second
+
+
+def test_drain_goes_past_our_own_echoes() -> None:
+    """On a bus that hands back our own frames (udp_multicast), a DSP frame queued after
+    our echo is drained too, not left to answer the next run's wait for the DSP."""
+    import can
+
+    channel = f"ext2-echo-{next(_channels)}"
+    plant = EchoSuppressingBus(can.Bus(interface="virtual", channel=channel,
+                                       receive_own_messages=True))
+    dsp = can.Bus(interface="virtual", channel=channel)
+    try:
+        plant.send(protocol.encode(protocol.Status(
+            node=protocol.Node.PLANT, state=protocol.State.IDLE,
+            fault_flags=protocol.FaultFlags.NONE, tick=0, counter=0)))
+        dsp.send(protocol.encode(protocol.Status(
+            node=protocol.Node.DSP, state=protocol.State.RUNNING,
+            fault_flags=protocol.FaultFlags.NONE, tick=500, counter=1)))
+        assert drain(plant) == 1 and plant.echoes_dropped == 1
+        assert plant.recv(0.0) is None
+    finally:
+        plant.shutdown()
+        dsp.shutdown()
