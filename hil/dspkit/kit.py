@@ -5,6 +5,7 @@ Layout of a kit directory (``hil dsp-kit DIR``)::
 
     generated/  stabilizer.[ch]      cantools generate_c_source, no floating point
                 dspkit_proto.[ch]    message table, E2E Profile 2, receive checks
+                dspkit_gains.h       gains structs and enums (hil/controllers/gains.py)
                 dspkit_presets.[ch]  gains, nominal models, bridge settings
     src/        dspkit.h dspkit_node.c dspkit_units.c dspkit_control.c   the node
                 dspkit_ctrl.h ctrl_*.c                                   the controllers
@@ -29,7 +30,7 @@ from hil.config.files import config_dir
 from hil.config.preset import Preset, load_preset
 from protocol.catalogue import database
 
-from . import presets_c, proto_c
+from . import gains_c, presets_c, proto_c
 from .presets_c import NominalFactory
 
 README = """\
@@ -82,6 +83,7 @@ def kit_files(presets: Sequence[Preset], nominal: NominalFactory) -> dict[str, s
     files = _cantools_sources()
     files["generated/dspkit_proto.h"] = proto_c.header(specs)
     files["generated/dspkit_proto.c"] = proto_c.source(specs)
+    files["generated/dspkit_gains.h"] = gains_c.header(presets_c.gains_types())
     files["generated/dspkit_presets.h"] = presets_c.header()
     files["generated/dspkit_presets.c"] = presets_c.source(presets, nominal)
     files.update(_hand_written())

@@ -1,8 +1,9 @@
 """Generate the presets header of the kit (dspkit_presets.h / .c) from configs/presets.
 
 Each preset becomes one ``dspkit_preset_t``: its controllers' gains exactly as
-``hil.controllers.gains_from_dict`` validates them (with the Python controllers' derived
-constants computed here in float64, as their ``__init__`` computes them), its bridge
+``hil.controllers.gains_from_dict`` validates them, written by hil/dspkit/gains_c.py from
+the gains' declarations (the derived constants in float64, from the Python controller the
+gains build), its bridge
 settings, its nominal mass matrix and the Eq. 16 step reference at its own rate.
 
 The nominal model is injected (``nominal``: ``hil.run.factory.nominal_model``, called
@@ -28,17 +29,15 @@ from hil.config.scenarios import STEP_RAD, STEP_TIME_S
 from hil.controllers import (
     CONTROLLER_NAMES,
     REGISTRY,
+    Gains,
     HoldReference,
-    PaperSmcRbfGains,
-    PidGains,
-    SmcGains,
-    SmcRbfGains,
     StepReference,
     gains_from_dict,
     make_controller,
 )
 from hil.errors import ConfigError
 
+from . import gains_c
 from .cgen import banner, c_float32_lo, c_real, c_reals
 
 #: hil.run.factory.nominal_model: the DSP's own model (DspModel) -> NominalModel
@@ -47,11 +46,6 @@ NominalFactory = Callable[[Any], Any]
 #: hil.controllers' (tests/dspkit/test_dspkit_kit.py checks both lists).
 C_CONTROLLERS = {"pid": "DSPKIT_CTRL_PID", "smc": "DSPKIT_CTRL_SMC",
                  "smc_rbf_paper": "DSPKIT_CTRL_SMC_RBF_PAPER", "smc_rbf": "DSPKIT_CTRL_SMC_RBF"}
-#: Each one's gains struct (dspkit_ctrl.h), by the Python gains type.
-C_GAINS_TYPES = {"PidGains": "dspkit_pid_gains_t", "SmcGains": "dspkit_smc_gains_t",
-                 "PaperSmcRbfGains": "dspkit_smc_rbf_paper_gains_t",
-                 "SmcRbfGains": "dspkit_smc_rbf_gains_t"}
-RBF_MAX_NODES = 16  # dspkit_ctrl.h DSPKIT_RBF_MAX_NODES
 NEVER = 0xFFFFFFFF
 
 
@@ -132,89 +126,29 @@ def fit_nominal(mass: Any) -> NominalFit:
     return NominalFit(m11_a, m11_b, m11_c, m22)
 
 
-def _limit(pair: tuple[float, float] | None) -> tuple[float, float]:
-    return (math.inf, math.inf) if pair is None else pair
-
-
-def _pid_fields(g: PidGains, tracking: tuple[float, float]) -> list[str]:
-    return [
-        f".Kp = {c_reals(g.Kp)}", f".Ki = {c_reals(g.Ki)}", f".Kd = {c_reals(g.Kd)}",
-        f".derivative_tau_s = {c_real(g.derivative_tau_s)}",
-        f".tracking_time_s = {c_reals(tracking)}",
-        f".tau_max_nm = {c_reals(_limit(g.tau_max_nm))}",
-        f".integral_max_nm = {c_reals(_limit(g.integral_max_nm))}",
-        f".derivative = DSPKIT_DERIV_{g.derivative.upper()}",
-        f".anti_windup = DSPKIT_AW_{g.anti_windup.upper()}",
-    ]
-
-
-def _smc_fields(g: SmcGains) -> list[str]:
-    """The sliding-mode part's fields (dspkit_smc_gains_t)."""
-    return [
-        f".Lambda = {c_reals(g.Lambda)}", f".gamma = {c_reals(g.gamma)}",
-        f".nu = {c_reals(g.nu)}", f".phi = {c_reals(g.phi)}",
-        f".robust = {c_reals(g.beta_nm)}",  # SmcGains.beta_nm: |Eq. 13's beta|
-        f".tau_max_nm = {c_reals(_limit(g.tau_max_nm))}",
-        f".switching = DSPKIT_SW_{g.switching.upper()}",
-    ]
-
-
-def _centres(g: PaperSmcRbfGains | SmcRbfGains) -> str:
-    if len(g.centres) > RBF_MAX_NODES:
-        raise ConfigError(f"{g.KEY}.centres: the C kit takes at most {RBF_MAX_NODES} "
-                          f"nodes, got {len(g.centres)}")
-    return c_reals(g.centres)
-
-
-def _paper_fields(g: PaperSmcRbfGains) -> list[str]:
-    """dspkit_smc_rbf_paper_gains_t: PaperSmcRbfController.__init__'s constants."""
-    kappa = g.kappa if g.weight_bound != "none" else 0.0
-    wmax = math.inf if g.w_norm_max is None else g.w_norm_max
-    return [
-        f".smc = {_struct(_smc_fields(g), '            ')}",
-        f".centres = {_centres(g)}",
-        f".rbf_k = {c_real(-0.5 / (g.b * g.b))}",  # rbf_layer's k
-        f".inv_Gamma = {c_reals(1.0 / x for x in g.Gamma)}",
-        f".kappa = {c_real(kappa)}", f".w_norm_max = {c_real(wmax)}",
-        f".weight_bound = DSPKIT_WB_{g.weight_bound.upper()}",
-        f".n_nodes = {len(g.centres)}u",
-    ]
-
-
-def _smc_rbf_fields(g: SmcRbfGains, ctrl: Any) -> list[str]:
-    """dspkit_smc_rbf_gains_t, the derived constants read off the Python controller
-    (SmcRbfController.networks: gain = M_ii(0) k_i / T_a, k_exp, p_max), not recomputed."""
-    az, el = ctrl.networks
-    return [
-        f".smc = {_struct(_smc_fields(g), '            ')}",
-        f".centres = {_centres(g)}",
-        f".k_exp = {c_real(az.k_exp)}",
-        f".gain = {c_reals((az.gain, el.gain))}",
-        f".p_max_nm = {c_reals((az.p_max, el.p_max))}",
-        f".rate_filter_s = {c_real(g.rate_filter_s)}",
-        f".rate_scale_rad_s = {c_real(g.rate_scale_rad_s)}",
-        f".n_centres = {len(g.centres)}u",
-    ]
-
-
 def _fields(name: str, g: Any, model: Any, dt_s: float) -> list[str]:
-    """The C initializer's fields of controller ``name``'s gains, by their type."""
+    """The C initializer's fields of controller ``name``'s gains (gains_c, from the gains'
+    declarations; the derived members read off the Python controller they build)."""
     ctrl = make_controller(name, g, HoldReference(), model, dt_s)
-    if isinstance(g, PidGains):
-        return _pid_fields(g, ctrl.tracking_time_s)
-    if isinstance(g, PaperSmcRbfGains):
-        return _paper_fields(g)
-    if isinstance(g, SmcRbfGains):
-        return _smc_rbf_fields(g, ctrl)
-    if type(g) is SmcGains:
-        return _smc_fields(g)
-    raise ConfigError(f"controllers.{name}: the C kit has no gains struct for "
-                      f"{type(g).__name__}")
+    return gains_c.initializer(g, ctrl)
+
+
+def gains_types() -> list[type[Gains]]:
+    """The gains types of the controllers the kit has in C, in C_CONTROLLERS' order."""
+    out = []
+    for n in C_CONTROLLERS:
+        g = REGISTRY[n].gains
+        assert g is not None and g.C_STRUCT is not None, n  # a C port has a gains struct
+        out.append(g)
+    return out
 
 
 def gains_type(name: str) -> str:
-    """The C type of controller ``name``'s gains (the registry's gains type, mapped)."""
-    return C_GAINS_TYPES[REGISTRY[name].gains.__name__]
+    """The C type of controller ``name``'s gains (its gains' C_STRUCT)."""
+    g = REGISTRY[name].gains
+    if g is None or g.C_STRUCT is None:
+        raise ConfigError(f"controllers.{name}: the C kit has no gains struct for it")
+    return g.C_STRUCT.name
 
 
 def _los(pair: tuple[float, float]) -> str:
@@ -349,7 +283,7 @@ def check_controller(name: str, preset: Preset | None = None) -> None:
 
 
 __all__ = [
-    "C_CONTROLLERS", "C_GAINS_TYPES", "NEVER", "NominalFactory", "TickReference",
-    "check_controller", "fit_nominal", "gains_type", "header", "preset_entry",
+    "C_CONTROLLERS", "NEVER", "NominalFactory", "TickReference",
+    "check_controller", "fit_nominal", "gains_type", "gains_types", "header", "preset_entry",
     "reenable_after_ticks", "source", "status_every_ticks", "tick_reference", "ticks_at",
 ]

@@ -3,6 +3,8 @@
 Ranks, lowest first: a module may import only from a strictly lower rank (or from its own
 package). Packages of one rank are peers and never import each other.
 
+    paramspec                parameters declared once (type, bounds, unit, doc, C type):
+                             the validation, docs tables and C structs derive from it
     plant, protocol          physics, the wire (they import neither hil nor each other)
     hil.errors               the error types
     hil.controllers          the software controllers (pure: numpy + stdlib)
@@ -37,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 RANKS: dict[str, int] = {
+    "paramspec": -1,
     "plant": 0,
     "protocol": 0,
     "hil.errors": 1,
@@ -59,7 +62,7 @@ RANKS: dict[str, int] = {
     "hil.cli": 13,
     "hil.__main__": 14,
 }
-CHECKED = ("plant", "protocol", "hil")
+CHECKED = ("paramspec", "plant", "protocol", "hil")
 
 
 @dataclass(frozen=True)

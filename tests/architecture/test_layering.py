@@ -29,7 +29,7 @@ def test_every_hil_subpackage_has_a_rank() -> None:
 
 
 def test_no_module_over_500_lines() -> None:
-    assert not lines_over(ROOT, 500, ("plant", "protocol", "hil", "tools"))
+    assert not lines_over(ROOT, 500, ("paramspec", "plant", "protocol", "hil", "tools"))
 
 
 def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
@@ -73,7 +73,10 @@ def test_the_checker_catches_peers_private_names_and_plant_importing_hil(
 
 
 def test_ranks_put_plant_and_protocol_at_the_bottom_and_cli_at_the_top() -> None:
-    assert RANKS["plant"] == RANKS["protocol"] == min(RANKS.values())
+    # below them only paramspec, the declarations plant/params.py and hil/ both use
+    assert RANKS["paramspec"] == min(RANKS.values()) < RANKS["plant"]
+    assert RANKS["plant"] == RANKS["protocol"] == min(v for k, v in RANKS.items()
+                                                      if k != "paramspec")
     assert RANKS["hil.cli"] > max(v for k, v in RANKS.items() if k not in ("hil.cli",
                                                                            "hil.__main__"))
 

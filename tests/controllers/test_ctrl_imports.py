@@ -8,8 +8,9 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[2] / "hil" / "controllers"
+# paramspec: the parameters' declarations (standard library only, below every layer)
 ALLOWED = {"__future__", "abc", "collections", "dataclasses", "math", "types", "typing",
-           "numpy"}
+           "numpy", "paramspec"}
 PLUGIN_IMPORTS = {"plugins.py": {"importlib", "inspect", "functools"},
                   "registry.py": {"functools"}}
 

@@ -22,10 +22,9 @@
 #include <stdint.h>
 
 #include "dspkit_real.h"
-
-/* Largest number of RBF centres a preset may ask for (the generator checks); smc_rbf
- * adds its bias node to them. */
-#define DSPKIT_RBF_MAX_NODES 16u
+/* the gains structs (dspkit_*_gains_t), their enums (DSPKIT_SW_*, ...) and
+ * DSPKIT_RBF_MAX_NODES, generated from hil/controllers/gains.py's declarations */
+#include "dspkit_gains.h"
 
 /* One measurement pair in SI units, as the two plant frames of one tick carry it. */
 typedef struct {
@@ -72,64 +71,6 @@ typedef enum {
     DSPKIT_CTRL_SMC_RBF = 3,
     DSPKIT_N_CONTROLLERS = 4
 } dspkit_ctrl_kind_t;
-
-enum { DSPKIT_DERIV_GYRO = 0, DSPKIT_DERIV_FILTERED = 1 };
-enum { DSPKIT_AW_CONDITIONAL = 0, DSPKIT_AW_BACK_CALCULATION = 1, DSPKIT_AW_NONE = 2 };
-enum { DSPKIT_SW_SGN = 0, DSPKIT_SW_SAT = 1, DSPKIT_SW_TANH = 2 };
-enum { DSPKIT_WB_NONE = 0, DSPKIT_WB_SIGMA = 1, DSPKIT_WB_E = 2 };
-
-/* hil.controllers.gains.PidGains; tau_max_nm = INFINITY for no limit. */
-typedef struct {
-    dspkit_real_t Kp[2];
-    dspkit_real_t Ki[2];
-    dspkit_real_t Kd[2];
-    dspkit_real_t derivative_tau_s;
-    dspkit_real_t tracking_time_s[2]; /* resolved default (Astrom), INFINITY without integrator */
-    dspkit_real_t tau_max_nm[2];
-    dspkit_real_t integral_max_nm[2]; /* the integral's clamp, INFINITY: none */
-    uint8_t derivative;         /* DSPKIT_DERIV_* */
-    uint8_t anti_windup;        /* DSPKIT_AW_* */
-} dspkit_pid_gains_t;
-
-/* hil.controllers.gains.SmcGains: the sliding-mode part every SMC shares (smc.py), with
- * the Python controller's derived constant robust = eps_N + tau_dN. */
-typedef struct {
-    dspkit_real_t Lambda[2];
-    dspkit_real_t gamma[2];
-    dspkit_real_t nu[2];
-    dspkit_real_t phi[2];
-    dspkit_real_t robust[2];
-    dspkit_real_t tau_max_nm[2]; /* INFINITY: no limit */
-    uint8_t switching;          /* DSPKIT_SW_* */
-} dspkit_smc_gains_t;
-
-/* hil.controllers.gains.PaperSmcRbfGains (smc_rbf_paper.py), with the Python controller's
- * derived constants (inv_Gamma = 1/Gamma, rbf_k = -0.5/b^2) computed by the generator in
- * float64, as PaperSmcRbfController.__init__ and rbf_layer compute them. */
-typedef struct {
-    dspkit_smc_gains_t smc;
-    dspkit_real_t centres[DSPKIT_RBF_MAX_NODES];
-    dspkit_real_t rbf_k;
-    dspkit_real_t inv_Gamma[2];
-    dspkit_real_t kappa;        /* 0 when weight_bound is none */
-    dspkit_real_t w_norm_max;   /* INFINITY: no clip */
-    uint8_t weight_bound;       /* DSPKIT_WB_* */
-    uint8_t n_nodes;
-} dspkit_smc_rbf_paper_gains_t;
-
-/* hil.controllers.gains.SmcRbfGains (smc_rbf.py), with SmcRbfController's derived constants
- * (its AxisNetwork's gain = M_ii(0) k_i / T_a, k_exp = -0.5/width^2, p_max) taken by the
- * generator from the Python controller itself, in float64. */
-typedef struct {
-    dspkit_smc_gains_t smc;
-    dspkit_real_t centres[DSPKIT_RBF_MAX_NODES]; /* on the scaled input x, in (-1, 1) */
-    dspkit_real_t k_exp;
-    dspkit_real_t gain[2];      /* N*m*s/rad per s: dP/dt = gain * s */
-    dspkit_real_t p_max_nm[2];  /* projection bound of every weight and of P */
-    dspkit_real_t rate_filter_s; /* T_v of the relative-rate estimate */
-    dspkit_real_t rate_scale_rad_s; /* v0 of x = v / (|v| + v0) */
-    uint8_t n_centres;          /* the Gaussian nodes; node 0 is the bias */
-} dspkit_smc_rbf_gains_t;
 
 typedef struct {
     uint8_t kind;               /* dspkit_ctrl_kind_t */
