@@ -87,6 +87,10 @@ def _scalar(key: str, v: Any, s: Spec) -> Any:
         if not isinstance(v, str) or v not in s.choices:
             raise _fail(key, f"one of {', '.join(s.choices)}", v)
         return v
+    if s.kind == "mapping":
+        if not isinstance(v, dict) or not all(isinstance(k, str) for k in v):
+            raise _fail(key, f"a mapping of {s.hint}" if s.hint else "a mapping", v)
+        return dict(v)
     if not isinstance(v, str):
         raise _fail(key, "a text", v)
     return v

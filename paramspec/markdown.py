@@ -41,6 +41,8 @@ def allowed_text(s: Spec) -> str:
         text = " \\| ".join(s.choices)
     elif s.kind == "flag":
         text = "true \\| false"
+    elif s.kind == "mapping":
+        return f"a mapping of {s.hint}" if s.hint else "a mapping"
     else:
         text = s.bound_text() or ("a number" if s.kind == "number" else s.kind)
     if s.hint:

@@ -27,8 +27,9 @@ from typing import Any
 
 __all__ = ["KINDS", "SHAPES", "Spec", "param", "spec_of", "specs"]
 
-#: what a value is: a float, an int, a bool, one of ``choices``, free text
-KINDS = ("number", "integer", "flag", "choice", "text")
+#: what a value is: a float, an int, a bool, one of ``choices``, free text, a mapping with
+#: names as keys (passed on verbatim: python-can's keyword arguments)
+KINDS = ("number", "integer", "flag", "choice", "text", "mapping")
 #: scalar; pair = per axis (az, el), a scalar broadcast to both; list = a tuple of any length
 SHAPES = ("scalar", "pair", "list")
 #: non-finite numbers: refused with "must be finite"; refused by the bound's phrase
@@ -51,7 +52,8 @@ class Spec:
     optional : None is a value (``none_doc`` says what it means).
     choices : the values of a ``choice``.
     min_len : least length of a ``list``.
-    hint : said in parentheses after the bound in a message ("0 = ideal").
+    hint : said in parentheses after the bound in a message ("0 = ideal"); for a
+        ``mapping``, what it maps ("can.Bus keyword arguments").
     c_type : the member's C type in the kit's structs ("real" = dspkit_real_t,
         "uint8_t", ...), None when the kit has no such member.
     c_enum : for a ``choice``: the C enum prefix (``DSPKIT_SW`` gives DSPKIT_SW_SAT = index).
@@ -116,13 +118,15 @@ def _num(x: float) -> str:
     return "pi" if x == math.pi else "-pi" if x == -math.pi else f"{x:g}"
 
 
-def param(default: Any = dataclasses.MISSING, **spec: Any) -> Any:
-    """A dataclass field declared by a :class:`Spec` (keywords), with its default (none:
-    required). A list default is kept as a tuple (frozen)."""
+def param(default: Any = dataclasses.MISSING, *, default_factory: Any = dataclasses.MISSING,
+          **spec: Any) -> Any:
+    """A dataclass field declared by a :class:`Spec` (keywords), with its default or
+    ``default_factory`` (neither: required). A list default is kept as a tuple (frozen)."""
     s = Spec(**spec)
     if isinstance(default, list):
         default = tuple(default)
-    return dataclasses.field(default=default, metadata={"spec": s})
+    return dataclasses.field(default=default, default_factory=default_factory,
+                             metadata={"spec": s})
 
 
 def spec_of(f: dataclasses.Field[Any]) -> Spec | None:

@@ -1,8 +1,11 @@
 """Typed, validated plant parameters and the two presets, ``PAPER`` and ``BENCH``.
 
-Every dataclass is frozen and validates itself in ``__post_init__``; a bad value raises
-:class:`ParamError` (a ``ValueError``) whose message starts with the key, says what was expected
-and what was got: ``"gear_ratio must be > 0, got -3"``. :func:`params_from_dict` builds a
+Every dataclass is frozen and validates itself in ``__post_init__``: each field is one
+``paramspec.param`` declaration (bounds, unit, doc: the one dialect of the project's
+parameters, from which docs/parameters.md's plant table is generated too), then the rules
+between fields. A bad value raises :class:`ParamError` (a ``ValueError``) whose message
+starts with the key, says what was expected and what was got:
+``"gear_ratio must be > 0 and finite, got -3"``. :func:`params_from_dict` builds a
 :class:`PlantParams` from nested dicts (YAML) and prefixes the dotted path, giving
 ``"actuator.az.gear_ratio must be > 0, got -3"``; unknown keys are rejected by dotted path.
 
@@ -17,65 +20,58 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
+from paramspec import SpecError, nested_class, param, validate
+
 INF = math.inf
 
 
-class ParamError(ValueError):
+class ParamError(SpecError):
     """A parameter failed validation. ``key`` is the (dotted) key, ``problem`` the rest."""
 
-    def __init__(self, key: str, problem: str) -> None:
-        super().__init__(f"{key} {problem}")
-        self.key = key
-        self.problem = problem
+
+def _pos(unit: str, doc: str, default: Any = dataclasses.MISSING, inf: str = "bound") -> Any:
+    """A number > 0 (finite unless ``inf="allow"``)."""
+    return param(default, low=0.0, low_strict=True, inf=inf, unit=unit, doc=doc)
 
 
-def _num(key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParamError(key, f"must be a number, got {value!r}")
-    if math.isnan(value):
-        raise ParamError(key, "must be a number, got nan")
-    return float(value)
+def _nonneg(unit: str, doc: str, default: Any = 0.0) -> Any:
+    """A finite number >= 0."""
+    return param(default, low=0.0, inf="bound", unit=unit, doc=doc)
 
 
-def _pos(key: str, value: float, allow_inf: bool = False) -> None:
-    if not value > 0 or (value == INF and not allow_inf):
-        raise ParamError(key, f"must be > 0{' (inf allowed)' if allow_inf else ' and finite'}, "
-                              f"got {value:g}")
+def _efficiency(doc: str) -> Any:
+    return param(1.0, low=0.0, low_strict=True, high=1.0, inf="bound", doc=doc)
 
 
-def _nonneg(key: str, value: float, allow_inf: bool = False) -> None:
-    if not value >= 0 or (value == INF and not allow_inf):
-        raise ParamError(key, f"must be >= 0{'' if allow_inf else ' and finite'}, got {value:g}")
+def _flag(doc: str) -> Any:
+    return param(False, kind="flag", doc=doc)
 
 
-def _finite(key: str, value: float) -> None:
-    if not math.isfinite(value):
-        raise ParamError(key, f"must be finite, got {value:g}")
+class _Checked:
+    """Validates the declared fields (paramspec), then :meth:`_check`, the rules between
+    fields; a bad value raises :class:`ParamError` naming the field."""
 
+    def __post_init__(self) -> None:
+        try:
+            validate(self)
+        except SpecError as e:
+            raise ParamError(e.key, e.problem) from None
+        self._check()
 
-def _coerce_floats(obj: Any) -> None:
-    """Turn int fields annotated ``float`` into floats (frozen-safe) and reject non-numbers."""
-    for f in dataclasses.fields(obj):
-        if f.type in ("float", float):
-            object.__setattr__(obj, f.name, _num(f.name, getattr(obj, f.name)))
+    def _check(self) -> None:
+        """Rules between fields; none by default."""
 
 
 @dataclass(frozen=True)
-class BodyParams:
+class BodyParams(_Checked):
     """Eq. 1 bodies: turret = disc (m1, radius R1), gun = uniform rod (m2, length R2) pivoted
     at the turret edge, so the gun's centre of mass is at ``l_cm_m = R2/2``."""
 
-    m1_kg: float
-    m2_kg: float
-    r1_m: float
-    r2_m: float
-    g_m_s2: float = 9.80
-
-    def __post_init__(self) -> None:
-        _coerce_floats(self)
-        for k in ("m1_kg", "m2_kg", "r1_m", "r2_m"):
-            _pos(k, getattr(self, k))
-        _nonneg("g_m_s2", self.g_m_s2)
+    m1_kg: float = _pos("kg", "turret mass m1 (Eq. 1's disc)")
+    m2_kg: float = _pos("kg", "gun mass m2 (Eq. 1's rod)")
+    r1_m: float = _pos("m", "turret radius R1")
+    r2_m: float = _pos("m", "gun length R2")
+    g_m_s2: float = _nonneg("m/s²", "gravity (0 turns it off)", 9.80)
 
     @property
     def l_cm_m(self) -> float:
@@ -84,26 +80,22 @@ class BodyParams:
 
 
 @dataclass(frozen=True)
-class AxisFrictionParams:
+class AxisFrictionParams(_Checked):
     """Smooth Stribeck friction on the relative joint rate v:
     F = viscous·v + [coulomb + (static − coulomb)·exp(−(v/stribeck)²)]·tanh(v/smoothing).
     tanh replaces sgn so that fixed-step RK4 does not chatter at v = 0."""
 
-    viscous_nm_s_rad: float = 0.0
-    coulomb_nm: float = 0.0
-    static_nm: float = 0.0
-    stribeck_rad_s: float = 0.01
-    smoothing_rad_s: float = 1e-3
+    viscous_nm_s_rad: float = _nonneg("N·m·s/rad", "viscous friction")
+    coulomb_nm: float = _nonneg("N·m", "Coulomb friction")
+    static_nm: float = _nonneg("N·m", "static friction (>= coulomb_nm)")
+    stribeck_rad_s: float = _pos("rad/s", "Stribeck velocity (inf: the static level at "
+                                 "every speed)", 0.01, inf="allow")
+    smoothing_rad_s: float = _pos("rad/s", "the tanh that stands for sgn at v = 0", 1e-3)
 
-    def __post_init__(self) -> None:
-        _coerce_floats(self)
-        for k in ("viscous_nm_s_rad", "coulomb_nm", "static_nm"):
-            _nonneg(k, getattr(self, k))
+    def _check(self) -> None:
         if self.static_nm < self.coulomb_nm:
             raise ParamError("static_nm", f"must be >= coulomb_nm ({self.coulomb_nm:g}), "
                                           f"got {self.static_nm:g}")
-        _pos("stribeck_rad_s", self.stribeck_rad_s, allow_inf=True)
-        _pos("smoothing_rad_s", self.smoothing_rad_s)
 
 
 @dataclass(frozen=True)
@@ -113,44 +105,30 @@ class FrictionParams:
 
 
 @dataclass(frozen=True)
-class BacklashParams:
+class BacklashParams(_Checked):
     """Azimuth gear backlash as a dead zone on the joint-referred shaft twist Δ = θm − q1:
     τ = k·(Δ − α·sgn Δ) + c·(θ̇m − q̇1) for |Δ| > α, else 0 (α = ``half_gap_rad``)."""
 
-    enabled: bool = False
-    half_gap_rad: float = 0.0
-    stiffness_nm_rad: float = 1.0
-    damping_nm_s_rad: float = 0.0
-
-    def __post_init__(self) -> None:
-        _coerce_floats(self)
-        if not isinstance(self.enabled, bool):
-            raise ParamError("enabled", f"must be true or false, got {self.enabled!r}")
-        _nonneg("half_gap_rad", self.half_gap_rad)
-        _pos("stiffness_nm_rad", self.stiffness_nm_rad)
-        _nonneg("damping_nm_s_rad", self.damping_nm_s_rad)
+    enabled: bool = _flag("backlash on (needs rotor_inertia_kg_m2 > 0)")
+    half_gap_rad: float = _nonneg("rad", "backlash half gap α")
+    stiffness_nm_rad: float = _pos("N·m/rad", "shaft stiffness k", 1.0)
+    damping_nm_s_rad: float = _nonneg("N·m·s/rad", "shaft damping c")
 
 
 @dataclass(frozen=True)
-class AzimuthActuatorParams:
+class AzimuthActuatorParams(_Checked):
     """Servo motor + reducer. Joint torque = gear_ratio·efficiency·motor torque; the rotor
     inertia appears at the joint as gear_ratio²·rotor_inertia (lossless)."""
 
-    gear_ratio: float = 1.0
-    efficiency: float = 1.0
-    rotor_inertia_kg_m2: float = 0.0
-    motor_torque_max_nm: float = INF
-    lag_s: float = 0.0
+    gear_ratio: float = _pos("", "reducer ratio N (1 = direct drive)", 1.0)
+    efficiency: float = _efficiency("reducer efficiency")
+    rotor_inertia_kg_m2: float = _nonneg("kg·m²", "motor rotor inertia (at the joint: N²·J)")
+    motor_torque_max_nm: float = _pos("N·m", "motor torque limit (inf: unlimited)", INF,
+                                      inf="allow")
+    lag_s: float = _nonneg("s", "current-loop lag")
     backlash: BacklashParams = field(default_factory=BacklashParams)
 
-    def __post_init__(self) -> None:
-        _coerce_floats(self)
-        _pos("gear_ratio", self.gear_ratio)
-        if not 0 < self.efficiency <= 1:
-            raise ParamError("efficiency", f"must be in (0, 1], got {self.efficiency:g}")
-        _nonneg("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2)
-        _pos("motor_torque_max_nm", self.motor_torque_max_nm, allow_inf=True)
-        _nonneg("lag_s", self.lag_s)
+    def _check(self) -> None:
         if self.backlash.enabled and self.rotor_inertia_kg_m2 <= 0:
             raise ParamError("rotor_inertia_kg_m2", "must be > 0 when backlash.enabled (the "
                                                     f"motor side needs a mass), got "
@@ -166,49 +144,33 @@ class AzimuthActuatorParams:
 
 
 @dataclass(frozen=True)
-class LinkageParams:
+class LinkageParams(_Checked):
     """Cylinder linkage: attachment points at distances a (on the gun) and b (on the turret)
     from the trunnion, angle φ = φ0 + q2 between them at the trunnion. Cylinder length
     L = √(a² + b² − 2ab·cos φ), torque arm r = a·b·sin φ / L (= dL/dq2)."""
 
-    a_m: float
-    b_m: float
-    phi0_rad: float
-
-    def __post_init__(self) -> None:
-        _coerce_floats(self)
-        _pos("a_m", self.a_m)
-        _pos("b_m", self.b_m)
-        if not 0 < self.phi0_rad < math.pi:
-            raise ParamError("phi0_rad", f"must be in (0, pi), got {self.phi0_rad:g}")
+    a_m: float = _pos("m", "cylinder's point on the gun, from the trunnion")
+    b_m: float = _pos("m", "cylinder's point on the turret, from the trunnion")
+    phi0_rad: float = param(low=0.0, low_strict=True, high=math.pi, high_strict=True,
+                            unit="rad", doc="angle φ0 between them at q2 = 0")
 
 
 @dataclass(frozen=True)
-class ElevationActuatorParams:
+class ElevationActuatorParams(_Checked):
     """Electric cylinder: servo motor driving a ball screw of ``lead_m`` per revolution.
     Cylinder force F = 2π·screw_efficiency·T_motor / lead; joint torque = F·r(q2).
     ``linkage=None`` means an ideal joint-torque source (the PAPER preset): joint torque =
     screw_efficiency·T_motor, reflected inertia = rotor inertia; lead_m and force_max_n are
     then not used."""
 
-    lead_m: float = 0.01
-    screw_efficiency: float = 1.0
-    rotor_inertia_kg_m2: float = 0.0
-    motor_torque_max_nm: float = INF
-    force_max_n: float = INF
-    lag_s: float = 0.0
+    lead_m: float = _pos("m", "ball-screw lead per revolution", 0.01)
+    screw_efficiency: float = _efficiency("screw efficiency")
+    rotor_inertia_kg_m2: float = _nonneg("kg·m²", "motor rotor and screw inertia")
+    motor_torque_max_nm: float = _pos("N·m", "motor torque limit (inf: unlimited)", INF,
+                                      inf="allow")
+    force_max_n: float = _pos("N", "cylinder force rating (inf: unlimited)", INF, inf="allow")
+    lag_s: float = _nonneg("s", "current-loop lag")
     linkage: LinkageParams | None = None
-
-    def __post_init__(self) -> None:
-        _coerce_floats(self)
-        _pos("lead_m", self.lead_m)
-        if not 0 < self.screw_efficiency <= 1:
-            raise ParamError("screw_efficiency",
-                             f"must be in (0, 1], got {self.screw_efficiency:g}")
-        _nonneg("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2)
-        _pos("motor_torque_max_nm", self.motor_torque_max_nm, allow_inf=True)
-        _pos("force_max_n", self.force_max_n, allow_inf=True)
-        _nonneg("lag_s", self.lag_s)
 
 
 @dataclass(frozen=True)
@@ -221,7 +183,7 @@ EQUILIBRATOR_KINDS = ("spring", "mass")
 
 
 @dataclass(frozen=True)
-class EquilibratorParams:
+class EquilibratorParams(_Checked):
     """Gravity compensation of the gun, leaving a residual unbalance fraction ``unbalance``.
 
     - ``spring``: a spring/gas equilibrator between turret and gun. It knows the relative
@@ -230,53 +192,39 @@ class EquilibratorParams:
       cos(q2 + θ), i.e. the gun's effective centre-of-mass offset becomes u·l_cm.
     """
 
-    enabled: bool = False
-    unbalance: float = 0.05
-    kind: str = "spring"
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            raise ParamError("enabled", f"must be true or false, got {self.enabled!r}")
-        object.__setattr__(self, "unbalance", _num("unbalance", self.unbalance))
-        if not 0 <= self.unbalance <= 1:
-            raise ParamError("unbalance", f"must be in [0, 1], got {self.unbalance:g}")
-        if self.kind not in EQUILIBRATOR_KINDS:
-            raise ParamError("kind", f"must be one of {EQUILIBRATOR_KINDS}, got {self.kind!r}")
+    enabled: bool = _flag("equilibrator on")
+    unbalance: float = param(0.05, low=0.0, high=1.0, inf="bound",
+                             doc="residual unbalance fraction u")
+    kind: str = param("spring", kind="choice", choices=EQUILIBRATOR_KINDS,
+                      doc="spring (relative angle only) or counter-mass")
 
 
 @dataclass(frozen=True)
-class TravelParams:
+class TravelParams(_Checked):
     """Elevation hard end stops on the relative angle q2 (±inf: none). At a stop the
     position is clamped, the outward velocity killed and a hit counted."""
 
-    el_min_rad: float = math.radians(-9.0)  # Leopard 2 public spec (PAPER-NOTES)
-    el_max_rad: float = math.radians(20.0)  # Leopard 2 public spec (PAPER-NOTES)
+    # Leopard 2 public spec (PAPER-NOTES)
+    el_min_rad: float = param(math.radians(-9.0), inf="allow", unit="rad",
+                              doc="lower end stop (-inf: none)")
+    el_max_rad: float = param(math.radians(20.0), inf="allow", unit="rad",
+                              doc="upper end stop (inf: none), > el_min_rad")
 
-    def __post_init__(self) -> None:
-        _coerce_floats(self)
+    def _check(self) -> None:
         if not self.el_min_rad < self.el_max_rad:
             raise ParamError("el_max_rad", f"must be > el_min_rad ({self.el_min_rad:g}), "
                                            f"got {self.el_max_rad:g}")
 
 
 @dataclass(frozen=True)
-class SensorAxisParams:
+class SensorAxisParams(_Checked):
     """Encoder on the relative angle (``encoder_bits`` per revolution, 0 = ideal) and a gyro
     on the inertial rate (white noise std per sample, constant bias)."""
 
-    encoder_bits: int = 0
-    gyro_noise_std_rad_s: float = 0.0
-    gyro_bias_rad_s: float = 0.0
-
-    def __post_init__(self) -> None:
-        b = self.encoder_bits
-        if isinstance(b, bool) or not isinstance(b, int) or not 0 <= b <= 48:
-            raise ParamError("encoder_bits", f"must be an integer in 0..48 (0 = ideal), got {b!r}")
-        object.__setattr__(self, "gyro_noise_std_rad_s",
-                           _num("gyro_noise_std_rad_s", self.gyro_noise_std_rad_s))
-        object.__setattr__(self, "gyro_bias_rad_s", _num("gyro_bias_rad_s", self.gyro_bias_rad_s))
-        _nonneg("gyro_noise_std_rad_s", self.gyro_noise_std_rad_s)
-        _finite("gyro_bias_rad_s", self.gyro_bias_rad_s)
+    encoder_bits: int = param(0, kind="integer", low=0, high=48, hint="0 = ideal",
+                              unit="bit/rev", doc="encoder resolution")
+    gyro_noise_std_rad_s: float = _nonneg("rad/s", "gyro white noise, std per sample")
+    gyro_bias_rad_s: float = param(0.0, unit="rad/s", doc="gyro bias, constant")
 
     @property
     def encoder_lsb_rad(self) -> float:
@@ -285,27 +233,18 @@ class SensorAxisParams:
 
 
 @dataclass(frozen=True)
-class SensorParams:
+class SensorParams(_Checked):
     az: SensorAxisParams = field(default_factory=SensorAxisParams)
     el: SensorAxisParams = field(default_factory=SensorAxisParams)
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
-            raise ParamError("seed", f"must be an integer, got {self.seed!r}")
+    seed: int = param(0, kind="integer", doc="seed of the gyro noise")
 
 
 @dataclass(frozen=True)
-class DisturbanceParams:
+class DisturbanceParams(_Checked):
     """Constant τd of Eq. 1 per axis, N·m (on the left-hand side, as printed)."""
 
-    tau_az_nm: float = 0.0
-    tau_el_nm: float = 0.0
-
-    def __post_init__(self) -> None:
-        _coerce_floats(self)
-        _finite("tau_az_nm", self.tau_az_nm)
-        _finite("tau_el_nm", self.tau_el_nm)
+    tau_az_nm: float = param(0.0, unit="N·m", doc="constant τd, azimuth")
+    tau_el_nm: float = param(0.0, unit="N·m", doc="constant τd, elevation")
 
 
 @dataclass(frozen=True)
@@ -394,15 +333,6 @@ BENCH = PlantParams(
 # From nested dicts (YAML)
 
 
-def _field_class(cls: type, name: str) -> type | None:
-    """The dataclass type of field ``name`` of ``cls`` (unwrapping ``X | None``), else None."""
-    hint = typing.get_type_hints(cls)[name]
-    for cand in (hint, *typing.get_args(hint)):
-        if dataclasses.is_dataclass(cand):
-            return cand  # type: ignore[return-value]
-    return None
-
-
 def _optional(cls: type, name: str) -> bool:
     """Field ``name`` of ``cls`` may be None (``X | None``)."""
     return type(None) in typing.get_args(typing.get_type_hints(cls)[name])
@@ -417,7 +347,7 @@ def _build(cls: type, base: Any, d: Any, path: str) -> Any:
         dotted = f"{path}.{key}" if path else str(key)
         if key not in names:
             raise ParamError(dotted, f"is not a known key (expected one of {', '.join(names)})")
-        sub = _field_class(cls, key)
+        sub = nested_class(cls, key)
         if sub is None:
             changes[key] = value
         elif isinstance(value, dict):
@@ -432,7 +362,7 @@ def _build(cls: type, base: Any, d: Any, path: str) -> Any:
         if base is None:
             return cls(**changes)
         return dataclasses.replace(base, **changes)
-    except ParamError as e:
+    except SpecError as e:
         key = e.key if e.key.startswith(path + ".") or not path else f"{path}.{e.key}"
         raise ParamError(key, e.problem) from None
     except TypeError as e:  # a required field missing when building from None

@@ -2,12 +2,13 @@
 
 A profile names the python-can ``interface`` and ``channel``, optional ``options`` passed
 verbatim to ``can.Bus`` and the ``bitrate`` of the physical link (used for bus-load
-figures; SocketCAN takes it from ``ip link``). ``hil.bus.open_bus`` opens one.
+figures; SocketCAN takes it from ``ip link``). ``hil.bus.open_bus`` opens one. Each key
+is one paramspec declaration (its check, its row in docs/parameters.md).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -15,30 +16,40 @@ import can
 
 from hil.config.files import check_keys, load_yaml, resolve
 from hil.errors import ConfigError
+from paramspec import param, spec_of, validate
 
-PROFILE_KEYS = {
-    "interface", "channel", "bitrate", "options", "host_dsp", "echoes_own", "description"
-}
 HOST_DSP = ("inline", "process")
 
 
 @dataclass(frozen=True)
 class BusProfile:
     name: str
-    interface: str
-    channel: str
-    bitrate: int = 1_000_000
-    options: dict[str, Any] = field(default_factory=dict)
+    interface: str = param(kind="text", doc="python-can interface name (can.Bus's "
+                           "interface=)")
+    channel: str = param(kind="text", doc="python-can channel (a number is read as text)")
+    bitrate: int = param(1_000_000, kind="integer", low=0, low_strict=True, unit="bit/s",
+                         doc="bitrate of the physical link (bus-load figures)")
+    options: dict[str, Any] = param(default_factory=dict, kind="mapping",
+                                    hint="can.Bus keyword arguments",
+                                    doc="passed verbatim to can.Bus")
     path: Path | None = None
-    # how `hil loop` hosts the software DSP on this bus: in the plant's own thread
-    # (in-process buses) or as a `hil dsp` child process (buses that cross processes)
-    host_dsp: str = "process"
-    # the interface hands a node its own frames back (python-can's udp_multicast does:
-    # it has no receive_own_messages=False); they are dropped before the codec sees them
-    echoes_own: bool = False
+    host_dsp: str = param("process", kind="choice", choices=HOST_DSP,
+                          doc="how hil loop hosts the software DSP: in the plant's thread "
+                              "(in-process buses) or as a hil dsp child process")
+    echoes_own: bool = param(False, kind="flag",
+                             doc="the interface hands a node its own frames back "
+                                 "(udp_multicast); they are dropped before the codec")
+    description: str = param("", kind="text", doc="free text")
+
+    def __post_init__(self) -> None:
+        validate(self)
 
     def describe(self) -> str:
         return f"{self.name} ({self.interface}:{self.channel})"
+
+
+#: the YAML keys: the declared fields
+PROFILE_KEYS = {f.name for f in fields(BusProfile) if spec_of(f) is not None}
 
 
 def load_bus_profile(name_or_path: str) -> BusProfile:
@@ -55,27 +66,10 @@ def load_bus_profile(name_or_path: str) -> BusProfile:
             f"{path}: interface {interface!r} is not a python-can interface "
             f"(known: {', '.join(sorted(can.VALID_INTERFACES))})"
         )
-    bitrate = data.get("bitrate", 1_000_000)
-    if isinstance(bitrate, bool) or not isinstance(bitrate, int) or bitrate <= 0:
-        raise ConfigError(f"{path}: bitrate must be a positive integer in bit/s, got {bitrate!r}")
-    options = data.get("options") or {}
-    if not isinstance(options, dict) or not all(isinstance(k, str) for k in options):
-        raise ConfigError(f"{path}: options must be a mapping of can.Bus keyword arguments")
-    host_dsp = data.get("host_dsp", "process")
-    if host_dsp not in HOST_DSP:
-        raise ConfigError(
-            f"{path}: host_dsp must be one of {', '.join(HOST_DSP)}, got {host_dsp!r}"
-        )
-    echoes_own = data.get("echoes_own", False)
-    if not isinstance(echoes_own, bool):
-        raise ConfigError(f"{path}: echoes_own must be true or false, got {echoes_own!r}")
-    return BusProfile(
-        name=path.stem,
-        interface=interface,
-        channel=str(data["channel"]),
-        bitrate=bitrate,
-        options=dict(options),
-        path=path,
-        host_dsp=host_dsp,
-        echoes_own=echoes_own,
-    )
+    values = {**data, "interface": interface, "channel": str(data["channel"])}
+    if values.get("options") is None:
+        values.pop("options", None)
+    try:
+        return BusProfile(name=path.stem, path=path, **values)
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None

@@ -36,43 +36,38 @@ from hil.config.mismatch import (
 )
 from hil.config.model import model_from_section
 from hil.config.plausibility import check_plant
-from hil.controllers import checks
 from hil.controllers import registry as controller_registry
 from hil.controllers.model import DspModel
 from hil.errors import ConfigError
+from paramspec import number, param, validate
 from plant.params import PlantParams
 
 
 @dataclass(frozen=True)
 class BridgeSettings:
-    """Safety and timing settings of the plant side of the bridge.
+    """Safety and timing settings of the plant side of the bridge, each one paramspec
+    declaration (its check, its row in docs/parameters.md)."""
 
-    Attributes
-    ----------
-    watchdog_ms : no valid command for this long puts the plant in safe state.
-    max_bad_frames_in_row : this many rejected frames in a row trip the watchdog.
-    lockstep_timeout_ms : in lock-step mode, waiting longer than this for the command
-        answering the current tick is a fault.
-    status_period_ms : period of the status/heartbeat frames (protocol cycle time).
-    max_delta_counter : largest alive-counter jump accepted on the commands (E2E
-        Profile 2's MaxDeltaCounter): 3 accepts up to two lost frames in between.
-    """
-
-    watchdog_ms: float = 5.0
-    max_bad_frames_in_row: int = 10
-    lockstep_timeout_ms: float = 2000.0
-    status_period_ms: float = 50.0
-    max_delta_counter: int = 3
+    watchdog_ms: float = param(5.0, low=0.0, low_strict=True, unit="ms",
+                               doc="no valid command for this long puts the plant in safe "
+                                   "state")
+    max_bad_frames_in_row: int = param(10, kind="integer", low=1,
+                                       doc="this many rejected frames in a row trip the "
+                                           "watchdog")
+    lockstep_timeout_ms: float = param(2000.0, low=0.0, low_strict=True, unit="ms",
+                                       doc="in lock-step mode, waiting longer than this for "
+                                           "the command answering the current tick is a "
+                                           "fault")
+    status_period_ms: float = param(50.0, low=0.0, low_strict=True, unit="ms",
+                                    doc="period of the status/heartbeat frames (protocol "
+                                        "cycle time)")
+    max_delta_counter: int = param(3, kind="integer", low=1, high=14,
+                                   doc="largest alive-counter jump accepted on the commands "
+                                       "(E2E Profile 2's MaxDeltaCounter: 3 accepts two "
+                                       "lost frames in between)")
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            checks.number(f"bridge.{f.name}", getattr(self, f.name), low=0.0)
-        for name in ("max_bad_frames_in_row", "max_delta_counter"):
-            checks.integer(f"bridge.{name}", getattr(self, name))
-        if self.max_delta_counter > 14:
-            raise ValueError(
-                f"bridge.max_delta_counter must be <= 14, got {self.max_delta_counter}"
-            )
+        validate(self, "bridge")
 
     # the YAML keys are in milliseconds (what a bench engineer writes); the loop works in
     # seconds, converted here and nowhere else
@@ -185,7 +180,7 @@ def load_preset(name_or_path: str, allow_implausible: bool = False) -> Preset:
         raise ConfigError(f"{path}: {exc}") from None
 
     try:
-        rate_hz = checks.number("rate_hz", data.get("rate_hz", 1000.0), low=0.0)
+        rate_hz = number("rate_hz", data.get("rate_hz", 1000.0), low=0.0)
     except ValueError as exc:
         raise ConfigError(f"{path}: {exc}") from None
     lo, hi = RATE_HZ_RANGE

@@ -6,7 +6,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-ALLOWED = {"numpy", "scipy", "plant", "__future__"}
+# paramspec: the parameters' declarations (standard library only, below plant)
+ALLOWED = {"numpy", "scipy", "plant", "paramspec", "__future__"}
 ROOT = Path(__file__).resolve().parents[2] / "plant"
 
 

@@ -41,7 +41,7 @@ import hashlib
 import itertools
 import math
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -52,18 +52,50 @@ from hil.config.files import check_keys, load_yaml, require_file
 from hil.engine import ENGINES
 from hil.errors import ConfigError, HilError
 from hil.run import factory
+from paramspec import param, validate
 
 from .cases import FACTORS, Case, case_from_factors, check_factor, load_case_preset
 
 __all__ = ["DISTRIBUTIONS", "MAX_CASES", "Sample", "SweepSpec", "load_spec"]
 
-SPEC_KEYS = {"sweep", "description", "chunk_size", "engine", "fixed", "grid", "sample"}
-SAMPLE_KEYS = {"n", "seed", "factors"}
 MAX_CASES = 5_000_000  # docs/sweep.md: about 540 B and 80 us per case to expand (measured)
 #: what the message of a spec without factors says it needs
 NEEDS = ("a sweep spec needs grid:, sample: or fixed: with at least one factor; "
          "configs/sweeps/smoke.yaml is one")
 DEFAULT_CHUNK = 500
+
+
+@dataclass(frozen=True)
+class SpecOptions:
+    """A campaign file's own keys (beside fixed:, grid: and sample:), declared once
+    (paramspec: the checks, docs/parameters.md's table)."""
+
+    sweep: str | None = param(None, kind="text", optional=True, none_doc="the file's stem",
+                              doc="the campaign's name (no /)")
+    description: str = param("", kind="text", doc="free text")
+    chunk_size: int = param(DEFAULT_CHUNK, kind="integer", low=1,
+                            doc="cases per chunk sent to a worker")
+    engine: str = param("batched", kind="choice", choices=tuple(ENGINES),
+                        doc="batched (the engine) or scalar (the reference, slow)")
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True)
+class SampleOptions:
+    """``sample:``'s own keys (beside ``factors:``)."""
+
+    n: int = param(kind="integer", low=1, doc="the number of draws")
+    seed: int = param(0, kind="integer", low=0, doc="numpy.random.default_rng's seed")
+
+    def __post_init__(self) -> None:
+        validate(self, "sample")
+
+
+#: the keys of a campaign file and of its sample: section
+SPEC_KEYS = {*(f.name for f in fields(SpecOptions)), "fixed", "grid", "sample"}
+SAMPLE_KEYS = {*(f.name for f in fields(SampleOptions)), "factors"}
 
 
 def _pair(v: Any, what: str) -> tuple[float, float]:
@@ -267,11 +299,11 @@ def _sample(path: Path, d: Any, taken: dict[str, str], grid_cases: int) -> Sampl
     if not isinstance(d, dict):
         raise ConfigError(f"{path}: sample must be a mapping (n, seed, factors)")
     check_keys(d, SAMPLE_KEYS, "sample", path)
-    n, seed = d.get("n"), d.get("seed", 0)
-    for key, v in (("n", n), ("seed", seed)):
-        low = 1 if key == "n" else 0
-        if isinstance(v, bool) or not isinstance(v, int) or v < low:
-            raise ConfigError(f"{path}: sample.{key} must be an integer >= {low}, got {v!r}")
+    try:
+        opts = SampleOptions(n=d.get("n"), seed=d.get("seed", 0))
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    n, seed = opts.n, opts.seed
     if n * grid_cases > MAX_CASES:
         times = f" x {grid_cases} grid points = {n * grid_cases} cases" if grid_cases > 1 else ""
         raise ConfigError(f"{path}: sample.n is {n}{times}, more than a campaign's {MAX_CASES} "
@@ -311,15 +343,15 @@ def load_spec(path_like: str | Path) -> SweepSpec:
     path = require_file(Path(path_like), "sweep")
     data = load_yaml(path, empty=f"the file is empty ({NEEDS})")
     check_keys(data, SPEC_KEYS, "", path)
-    name = data.get("sweep", path.stem)
-    if not isinstance(name, str) or not name or "/" in name:
+    try:
+        own = {f.name for f in fields(SpecOptions)}
+        opts = SpecOptions(**{k: v for k, v in data.items() if k in own})
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    name = path.stem if opts.sweep is None else opts.sweep
+    if not name or "/" in name:
         raise ConfigError(f"{path}: sweep must be a name (no /), got {name!r}")
-    chunk = data.get("chunk_size", DEFAULT_CHUNK)
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise ConfigError(f"{path}: chunk_size must be an integer >= 1, got {chunk!r}")
-    engine = data.get("engine", "batched")
-    if engine not in ENGINES:
-        raise ConfigError(f"{path}: engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    chunk, engine = opts.chunk_size, opts.engine
     taken: dict[str, str] = {}
     fixed: dict[str, Any] = {}
     fx = data.get("fixed") or {}
@@ -346,7 +378,7 @@ def load_spec(path_like: str | Path) -> SweepSpec:
                           f"campaign's {MAX_CASES} (docs/sweep.md: split the campaign)")
     sample = (_sample(path, data["sample"], taken, grid_cases)
               if data.get("sample") is not None else None)
-    spec = SweepSpec(path=path, name=name, description=str(data.get("description", "")),
+    spec = SweepSpec(path=path, name=name, description=opts.description,
                      digest=hashlib.sha256(path.read_bytes()).hexdigest()[:16],
                      chunk_size=chunk, engine=engine, fixed=fixed, grid=grid, sample=sample)
     if spec.n_cases > MAX_CASES:
