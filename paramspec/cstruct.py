@@ -2,8 +2,8 @@
 order, and the members derived from them (a constant the Python computes once, such as
 1/Γ, that the C takes ready-made).
 
-Only the table lives here; the DSP kit writes the C from it (hil/dspkit/gains_c.py), so a
-declared field with a ``c_type`` is one line of a struct without a second declaration.
+Only the table lives here; the DSP kit writes the C from it (hil/dspkit/gains_c.py): a
+declared field with a ``c_type`` is a member of its set's struct by that alone.
 """
 
 from __future__ import annotations
@@ -38,9 +38,12 @@ class Nested:
 
 @dataclass(frozen=True)
 class CStruct:
-    """``typedef struct { ... } name;``: members are declared field names, :class:`Derived`
-    or :class:`Nested`, in the struct's order."""
+    """``typedef struct { ... } name;``: first the ``nested`` sets' structs, then every
+    declared field with a ``c_type`` that no nested struct carries (declaration order),
+    then the ``derived`` members. A new field with a ``c_type`` is therefore a new member
+    without a second declaration."""
 
     name: str
     doc: str
-    members: tuple[str | Derived | Nested, ...]
+    nested: tuple[Nested, ...] = ()
+    derived: tuple[Derived, ...] = ()

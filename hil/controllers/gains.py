@@ -5,7 +5,9 @@ Each field is one :func:`paramspec.param` declaration: Python type, shape, bound
 doc, C type. From it come the validation (``controllers.smc_rbf.Lambda must be > 0, got
 -1``; unknown keys are rejected), the docs' gains tables (docs/controllers.md, held by
 tests/test_docs_parameters.py) and the DSP kit's gains structs and enums
-(hil/dspkit/gains_c.py, from ``C_STRUCT``). Adding a gain is one declaration here.
+(hil/dspkit/gains_c.py: every field with a ``c_type`` is a member of its class's
+``C_STRUCT``, beside the constants derived from them). Adding a gain is one declaration
+here (tests/dspkit/test_gain_declared_once.py).
 
 Every per-axis gain is a pair ``(az, el)``; a scalar in the input is broadcast to both axes.
 Symbols follow the paper (Eqs. 3, 7, 10, 13–15): ``Lambda`` = Λ, ``gamma`` = γ, ``nu`` = ν
@@ -87,10 +89,8 @@ _SMC_STRUCT = CStruct(
     "dspkit_smc_gains_t",
     "hil.controllers.gains.SmcGains: the sliding-mode part every SMC shares (smc.py), with "
     "the Python controller's derived constant robust = eps_N + tau_dN.",
-    ("Lambda", "gamma", "nu", "phi",
-     Derived("robust", "real", lambda g, c: g.beta_nm, "|Eq. 13's beta| = eps_N + tau_dN, N*m",
-             "pair"),
-     "tau_max_nm", "switching"))
+    derived=(Derived("robust", "real", lambda g, c: g.beta_nm,
+                     "|Eq. 13's beta| = eps_N + tau_dN, N*m", "pair"),))
 
 
 @dataclass(frozen=True)
@@ -148,14 +148,15 @@ class PaperSmcRbfGains(SmcGains):
         "controller's derived constants (inv_Gamma = 1/Gamma, rbf_k = -0.5/b^2) computed "
         "by the generator in float64, as PaperSmcRbfController.__init__ and rbf_layer "
         "compute them.",
-        (Nested("smc", SmcGains), "centres",
-         Derived("rbf_k", "real", lambda g, c: -0.5 / (g.b * g.b), "rbf_layer's k = -0.5/b^2"),
-         Derived("inv_Gamma", "real", lambda g, c: tuple(1.0 / x for x in g.Gamma), "1/Gamma",
-                 "pair"),
-         Derived("kappa", "real", lambda g, c: g.kappa if g.weight_bound != "none" else 0.0,
-                 "0 when weight_bound is none"),
-         "w_norm_max", "weight_bound",
-         Derived("n_nodes", "uint8_t", lambda g, c: len(g.centres), "len(centres)")))
+        nested=(Nested("smc", SmcGains),),
+        derived=(
+            Derived("rbf_k", "real", lambda g, c: -0.5 / (g.b * g.b),
+                    "rbf_layer's k = -0.5/b^2"),
+            Derived("inv_Gamma", "real", lambda g, c: tuple(1.0 / x for x in g.Gamma),
+                    "1/Gamma", "pair"),
+            Derived("kappa", "real", lambda g, c: g.kappa if g.weight_bound != "none" else 0.0,
+                    "0 when weight_bound is none"),
+            Derived("n_nodes", "uint8_t", lambda g, c: len(g.centres), "len(centres)")))
 
     Gamma: Pair = param((100.0, 100.0), shape="pair", low=0.0, low_strict=True,
                         doc="Γ of Eq. 10, Ŵ̇ = σ sᵀ Γ⁻¹ (paper: 100)")
@@ -189,15 +190,16 @@ class SmcRbfGains(SmcGains):
         "hil.controllers.gains.SmcRbfGains (smc_rbf.py), with SmcRbfController's derived "
         "constants (its AxisNetwork's gain = M_ii(0) k_i / T_a, k_exp = -0.5/width^2, "
         "p_max) taken by the generator from the Python controller itself, in float64.",
-        (Nested("smc", SmcGains), "centres",
-         Derived("k_exp", "real", lambda g, c: c.networks[0].k_exp, "-0.5/width^2"),
-         Derived("gain", "real", lambda g, c: (c.networks[0].gain, c.networks[1].gain),
-                 "N*m*s/rad per s: dP/dt = gain * s", "pair"),
-         Derived("p_max_nm", "real", lambda g, c: (c.networks[0].p_max, c.networks[1].p_max),
-                 "projection bound of every weight and of P", "pair"),
-         "rate_filter_s", "rate_scale_rad_s",
-         Derived("n_centres", "uint8_t", lambda g, c: len(g.centres),
-                 "the Gaussian nodes; node 0 is the bias")))
+        nested=(Nested("smc", SmcGains),),
+        derived=(
+            Derived("k_exp", "real", lambda g, c: c.networks[0].k_exp, "-0.5/width^2"),
+            Derived("gain", "real", lambda g, c: (c.networks[0].gain, c.networks[1].gain),
+                    "N*m*s/rad per s: dP/dt = gain * s", "pair"),
+            Derived("p_max_nm", "real",
+                    lambda g, c: (c.networks[0].p_max, c.networks[1].p_max),
+                    "projection bound of every weight and of P", "pair"),
+            Derived("n_centres", "uint8_t", lambda g, c: len(g.centres),
+                    "the Gaussian nodes; node 0 is the bias")))
 
     adapt_time_s: Pair = param((0.3, 0.3), shape="pair", low=0.0, low_strict=True, unit="s",
                                doc="T_a: the network integrates the SMC's linear torque "
@@ -236,10 +238,8 @@ class PidGains(Gains):
     C_STRUCT: ClassVar[CStruct | None] = CStruct(
         "dspkit_pid_gains_t",
         "hil.controllers.gains.PidGains; tau_max_nm = INFINITY for no limit.",
-        ("Kp", "Ki", "Kd", "derivative_tau_s",
-         Derived("tracking_time_s", "real", lambda g, c: c.tracking_time_s,
-                 "resolved default (Astrom), INFINITY without integrator", "pair"),
-         "tau_max_nm", "integral_max_nm", "derivative", "anti_windup"))
+        derived=(Derived("tracking_time_s", "real", lambda g, c: c.tracking_time_s,
+                         "resolved default (Astrom), INFINITY without integrator", "pair"),))
 
     Kp: Pair = param((1200.0, 900.0), shape="pair", low=0.0, unit="N·m/rad",
                      doc="proportional gain (paper: 1200, 900)", c_type="real")

@@ -2,8 +2,9 @@
 gains' declarations (hil/controllers/gains.py: each field's ``c_type``, ``c_enum``,
 ``c_none``, ``c_len``, and each class's ``C_STRUCT``).
 
-The header holds, per controller with a C port, its gains struct (the members and order
-of its ``C_STRUCT``), and one enum per ``choice`` with a ``c_enum`` prefix (the value is
+The header holds, per controller with a C port, its gains struct (:func:`members`: the
+nested sets' structs, every declared field with a ``c_type``, the derived members of its
+``C_STRUCT``), and one enum per ``choice`` with a ``c_enum`` prefix (the value is
 the choice's index: DSPKIT_SW_SAT = 1). The ctrl_*.c laws read these structs by name; the
 names and types are the ones the laws have always used (dspkit_ctrl.h included them by
 hand until the declarations became the one copy). :func:`initializer` writes a preset's
@@ -25,7 +26,7 @@ from paramspec.cstruct import CStruct, Derived, Nested
 
 from .cgen import banner, c_real, c_reals
 
-__all__ = ["RBF_MAX_NODES", "enums", "header", "initializer", "structs"]
+__all__ = ["RBF_MAX_NODES", "enums", "header", "initializer", "members", "structs"]
 
 #: DSPKIT_RBF_MAX_NODES: the length of the kit's RBF arrays (a centres list's c_len)
 RBF_MAX_NODES = 16
@@ -39,14 +40,22 @@ def _struct_of(cls: type[Gains]) -> CStruct:
     return cls.C_STRUCT
 
 
+def members(cls: type[Gains]) -> list[Nested | str | Derived]:
+    """The struct's members in order: the nested sets' structs, every declared field with
+    a ``c_type`` that none of them carries, the derived members."""
+    st = _struct_of(cls)
+    carried = {n for m in st.nested for n in specs(m.of)}
+    own = [n for n, s in specs(cls).items() if s.c_type is not None and n not in carried]
+    return [*st.nested, *own, *st.derived]
+
+
 def structs(types: Iterable[type[Gains]]) -> list[type[Gains]]:
     """``types`` and the sets their structs nest, each once, nested ones first."""
     out: list[type[Gains]] = []
 
     def add(cls: type[Gains]) -> None:
-        for m in _struct_of(cls).members:
-            if isinstance(m, Nested):
-                add(m.of)
+        for m in _struct_of(cls).nested:
+            add(m.of)
         if cls not in out:
             out.append(cls)
 
@@ -99,15 +108,14 @@ def _declaration(cls: type[Gains]) -> list[str]:
     st = _struct_of(cls)
     table = specs(cls)
     lines = [*_comment(st.doc, ""), "typedef struct {"]
-    for m in st.members:
+    for m in members(cls):
         if isinstance(m, Nested):
             lines.append(f"    {_struct_of(m.of).name} {m.name};")
         elif isinstance(m, Derived):
             lines += _member_decl(m.name, m.c_type, m.shape, "", m.doc + " (derived)")
         else:
             s = table[m]
-            if s.c_type is None:
-                raise TypeError(f"{cls.__name__}.{m}: in C_STRUCT but has no c_type")
+            assert s.c_type is not None
             lines += _member_decl(m, s.c_type, s.shape, s.c_len, _field_comment(s))
     lines.append(f"}} {st.name};")
     return lines
@@ -183,7 +191,7 @@ def initializer(g: Gains, ctrl: Any, cls: type[Gains] | None = None) -> list[str
     cls = cls or type(g)
     table = specs(cls)
     out = []
-    for m in _struct_of(cls).members:
+    for m in members(cls):
         if isinstance(m, Nested):
             inner = ",\n                ".join(initializer(g, ctrl, m.of))
             out.append(f".{m.name} = {{\n                {inner}\n            }}")
