@@ -3,7 +3,7 @@ dataclasses out, checked once.
 
 Each field is one :func:`paramspec.param` declaration: Python type, shape, bounds, unit,
 doc, C type. From it come the validation (``controllers.smc_rbf.Lambda must be > 0, got
--1``; unknown keys are rejected), the docs' gains tables (docs/controllers.md, held by
+-1``; unknown keys are rejected), the docs' gains tables (docs/parameters.md, held by
 tests/test_docs_parameters.py) and the DSP kit's gains structs and enums
 (hil/dspkit/gains_c.py: every field with a ``c_type`` is a member of its class's
 ``C_STRUCT``, beside the constants derived from them). Adding a gain is one declaration
@@ -99,7 +99,7 @@ class SmcGains(Gains):
 
     ``switching``: the paper's sgn, or a boundary layer sat(s/φ) / tanh(s/φ) (default "sat",
     the bench's); ``eps_N``, ``tau_dN``: Eq. 13's robust term β, 0 = off as in Eq. 14;
-    ``gravity_ff`` needs ``model.gravity``. The table of docs/controllers.md lists them all.
+    ``gravity_ff`` needs ``model.gravity``. The table of docs/parameters.md lists them all.
     """
 
     KEY: ClassVar[str] = "controllers.smc"
