@@ -1,5 +1,5 @@
-"""docs/ARCHITECTURE.md stays true of the tree: every package of hil/, plant/ and protocol/
-has its paragraph, every file, folder and file:function the page names exists (the two
+"""docs/ARCHITECTURE.md stays true of the tree: every package of hil/, paramspec/, plant/
+and protocol/ has its paragraph, every file, folder and file:function the page names exists (the two
 walks are made of them), and its layering list is tests/architecture/layering.py's ranks.
 
 Read from the files alone (ast for Python, a definition's pattern for C): nothing is
@@ -19,9 +19,10 @@ from tests.architecture.layering import RANKS
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "ARCHITECTURE.md"
-PACKAGE_TOPS = ("hil", "plant", "protocol")
+PACKAGE_TOPS = ("hil", "paramspec", "plant", "protocol")
 #: a path written from the checkout's root starts with one of these
-ROOTED = ("plant/", "protocol/", "hil/", "tools/", "tests/", "configs/", "docs/", "examples/")
+ROOTED = ("paramspec/", "plant/", "protocol/", "hil/", "tools/", "tests/", "configs/", "docs/",
+          "examples/")
 #: the suffixes of the tree's own files that the page names (not run outputs: .json, .csv)
 SUFFIXES = (".py", ".c", ".h", ".md", ".yaml", ".dbc")
 PATH_RE = re.compile(r"^[\w.-]+(?:/[\w.-]+)*/?$")
