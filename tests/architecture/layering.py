@@ -15,11 +15,14 @@ package). Packages of one rank are peers and never import each other.
                              export of the plant (FMI co-simulation)
     hil.run, hil.live        composition of a run (offline, over the bus), its summary;
                              the live status on the console (snapshots, the viewer)
-    hil.testing, hil.engine  harnesses for tests; the batched engine (N closed loops at
-                             once, the scalar reference, the executors)
+    hil.testing, hil.engine, hil.scope
+                             harnesses for tests; the batched engine (N closed loops at
+                             once, the scalar reference, the executors); the run in the
+                             browser (it reads run directories only, so the benchmarks and
+                             the commands can start it beside a run)
     hil.campaign             campaigns (reproduction, sweeps): they orchestrate, the engine
                              simulates
-    hil.bench, hil.scope     every benchmark; the run in the browser
+    hil.bench                every benchmark
     hil.doctor               inspection of the bench PC
     hil.api                  the documented Python API (Bench, Run), the pytest plugin,
                              the domain assertions; the composition the CLI calls
@@ -56,7 +59,7 @@ RANKS: dict[str, int] = {
     "hil.engine": 8,
     "hil.campaign": 9,
     "hil.bench": 10,
-    "hil.scope": 10,
+    "hil.scope": 8,
     "hil.doctor": 11,
     "hil.api": 12,
     "hil.cli": 13,
