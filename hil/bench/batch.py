@@ -248,7 +248,7 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
     from hil.engine.runner import run_chunk, run_group, scalar_run
     from plant.batch import native
 
-    names = tuple(controllers or registry.NAMES)
+    names = tuple(controllers or (n for n in registry.NAMES if registry.REGISTRY[n].batched))
     workers = workers or cores()
     out: dict[str, Any] = {"runs": n_runs, "duration_s": duration_s, "subset": subset,
                            "repeats": repeats, "workers": workers, "controllers": {}}

@@ -12,7 +12,7 @@ import abc
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -63,6 +63,9 @@ class Controller(abc.ABC):
 
     tau_max_nm: tuple[float, float] | None = None
     saturation_count: int = 0
+    #: a disturbance observer (hil/controllers/eso.py DisturbanceObserver, not imported:
+    #: eso builds on this module) whose estimate update() subtracts; None: off
+    observer: Any = None
 
     @abc.abstractmethod
     def reset(self) -> None:
@@ -77,14 +80,22 @@ class Controller(abc.ABC):
 
         Raises :class:`ControllerError` when the law's output is not finite.
         """
+        obs = self.observer
+        if obs is not None:  # before the law: adrc's PD reads the observer's state
+            d1, d2 = obs.observe(t_s, meas)
         tau1, tau2 = self._compute(t_s, meas)
+        if obs is not None:  # u − d̂, in the place Eq. 14 gives the network
+            tau1, tau2 = tau1 - d1, tau2 - d2
         if not (math.isfinite(tau1) and math.isfinite(tau2)):
             raise ControllerError(f"non-finite torque ({tau1!r}, {tau2!r}) at t = {t_s:g} s")
         lim = self.tau_max_nm
+        clipped = False
         if lim is not None:
             tau1, tau2, clipped = clip_pair(tau1, tau2, lim)
             if clipped:
                 self.saturation_count += 1
+        if obs is not None:
+            obs.sent(tau1, tau2, clipped)
         return tau1, tau2
 
 

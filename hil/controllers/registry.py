@@ -22,6 +22,8 @@ from functools import lru_cache
 from types import MappingProxyType
 from typing import Any
 
+from . import observed
+from .adrc import AdrcController, AdrcGains
 from .base import Controller, NominalModel, Reference
 from .gains import Gains, PaperSmcRbfGains, PidGains, SmcGains, SmcRbfGains
 from .pid import PidController
@@ -65,6 +67,9 @@ class ControllerEntry:
     source: str = "built-in"
     #: tools/tune.py's search space of an outside controller (the built-ins': its SPACES)
     tune_space: tuple[TuneDim, ...] = ()
+    #: ``<base>+eso`` (hil/controllers/observed.py): the controller whose law it runs with
+    #: the observer on; such a row has no ``c_port`` and no batched twin
+    observes: str | None = None
 
 
 REGISTRY: Mapping[str, ControllerEntry] = MappingProxyType({
@@ -77,6 +82,8 @@ REGISTRY: Mapping[str, ControllerEntry] = MappingProxyType({
     # plain SMC: the ablation of either network (on the bench: smc_rbf's gains, network off)
     "smc": ControllerEntry("smc", "SMC", SmcGains, PlainSmcController, True, "smc", True),
     "pid": ControllerEntry("pid", "PID", PidGains, PidController, False, "pid", True),
+    # ESO + PD on the estimated state (hil/controllers/adrc.py); Python only this wave
+    "adrc": ControllerEntry("adrc", "ADRC", AdrcGains, AdrcController, True),
 })
 
 #: the built-in controller names, in the order tables and figures show them
@@ -88,13 +95,22 @@ def known_names() -> str:
     eps = entry_point_names()
     return (f"a built-in ({', '.join(NAMES)}), an entry point of {GROUP} (installed: "
             f"{', '.join(eps) if eps else 'none'}), or module:Class (a hil.controllers."
-            "Controller subclass importable on PYTHONPATH; docs/controllers.md)")
+            "Controller subclass importable on PYTHONPATH; docs/controllers.md); any of "
+            f"them{observed.SUFFIX} with the disturbance observer on")
 
 
 def _row(name: str, plugin: PluginClass) -> ControllerEntry:
     return ControllerEntry(name, plugin.label, plugin.gains, plugin.cls,
                            plugin.needs_mass_matrix, source=plugin.source,
                            tune_space=plugin.tune_space)
+
+
+def _observed_row(name: str, b: ControllerEntry) -> ControllerEntry:
+    if b.observes is not None or getattr(b.build, "has_observer", False):
+        raise ControllerLookupError(name, f"{b.name} has its observer already")
+    return ControllerEntry(name, f"{b.label}+ESO", observed.observed_gains(name, b.gains),
+                           observed.builder(b.build, b.gains is not None), True,
+                           source=b.source, observes=b.name)
 
 
 @lru_cache(maxsize=64)
@@ -108,6 +124,8 @@ def resolve(name: str) -> ControllerEntry:
         raise ControllerLookupError(repr(name), f"not a controller name; give {known_names()}")
     if name in REGISTRY:
         return REGISTRY[name]
+    if (base := observed.split(name)) is not None:
+        return _observed_row(name, resolve(base))
     target = entry_point_target(name)
     if target is not None:
         return _row(name, load_class(name, target, f"entry point {GROUP}: {name} = {target}"))

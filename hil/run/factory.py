@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 from hil.config.mismatch import apply_mismatch
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
-from hil.controllers import Controller, NominalModel
+from hil.controllers import Controller, NominalModel, observed
 from hil.controllers.model import DspModel
 from hil.controllers.registry import ControllerEntry, ControllerLookupError, resolve
 from hil.errors import ConfigError
@@ -55,7 +55,7 @@ def make_controller(preset: Preset, scenario: Scenario, name: str) -> Controller
     from hil import controllers
 
     entry = resolve_controller(name)
-    gains = preset.controllers.get(name, {})
+    gains = observed.preset_gains(preset.controllers, name)  # X+eso: X's without its own
     try:
         return controllers.make_controller(
             name, gains, scenario.reference, nominal_model(preset.model), preset.dt_s)

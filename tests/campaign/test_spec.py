@@ -70,7 +70,7 @@ BAD = {
     "unknown factor": ("grid: {controler: [pid]}", "unknown factor grid.controler"),
     "bad level": ("grid: {controller: [pid, smc, lqr]}",
                   "grid.controller[2] must be a controller that resolves, got 'lqr': not a "
-                  "known controller; give a built-in (smc_rbf_paper, smc_rbf, smc, pid)"),
+                  "known controller; give a built-in (smc_rbf_paper, smc_rbf, smc, pid, adrc)"),
     "bad range": ("grid: {seed: {range: [0, 1.5]}}", "grid.seed.range must be [start, stop"),
     "empty levels": ("grid: {seed: []}", "grid.seed must have at least one level"),
     "negative speed": ("fixed: {speed_kmh: -3}", "fixed.speed_kmh must be > 0, got -3"),

@@ -65,7 +65,8 @@ def test_error_message_names_dotted_key() -> None:
         ("smc_rbf", {}, r"controllers\.smc_rbf\.output_max_nm must be given when tau_max_nm"),
         ("pid", {"integral_max_nm": 0}, r"controllers\.pid\.integral_max_nm must be > 0"),
         ("lqr", {}, r"controllers\.name lqr: not a known controller; give a built-in "
-                    r"\(smc_rbf_paper, smc_rbf, smc, pid\), an entry point .* or module:Class"),
+                    r"\(smc_rbf_paper, smc_rbf, smc, pid, adrc\), an entry point .* or "
+                    r"module:Class"),
     ],
 )
 def test_validation_errors(name: str, d: dict, msg: str) -> None:

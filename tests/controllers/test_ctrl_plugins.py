@@ -140,7 +140,7 @@ BAD = {
     "tune space gain": (None, GOOD + "\nclass Nope(Prop):\n    tune_space = [(['k'], 1, 0, 1)]\n",
                         "Nope.tune_space[0] must be"),
     "unknown name": ("lqr", None, "not a known controller; give a built-in (smc_rbf_paper, "
-                     "smc_rbf, smc, pid), an entry point of stabilizer_hil.controllers"),
+                     "smc_rbf, smc, pid, adrc), an entry point of stabilizer_hil.controllers"),
     "not module:Class": ("a:b:c", None, "'a:b:c' is not module:Class"),
 }
 
@@ -162,7 +162,8 @@ def test_a_law_without_a_c_port_is_refused_in_one_line(plugin_dir: Path) -> None
     with pytest.raises(ValueError, match=rf"^controller {name} has no C port \(the DSP kit "
                                          r"has smc_rbf_paper, smc_rbf, smc, pid;"):
         registry.c_port(name)
-    assert {n: registry.c_port(n) for n in registry.NAMES} == {n: n for n in registry.NAMES}
+    ported = [n for n in registry.NAMES if n != "adrc"]  # adrc: Python only (issue 22)
+    assert {n: registry.c_port(n) for n in ported} == {n: n for n in ported}
 
 
 def test_a_controller_without_gains_takes_none(plugin_dir: Path) -> None:
