@@ -37,7 +37,7 @@ def run_case(controller: str, scenario: str, road: str | None, speed: float | No
     """One ``hil sim`` run in-process; ``gains`` override the preset's for ``controller``."""
     from hil.api.options import namespace, preset_from_args, scenario_spec
     from hil.config import scenarios
-    from hil.controllers import observed
+    from hil.controllers import variants
     from hil.run.sim import run_offline
 
     opts: dict[str, Any] = {"controller": controller, "scenario": scenario, "seed": seed,
@@ -48,7 +48,7 @@ def run_case(controller: str, scenario: str, road: str | None, speed: float | No
     preset = preset_from_args(args)
     if gains:
         ctl = dict(preset.controllers)
-        ctl[controller] = {**observed.preset_gains(preset.controllers, controller), **gains}
+        ctl[controller] = {**variants.preset_gains(preset.controllers, controller), **gains}
         preset = dataclasses.replace(preset, controllers=ctl)
     sc = scenarios.build(scenario_spec(args), preset.dt_s)
     res = run_offline(preset, sc, controller, None, seed=seed, keep_signals=True)

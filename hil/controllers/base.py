@@ -301,6 +301,9 @@ class NominalModel:
     gyro_bias_rad_s
         ``(az, el)`` gyro biases of the drift calibration, rad/s, subtracted by the
         controllers' :class:`InertialEstimator`.
+    friction
+        Optional ``(axis, v_rad_s) -> F N·m``, the friction estimate on a relative rate
+        (DspModel.friction_nm), for ``pid+level``'s feed-forward; ``None`` = no model.
 
     hil.run.factory builds it from the DSP's own model (hil.controllers.model.DspModel),
     never from the plant's parameters.
@@ -309,6 +312,7 @@ class NominalModel:
     mass_matrix: MassMatrixFn
     gravity: GravityFn | None = None
     gyro_bias_rad_s: tuple[float, float] = (0.0, 0.0)
+    friction: Callable[[int, float], float] | None = None
 
     def __post_init__(self) -> None:
         if not callable(self.mass_matrix):

@@ -27,6 +27,9 @@ Choices, documented because the paper gives only the three gains:
   √(T_i·T_d) (Åström & Hägglund), T_i = Kp/Ki, T_d = Kd/Kp (T_i if Kd = 0).
   ``none``: integrate always. Without a torque limit all three coincide.
 * Optional gravity feed-forward G(q_enc) from the injected model (inside the limit).
+* ``pid+level`` (hil/controllers/level.py): the model's friction feed-forward F(v̂) on the
+  relative rate (inside the limit, like G) and the SMCs' freeze-while-clipped integral in
+  place of ``anti_windup``. Plain ``pid`` has neither.
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ from .base import (
     gravity_floats,
 )
 from .gains import PidGains
+from .level import RelativeRate
 
 __all__ = ["PidController"]
 
@@ -72,16 +76,27 @@ class PidController(Controller):
 
     Attributes
     ----------
+    level_option : True
+        It reads the ``+level`` option's fields (hil/controllers/level.py) when its gains
+        have them.
     integral_nm : tuple of float
         The integral terms (az, el), N·m.
     saturation_count : int
         Ticks in which at least one axis was clipped.
     """
 
+    level_option = True
+
     def __init__(self, gains: PidGains, reference: Reference | object,
                  model: NominalModel | None = None, dt_s: float | None = None) -> None:
         if gains.gravity_ff and (model is None or model.gravity is None):
             raise ValueError(f"{gains.KEY}.gravity_ff is true but the model has no gravity")
+        fric = getattr(gains, "friction_ff", False)  # the +level option's fields
+        if fric and (model is None or model.friction is None):
+            raise ValueError(f"{gains.KEY}.friction_ff is true but the model has no friction")
+        self._fric = model.friction if fric and model is not None else None
+        self._rate = RelativeRate(getattr(gains, "friction_rate_filter_s", 0.005))
+        self._freeze = getattr(gains, "integral_freeze", False)
         self.gains = gains
         self.model = model
         self.reference = as_reference(reference)
@@ -108,6 +123,7 @@ class PidController(Controller):
 
     def reset(self) -> None:
         self.estimator.reset()
+        self._rate.reset()
         self._i = [0.0, 0.0]
         self._dfilt = [0.0, 0.0]
         self._th_prev = [0.0, 0.0]
@@ -131,7 +147,10 @@ class PidController(Controller):
         inc = self._ki[i] * e * dt
         lim = self._lim[i]
         aw = self._aw
-        if aw == "conditional":
+        if self._freeze:  # +level: the SMCs' kind, frozen while the demand is beyond the limit
+            if -lim < v_pd + integ < lim:
+                integ += inc
+        elif aw == "conditional":
             v_pre = v_pd + integ
             if not ((v_pre >= lim and e > 0.0) or (v_pre <= -lim and e < 0.0)):
                 integ += inc
@@ -160,6 +179,10 @@ class PidController(Controller):
         g1 = g2 = 0.0
         if self._grav is not None:
             g1, g2 = gravity_floats(self._grav, q1, q2)
+        if self._fric is not None:  # +level: friction on the relative rate, feed-forward
+            v1, v2 = self._rate.update(dt, q1, q2)
+            g1 += self._fric(0, v1)
+            g2 += self._fric(1, v2)
         th1 = est.theta_az_rad
         th2 = est.theta_el_rad
         v1 = self._axis(0, dt, qd1 - th1, th1, om1, g1)

@@ -22,7 +22,7 @@ from functools import lru_cache
 from types import MappingProxyType
 from typing import Any
 
-from . import observed
+from . import variants
 from .adrc import AdrcController, AdrcGains
 from .base import Controller, NominalModel, Reference
 from .gains import Gains, PaperSmcRbfGains, PidGains, SmcGains, SmcRbfGains
@@ -67,9 +67,9 @@ class ControllerEntry:
     source: str = "built-in"
     #: tools/tune.py's search space of an outside controller (the built-ins': its SPACES)
     tune_space: tuple[TuneDim, ...] = ()
-    #: ``<base>+eso`` (hil/controllers/observed.py): the controller whose law it runs with
-    #: the observer on; such a row has no ``c_port`` and no batched twin
-    observes: str | None = None
+    #: ``<base>+<option>`` (hil/controllers/variants.py): the controller it runs with a
+    #: Python-only option on; such a row has no ``c_port`` and no batched twin
+    option_of: str | None = None
 
 
 REGISTRY: Mapping[str, ControllerEntry] = MappingProxyType({
@@ -96,7 +96,7 @@ def known_names() -> str:
     return (f"a built-in ({', '.join(NAMES)}), an entry point of {GROUP} (installed: "
             f"{', '.join(eps) if eps else 'none'}), or module:Class (a hil.controllers."
             "Controller subclass importable on PYTHONPATH; docs/controllers.md); any of "
-            f"them{observed.SUFFIX} with the disturbance observer on")
+            "them+level (pid, smc) and/or +eso (the disturbance observer)")
 
 
 def _row(name: str, plugin: PluginClass) -> ControllerEntry:
@@ -105,12 +105,19 @@ def _row(name: str, plugin: PluginClass) -> ControllerEntry:
                            tune_space=plugin.tune_space)
 
 
-def _observed_row(name: str, b: ControllerEntry) -> ControllerEntry:
-    if b.observes is not None or getattr(b.build, "has_observer", False):
-        raise ControllerLookupError(name, f"{b.name} has its observer already")
-    return ControllerEntry(name, f"{b.label}+ESO", observed.observed_gains(name, b.gains),
-                           observed.builder(b.build, b.gains is not None), True,
-                           source=b.source, observes=b.name)
+def _option_row(name: str, b: ControllerEntry, opt: variants.Option) -> ControllerEntry:
+    n: str | None = b.name
+    while (v := variants.split(n or "")) is not None:
+        if v[1] is opt:
+            raise ControllerLookupError(name, f"{b.name} has {opt.suffix} already")
+        n = v[0]
+    try:
+        gains = variants.option_gains(name, b.gains, opt)
+        build = variants.option_build(b.build, b.gains is not None, opt)
+    except ValueError as exc:
+        raise ControllerLookupError(name, f"{b.name} {exc}") from None
+    return ControllerEntry(name, f"{b.label}+{opt.label}", gains, build, True,
+                           source=b.source, option_of=b.name)
 
 
 @lru_cache(maxsize=64)
@@ -124,8 +131,8 @@ def resolve(name: str) -> ControllerEntry:
         raise ControllerLookupError(repr(name), f"not a controller name; give {known_names()}")
     if name in REGISTRY:
         return REGISTRY[name]
-    if (base := observed.split(name)) is not None:
-        return _observed_row(name, resolve(base))
+    if (variant := variants.split(name)) is not None:
+        return _option_row(name, resolve(variant[0]), variant[1])
     target = entry_point_target(name)
     if target is not None:
         return _row(name, load_class(name, target, f"entry point {GROUP}: {name} = {target}"))

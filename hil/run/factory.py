@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 from hil.config.mismatch import apply_mismatch
 from hil.config.preset import Preset
 from hil.config.scenarios import Scenario
-from hil.controllers import Controller, NominalModel, observed
+from hil.controllers import Controller, NominalModel, variants
 from hil.controllers.model import DspModel
 from hil.controllers.registry import ControllerEntry, ControllerLookupError, resolve
 from hil.errors import ConfigError
@@ -40,7 +40,7 @@ def nominal_model(model: DspModel) -> NominalModel:
     M(q) with the rotor inertias, the static gravity moment for ``gravity_ff`` and the gyro
     biases of the drift calibration."""
     return NominalModel(mass_matrix=model.mass_matrix(), gravity=model.gravity,
-                        gyro_bias_rad_s=model.gyro_bias_rad_s)
+                        gyro_bias_rad_s=model.gyro_bias_rad_s, friction=model.friction_nm)
 
 
 def make_controller(preset: Preset, scenario: Scenario, name: str) -> Controller:
@@ -55,7 +55,7 @@ def make_controller(preset: Preset, scenario: Scenario, name: str) -> Controller
     from hil import controllers
 
     entry = resolve_controller(name)
-    gains = observed.preset_gains(preset.controllers, name)  # X+eso: X's without its own
+    gains = variants.preset_gains(preset.controllers, name)  # X+opt: X's without its own
     try:
         return controllers.make_controller(
             name, gains, scenario.reference, nominal_model(preset.model), preset.dt_s)

@@ -11,7 +11,7 @@ SRC = Path(__file__).resolve().parents[2] / "hil" / "controllers"
 ALLOWED = {"__future__", "abc", "collections", "dataclasses", "math", "types", "typing",
            "numpy"}
 PLUGIN_IMPORTS = {"plugins.py": {"importlib", "inspect", "functools"},
-                  "registry.py": {"functools"}, "observed.py": {"functools"}}
+                  "registry.py": {"functools"}, "variants.py": {"functools"}}
 
 
 @pytest.mark.parametrize("path", sorted(SRC.glob("*.py")), ids=lambda p: p.name)

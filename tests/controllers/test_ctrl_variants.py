@@ -1,9 +1,12 @@
-"""``<controller>+eso`` (hil/controllers/observed.py): every controller with the observer's
-compensation, the registry saying it has no C port and no batched twin."""
+"""``<controller>+<option>`` (hil/controllers/variants.py): every controller with the
+observer's compensation, pid and smc on the level field, the registry saying such a row has
+no C port and no batched twin."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +18,7 @@ import pytest
 from hil.controllers import HoldReference, NominalModel, StepReference, make_controller
 from hil.controllers import registry as reg
 from hil.controllers.eso import DisturbanceObserver
-from hil.controllers.observed import preset_gains
+from hil.controllers.variants import preset_gains
 
 DT_S = 1e-3
 LIM = (49500.0, 41521.0)
@@ -40,17 +43,28 @@ PID = {"Kp": [4.0e6, 1.5e7], "Ki": [2.7e6, 2.7e7], "Kd": [8.0e5, 1.0e6],
 @pytest.mark.parametrize("base", ["pid", "smc", "smc_rbf", "smc_rbf_paper"])
 def test_the_row_says_python_only(base: str) -> None:
     e = reg.resolve(f"{base}+eso")
-    assert e.observes == base and e.c_port is None and not e.batched
+    assert e.option_of == base and e.c_port is None and not e.batched
     assert e.label == f"{reg.REGISTRY[base].label}+ESO"
     assert issubclass(e.gains, reg.REGISTRY[base].gains)
     with pytest.raises(ValueError, match=rf"^controller {base}\+eso has no C port"):
         reg.c_port(f"{base}+eso")
 
 
-@pytest.mark.parametrize("name", ["pid+eso+eso", "adrc+eso"])
-def test_an_observer_twice_is_refused(name: str) -> None:
-    with pytest.raises(ValueError, match="has its observer already"):
+@pytest.mark.parametrize("name, why", [
+    ("pid+eso+eso", "pid+eso has +eso already"), ("adrc+eso", "adrc has its observer already"),
+    ("pid+level+level", "pid+level has +level already"),
+    ("smc_rbf+level", "smc_rbf has no +level option"),
+    ("pid+eso+level", "write +level before +eso")])
+def test_an_option_twice_or_where_there_is_none_is_refused(name: str, why: str) -> None:
+    with pytest.raises(ValueError, match=rf"^{re.escape(name)}: .*{re.escape(why)}"):
         reg.resolve(name)
+
+
+def test_options_compose() -> None:
+    e = reg.resolve("pid+level+eso")
+    assert e.option_of == "pid+level" and e.c_port is None and not e.batched
+    names = {f.name for f in dataclasses.fields(e.gains)}
+    assert {"Kp", "friction_ff", "integral_freeze", "eso_omega_o_rad_s"} <= names
 
 
 def test_the_option_is_validated_under_its_own_name() -> None:
@@ -63,6 +77,7 @@ def test_the_option_is_validated_under_its_own_name() -> None:
 def test_without_its_own_gains_it_takes_the_base_controllers() -> None:
     ctl = {"pid": {"Kp": 5.0}, "smc+eso": {"eso_omega_o_rad_s": 80}}
     assert preset_gains(ctl, "pid+eso") == {"Kp": 5.0}
+    assert preset_gains(ctl, "pid+level+eso") == {"Kp": 5.0}
     assert preset_gains(ctl, "smc+eso") == {"eso_omega_o_rad_s": 80}
     assert preset_gains(ctl, "smc_rbf+eso") == {}
 
