@@ -25,6 +25,9 @@ from typing import Any
 import numpy as np
 
 MISMATCH = "inertia=1.3,friction=2,unbalance=3"
+DEFAULT_CONTROLLERS = ("pid", "pid+eso", "pid+level", "pid+level+eso", "smc", "smc+eso",
+                       "smc+level", "smc+level+eso", "smc_rbf", "smc_rbf+eso",
+                       "smc_rbf_paper", "smc_rbf_paper+eso", "adrc")
 TRAINING = (("D", 20.0, 100), ("E", 30.0, 101))
 #: the issue's held-out cases: (label, road class, speed, mismatch)
 CASES = (("E30 mism", "E", 30.0, MISMATCH), ("F20 mism", "F", 20.0, MISMATCH),
@@ -46,6 +49,9 @@ def run_case(controller: str, scenario: str, road: str | None, speed: float | No
         opts.update(road_class=road, speed_kmh=speed)
     args = namespace(**opts)
     preset = preset_from_args(args)
+    if controller.startswith("smc+level") and not gains:
+        # the bias node's T_a: smc_rbf's tuned adapt_time_s (smc is not tuned on its own)
+        gains = {"integral_time_s": preset.controllers["smc_rbf"]["adapt_time_s"]}
     if gains:
         ctl = dict(preset.controllers)
         ctl[controller] = {**variants.preset_gains(preset.controllers, controller), **gains}
@@ -140,7 +146,7 @@ def tune(controllers: list[str], omegas: list[float], workers: int) -> None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("what", choices=("table", "tune"))
-    p.add_argument("--controllers", default="pid,pid+eso,smc,smc+eso,smc_rbf,smc_rbf+eso,adrc")
+    p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS))
     p.add_argument("--seeds", default="0,1,2,3,4")
     p.add_argument("--omegas", default="50,100,200,400")
     p.add_argument("--workers", type=int, default=1)

@@ -55,7 +55,7 @@ class AdrcGains(EsoOption):
 
     KEY: ClassVar[str] = "controllers.adrc"
 
-    omega_c_rad_s: Pair = (20.0, 20.0)
+    omega_c_rad_s: Pair = (10.0, 20.0)  # training grid, docs/disturbance.md
     tau_max_nm: Pair | None = (49500.0, 41521.0)
 
     def __post_init__(self) -> None:

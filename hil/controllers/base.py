@@ -66,6 +66,9 @@ class Controller(abc.ABC):
     #: a disturbance observer (hil/controllers/eso.py DisturbanceObserver, not imported:
     #: eso builds on this module) whose estimate update() subtracts; None: off
     observer: Any = None
+    #: the model feed-forward (N·m) the law's last torque holds (pid+level's friction): the
+    #: observer estimates what is left beyond it, so the two do not cancel the same torque
+    feedforward_nm: tuple[float, float] = (0.0, 0.0)
 
     @abc.abstractmethod
     def reset(self) -> None:
@@ -95,7 +98,8 @@ class Controller(abc.ABC):
             if clipped:
                 self.saturation_count += 1
         if obs is not None:
-            obs.sent(tau1, tau2, clipped)
+            ff1, ff2 = self.feedforward_nm
+            obs.sent(tau1 - ff1, tau2 - ff2, clipped)
         return tau1, tau2
 
 

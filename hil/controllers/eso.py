@@ -34,6 +34,9 @@ Where this departs from the textbook ESO, each also at its line:
   [k, k+1]), passed through the drive's first-order current-loop lag (``input_lag_s``,
   fixed beforehand from the drive's data, plant/params.py BENCH 1.5 ms; 0 = none): ū is
   the lagged torque's mean over the tick, solved exactly as the plant solves its lag.
+* A law's own model feed-forward (``Controller.feedforward_nm``: pid+level's friction,
+  a gravity feed-forward) is taken out of the input: the observer then estimates the
+  torque left beyond it, d + FF, and u − d̂ does not cancel the same torque twice.
 * The measured output is the inertial-angle estimate every controller uses
   (hil.controllers.base.InertialEstimator), not a raw position sensor.
 * Anti-windup, the role Eq. 14 gives the network: in a tick whose command was clipped the
@@ -56,9 +59,10 @@ from .gains import Gains
 __all__ = ["EsoOption", "AxisEso", "DisturbanceObserver", "eso_gains", "OBSERVER_FIELDS",
            "DEFAULT_OMEGA_O_RAD_S", "DEFAULT_INPUT_LAG_S"]
 
-#: observer bandwidth ω_o per axis (az, el), rad/s: tuned on the training roads only
+#: observer bandwidth ω_o per axis (az, el), rad/s: chosen on the training roads and seeds
+#: only, the largest of a grid keeping the torque's total variation within 2x smc_rbf's
 #: (docs/disturbance.md, "Tuning")
-DEFAULT_OMEGA_O_RAD_S: Pair = (100.0, 100.0)
+DEFAULT_OMEGA_O_RAD_S: Pair = (400.0, 400.0)
 #: the drive's current-loop time constant, s: fixed beforehand (plant/params.py BENCH)
 DEFAULT_INPUT_LAG_S = 1.5e-3
 

@@ -183,6 +183,7 @@ class PidController(Controller):
             v1, v2 = self._rate.update(dt, q1, q2)
             g1 += self._fric(0, v1)
             g2 += self._fric(1, v2)
+        self.feedforward_nm = (g1, g2)  # what an observer must not estimate again
         th1 = est.theta_az_rad
         th2 = est.theta_el_rad
         v1 = self._axis(0, dt, qd1 - th1, th1, om1, g1)

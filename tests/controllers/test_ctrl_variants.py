@@ -113,6 +113,26 @@ def test_torque_is_the_laws_minus_the_estimate_within_the_limit() -> None:
     assert obs_on.observer is not None and obs_on.observer.frozen_ticks == twin.frozen_ticks > 0
 
 
+def test_the_observer_does_not_estimate_the_laws_feed_forward_again() -> None:
+    """pid+level+eso: the observer's input is the sent torque less the law's friction
+    feed-forward (else u − d̂ would cancel the friction twice: measured, az μθ 4x worse)."""
+    fric = lambda axis, v: 600.0 * math.tanh(v / 1e-3)  # noqa: E731
+    model = NominalModel(mass_matrix=_model().mass_matrix, friction=fric)
+    c = make_controller("pid+level+eso", PID, HoldReference(), model, DT_S)
+    twin = DisturbanceObserver(model, DT_S, (400.0, 400.0))
+    ff_seen = 0.0
+    sat = 0
+    for k, m in enumerate(_measurements(300)):
+        d = twin.observe(k * DT_S, m)
+        got = c.update(k * DT_S, m)
+        clipped, sat = c.saturation_count > sat, c.saturation_count
+        assert c.observer is not None and c.observer.d_hat_nm == pytest.approx(d, abs=1e-9)
+        ff = c.feedforward_nm
+        ff_seen = max(ff_seen, abs(ff[0]))
+        twin.sent(got[0] - ff[0], got[1] - ff[1], clipped)
+    assert ff_seen > 100.0
+
+
 def test_reset_resets_the_observer_too() -> None:
     c = make_controller("smc+eso", {"tau_max_nm": list(LIM)}, HoldReference(), _model(), DT_S)
     ms = _measurements(100)
