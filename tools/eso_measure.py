@@ -79,11 +79,11 @@ def _star(a: tuple[Any, ...]) -> dict[str, Any]:
     return run_case(*a)
 
 
-def stats(vals: list[float], higher_worse: bool = True) -> str:
+def stats(vals: list[float], digits: int = 3) -> str:
+    """mean ± sd (worst, the largest) of one column over the seeds."""
     mean = statistics.fmean(vals)
     sd = statistics.stdev(vals) if len(vals) > 1 else 0.0
-    worst = max(vals) if higher_worse else min(vals)
-    return f"{mean:.3f} ± {sd:.3f} ({worst:.3f})"
+    return f"{mean:.{digits}f} ± {sd:.{digits}f} ({max(vals):.{digits}f})"
 
 
 def table(controllers: list[str], seeds: list[int], workers: int) -> None:
@@ -102,8 +102,8 @@ def table(controllers: list[str], seeds: list[int], workers: int) -> None:
             k += len(seeds)
             print(f"| {c} | {stats([r['mu_az_mrad'] for r in rs])} | "
                   f"{stats([r['mu_el_mrad'] for r in rs])} | "
-                  f"{stats([r['tv_az_knm_s'] for r in rs])} | "
-                  f"{stats([r['tv_el_knm_s'] for r in rs])} |")
+                  f"{stats([r['tv_az_knm_s'] for r in rs], 0)} | "
+                  f"{stats([r['tv_el_knm_s'] for r in rs], 0)} |")
     print("\n### nominal step (Eq. 16)\n")
     print("| controller | overshoot az | overshoot el | settling az s | settling el s |")
     print("|---|---|---|---|---|")
