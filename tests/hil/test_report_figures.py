@@ -137,7 +137,8 @@ def test_reproduction_figures_bars_linear_from_zero_with_values_and_distinct_tra
         for col in ("theta", "err", "tau_applied"):
             sig[f"{col}_{ax}_rad" if col != "tau_applied" else f"{col}_{ax}_nm"] = 0 * t
     mu = {"smc_rbf": 0.25e-3, "smc": 0.229e-3, "pid": 0.3e-3, "smc_rbf_paper": 0.271e-3}
-    for c in CONTROLLERS:
+    for c in mu:  # the bench preset's four (a built-in without gains there, adrc, is absent)
+        assert c in CONTROLLERS
         runs.step_signals[("bench", c)] = sig  # identical traces: must still be told apart
         for road, v in ROAD_CASES:
             runs.metrics[("bench", road_label(road, v), c)] = {
