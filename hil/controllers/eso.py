@@ -56,8 +56,8 @@ from .base import InertialEstimator, MeasurementLike, NominalModel, mass_matrix_
 from .checks import Pair, number, pair
 from .gains import Gains
 
-__all__ = ["EsoOption", "AxisEso", "DisturbanceObserver", "eso_gains", "OBSERVER_FIELDS",
-           "DEFAULT_OMEGA_O_RAD_S", "DEFAULT_INPUT_LAG_S"]
+__all__ = ["EsoOption", "AxisEso", "DisturbanceObserver", "eso_gains", "check_option",
+           "make_observer", "DEFAULT_OMEGA_O_RAD_S", "DEFAULT_INPUT_LAG_S"]
 
 #: observer bandwidth ω_o per axis (az, el), rad/s: chosen on the training roads and seeds
 #: only, the largest of a grid keeping the torque's total variation within 2x smc_rbf's
@@ -192,13 +192,10 @@ class DisturbanceObserver:
 
 
 # --------------------------------------------------------------------------- the option
-#: the fields the option adds to a controller's gains (``X+eso``, hil/controllers/observed.py)
-OBSERVER_FIELDS = ("eso_omega_o_rad_s", "eso_input_lag_s")
-
-
 @dataclass(frozen=True)
 class EsoOption(Gains):
-    """The observer compensation option (``<controller>+eso``), as gains fields.
+    """The observer's gains fields: ``adrc``'s, and those ``<controller>+eso`` adds
+    (hil/controllers/variants.py).
 
     Attributes
     ----------
@@ -215,9 +212,6 @@ class EsoOption(Gains):
 
     def __post_init__(self) -> None:
         check_option(self)
-
-    def observer(self, model: NominalModel, dt_s: float) -> DisturbanceObserver:
-        return make_observer(self, model, dt_s)
 
 
 def check_option(g: Any) -> None:

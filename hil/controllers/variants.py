@@ -29,7 +29,7 @@ from functools import lru_cache
 from typing import Any
 
 from .base import Controller, NominalModel, Reference
-from .eso import DEFAULT_INPUT_LAG_S, DEFAULT_OMEGA_O_RAD_S, EsoOption, check_option, make_observer
+from .eso import EsoOption, check_option, make_observer
 from .gains import Gains
 from .level import level_build, level_fields
 
@@ -52,8 +52,9 @@ class Option:
 
 
 def _eso_fields(base: type[Gains] | None) -> tuple[list[Field], Callable[[Any], None]]:
-    return ([("eso_omega_o_rad_s", tuple[float, float], DEFAULT_OMEGA_O_RAD_S),
-             ("eso_input_lag_s", float, DEFAULT_INPUT_LAG_S)], check_option)
+    """EsoOption's fields, as declared there (one declaration: type, default, check)."""
+    return ([(f.name, f.type, f.default) for f in dataclasses.fields(EsoOption)],
+            check_option)
 
 
 @lru_cache(maxsize=64)
