@@ -37,8 +37,8 @@ def make_plant(preset: Preset, scenario: Scenario, seed: int = 0,
 
 def nominal_model(model: DspModel) -> NominalModel:
     """The controllers' injected model, from the DSP's own numbers only (never a plant):
-    M(q) with the rotor inertias, the static gravity moment for ``gravity_ff`` and the gyro
-    biases of the drift calibration."""
+    M(q) with the rotor inertias, the static gravity moment for ``gravity_ff``, the gyro
+    biases of the drift calibration and the friction estimate (``pid+level``)."""
     return NominalModel(mass_matrix=model.mass_matrix(), gravity=model.gravity,
                         gyro_bias_rad_s=model.gyro_bias_rad_s, friction=model.friction_nm)
 
