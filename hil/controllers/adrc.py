@@ -25,6 +25,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+from paramspec import param
+
 from .base import (
     Controller,
     MeasurementLike,
@@ -55,13 +57,14 @@ class AdrcGains(EsoOption):
 
     KEY: ClassVar[str] = "controllers.adrc"
 
-    omega_c_rad_s: Pair = (10.0, 20.0)  # training grid, docs/disturbance.md
-    tau_max_nm: Pair | None = (49500.0, 41521.0)
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        self._set_pair("omega_c_rad_s")
-        self._set_pair("tau_max_nm", optional=True)
+    omega_c_rad_s: Pair = param((10.0, 20.0), shape="pair", low=0.0, low_strict=True,
+                                unit="rad/s", doc="controller bandwidth ω_c: Kp = ω_c², "
+                                "Kd = 2ω_c on the nominal inertia (training grid, "
+                                "docs/disturbance.md)")
+    tau_max_nm: Pair | None = param((49500.0, 41521.0), shape="pair", low=0.0,
+                                    low_strict=True, optional=True, none_doc="unlimited",
+                                    unit="N·m", doc="torque limit (clip, counted; the "
+                                    "observer's disturbance state holds while clipped)")
 
 
 class AdrcController(Controller):

@@ -52,11 +52,13 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from paramspec import param
+
 from .base import InertialEstimator, MeasurementLike, NominalModel, mass_matrix_floats
-from .checks import Pair, number, pair
+from .checks import Pair
 from .gains import Gains
 
-__all__ = ["EsoOption", "AxisEso", "DisturbanceObserver", "eso_gains", "check_option",
+__all__ = ["EsoOption", "AxisEso", "DisturbanceObserver", "eso_gains",
            "make_observer", "DEFAULT_OMEGA_O_RAD_S", "DEFAULT_INPUT_LAG_S"]
 
 #: observer bandwidth ω_o per axis (az, el), rad/s: chosen on the training roads and seeds
@@ -195,35 +197,17 @@ class DisturbanceObserver:
 @dataclass(frozen=True)
 class EsoOption(Gains):
     """The observer's gains fields: ``adrc``'s, and those ``<controller>+eso`` adds
-    (hil/controllers/variants.py).
-
-    Attributes
-    ----------
-    eso_omega_o_rad_s : (az, el), rad/s, > 0
-        Observer bandwidth ω_o: all three discrete poles at exp(−ω_o·dt).
-    eso_input_lag_s : s, >= 0
-        The drive's current-loop time constant the command goes through (0: none).
-    """
+    (hil/controllers/variants.py), declared once here (docs/parameters.md)."""
 
     KEY: ClassVar[str] = "controllers.eso"
 
-    eso_omega_o_rad_s: Pair = DEFAULT_OMEGA_O_RAD_S
-    eso_input_lag_s: float = DEFAULT_INPUT_LAG_S
-
-    def __post_init__(self) -> None:
-        check_option(self)
-
-
-def check_option(g: Any) -> None:
-    """Validate the option's fields of any gains object that carries them."""
-    object.__setattr__(g, "eso_omega_o_rad_s",
-                       pair(f"{g.KEY}.eso_omega_o_rad_s", g.eso_omega_o_rad_s))
-    object.__setattr__(g, "eso_input_lag_s",
-                       number(f"{g.KEY}.eso_input_lag_s", g.eso_input_lag_s, low=0.0,
-                              strict=False))
-    w1, w2 = g.eso_omega_o_rad_s
-    if max(w1, w2) > 1e5:
-        raise ValueError(f"{g.KEY}.eso_omega_o_rad_s must be <= 1e5 rad/s, got {max(w1, w2):g}")
+    eso_omega_o_rad_s: Pair = param(DEFAULT_OMEGA_O_RAD_S, shape="pair", low=0.0,
+                                    low_strict=True, high=1e5, unit="rad/s",
+                                    doc="observer bandwidth ω_o: the three discrete poles "
+                                        "at exp(−ω_o·dt)")
+    eso_input_lag_s: float = param(DEFAULT_INPUT_LAG_S, low=0.0, unit="s",
+                                   doc="the drive's current-loop time constant the command "
+                                       "goes through (0: none)")
 
 
 def make_observer(g: Any, model: NominalModel, dt_s: float) -> DisturbanceObserver:

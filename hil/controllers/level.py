@@ -30,8 +30,9 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from paramspec import param
+
 from .base import NominalModel, Reference, mass_matrix_floats
-from .checks import flag, number, pair
 from .gains import Gains, PaperSmcRbfGains, PidGains, SmcGains, SmcRbfGains
 from .smc import PlainSmcController
 from .smc_rbf import AxisNetwork
@@ -96,25 +97,18 @@ class IntegralSmcController(PlainSmcController):
         return p1, p2
 
 
-def _check_pid(g: Any) -> None:
-    flag(f"{g.KEY}.friction_ff", g.friction_ff)
-    flag(f"{g.KEY}.integral_freeze", g.integral_freeze)
-    object.__setattr__(g, "friction_rate_filter_s", number(
-        f"{g.KEY}.friction_rate_filter_s", g.friction_rate_filter_s, low=0.0))
+def _no_rule(_gains: Any) -> None:
+    """No rule between the fields beyond each field's own declaration."""
 
 
 def _check_smc(g: Any) -> None:
-    object.__setattr__(g, "integral_time_s", pair(f"{g.KEY}.integral_time_s",
-                                                  g.integral_time_s))
+    """The rule between fields: no integral bound without a torque limit to derive it."""
     if g.integral_max_nm is None:
         if g.tau_max_nm is None:
             raise ValueError(f"{g.KEY}.integral_max_nm must be given when tau_max_nm is not, "
                              "got None")
         object.__setattr__(g, "integral_max_nm", (0.3 * g.tau_max_nm[0],
                                                   0.3 * g.tau_max_nm[1]))
-    else:
-        object.__setattr__(g, "integral_max_nm", pair(f"{g.KEY}.integral_max_nm",
-                                                      g.integral_max_nm))
 
 
 def _plain_smc(base: type[Gains] | None) -> bool:
@@ -126,11 +120,22 @@ def level_fields(base: type[Gains] | None) -> tuple[list[tuple[str, Any, Any]],
                                                      Callable[[Any], None]]:
     """The ``+level`` option's gains fields for a base gains type."""
     if base is not None and issubclass(base, PidGains):
-        return ([("friction_ff", bool, True), ("integral_freeze", bool, True),
-                 ("friction_rate_filter_s", float, RATE_FILTER_S)], _check_pid)
+        return ([("friction_ff", bool, param(True, kind="flag", doc="the DSP model's "
+                                             "friction as feed-forward")),
+                 ("integral_freeze", bool, param(True, kind="flag", doc="the integral frozen "
+                                                 "while the torque is clipped")),
+                 ("friction_rate_filter_s", float, param(
+                     RATE_FILTER_S, low=0.0, low_strict=True, unit="s",
+                     doc="filter of the encoder rate the friction feed-forward reads"))],
+                _no_rule)
     if _plain_smc(base):
-        return ([("integral_time_s", tuple[float, float], (0.3, 0.3)),
-                 ("integral_max_nm", Any, None)], _check_smc)
+        return ([("integral_time_s", tuple[float, float], param(
+                    (0.3, 0.3), shape="pair", low=0.0, low_strict=True, unit="s",
+                    doc="the bias node's adaptation time (smc_rbf's T_a)")),
+                 ("integral_max_nm", Any, param(
+                     None, shape="pair", low=0.0, low_strict=True, optional=True,
+                     none_doc="0.3·tau_max_nm", unit="N·m", doc="bound of the integral"))],
+                _check_smc)
     raise ValueError("has no +level option (pid and smc have)")
 
 

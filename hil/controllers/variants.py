@@ -29,7 +29,7 @@ from functools import lru_cache
 from typing import Any
 
 from .base import Controller, NominalModel, Reference
-from .eso import EsoOption, check_option, make_observer
+from .eso import EsoOption, make_observer
 from .gains import Gains
 from .level import level_build, level_fields
 
@@ -52,9 +52,14 @@ class Option:
 
 
 def _eso_fields(base: type[Gains] | None) -> tuple[list[Field], Callable[[Any], None]]:
-    """EsoOption's fields, as declared there (one declaration: type, default, check)."""
-    return ([(f.name, f.type, f.default) for f in dataclasses.fields(EsoOption)],
-            check_option)
+    """EsoOption's fields, as declared there (one declaration: type, default, bounds; the
+    gains' own __post_init__ checks them)."""
+    return ([(f.name, f.type, dataclasses.field(default=f.default, metadata=f.metadata))
+             for f in dataclasses.fields(EsoOption)], _no_rule)
+
+
+def _no_rule(_gains: Any) -> None:
+    """No rule between the option's fields beyond each field's own declaration."""
 
 
 @lru_cache(maxsize=64)
@@ -115,7 +120,9 @@ def option_gains(name: str, base: type[Gains] | None, opt: Option) -> type[Gains
             post_base(self)
         check(self)
 
-    dc_fields = [(n, t, dataclasses.field(default=d)) for n, t, d in fields]
+    # a declared field (paramspec's param) as it is; a bare default wrapped
+    dc_fields = [(n, t, d if isinstance(d, dataclasses.Field) else dataclasses.field(default=d))
+                 for n, t, d in fields]
     cls = dataclasses.make_dataclass(
         f"{base.__name__}{opt.label.capitalize()}", dc_fields, bases=(base,), frozen=True,
         namespace={"__post_init__": __post_init__, "__module__": __name__})

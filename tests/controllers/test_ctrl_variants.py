@@ -68,7 +68,8 @@ def test_options_compose() -> None:
 
 
 def test_the_option_is_validated_under_its_own_name() -> None:
-    with pytest.raises(ValueError, match=r"^controllers\.pid\+eso\.eso_omega_o_rad_s must be > 0"):
+    with pytest.raises(ValueError, match=r"^controllers\.pid\+eso\.eso_omega_o_rad_s must be in "
+                       r"\(0, 100000\], got -1"):
         reg.gains_from_dict("pid+eso", {"eso_omega_o_rad_s": -1})
     with pytest.raises(ValueError, match=r"^controllers\.pid\+eso\.Kp\[0\] must be >= 0"):
         reg.gains_from_dict("pid+eso", {"Kp": [-1, 1]})
