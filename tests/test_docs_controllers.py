@@ -146,7 +146,7 @@ def test_the_example_runs_in_hil_sweep_on_the_scalar_loop(pydir: Path, tmp_path:
     out = tmp_path / "sw"
     p = hil(pydir, "sweep", str(spec), "--out", str(out), "--workers", "1", "--no-figures")
     assert p.returncode == 0, p.stderr
-    note = f"controller {NAME}: no batched twin, 1 case run one by one on the scalar loop"
+    note = f"controller {NAME}: no C port, 1 case run one by one on the scalar loop"
     assert p.stdout.count(note) == 1, p.stdout
     assert json.loads((out / "campaign.json").read_text())["notes"] == [note]
     assert (out / "summary.md").read_text().count(note) == 1

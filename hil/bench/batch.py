@@ -2,7 +2,7 @@
 
 Two figures. :func:`measure_batch` is the plant's: BatchPlant under a vectorised PD (below).
 :func:`measure_closed_loop` is the campaign engine's (``hil sweep``): the real controllers'
-batched twins (hil/engine/controllers) driving BatchPlant with per-run roads,
+C ports (the DSP kit's laws, hil/engine/kit_law.py) driving BatchPlant with per-run roads,
 parameters and gyro noise, against the scalar path (``hil sim``'s loop) on a subset of the
 same cases, per controller; then the same runs split over every core by the local executor.
 
@@ -236,7 +236,7 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
 
     Per controller: ``n_runs`` cases as one batch in this process (the loop alone: roads
     and set-up timed apart), median of ``repeats``, on the engine's kernels (the C plant
-    and C law where they build) and on numpy alone; the first ``subset`` cases through the
+    where it builds) and on the numpy plant (the law is the kit's C on both); the first ``subset`` cases through the
     scalar reference (hil.engine.runner.scalar_run: plant.Plant, the scalar
     controller, hil.loop.closed_loop's tick with its signals row, hil.record.metrics), the
     loop alone; the largest relative difference of their μθ. Then the ``n_runs`` cases in

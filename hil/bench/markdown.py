@@ -152,16 +152,16 @@ def _sweep(s: dict[str, Any]) -> list[str]:
         out += ["### Batched closed loop with the real controllers (hil sweep's engine)", "",
                 f"{cl['runs']} runs per controller, each on its own ISO 8608 road E at 30 km/h "
                 f"with its own gyro-noise stream (plant.Plant's), plant inertia and friction "
-                f"each x U[0.7, 1.3], {cl['duration_s']:g} s at 1 kHz: the batched twins of the "
-                "controllers on BatchPlant, in one process (the loop alone; roads and set-up "
+                f"each x U[0.7, 1.3], {cl['duration_s']:g} s at 1 kHz: the controllers' C ports "
+                "(the DSP kit's laws, N contexts per call) on BatchPlant, in one process (the loop alone; roads and set-up "
                 f"apart; median of {cl['repeats']}), vs the scalar path (hil sim's loop, "
                 f"plant.Plant + the scalar controller) on the first {cl['subset']} cases; then "
                 f"the same runs in {cl['workers']} chunks on the local executor (all cores).",
                 ""]
         kernels = {c.get("kernel", "numpy") for c in cl["controllers"].values()}
-        out += [f"Kernel: {', '.join(sorted(kernels))} (the plant's tick, plant/batch/c, and "
-                "the three SMC laws, hil/engine/c; PID stays on numpy); the numpy "
-                "column is the same loop with kernel numpy.", ""]
+        out += [f"Kernel: {', '.join(sorted(kernels))} (the plant's tick, plant/batch/c; the "
+                "laws are the kit's C with every kernel); the numpy column is the same loop "
+                "with kernel numpy.", ""]
         rows = []
         for name, c in cl["controllers"].items():
             rows.append([name, _f(c["batch_plant_steps_per_s"], ".3g"),

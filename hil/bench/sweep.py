@@ -79,11 +79,9 @@ def _warm(_: Any) -> int:
     loaded (what the first chunk on each worker would pay), then a short wait so that every
     worker takes one of these. Returns the worker's pid."""
     from hil.engine import noise, runner  # noqa: F401
-    from hil.engine.controllers import native as law
     from plant.batch import native
 
     native.native_available()
-    law.available()
     noise.box_muller(np.zeros((1, 2)) + 0.5)
     time.sleep(0.5)
     return os.getpid()

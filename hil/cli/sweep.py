@@ -24,7 +24,7 @@ examples:
   hil sweep --resume runs/robust                      continue an interrupted campaign
   hil sweep SPEC --executor dask                      a LocalCluster on this machine
   hil sweep SPEC --executor dask --scheduler tcp://10.0.0.5:8786
-  hil sweep SPEC --kernel numpy                       the numpy engine, no compiler used
+  hil sweep SPEC --kernel numpy                       the numpy plant (the laws stay C)
 """
 
 
@@ -129,9 +129,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="batched (default) or scalar: hil sim's loop case by case, the "
                    "reference")
     p.add_argument("--kernel", choices=KERNELS, default="auto",
-                   help="the batched engine's plant and sliding-mode laws: auto (default: C "
+                   help="the batched engine's plant and gyro noise: auto (default: C "
                    "where gcc builds it, else numpy), c (fail when it cannot build), numpy "
                    "(the fallback); they agree within 1e-9, to the bit only on one kind of "
-                   "CPU. STABILIZER_NATIVE_LANES=1|4|8 caps C's vector width")
+                   "CPU. STABILIZER_NATIVE_LANES=1|4|8 caps C's vector width. The laws are "
+                   "the DSP kit's C (their C ports) with every kernel")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=cmd_sweep)

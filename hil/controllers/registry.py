@@ -48,11 +48,10 @@ class ControllerEntry:
     ``gains``: its gains type, or None (it takes none). ``needs_mass_matrix``: the
     controller uses the nominal model's M(q) (the SMCs do). ``c_port``: the DSP kit's port
     of the law, ``hil/dspkit/c/ctrl_<c_port>.c`` (None: Python only; ``hil loop --dsp-impl
-    c`` and ``hil dsp --impl c`` refuse it). ``batched``: the sweep engine has a batched
-    twin of it (hil/engine/controllers/registry.py; False: ``hil sweep`` runs its cases
-    one by one on the scalar loop). ``source``: "built-in", or where an outside one came
-    from. tests/dspkit/test_dspkit_kit.py and tests/engine/test_controllers.py
-    hold the built-ins' ``c_port`` and ``batched`` to what exists.
+    c`` and ``hil dsp --impl c`` refuse it). :attr:`batched` follows from it: the sweep
+    engine batches the C port (hil/engine/kit_law.py); a law without one runs its cases one
+    by one on the scalar loop. ``source``: "built-in", or where an outside one came from.
+    tests/dspkit/test_dspkit_kit.py holds the built-ins' ``c_port`` to what exists.
     """
 
     name: str
@@ -61,22 +60,26 @@ class ControllerEntry:
     build: Callable[[Any, Reference | object, Any, float], Controller]
     needs_mass_matrix: bool
     c_port: str | None = None
-    batched: bool = False
     source: str = "built-in"
     #: tools/tune.py's search space of an outside controller (the built-ins': its SPACES)
     tune_space: tuple[TuneDim, ...] = ()
+
+    @property
+    def batched(self) -> bool:
+        """Whether ``hil sweep`` batches it: it has a C port (else: case by case)."""
+        return self.c_port is not None
 
 
 REGISTRY: Mapping[str, ControllerEntry] = MappingProxyType({
     # the paper's Eqs. 9-15 as printed (typos fixed as documented): the reproduction's
     "smc_rbf_paper": ControllerEntry("smc_rbf_paper", "SMC-RBF (paper)", PaperSmcRbfGains,
-                                     PaperSmcRbfController, True, "smc_rbf_paper", True),
+                                     PaperSmcRbfController, True, "smc_rbf_paper"),
     # the network redesigned for the disturbances the plant has (hil/controllers/smc_rbf.py)
     "smc_rbf": ControllerEntry("smc_rbf", "SMC-RBF", SmcRbfGains, SmcRbfController, True,
-                               "smc_rbf", True),
+                               "smc_rbf"),
     # plain SMC: the ablation of either network (on the bench: smc_rbf's gains, network off)
-    "smc": ControllerEntry("smc", "SMC", SmcGains, PlainSmcController, True, "smc", True),
-    "pid": ControllerEntry("pid", "PID", PidGains, PidController, False, "pid", True),
+    "smc": ControllerEntry("smc", "SMC", SmcGains, PlainSmcController, True, "smc"),
+    "pid": ControllerEntry("pid", "PID", PidGains, PidController, False, "pid"),
 })
 
 #: the built-in controller names, in the order tables and figures show them

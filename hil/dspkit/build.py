@@ -45,13 +45,30 @@ from .presets_c import NominalFactory
 
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off")
 DOUBLE = ("-DDSPKIT_REAL_DOUBLE",)
+#: the host's double build (never the firmware's): DOUBLE at -O3 with the vectorised node
+#: loops (dspkit_real.h DSPKIT_SIMD_LOOP: libmvec's exp there; every other operation rounds
+#: as without, -ffp-contract=off stays), for AVX2 where the CPU has it (host_double)
+HOST_DOUBLE = (*DOUBLE, "-DDSPKIT_HOST_SIMD", "-fopenmp-simd", "-O3")
+AVX2 = ("-mavx2",)
+
+
+def host_double() -> tuple[str, ...]:
+    """The host double build's flags on this CPU (with AVX2 if it has it: the build cache
+    is keyed by that, :func:`cpu_key`)."""
+    return (*HOST_DOUBLE, *AVX2) if cpu_key() == "avx2" else HOST_DOUBLE
+
+
+def cpu_key() -> str:
+    """What of this CPU the host build is compiled for: "avx2" or "base" (the CPU kind
+    changes between sessions on one checkout; a build for another is not reused)."""
+    return "avx2" if "avx2" in native.cpu_flags() else "base"
 SANITIZE = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g",
             "-fno-sanitize-recover=all")
 FIRMWARE = ("generated/stabilizer.c", "generated/dspkit_proto.c", "generated/dspkit_presets.c",
             "src/dspkit_node.c", "src/dspkit_units.c", "src/dspkit_control.c",
             "src/ctrl_common.c", "src/ctrl_pid.c", "src/ctrl_smc.c", "src/ctrl_smc_rbf_paper.c",
             "src/ctrl_smc_rbf.c", "src/ctrl_registry.c")
-HOST = ("host/dspkit_host.c", "host/dspkit_sim.c")
+HOST = ("host/dspkit_host.c", "host/dspkit_sim.c", "host/dspkit_batch.c")
 
 
 class DspKitError(HilError):
@@ -145,12 +162,13 @@ def _cdef(cc: str, kit: Path, out: Path, extra: Sequence[str]) -> None:
 
 def _jobs(built: Built) -> list[tuple[Path, tuple[str, ...], tuple[str, ...]]]:
     """(target, sources, extra flags) of every target of a build."""
+    hd = host_double()
     jobs = [
         (built.lib, (*FIRMWARE, *HOST), ("-fPIC", "-shared")),
-        (built.lib_double, (*FIRMWARE, *HOST), ("-fPIC", "-shared", *DOUBLE)),
-        (built.exe, (*FIRMWARE, *HOST, "host/stabilizer_dsp.c"), DOUBLE),
+        (built.lib_double, (*FIRMWARE, *HOST), ("-fPIC", "-shared", *hd)),
+        (built.exe, (*FIRMWARE, *HOST, "host/stabilizer_dsp.c"), hd),
         (built.test, (*FIRMWARE, *HOST, "host/test_dspkit.c"), ()),
-        (built.test_double, (*FIRMWARE, *HOST, "host/test_dspkit.c"), DOUBLE),
+        (built.test_double, (*FIRMWARE, *HOST, "host/test_dspkit.c"), hd),
     ]
     if built.test_sanitized is not None:
         jobs.append((built.test_sanitized, (*FIRMWARE, *HOST, "host/test_dspkit.c"), SANITIZE))
@@ -183,7 +201,7 @@ def ensure_built(nominal: NominalFactory, presets: Sequence[Preset] | None = Non
     """The build of the kit for ``presets`` (default: every preset in configs/presets/),
     compiled once per content hash."""
     files = kit_files(presets if presets is not None else builtin_presets(), nominal)
-    base = (root or build_root()) / content_hash(files)
+    base = (root or build_root()) / f"{content_hash(files)}-{cpu_key()}"
     kit, out = base / "kit", base / "bin"
     built = Built.at(kit, out, sanitize)
     stamp = out / (".built-asan" if sanitize else ".built")
@@ -211,5 +229,5 @@ def _locked(path: Path) -> Iterator[None]:
         os.close(fd)  # closing the last descriptor releases the lock
 
 
-__all__ = ["Built", "CFLAGS", "DOUBLE", "DspKitError", "SANITIZE", "build", "build_root",
-           "ensure_built", "find_compiler"]
+__all__ = ["AVX2", "Built", "CFLAGS", "DOUBLE", "DspKitError", "HOST_DOUBLE", "SANITIZE",
+           "build", "build_root", "cpu_key", "ensure_built", "find_compiler", "host_double"]

@@ -5,15 +5,18 @@ same ctrl_<law>.c the firmware compiles as float, here on the plant's measuremen
 (rounded as the wire rounds it with ``--quantize-wire``, as the Python controller gets it).
 It has the interface hil.run.sim uses of a :class:`hil.controllers.Controller`
 (``update(t_s, meas)``, ``reset()``, ``saturation_count``); the C clips to the gains'
-``tau_max_nm`` and counts as Controller.update does. tests/dspkit/test_dspkit_host_double.py
+``tau_max_nm`` and counts as Controller.update does, and a non-finite torque raises
+ControllerError as there. tests/dspkit/test_dspkit_host_double.py
 holds it within 1e-6 rad of the Python controllers in closed loop.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from hil.config.preset import Preset
+from hil.controllers import ControllerError
 
 from .presets_c import NominalFactory
 from .side import make_host
@@ -57,7 +60,10 @@ class CController:
         tau = self._tau
         self._step(self._h, round(t_s / self.dt_s), meas.q_az_rad, meas.q_el_rad,
                    meas.omega_az_rad_s, meas.omega_el_rad_s, tau)
-        return tau[0], tau[1]
+        tau1, tau2 = tau[0], tau[1]
+        if not (math.isfinite(tau1) and math.isfinite(tau2)):  # as Controller.update
+            raise ControllerError(f"non-finite torque ({tau1!r}, {tau2!r}) at t = {t_s:g} s")
+        return tau1, tau2
 
 
 __all__ = ["CController"]

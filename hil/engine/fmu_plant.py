@@ -2,7 +2,7 @@
 
 The batched engine has no FMU plant (a BatchPlant is the built-in plant's physics, N lanes
 at once); a case with ``plant_fmu`` runs on the scalar loop one by one, as a controller
-without a batched twin does, and the sweep says so once (engine.fallback_notes). The FMU
+without a C port does, and the sweep says so once (engine.fallback_notes). The FMU
 is checked (hil.fmi.plant_fmu.load_plant_fmu) once per process, file, map and rate.
 """
 

@@ -29,7 +29,7 @@ from plant.batch import BatchPlant, HullMotionBatch
 from plant.params import PlantParams
 
 from . import wire
-from .controllers.base import BatchController
+from .kit_law import KitBatchLaw
 from .metrics import AT_LIMIT_RTOL, AxisAccumulator
 from .noise import GyroNoise
 
@@ -50,7 +50,7 @@ def noise_free(params: PlantParams) -> PlantParams:
 class BatchClosedLoop:
     """Plants, gyro noise and a batched controller of N runs, stepped together."""
 
-    def __init__(self, plant: BatchPlant, controller: BatchController, noise: GyroNoise,
+    def __init__(self, plant: BatchPlant, controller: KitBatchLaw, noise: GyroNoise,
                  dt_s: float, *, quantize_wire: bool = False) -> None:
         if not plant.n == controller.n == noise.n:
             raise ValueError(f"batch sizes differ: plant {plant.n}, controller "
@@ -78,7 +78,7 @@ class BatchClosedLoop:
 
 
 def run_batch(params: Sequence[PlantParams], seeds: Sequence[int], scenario: Scenario,
-              hull: HullMotionBatch | None, controller: BatchController, dt_s: float,
+              hull: HullMotionBatch | None, controller: KitBatchLaw, dt_s: float,
               quantize_wire: bool = False, timings: dict[str, float] | None = None,
               kernel: str = "auto") -> list[dict[str, Any]]:
     """Run every member of the batch for ``scenario.duration_s``; one result dict each.

@@ -6,8 +6,8 @@ per case out. Within a chunk the cases that can share a BatchPlant (same control
 preset, scenario, rate, length and wire setting: a *group*) run as one batch, each with its
 own plant parameters, road, seeds and gyro noise (:func:`.loop.run_batch`; the roads:
 :func:`case_hulls`, each scenario's own, hil/config/scenarios/); a controller without a
-batched twin (or a case whose plant is an FMU) runs through the
-scalar reference. A case's result depends on nothing but the case: not on
+C port (hil/controllers/registry.py's ``c_port``; or a case whose plant is an FMU) runs
+through the scalar reference. A case's result depends on nothing but the case: not on
 the chunk, the group or the worker it ran in (tests/engine/test_runner.py).
 
 :func:`run_case_scalar` is the reference: plant.Plant, the scalar controller and the one
@@ -39,8 +39,8 @@ from plant.batch import HullMotionBatch
 
 from . import ENGINES
 from .case import EngineCase as Case
-from .controllers.registry import has_batched_twin, make_batch_controller
 from .fmu_plant import FALLBACK_PREFIX, fmu_source
+from .kit_law import has_c_port, make_batch_controller
 from .loop import run_batch
 from .metrics import AT_LIMIT_RTOL, time_at_limit_s
 
@@ -74,8 +74,8 @@ def case_hulls(cases: Sequence[Case], dt_s: float, duration_s: float
 
 def scalar_fallback(cases: Iterable[Case], engine: str = "batched") -> dict[str, int]:
     """Controller (or ``plant_fmu FILE``) -> how many of ``cases`` the batched engine runs
-    one by one on the scalar loop, for want of a batched twin
-    (hil/engine/controllers/registry.py) or because an FMU is the plant
+    one by one on the scalar loop, for want of a C port (the registry's ``c_port``: the
+    engine batches the kit's C laws, .kit_law) or because an FMU is the plant
     (hil/engine/fmu_plant.py); empty with the scalar engine (every case runs so)
     or when every case batches."""
     if engine != "batched":
@@ -90,7 +90,7 @@ def scalar_fallback(cases: Iterable[Case], engine: str = "batched") -> dict[str,
 
 def _batches(case: Case) -> bool:
     """Whether the batched engine runs ``case`` in a batch (else on the scalar loop)."""
-    return case.plant_fmu is None and has_batched_twin(case.controller)
+    return case.plant_fmu is None and has_c_port(case.controller)
 
 
 def fallback_notes(counts: dict[str, int]) -> list[str]:
@@ -99,7 +99,7 @@ def fallback_notes(counts: dict[str, int]) -> list[str]:
     def why(name: str) -> str:
         if name.startswith(FALLBACK_PREFIX):
             return f"plant FMU {name.removeprefix(FALLBACK_PREFIX)}: no batched FMU plant"
-        return f"controller {name}: no batched twin"
+        return f"controller {name}: no C port"
 
     return [f"{why(name)}, {n} case{'s' * (n != 1)} run one by one on the scalar loop"
             for name, n in counts.items()]
@@ -115,8 +115,8 @@ def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None,
     """Cases of one group (see :func:`group_key`) as one batch; result rows in their order.
 
     ``timings`` (when given) receives ``roads_s``, ``setup_s`` and ``loop_s``, s. ``kernel``
-    is the plant's and the law's: "auto" (C where it builds: plant.batch.native), "c" or
-    "numpy".
+    is the plant's: "auto" (C where it builds: plant.batch.native), "c" or "numpy"; the law
+    is the kit's C port whatever the kernel (.kit_law: it needs a C compiler).
     """
     first = cases[0]
     if any(group_key(c) != group_key(first) for c in cases):
@@ -127,8 +127,7 @@ def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None,
     t0 = time.perf_counter()
     hull = case_hulls(cases, dt, first.duration_s)
     roads_s = time.perf_counter() - t0
-    controller = make_batch_controller(preset, scenario, first.controller, len(cases),
-                                       kernel)
+    controller = make_batch_controller(preset, scenario, first.controller, len(cases))
     results = run_batch([c.plant_params() for c in cases], [c.seed for c in cases],
                         scenario, hull, controller, dt, quantize_wire=first.quantize_wire,
                         timings=timings, kernel=kernel)
@@ -137,16 +136,19 @@ def run_group(cases: Sequence[Case], timings: dict[str, float] | None = None,
     return _rows(cases, results)
 
 
-def run_case_scalar(case: Case) -> dict[str, Any]:
+def run_case_scalar(case: Case, dsp_impl: str = "python") -> dict[str, Any]:
     """The reference run of one case (``hil sim``'s loop and metrics); its result row."""
-    return scalar_run(case)[0]
+    return scalar_run(case, dsp_impl=dsp_impl)[0]
 
 
-def scalar_run(case: Case, timings: dict[str, float] | None = None
+def scalar_run(case: Case, timings: dict[str, float] | None = None, dsp_impl: str = "python"
                ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The reference run of one case: its result row and its signals.csv columns.
 
     ``timings`` (when given) receives ``roads_s`` (building the scenario) and ``loop_s``.
+    ``dsp_impl`` is ``hil sim --dsp-impl``'s: "python" (the law's Python class, the spec:
+    the scalar engine's) or "c" (its C port in the kit's double build, the law the batched
+    engine runs: tests/engine/test_loop.py holds the two engines' rows equal so).
     """
     t0 = time.perf_counter()
     preset = case.run_preset()
@@ -159,7 +161,7 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None
                       seed=case.seed)
     else:
         plant = fmu_source(case.plant_fmu, case.plant_map, dt).plant(dt, scenario.excitation)
-    controller = factory.make_controller(preset, scenario, case.controller)
+    controller = _controller(preset, scenario, case.controller, dsp_impl)
     controller.reset()
     loop = ClosedLoop(plant, controller, scenario.reference, dt,
                       quantize_wire=case.quantize_wire)
@@ -187,7 +189,9 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None
     metrics = run_metrics(signals, scenario)
     row: dict[str, Any] = {f"{ax}.{m}": metrics[ax][m] for ax in AXES for m in AXIS_METRICS}
     diverged = metrics["az"]["diverged"] or metrics["el"]["diverged"]
-    lim = controller.tau_max_nm or (None, None)
+    spec = controller if dsp_impl == "python" else factory.make_controller(
+        preset, scenario, case.controller)  # the C law's limits are its gains', the spec's
+    lim = spec.tau_max_nm or (None, None)
     row.update({
         "saturated_time_az_s": plant.saturations_az * dt,
         "saturated_time_el_s": plant.saturations_el * dt,
@@ -201,6 +205,17 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None
                   else "diverged" if diverged else "completed"),
     })
     return _rows([case], [row])[0], signals
+
+
+def _controller(preset: Any, scenario: Any, name: str, dsp_impl: str) -> Any:
+    """``hil sim``'s controller of ``dsp_impl``: the Python law or its C port."""
+    if dsp_impl == "python":
+        return factory.make_controller(preset, scenario, name)
+    if dsp_impl != "c":
+        raise ValueError(f"dsp_impl must be python or c, got {dsp_impl!r}")
+    from hil.dspkit.controller import CController
+
+    return CController(preset, scenario.reference, name, factory.nominal_model)
 
 
 def run_chunk(cases: Sequence[Case], engine: str = "batched",
@@ -222,7 +237,7 @@ def run_chunk(cases: Sequence[Case], engine: str = "batched",
         for i, c in enumerate(cases):
             if _batches(c):
                 groups[group_key(c)].append(i)
-            else:  # no batched twin, or an FMU plant: the scalar reference, case by case
+            else:  # no C port, or an FMU plant: the scalar reference, case by case
                 rows_at[i] = run_case_scalar(c)
         for idx in groups.values():
             tm: dict[str, float] = {}

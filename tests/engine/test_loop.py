@@ -1,9 +1,13 @@
-"""The batched closed loop reproduces the scalar one (``hil sim``'s) case by case.
+"""The batched closed loop reproduces the scalar one (``hil sim --dsp-impl c``'s) case by case.
 
 Its pieces first: the wire's rounding on arrays equals hil.loop.wire bit for bit, the gyro
 noise streams are plant.Plant's, the streamed metrics are hil.record.metrics'. Then whole
-cases run both ways (:func:`run_chunk` batched, :func:`run_case_scalar` one by one: the
-same plant parameters, the same roads, the same noise seeds) and agree within 1e-9.
+cases run both ways (:func:`run_chunk` batched, :func:`run_case_scalar` one by one with the
+law's C port, ``hil sim --dsp-impl c``'s controller: the same plant parameters, the same
+roads, the same noise seeds, the same C law) and agree within 1e-9 (the law is bit for bit
+the scalar C controller's, tests/engine/test_kit_law.py; what differs is BatchPlant's vector
+arithmetic and the streamed metrics). The C law against the Python spec: 1e-6 rad in
+tests/dspkit/test_dspkit_host_double.py.
 """
 
 from __future__ import annotations
@@ -136,23 +140,25 @@ def test_batched_cases_equal_the_scalar_reference():
     assert all(r["ended"] == "completed" for r in run_chunk(cases)["rows"])
 
 
-def test_the_scalar_reference_is_hil_sim():
+@pytest.mark.parametrize("impl", ["python", "c"])
+def test_the_scalar_reference_is_hil_sim(impl):
     case = case_from_factors(0, {"controller": "smc_rbf", "scenario": "road",
                                  "road_class": "E", "speed_kmh": 30.0, "seed": 3,
                                  "duration_s": 2.0})
     preset = case.run_preset()
     scenario = scenarios.build(case.scenario_spec(), preset.dt_s)
-    res = sim.run_offline(preset, scenario, "smc_rbf", None, seed=3)
-    row = run_case_scalar(case)
+    res = sim.run_offline(preset, scenario, "smc_rbf", None, seed=3, dsp_impl=impl)
+    row = run_case_scalar(case, dsp_impl=impl)
     for ax in ("az", "el"):
         for key, v in res.summary["metrics"][ax].items():
             assert row[f"{ax}.{key}"] == v
 
 
 def assert_rows_equal(cases):
-    """Each case's row batched (one chunk) equals its scalar reference row within 1e-9."""
+    """Each case's row batched (one chunk) equals its scalar row with the same C law
+    (hil sim --dsp-impl c's) within 1e-9."""
     for case, row in zip(cases, run_chunk(cases)["rows"], strict=True):
-        ref = run_case_scalar(case)
+        ref = run_case_scalar(case, dsp_impl="c")
         assert row["case"] == ref["case"] == case.key
         for key in METRICS:
             a, b = row[key], ref[key]
@@ -170,11 +176,11 @@ def test_a_replayed_hull_motion_both_ways():
 
 
 def test_a_failing_controller_goes_to_safe_state_both_ways(tmp_path):
-    # the paper's plant (no actuator limits) and a learning rate of 1e300: the weights and
+    # the paper's plant (no actuator limits) and a learning rate of 1e38 (the most the kit's float build holds): the weights and
     # the torque explode, the plant's state goes non-finite, the law returns NaN
     preset = tmp_path / "explode.yaml"
     preset.write_text("plant_base: paper\ncontrollers:\n  smc_rbf_paper: {switching: sgn, "
-                      "Gamma: [1.0e-300, 1.0e-300]}\n", encoding="utf-8")
+                      "Gamma: [1.0e-38, 1.0e-38]}\n", encoding="utf-8")
     cases = [case_from_factors(0, {"controller": "smc_rbf_paper", "preset": str(preset),
                                    "duration_s": 3.0}),
              case_from_factors(1, {"controller": "smc_rbf_paper", "duration_s": 3.0})]

@@ -33,24 +33,6 @@ def test_a_case_gives_the_same_row_in_any_chunk(controller, kernel):
     assert alone == first == middle == last  # bit for bit: floats compared with ==
 
 
-def test_column_sums_do_not_depend_on_the_batch_size():
-    """The networks' Σ over nodes (controllers.base.sum_rows) adds row after row for a batch of
-    one too; numpy's own sum of one column is pairwise from 8 rows on."""
-    import numpy as np
-
-    from hil.engine.controllers.base import sum_rows
-
-    rng = np.random.default_rng(5)
-    for rows in (3, 8, 11, 40):
-        x = rng.standard_normal((rows, 6)) * 10.0 ** rng.integers(-8, 8, (rows, 6))
-        seq = x[0].copy()
-        for r in x[1:]:
-            seq += r
-        assert np.array_equal(sum_rows(x), seq)
-        for j in range(6):
-            assert sum_rows(np.ascontiguousarray(x[:, j:j + 1]))[0] == seq[j], (rows, j)
-
-
 def test_groups_split_by_what_a_batch_must_share():
     a, b = make(0), make(1, road_class="D", seed=5, **{"mismatch.lag": 2.0})
     assert group_key(a) == group_key(b)  # roads and plants may differ within a batch

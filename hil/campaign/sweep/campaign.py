@@ -77,7 +77,7 @@ class SweepResult:
     compute_s: float
     files: list[str] = field(default_factory=list)
     note: str | None = None
-    #: one line per controller without a batched twin (engine.fallback_notes)
+    #: one line per controller without a C port (engine.fallback_notes)
     notes: list[str] = field(default_factory=list)
 
 

@@ -57,11 +57,15 @@ static dspkit_real_t output(dspkit_rbf_axis_t *ax, const dspkit_smc_rbf_gains_t 
 {
     dspkit_real_t p = ax->w[0]; /* the bias node, sig[0] = 1 */
     dspkit_real_t n2 = DSPKIT_R(1.0);
-    uint8_t j;
-    for (j = 1; j <= g->n_centres; j++) {
-        dspkit_real_t d = x - g->centres[j - 1u];
-        dspkit_real_t sj = DSPKIT_EXP(g->k_exp * d * d);
-        ax->sig[j] = sj;
+    const int n = (int)g->n_centres;
+    int j;
+    DSPKIT_SIMD_LOOP
+    for (j = 1; j <= n; j++) {  /* the nodes' exps (vectorised in the host build) */
+        dspkit_real_t d = x - g->centres[j - 1];
+        ax->sig[j] = DSPKIT_EXP(g->k_exp * d * d);
+    }
+    for (j = 1; j <= n; j++) {  /* the sums in node order, as Python adds them */
+        dspkit_real_t sj = ax->sig[j];
         p += ax->w[j] * sj;
         n2 += sj * sj;
     }

@@ -38,6 +38,19 @@ typedef float dspkit_real_t;
 #define DSPKIT_LRINT lrintf
 #endif
 
+/* DSPKIT_SIMD_LOOP before a loop without a reduction: in the host's double build made
+ * with -DDSPKIT_HOST_SIMD -fopenmp-simd (hil/dspkit/build.py), "omp simd", with exp
+ * declared as glibc's vector math library (libmvec: within 4 ulp of libm's exp, which
+ * glibc's headers declare so only under -ffast-math; nothing else of -ffast-math is used,
+ * so every other operation rounds as Python's float64 does); nothing in the firmware. */
+#if defined(DSPKIT_REAL_DOUBLE) && defined(DSPKIT_HOST_SIMD)
+#include <math.h>
+__attribute__((__simd__("notinbranch"))) extern double exp(double);
+#define DSPKIT_SIMD_LOOP _Pragma("omp simd")
+#else
+#define DSPKIT_SIMD_LOOP
+#endif
+
 /* lo of a float32 pair hi + lo (dspkit_reference_t): the generated remainder in the
  * firmware build, 0 in the double build (hi is the float64 value itself there). */
 #ifdef DSPKIT_REAL_DOUBLE

@@ -74,6 +74,15 @@ void dspkit_host_control_reset(dspkit_host_t *h);
 void dspkit_batch_controller(dspkit_host_t *h, uint32_t n, const uint32_t *ticks,
                              const int32_t *raw, dspkit_real_t *tau);
 
+/* One control tick of n contexts (the batched engine: hil/engine/kit_law.py), each
+ * configured and reset as a dspkit_host_t's kit.ctrl: meas is a 4 x n block (rows q_az,
+ * q_el, omega_az, omega_el in SI units), tau a 2 x n block (rows az, el), clipped and
+ * counted by the law as controller_step does. failed[i] is set once context i's torque is
+ * not finite; from then on its torque is 0 (the safe state) and its law is not called
+ * (as the scalar loop stops calling a failed controller). */
+void dspkit_batch_control(dspkit_controller_t *ctx, uint32_t n, uint32_t tick,
+                          const dspkit_real_t *meas, dspkit_real_t *tau, uint8_t *failed);
+
 /* hil sim's closed loop in blocks (dspkit_sim.c): plant/batch/c/batch_plant.c's
  * batch_plant_step (its one-lane build) and what it takes of the plant. */
 typedef void (*dspkit_plant_step_fn)(long n, int backlash, int linkage, double h,
