@@ -152,8 +152,9 @@ def _sweep(s: dict[str, Any]) -> list[str]:
         out += ["### Batched closed loop with the real controllers (hil sweep's engine)", "",
                 f"{cl['runs']} runs per controller, each on its own ISO 8608 road E at 30 km/h "
                 f"with its own gyro-noise stream (plant.Plant's), plant inertia and friction "
-                f"each x U[0.7, 1.3], {cl['duration_s']:g} s at 1 kHz: the controllers' C ports "
-                "(the DSP kit's laws, N contexts per call) on BatchPlant, in one process (the loop alone; roads and set-up "
+                f"each x U[0.7, 1.3], {cl['duration_s']:g} s at 1 kHz: the controllers' C "
+                "ports (the DSP kit's laws, N contexts per call) on BatchPlant, in one "
+                "process (the loop alone; roads and set-up "
                 f"apart; median of {cl['repeats']}), vs the scalar path (hil sim's loop, "
                 f"plant.Plant + the scalar controller) on the first {cl['subset']} cases; then "
                 f"the same runs in {cl['workers']} chunks on the local executor (all cores).",
