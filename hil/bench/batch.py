@@ -237,7 +237,8 @@ def measure_closed_loop(n_runs: int = 1000, duration_s: float = 2.0, subset: int
     Per controller: ``n_runs`` cases as one batch in this process (the loop alone: roads
     and set-up timed apart), median of ``repeats``, on the engine's kernels (the C plant
     where it builds) and on the numpy plant (the law is the kit's C on both); the first
-    ``subset`` cases through the scalar reference (hil.engine.runner.scalar_run: plant.Plant, the scalar
+    ``subset`` cases through the scalar reference (hil.engine.runner.scalar_run:
+    plant.Plant, the scalar
     controller, hil.loop.closed_loop's tick with its signals row, hil.record.metrics), the
     loop alone; the largest relative difference of their μθ. Then the ``n_runs`` cases in
     ``workers`` chunks on the local executor (all cores): the sum of the concurrent loops'

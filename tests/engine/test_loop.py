@@ -176,8 +176,8 @@ def test_a_replayed_hull_motion_both_ways():
 
 
 def test_a_failing_controller_goes_to_safe_state_both_ways(tmp_path):
-    # the paper's plant (no actuator limits) and a learning rate of 1e38 (the most the kit's float build holds): the weights and
-    # the torque explode, the plant's state goes non-finite, the law returns NaN
+    # the paper's plant (no actuator limits) and a learning rate of 1e38 (about the most the
+    # kit's float build holds): the weights and the torque explode, the law returns NaN
     preset = tmp_path / "explode.yaml"
     preset.write_text("plant_base: paper\ncontrollers:\n  smc_rbf_paper: {switching: sgn, "
                       "Gamma: [1.0e-38, 1.0e-38]}\n", encoding="utf-8")
