@@ -1,11 +1,18 @@
 """Compile the DSP kit with the machine's C compiler (gcc or cc; ``CC`` overrides).
 
 One gcc command per target, no build system, each source compiled two ways (dspkit_real.h):
-the firmware's ``float`` and the host's ``double`` (``-DDSPKIT_REAL_DOUBLE``).
+the firmware's ``float`` and the host's ``double`` (``-DDSPKIT_REAL_DOUBLE``). Every C part
+of the tree is compiled by one builder, :func:`plant.batch.native.compile_c` (the lowest
+layer: plant cannot import hil): the kit here (its targets, flags and cache below), the
+plant kernel plant/batch/c and the gyro noise hil/engine/c/gauss.c through
+:func:`plant.batch.native.load_library` (each one file, cached by content and flags under
+``build/native/``). The batched engine's laws are the kit's: nothing else in the tree
+compiles a controller.
 
 - ``libdspkit.so`` (float) and ``libdspkit_double.so`` (double): the kit plus the host
-  layer, loaded by hil.dspkit.native; ``hil sim`` / ``hil loop --dsp-impl c`` run the double
-  build, the float one is what the tests hold against the firmware's tolerances;
+  layer, loaded by hil.dspkit.native; ``hil sim`` / ``hil loop --dsp-impl c`` and the
+  batched engine (hil/engine/kit_law.py: N contexts per call) run the double build, the
+  float one is what the tests hold against the firmware's tolerances;
 - ``stabilizer-dsp`` (the Linux DSP on SocketCAN), the double build: it is the host's
   program in the loop, the same code as the in-process ``hil loop --dsp-impl c`` (the VM
   test holds the two equal to 1e-9 rad); the firmware's float is what ``hil dsp-kit DIR``
@@ -16,11 +23,17 @@ and beside each library its bindings' source (``<lib>.cdef.h``: the headers prep
 that library was compiled, for hil.dspkit.native's cffi), all with ``-std=c99 -Wall -Wextra
 -Werror -pedantic -O2 -ffp-contract=off`` (no contraction
 into FMA: the double build must round as Python does); the unit tests also with
-``-fsanitize=address,undefined``.
+``-fsanitize=address,undefined``. The host's double builds (library, stabilizer-dsp, its
+unit tests; never the firmware's float) are made for speed, the batched engine's law being
+most of a campaign: ``-O3``, ``-mavx2`` where the CPU has it, and the RBF nodes' exps as
+glibc's vector exp (``-DDSPKIT_HOST_SIMD -fopenmp-simd``: dspkit_real.h DSPKIT_SIMD_LOOP;
+within 4 ulp of libm's, the only departure from Python's rounding, far inside the 1e-6 rad
+bound of tests/dspkit/test_dspkit_host_double.py).
 
-Builds are cached by the kit's content hash under ``build/dspkit/<hash>/`` of the checkout
-(gitignored; ``STABILIZER_DSPKIT_BUILD`` overrides the folder), so a changed preset, DBC
-or C file builds anew and an unchanged one costs nothing.
+Builds are cached by the kit's content hash and the CPU kind (:func:`cpu_key`) under
+``build/dspkit/<hash>-<cpu>/`` of the checkout (gitignored; ``STABILIZER_DSPKIT_BUILD``
+overrides the folder), so a changed preset, DBC or C file, or a session on a CPU of
+another kind, builds anew and an unchanged one costs nothing.
 """
 
 from __future__ import annotations
@@ -112,16 +125,13 @@ def build_root() -> Path:
 
 
 def _compile(cc: str, kit: Path, out: Path, sources: Sequence[str], extra: Sequence[str]) -> None:
-    # written beside and renamed into place: a process that loads or runs ``out`` meanwhile
-    # (the cache's fast path takes no lock) sees the old file or the new one, never half
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    argv = [*cc.split(), *CFLAGS, *extra, f"-I{kit / 'generated'}", f"-I{kit / 'src'}",
-            f"-I{kit / 'host'}", *(str(kit / s) for s in sources), "-o", str(tmp), "-lm"]
-    p = subprocess.run(argv, capture_output=True, text=True)
-    if p.returncode != 0:
-        tmp.unlink(missing_ok=True)
-        raise DspKitError(f"{cc} failed building {out.name}:\n{p.stderr.strip()}")
-    os.replace(tmp, out)
+    # plant.batch.native.compile_c writes beside and renames into place: a process that
+    # loads or runs ``out`` meanwhile (the cache's fast path takes no lock) sees the old
+    # file or the new one, never half
+    flags = (*CFLAGS, *extra, f"-I{kit / 'generated'}", f"-I{kit / 'src'}", f"-I{kit / 'host'}")
+    err = native.compile_c(cc, flags, [kit / s for s in sources], out)
+    if err is not None:
+        raise DspKitError(f"{cc} failed building {out.name}:\n{err}")
 
 
 #: the C library headers the kit's headers include; empty for the preprocessing of the cdef

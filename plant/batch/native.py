@@ -5,7 +5,8 @@ math: the C must round as Python does) into a shared library cached by the conte
 its folder's C files and the flags, under ``build/native/<hash>/`` of the checkout (gitignored) or
 ``~/.cache/stabilizer-hil/native/`` for an installed package (``STABILIZER_NATIVE_BUILD``
 overrides the folder). Processes that build the same library at once each write their own
-file and rename it into place, so a pool of workers needs no lock.
+file and rename it into place, so a pool of workers needs no lock. :func:`compile_c` is the
+tree's one C builder: these kernels and the DSP kit (hil/dspkit/build.py) compile through it.
 
 :class:`NativePlantStep` is plant/batch/c/batch_plant.c, the C copy of
 :meth:`plant.Plant.step` that :class:`plant.batch.BatchPlant` runs with ``kernel="c"``, in
@@ -28,7 +29,7 @@ import hashlib
 import os
 import shutil
 import subprocess
-import tempfile
+from collections.abc import Sequence
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -38,7 +39,8 @@ import numpy as np
 from plant.dynamics import Coefficients, Flags
 
 __all__ = ["BUILDS", "CFLAGS", "NativePlantStep", "NativeUnavailable", "best_lanes",
-           "build_dir", "build_root", "cpu_flags", "describe", "find_compiler", "load_lanes",
+           "build_dir", "build_root", "compile_c", "cpu_flags", "describe", "find_compiler",
+           "load_lanes",
            "load_library", "native_available", "ptr", "unavailable_reason"]
 
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off",
@@ -93,20 +95,35 @@ def load_library(source: Path, extra: tuple[str, ...] = (), libs: tuple[str, ...
     lib = build_root() / key / (source.stem + ".so")
     if not lib.is_file():
         lib.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib.parent)
-        os.close(fd)
-        argv = [*cc.split(), *flags, str(source), "-o", tmp, *libs, "-lm"]
-        p = subprocess.run(argv, capture_output=True, text=True)
-        if p.returncode != 0:
-            os.unlink(tmp)
-            lines = p.stderr.strip().splitlines() or ["(no output)"]
+        err = compile_c(cc, flags, (source,), lib, libs)
+        if err is not None:
+            lines = err.splitlines() or ["(no output)"]
             first = next((ln for ln in lines if "error" in ln), lines[0])
             raise NativeUnavailable(f"{cc} failed building {Path(source).name}: {first}")
-        os.replace(tmp, lib)
     try:
         return ctypes.CDLL(str(lib))
     except OSError as exc:  # pragma: no cover - a broken file system or loader
         raise NativeUnavailable(f"cannot load {lib}: {exc}") from None
+
+
+def compile_c(cc: str, flags: Sequence[str], sources: Sequence[Path | str], out: Path,
+              libs: Sequence[str] = ()) -> str | None:
+    """The one builder of the tree's C: ``sources`` compiled and linked by ``cc`` with
+    ``flags`` into ``out`` (with ``libs`` and -lm); None, or the compiler's messages when
+    it failed. Every C part goes through here: the plant kernel and the gyro noise
+    (:func:`load_library`) and the DSP kit (hil.dspkit.build), each with its own flags.
+    ``out`` is written beside and renamed into place: a process that loads or runs it
+    meanwhile sees the old file or the new one, never half, and two processes building
+    one file at once need no lock."""
+    out = Path(out)
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    argv = [*cc.split(), *flags, *(str(s) for s in sources), "-o", str(tmp), *libs, "-lm"]
+    p = subprocess.run(argv, capture_output=True, text=True)
+    if p.returncode != 0:
+        tmp.unlink(missing_ok=True)
+        return p.stderr.strip()
+    os.replace(tmp, out)
+    return None
 
 
 def unavailable_reason() -> str | None:
