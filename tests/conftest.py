@@ -68,13 +68,7 @@ TIERS: dict[str, str] = {
     "tests/hil/test_bench.py::test_bus_load_from_a_hand_written_log": "fast",
     "tests/hil/test_bench.py::test_a_childs_peak_memory_is_its_own_not_the_benchmarks": "fast",
     # -- campaign: the full matrices; the fast tier keeps each law's bench gains, a tiny
-    # campaign, the chunk invariance, and test_batched_loop_fast.py
-    "tests/engine/test_controllers.py::"
-    "test_batched_equals_scalar_on_the_same_measurements": "slow",  # 56 cases, 43 s
-    "tests/engine/test_controllers.py::"
-    "test_batched_equals_scalar_on_the_same_measurements[step-* bench-c]": "fast",
-    "tests/engine/test_controllers.py::test_the_c_law_in_narrower_builds_too": "slow",
-    "tests/engine/test_controllers.py::test_paper_literal_gains_too": "slow",
+    # campaign, the chunk invariance, and tests/engine/test_loop_fast.py
     "tests/engine/test_runner.py::test_a_case_gives_the_same_row_in_any_chunk[*-numpy]":
         "slow",  # the auto kernel's four stay
     "tests/campaign/test_campaign.py::test_the_kernel_choice_reaches_every_chunk_and_the_record":
