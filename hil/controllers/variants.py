@@ -12,10 +12,10 @@ Two options, composable (``pid+level+eso``), each at most once:
 
 A name ``X+opt`` resolves (hil/controllers/registry.py) to a row built from ``X``'s: its
 gains type is ``X``'s with the option's fields (errors named ``controllers.X+opt.<key>``),
-its ``option_of`` is ``X``, and it has no ``c_port`` and no batched twin: ``hil loop
---dsp-impl c`` / ``hil dsp --impl c`` refuse it in one line (registry.c_port) and ``hil
-sweep`` runs it on the scalar loop (hil/engine/controllers/registry.py looks twins up by
-name). ``X`` itself is unchanged (its defaults, C port and twin stay as they were). A
+its ``option_of`` is ``X``, and it has no ``c_port``: ``hil loop --dsp-impl c`` / ``hil
+dsp --impl c`` refuse it in one line (registry.c_port) and ``hil sweep`` runs it on the
+scalar loop (hil/engine/kit_law.py batches only a row with a C port, so the C path never
+runs ``X`` without its option). ``X`` itself is unchanged (its defaults and C port). A
 preset's ``controllers.X+opt`` gives its gains; without one, ``controllers.X`` is used with
 the option's defaults (:func:`preset_gains`).
 """

@@ -1,11 +1,18 @@
 """Compile the DSP kit with the machine's C compiler (gcc or cc; ``CC`` overrides).
 
 One gcc command per target, no build system, each source compiled two ways (dspkit_real.h):
-the firmware's ``float`` and the host's ``double`` (``-DDSPKIT_REAL_DOUBLE``).
+the firmware's ``float`` and the host's ``double`` (``-DDSPKIT_REAL_DOUBLE``). Every C part
+of the tree is compiled by one builder, :func:`plant.batch.native.compile_c` (the lowest
+layer: plant cannot import hil): the kit here (its targets, flags and cache below), the
+plant kernel plant/batch/c and the gyro noise hil/engine/c/gauss.c through
+:func:`plant.batch.native.load_library` (each one file, cached by content and flags under
+``build/native/``). The batched engine's laws are the kit's: nothing else in the tree
+compiles a controller.
 
 - ``libdspkit.so`` (float) and ``libdspkit_double.so`` (double): the kit plus the host
-  layer, loaded by hil.dspkit.native; ``hil sim`` / ``hil loop --dsp-impl c`` run the double
-  build, the float one is what the tests hold against the firmware's tolerances;
+  layer, loaded by hil.dspkit.native; ``hil sim`` / ``hil loop --dsp-impl c`` and the
+  batched engine (hil/engine/kit_law.py: N contexts per call) run the double build, the
+  float one is what the tests hold against the firmware's tolerances;
 - ``stabilizer-dsp`` (the Linux DSP on SocketCAN), the double build: it is the host's
   program in the loop, the same code as the in-process ``hil loop --dsp-impl c`` (the VM
   test holds the two equal to 1e-9 rad); the firmware's float is what ``hil dsp-kit DIR``
@@ -16,11 +23,17 @@ and beside each library its bindings' source (``<lib>.cdef.h``: the headers prep
 that library was compiled, for hil.dspkit.native's cffi), all with ``-std=c99 -Wall -Wextra
 -Werror -pedantic -O2 -ffp-contract=off`` (no contraction
 into FMA: the double build must round as Python does); the unit tests also with
-``-fsanitize=address,undefined``.
+``-fsanitize=address,undefined``. The host's double builds (library, stabilizer-dsp, its
+unit tests; never the firmware's float) are made for speed, the batched engine's law being
+most of a campaign: ``-O3``, ``-mavx2`` where the CPU has it, and the RBF nodes' exps as
+glibc's vector exp (``-DDSPKIT_HOST_SIMD -fopenmp-simd``: dspkit_real.h DSPKIT_SIMD_LOOP;
+within 4 ulp of libm's, the only departure from Python's rounding, far inside the 1e-6 rad
+bound of tests/dspkit/test_dspkit_host_double.py).
 
-Builds are cached by the kit's content hash under ``build/dspkit/<hash>/`` of the checkout
-(gitignored; ``STABILIZER_DSPKIT_BUILD`` overrides the folder), so a changed preset, DBC
-or C file builds anew and an unchanged one costs nothing.
+Builds are cached by the kit's content hash and the CPU kind (:func:`cpu_key`) under
+``build/dspkit/<hash>-<cpu>/`` of the checkout (gitignored; ``STABILIZER_DSPKIT_BUILD``
+overrides the folder), so a changed preset, DBC or C file, or a session on a CPU of
+another kind, builds anew and an unchanged one costs nothing.
 """
 
 from __future__ import annotations
@@ -45,13 +58,30 @@ from .presets_c import NominalFactory
 
 CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off")
 DOUBLE = ("-DDSPKIT_REAL_DOUBLE",)
+#: the host's double build (never the firmware's): DOUBLE at -O3 with the vectorised node
+#: loops (dspkit_real.h DSPKIT_SIMD_LOOP: libmvec's exp there; every other operation rounds
+#: as without, -ffp-contract=off stays), for AVX2 where the CPU has it (host_double)
+HOST_DOUBLE = (*DOUBLE, "-DDSPKIT_HOST_SIMD", "-fopenmp-simd", "-O3")
+AVX2 = ("-mavx2",)
+
+
+def host_double() -> tuple[str, ...]:
+    """The host double build's flags on this CPU (with AVX2 if it has it: the build cache
+    is keyed by that, :func:`cpu_key`)."""
+    return (*HOST_DOUBLE, *AVX2) if cpu_key() == "avx2" else HOST_DOUBLE
+
+
+def cpu_key() -> str:
+    """What of this CPU the host build is compiled for: "avx2" or "base" (the CPU kind
+    changes between sessions on one checkout; a build for another is not reused)."""
+    return "avx2" if "avx2" in native.cpu_flags() else "base"
 SANITIZE = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g",
             "-fno-sanitize-recover=all")
 FIRMWARE = ("generated/stabilizer.c", "generated/dspkit_proto.c", "generated/dspkit_presets.c",
             "src/dspkit_node.c", "src/dspkit_units.c", "src/dspkit_control.c",
             "src/ctrl_common.c", "src/ctrl_pid.c", "src/ctrl_smc.c", "src/ctrl_smc_rbf_paper.c",
             "src/ctrl_smc_rbf.c", "src/ctrl_registry.c")
-HOST = ("host/dspkit_host.c", "host/dspkit_sim.c")
+HOST = ("host/dspkit_host.c", "host/dspkit_sim.c", "host/dspkit_batch.c")
 
 
 class DspKitError(HilError):
@@ -95,16 +125,13 @@ def build_root() -> Path:
 
 
 def _compile(cc: str, kit: Path, out: Path, sources: Sequence[str], extra: Sequence[str]) -> None:
-    # written beside and renamed into place: a process that loads or runs ``out`` meanwhile
-    # (the cache's fast path takes no lock) sees the old file or the new one, never half
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    argv = [*cc.split(), *CFLAGS, *extra, f"-I{kit / 'generated'}", f"-I{kit / 'src'}",
-            f"-I{kit / 'host'}", *(str(kit / s) for s in sources), "-o", str(tmp), "-lm"]
-    p = subprocess.run(argv, capture_output=True, text=True)
-    if p.returncode != 0:
-        tmp.unlink(missing_ok=True)
-        raise DspKitError(f"{cc} failed building {out.name}:\n{p.stderr.strip()}")
-    os.replace(tmp, out)
+    # plant.batch.native.compile_c writes beside and renames into place: a process that
+    # loads or runs ``out`` meanwhile (the cache's fast path takes no lock) sees the old
+    # file or the new one, never half
+    flags = (*CFLAGS, *extra, f"-I{kit / 'generated'}", f"-I{kit / 'src'}", f"-I{kit / 'host'}")
+    err = native.compile_c(cc, flags, [kit / s for s in sources], out)
+    if err is not None:
+        raise DspKitError(f"{cc} failed building {out.name}:\n{err}")
 
 
 #: the C library headers the kit's headers include; empty for the preprocessing of the cdef
@@ -145,12 +172,13 @@ def _cdef(cc: str, kit: Path, out: Path, extra: Sequence[str]) -> None:
 
 def _jobs(built: Built) -> list[tuple[Path, tuple[str, ...], tuple[str, ...]]]:
     """(target, sources, extra flags) of every target of a build."""
+    hd = host_double()
     jobs = [
         (built.lib, (*FIRMWARE, *HOST), ("-fPIC", "-shared")),
-        (built.lib_double, (*FIRMWARE, *HOST), ("-fPIC", "-shared", *DOUBLE)),
-        (built.exe, (*FIRMWARE, *HOST, "host/stabilizer_dsp.c"), DOUBLE),
+        (built.lib_double, (*FIRMWARE, *HOST), ("-fPIC", "-shared", *hd)),
+        (built.exe, (*FIRMWARE, *HOST, "host/stabilizer_dsp.c"), hd),
         (built.test, (*FIRMWARE, *HOST, "host/test_dspkit.c"), ()),
-        (built.test_double, (*FIRMWARE, *HOST, "host/test_dspkit.c"), DOUBLE),
+        (built.test_double, (*FIRMWARE, *HOST, "host/test_dspkit.c"), hd),
     ]
     if built.test_sanitized is not None:
         jobs.append((built.test_sanitized, (*FIRMWARE, *HOST, "host/test_dspkit.c"), SANITIZE))
@@ -183,7 +211,7 @@ def ensure_built(nominal: NominalFactory, presets: Sequence[Preset] | None = Non
     """The build of the kit for ``presets`` (default: every preset in configs/presets/),
     compiled once per content hash."""
     files = kit_files(presets if presets is not None else builtin_presets(), nominal)
-    base = (root or build_root()) / content_hash(files)
+    base = (root or build_root()) / f"{content_hash(files)}-{cpu_key()}"
     kit, out = base / "kit", base / "bin"
     built = Built.at(kit, out, sanitize)
     stamp = out / (".built-asan" if sanitize else ".built")
@@ -211,5 +239,5 @@ def _locked(path: Path) -> Iterator[None]:
         os.close(fd)  # closing the last descriptor releases the lock
 
 
-__all__ = ["Built", "CFLAGS", "DOUBLE", "DspKitError", "SANITIZE", "build", "build_root",
-           "ensure_built", "find_compiler"]
+__all__ = ["AVX2", "Built", "CFLAGS", "DOUBLE", "DspKitError", "HOST_DOUBLE", "SANITIZE",
+           "build", "build_root", "cpu_key", "ensure_built", "find_compiler", "host_double"]
