@@ -10,6 +10,7 @@ the page has, for the tests and for scripts.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import socket
 from collections.abc import Callable
@@ -86,6 +87,10 @@ def make_server(run_dir: Path, host: str, port: int, window_s: float,
     state = state_factory(Path(run_dir), window_s)
     state.poll()
     pages: dict[str, Page] = {}
+    # a closed tab's page is fed until its session is dropped (check_unused_sessions below,
+    # within seconds); each push meanwhile logged "Failed sending message as connection was
+    # closed" onto the console of the run beside it (hil loop --scope): benign, not shown
+    logging.getLogger("bokeh.server.views.ws").setLevel(logging.ERROR)
 
     def new_page(doc: Any) -> None:
         page = Page(doc, state)
