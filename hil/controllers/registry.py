@@ -66,7 +66,7 @@ class ControllerEntry:
     #: tools/tune.py's search space of an outside controller (the built-ins': its SPACES)
     tune_space: tuple[TuneDim, ...] = ()
     #: ``<base>+<option>`` (hil/controllers/variants.py): the controller it runs with a
-    #: Python-only option on; such a row has no ``c_port`` and no batched twin
+    #: Python-only option on; such a row has no ``c_port``, so the engine does not batch it
     option_of: str | None = None
 
     @property

@@ -1,5 +1,5 @@
 """A sweep with ``X+eso`` and ``adrc`` levels runs them on the scalar loop and says so (they
-have no batched twin: hil/controllers/variants.py), end to end through ``hil sweep``."""
+have no C port: hil/controllers/variants.py), end to end through ``hil sweep``."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def test_a_sweep_runs_the_python_only_rows_on_the_scalar_loop(tmp_path: Path) ->
                         "--workers", "1"], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
     for name in ("pid+eso", "adrc"):
-        assert f"controller {name}: no batched twin, 1 case run one by one" in p.stdout
+        assert f"controller {name}: no C port, 1 case run one by one" in p.stdout
     rows = {r["controller"]: r for r in csv.DictReader((out / "results.csv").open())}
     assert set(rows) == {"pid", "pid+eso", "adrc"}
     el = {c: float(r["el.mean_abs_error_rad"]) for c, r in rows.items()}

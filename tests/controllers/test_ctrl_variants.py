@@ -1,6 +1,6 @@
 """``<controller>+<option>`` (hil/controllers/variants.py): every controller with the
 observer's compensation, pid and smc on the level field, the registry saying such a row has
-no C port and no batched twin."""
+no C port, so nothing batches them."""
 
 from __future__ import annotations
 
