@@ -147,6 +147,14 @@ TIERS: dict[str, str] = {
     "test_the_example_runs_in_hil_sim_and_is_the_law_that_ran": "fast",
     "tests/scope/test_cli_scope.py::test_ctrl_c_stops_the_scope_without_a_traceback":
         "slow",  # a scope server started and stopped, 5 s
+    # -- the disturbance observer's end-to-end runs (the fast tier measured 3 min 35 s,
+    # 1215 tests, at load ~1 on 2026-12-20): their in-process siblings stay fast
+    # (test_ctrl_variants.py's options, torques and refusals in process)
+    "tests/campaign/test_sweep_variants.py": "slow",  # a whole hil sweep, 6 s
+    "tests/controllers/test_ctrl_variants.py::test_hil_sim_runs_it_with_the_bench_gains":
+        "slow",  # hil sim in a subprocess, 3 s
+    "tests/scope/test_cli_scope.py::test_start_scope_reports_what_the_scope_said":
+        "slow",  # a scope process started and refused, 4 s; the refusals in process stay
 }
 
 #: node id pattern -> xdist group (patterns as in TIERS); the longest matching one wins.
