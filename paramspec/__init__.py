@@ -3,11 +3,22 @@ which the validation, the loaders, the docs' tables and the DSP kit's C structs 
 derived. Standard library only; below plant/, protocol/ and hil/ (spec.py says why a
 module of our own)."""
 
-from .check import Pair, SpecError, check, choice, flag, integer, number, pair, show
+from .check import (
+    Pair,
+    SpecError,
+    check,
+    choice,
+    flag,
+    from_text,
+    integer,
+    number,
+    pair,
+    show,
+)
 from .markdown import markdown_table
 from .spec import Spec, param, spec_of, specs
-from .table import Row, nested_class, overlay, rows, validate
+from .table import Row, known_keys, nested_class, overlay, rows, validate
 
-__all__ = ["Pair", "Row", "Spec", "SpecError", "check", "choice", "flag", "integer",
-           "markdown_table", "nested_class", "number", "overlay", "pair", "param", "rows",
-           "show", "spec_of", "specs", "validate"]
+__all__ = ["Pair", "Row", "Spec", "SpecError", "check", "choice", "flag", "from_text",
+           "integer", "known_keys", "markdown_table", "nested_class", "number", "overlay",
+           "pair", "param", "rows", "show", "spec_of", "specs", "validate"]

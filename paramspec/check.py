@@ -15,7 +15,8 @@ from typing import Any
 
 from .spec import Spec
 
-__all__ = ["Pair", "SpecError", "check", "choice", "flag", "integer", "number", "pair", "show"]
+__all__ = ["Pair", "SpecError", "check", "choice", "flag", "from_text", "integer", "number",
+           "pair", "show"]
 
 Pair = tuple[float, float]
 
@@ -111,10 +112,34 @@ def check(s: Spec, key: str, v: Any) -> Any:
     if s.shape == "list":
         if not isinstance(v, (list, tuple)) or len(v) < s.min_len:
             what = "a non-empty list" if s.min_len == 1 else "a list"
-            bound = s.bound_text()
-            raise _fail(key, f"{what} of numbers" + (f" {bound}" if bound else ""), v)
+            if s.kind == "integer":  # "a list of integers >= 1", not "of numbers an integer"
+                what += " of integers"
+                bound = s.bound_text().removeprefix("an integer").strip()
+            else:
+                what += " of numbers"
+                bound = s.bound_text()
+            hint = f" ({s.hint})" if s.hint else ""
+            raise _fail(key, what + (f" {bound}" if bound else "") + hint, v)
         return tuple(_scalar(f"{key}[{i}]", x, s) for i, x in enumerate(v))
     return _scalar(key, v, s)
+
+
+def from_text(s: Spec, text: str) -> Any:
+    """A command-line value (the ``v`` of ``--faults k=v``) as the value ``s`` declares: a
+    number, an integer, true/false, else the text stripped. Text that is not what ``s``
+    wants is returned as it is, for :func:`check` to refuse in the one form
+    (``seed must be an integer, got 'x'``)."""
+    t = text.strip()
+    try:
+        if s.kind == "number":
+            return float(t)
+        if s.kind == "integer":
+            return int(t)
+    except ValueError:
+        return t
+    if s.kind == "flag" and t.lower() in ("true", "false"):
+        return t.lower() == "true"
+    return t
 
 
 def number(key: str, v: Any, *, low: float | None = None, strict: bool = True,

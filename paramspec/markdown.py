@@ -50,7 +50,10 @@ def allowed_text(s: Spec) -> str:
     if s.shape == "pair":
         text = f"(az, el) {text}"
     elif s.shape == "list":
-        text = f"{'non-empty ' if s.min_len else ''}list, each {text}"
+        if s.min_len > 1:
+            text = f"list of at least {s.min_len}, each {text}"
+        else:
+            text = f"{'non-empty ' if s.min_len else ''}list, each {text}"
     if s.optional:
         text += f", or none ({s.none_doc})" if s.none_doc else ", or none"
     return text

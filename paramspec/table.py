@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import dataclasses
 import typing
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from .check import SpecError, check
 from .spec import Spec, spec_of
 
-__all__ = ["Row", "nested_class", "overlay", "rows", "validate"]
+__all__ = ["Row", "known_keys", "nested_class", "overlay", "rows", "validate"]
 
 _T = TypeVar("_T")
 
@@ -33,16 +33,25 @@ def validate(obj: Any, prefix: str = "") -> None:
             object.__setattr__(obj, f.name, check(s, key, getattr(obj, f.name)))
 
 
+def known_keys(d: Mapping[Any, Any], names: Iterable[str], prefix: str = "") -> None:
+    """Refuse the first key of mapping ``d`` (in its own order: the first one written) that
+    is not one of ``names``, by its dotted name, in the one form every unknown key in the
+    project takes: ``<prefix>.<key> is not a known key (expected one of a, b, c)``. A key
+    that is not text (YAML's ``1:``) is never known. ``names`` are listed in their order
+    (a set sorted)."""
+    order = sorted(names) if isinstance(names, (set, frozenset)) else list(names)
+    for k in d:
+        if not isinstance(k, str) or k not in order:
+            key = f"{prefix}.{k}" if prefix else str(k)
+            raise SpecError(key, f"is not a known key (expected one of {', '.join(order)})")
+
+
 def overlay(cls: type[_T], d: Mapping[str, Any] | None, base: _T | None = None,
             prefix: str = "") -> _T:
     """``cls`` from mapping ``d`` (flat: values, not sections); missing keys keep ``base``
     (default: the declared defaults). An unknown key is refused by its dotted name."""
     d = dict(d or {})
-    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
-    unknown = [k for k in d if k not in names]
-    if unknown:
-        key = f"{prefix}.{unknown[0]}" if prefix else str(unknown[0])
-        raise SpecError(key, f"is not a known key (expected one of {', '.join(names)})")
+    known_keys(d, [f.name for f in dataclasses.fields(cls)], prefix)  # type: ignore[arg-type]
     if base is None:
         return cls(**d)
     return dataclasses.replace(base, **d)  # type: ignore[type-var]

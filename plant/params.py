@@ -20,7 +20,7 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
-from paramspec import SpecError, nested_class, param, validate
+from paramspec import SpecError, known_keys, nested_class, param, validate
 
 INF = math.inf
 
@@ -341,12 +341,13 @@ def _optional(cls: type, name: str) -> bool:
 def _build(cls: type, base: Any, d: Any, path: str) -> Any:
     if not isinstance(d, dict):
         raise ParamError(path, f"must be a mapping, got {d!r}")
-    names = [f.name for f in dataclasses.fields(cls)]
+    try:
+        known_keys(d, [f.name for f in dataclasses.fields(cls)], path)
+    except SpecError as e:
+        raise ParamError(e.key, e.problem) from None
     changes: dict[str, Any] = {}
     for key, value in d.items():
         dotted = f"{path}.{key}" if path else str(key)
-        if key not in names:
-            raise ParamError(dotted, f"is not a known key (expected one of {', '.join(names)})")
         sub = nested_class(cls, key)
         if sub is None:
             changes[key] = value

@@ -1,6 +1,7 @@
 """Write the parameter tables of docs/parameters.md from the parameters' declarations
 (paramspec: hil/controllers/gains.py, plant/params.py, hil/config/preset.py's bridge,
-hil/config/bus_profile.py, hil/campaign/sweep/spec.py).
+hil/config/bus_profile.py, hil/config/faults.py, hil/config/mismatch.py,
+hil/campaign/sweep/spec.py).
 
 Each table sits between its own BEGIN/END markers (``<!-- BEGIN PARAMS controllers.pid
 -->``); everything else in the page is hand-written. ``--check`` exits 1 if the page
@@ -33,6 +34,8 @@ def tables() -> dict[str, Callable[[], str]]:
     script runs from a checkout)."""
     from hil.campaign.sweep.spec import SampleOptions, SpecOptions
     from hil.config.bus_profile import BusProfile
+    from hil.config.faults import FaultSpec
+    from hil.config.mismatch import Mismatch
     from hil.config.preset import BridgeSettings
     from hil.controllers.registry import REGISTRY
     from plant.params import BENCH, PlantParams
@@ -45,6 +48,8 @@ def tables() -> dict[str, Callable[[], str]]:
     out["plant"] = lambda: markdown_table(PlantParams, "plant", BENCH)
     out["bridge"] = lambda: markdown_table(BridgeSettings, "bridge")
     out["bus"] = lambda: markdown_table(BusProfile)
+    out["faults"] = lambda: markdown_table(FaultSpec)
+    out["mismatch"] = lambda: markdown_table(Mismatch, "mismatch")
     out["sweep"] = lambda: markdown_table(SpecOptions)
     out["sweep.sample"] = lambda: markdown_table(SampleOptions, "sample")
     return out

@@ -5,79 +5,64 @@ One flag: ``--faults drop=0.01`` ; all of them:
 ``direction=rx,dsp_stall_at_s=4,dsp_stall_for_s=0.5,dsp_kill_at_s=8``
 
 The bus faults act in ``hil.bus.faults.FaultyBus``; ``dsp_stall_*`` and ``dsp_kill_at_s``
-act in the software DSP (``hil.loop.dsp_side``).
+act in the software DSP (``hil.loop.dsp_side``). Each key is one paramspec declaration
+(its check, its row in docs/parameters.md's faults table); an error names the flag or the
+file and the key: ``--faults drop must be in [0, 1] (a probability), got 1.5``.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from hil.config.files import check_keys, key_values, load_yaml, require_file
 from hil.errors import ConfigError
+from paramspec import SpecError, from_text, param, specs, validate
 
 DIRECTIONS = ("rx", "tx", "both")
+FLAG = "--faults"
+
+
+def _probability(doc: str) -> Any:
+    return param(0.0, low=0.0, high=1.0, hint="a probability", doc=doc)
 
 
 @dataclass(frozen=True)
 class FaultSpec:
-    """What to inject. Probabilities in [0, 1]; delays in plant ticks."""
+    """What to inject, each field one paramspec declaration (its check, its row in
+    docs/parameters.md). Probabilities per frame; delays in plant ticks; times in the run's
+    plant time."""
 
-    drop: float = 0.0
-    delay: float = 0.0
-    delay_ticks: tuple[int, int] = (1, 5)
-    duplicate: float = 0.0
-    corrupt: float = 0.0
-    direction: str = "both"
-    seed: int = 0
-    dsp_stall_at_s: float | None = None
-    dsp_stall_for_s: float = 1.0
-    dsp_kill_at_s: float | None = None
+    drop: float = _probability("probability that a frame is dropped")
+    delay: float = _probability("probability that a frame is held back delay_ticks ticks")
+    delay_ticks: tuple[int, ...] = param((1, 5), kind="integer", shape="list", min_len=2,
+                                         low=1, unit="ticks", hint="N or N-M ticks",
+                                         doc="a delayed frame's delay, drawn uniformly from "
+                                             "N..M plant ticks, 1 <= N <= M ([N, M], N-M, "
+                                             "or N alone)")
+    duplicate: float = _probability("probability that a frame is sent twice")
+    corrupt: float = _probability("probability that one bit of a frame's payload is flipped")
+    direction: str = param("both", kind="choice", choices=DIRECTIONS,
+                           doc="the frames the bus faults act on: received by the bridge "
+                               "(rx), sent by it (tx) or both")
+    seed: int = param(0, kind="integer", doc="seed of the one RNG every fault draws from "
+                                             "(a faulty run is reproducible)")
+    dsp_stall_at_s: float | None = param(None, low=0.0, optional=True, none_doc="no stall",
+                                         unit="s", doc="the software DSP stops answering "
+                                                       "at this plant time")
+    dsp_stall_for_s: float = param(1.0, low=0.0, low_strict=True, unit="s",
+                                   doc="how long the stall lasts")
+    dsp_kill_at_s: float | None = param(None, low=0.0, optional=True, none_doc="never",
+                                        unit="s", doc="the software DSP dies (its process "
+                                                      "is killed) at this plant time")
 
     def __post_init__(self) -> None:
-        self._check_types()
-        for name in ("drop", "delay", "duplicate", "corrupt"):
-            p = getattr(self, name)
-            if not 0.0 <= p <= 1.0:
-                raise ConfigError(f"--faults {name} is a probability in [0, 1], got {p}")
-        lo, hi = self.delay_ticks
-        if not 1 <= lo <= hi:
-            raise ConfigError(
-                f"--faults delay_ticks must be N or N-M with 1 <= N <= M, got {lo}-{hi}"
-            )
-        if self.direction not in DIRECTIONS:
-            raise ConfigError(
-                f"--faults direction must be one of {', '.join(DIRECTIONS)}, got {self.direction!r}"
-            )
-        if self.dsp_stall_for_s <= 0:
-            raise ConfigError(f"--faults dsp_stall_for_s must be > 0, got {self.dsp_stall_for_s}")
-        for name in ("dsp_stall_at_s", "dsp_kill_at_s"):
-            at = getattr(self, name)
-            if at is not None and not (math.isfinite(at) and at >= 0):
-                raise ConfigError(f"--faults {name} is a time in the run, >= 0 s, got {at:g}")
-
-    def _check_types(self) -> None:
-        """Numbers where numbers are meant (a YAML file can hand any type: ``seed: x`` was
-        taken, ``drop: x`` failed on Python's own comparison message)."""
-        def real(v: Any) -> bool:
-            return not isinstance(v, bool) and isinstance(v, (int, float))
-
-        for name in ("drop", "delay", "duplicate", "corrupt", "dsp_stall_for_s"):
-            if not real(getattr(self, name)):
-                raise ConfigError(f"--faults {name} must be a number, got {getattr(self, name)!r}")
-        for name in ("dsp_stall_at_s", "dsp_kill_at_s"):
-            at = getattr(self, name)
-            if at is not None and not real(at):
-                raise ConfigError(f"--faults {name} must be a time in s, got {at!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
-            raise ConfigError(f"--faults seed must be an integer, got {self.seed!r}")
+        validate(self)
         ticks = self.delay_ticks
-        if (not isinstance(ticks, tuple) or len(ticks) != 2
-                or not all(isinstance(t, int) and not isinstance(t, bool) for t in ticks)):
-            raise ConfigError(f"--faults delay_ticks must be N or N-M ticks (integers), got "
-                              f"{ticks!r}")
+        if len(ticks) != 2 or ticks[0] > ticks[1]:
+            raise SpecError("delay_ticks", f"must be N or N-M ticks with 1 <= N <= M, got "
+                                           f"{_ticks_text(ticks)}")
 
     @property
     def on_bus(self) -> bool:
@@ -87,49 +72,52 @@ class FaultSpec:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+#: the flag's and the file's keys: the declared fields
+FAULT_KEYS = tuple(specs(FaultSpec))
+
+
+def _ticks_text(ticks: Any) -> str:
+    return "-".join(map(str, ticks)) if isinstance(ticks, tuple) else repr(ticks)
+
+
+def _ticks(v: Any) -> Any:
+    """``delay_ticks`` as given (N, [N, M], or the flag's text N-M) -> (N, M); anything
+    else as it is, for the declaration to refuse."""
+    if isinstance(v, str):
+        lo, sep, hi = v.partition("-")
+        try:
+            return (int(lo), int(hi)) if sep else (int(lo), int(lo))
+        except ValueError:
+            return v.strip()
+    if isinstance(v, int) and not isinstance(v, bool):
+        return (v, v)
+    return v
+
+
+def _build(values: dict[str, Any], where: str) -> FaultSpec:
+    """FaultSpec from checked keys; a bad value is one line after ``where``."""
+    if "delay_ticks" in values:
+        values["delay_ticks"] = _ticks(values["delay_ticks"])
+    try:
+        return FaultSpec(**values)
+    except SpecError as exc:
+        raise ConfigError(f"{where}{exc}") from None
+
+
 def parse_faults(text: str | None) -> FaultSpec:
     """``key=value,key=value`` (see module docstring), or a YAML file of the same keys
-    (``faults.yaml``: ``drop: 0.01`` ...) -> FaultSpec; one-line errors."""
+    (``faults.yaml``: ``drop: 0.01`` ...) -> FaultSpec; one-line errors naming the flag
+    (or the file) and the key, in paramspec's form (``--faults drop must be in [0, 1] (a
+    probability), got 1.5``)."""
     if not text:
         return FaultSpec()
     if text.endswith((".yaml", ".yml")):
-        return _faults_from_yaml(text)
-    kwargs: dict[str, Any] = {}
-    known = {f.name: f for f in fields(FaultSpec)}
-    for key, value in key_values(text, "--faults", known):
-        try:
-            if key == "delay_ticks":
-                lo, sep, hi = value.partition("-")
-                if sep and not hi.strip():
-                    raise ValueError(value)  # "5-": the upper end is missing
-                kwargs[key] = (int(lo), int(hi or lo))
-            elif key == "direction":
-                kwargs[key] = value.strip()
-            elif key == "seed":
-                kwargs[key] = int(value)
-            else:
-                kwargs[key] = float(value)
-        except ValueError:
-            raise ConfigError(f"--faults: {key} needs a number, got {value!r}") from None
-    return FaultSpec(**kwargs)
-
-
-def _faults_from_yaml(path_text: str) -> FaultSpec:
-    path = require_file(Path(path_text), "fault")
-    data = load_yaml(path)
-    check_keys(data, {f.name for f in fields(FaultSpec)}, "", path)
-    if "delay_ticks" in data:
-        ticks = data["delay_ticks"]
-        data["delay_ticks"] = tuple(ticks) if isinstance(ticks, list) else (ticks, ticks)
-        if isinstance(ticks, str):  # the flag's N-M, written in the file
-            try:
-                lo, _, hi = ticks.partition("-")
-                data["delay_ticks"] = (int(lo), int(hi or lo))
-            except ValueError:
-                pass  # refused, with the value, by FaultSpec
-    try:
-        return FaultSpec(**data)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{path}: {exc}") from None
-    except ConfigError as exc:
-        raise ConfigError(f"{path}: {str(exc).removeprefix('--faults ')}") from None
+        path = require_file(Path(text), "fault")
+        data = load_yaml(path)
+        check_keys(data, FAULT_KEYS, "", path)
+        return _build(dict(data), f"{path}: ")
+    declared = specs(FaultSpec)
+    values: dict[str, Any] = {}
+    for key, value in key_values(text, FLAG, FAULT_KEYS):
+        values[key] = value if key == "delay_ticks" else from_text(declared[key], value)
+    return _build(values, f"{FLAG} ")

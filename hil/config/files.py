@@ -19,6 +19,7 @@ import yaml
 
 from hil.config import strict_yaml
 from hil.errors import ConfigError
+from paramspec import SpecError, known_keys
 
 REPO_CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs"
 
@@ -117,24 +118,21 @@ def load_yaml(path: Path, empty: str | None = None) -> dict[str, Any]:
     return data
 
 
-def check_keys(data: dict[str, Any], allowed: set[str], where: str, path: Path) -> None:
-    """Reject keys that are not in ``allowed`` (typos must not be silently ignored)."""
-    prefix = f"{where}." if where else ""
-    for key in data:
-        if not isinstance(key, str):
-            raise ConfigError(f"{path}: key {prefix}{key!r} must be a name, got "
-                              f"{type(key).__name__} (expected one of: "
-                              f"{', '.join(sorted(allowed))})")
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        expected = ", ".join(sorted(allowed))
-        raise ConfigError(f"{path}: unknown key {prefix}{unknown[0]} (expected one of: {expected})")
+def check_keys(data: dict[str, Any], allowed: Collection[str], where: str, path: Path) -> None:
+    """Reject a key that is not in ``allowed`` (typos must not be silently ignored), in
+    paramspec's one form: ``<path>: <where>.<key> is not a known key (expected one of
+    ...)``."""
+    try:
+        known_keys(data, allowed, where)
+    except SpecError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
 
 
 def key_values(text: str, option: str, known: Collection[str]) -> list[tuple[str, str]]:
     """``key=value,key=value`` (an option's text, e.g. ``--faults``) -> [(key, value)];
-    empty items are skipped, an item that is not ``known=...`` or a key given twice is a
-    one-line error."""
+    empty items are skipped. A key that is not ``known`` is refused in paramspec's one
+    form (``--faults dorp is not a known key (expected one of ...)``); an item without
+    ``=`` and a key given twice are refused too, one line each."""
     out: list[tuple[str, str]] = []
     given: dict[str, str] = {}
     for item in text.split(","):
@@ -143,8 +141,14 @@ def key_values(text: str, option: str, known: Collection[str]) -> list[tuple[str
             continue
         key, sep, value = item.partition("=")
         key = key.strip()
-        if not sep or key not in known:
-            raise ConfigError(f"{option}: unknown item {item!r} (known: {', '.join(known)})")
+        if not key:
+            raise ConfigError(f"{option} {item!r} must be key=value, got no key")
+        try:
+            known_keys({key: value}, known)
+        except SpecError as exc:
+            raise ConfigError(f"{option} {exc}") from None
+        if not sep:
+            raise ConfigError(f"{option} {key} must be given as {key}=value, got {item!r}")
         if key in given:
             raise ConfigError(f"{option}: {key} is given twice ({given[key]}, {item}); give "
                               "each key once")

@@ -37,25 +37,32 @@ from typing import Any
 
 from hil.config.files import check_keys, key_values, load_yaml, require_file
 from hil.errors import ConfigError
+from paramspec import SpecError, from_text, param, specs, validate
 from plant.params import PlantParams
+
+FLAG = "--mismatch"
+
+
+def _factor(doc: str) -> Any:
+    """A factor on the plant: > 0, below 1e6 (a plant a million times off is a typo)."""
+    return param(1.0, low=0.0, low_strict=True, high=1e6, high_strict=True,
+                 hint="a factor on the plant", doc=doc)
 
 
 @dataclass(frozen=True)
 class Mismatch:
-    """Factors on the plant's truth (module docstring); all 1 = the nominal plant."""
+    """Factors on the plant's truth (module docstring); all 1 = the nominal plant. Each is
+    one paramspec declaration (its check, its row in docs/parameters.md)."""
 
-    inertia: float = 1.0
-    friction: float = 1.0
-    unbalance: float = 1.0
-    lag: float = 1.0
-    gyro_bias: float = 1.0
+    inertia: float = _factor("every mass and rotor inertia × k (the static gravity moment "
+                             "kept: the residual unbalance ÷ k)")
+    friction: float = _factor("viscous, Coulomb and static friction of both axes × k")
+    unbalance: float = _factor("the static gravity moment the equilibrator leaves × k")
+    lag: float = _factor("both current-loop lag time constants × k")
+    gyro_bias: float = _factor("both gyro biases × k (the DSP's drift calibration stays)")
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < 1e6:
-                raise ConfigError(f"--mismatch {f.name} must be a number > 0, got {v!r}")
-            object.__setattr__(self, f.name, float(v))
+        validate(self)
 
     @property
     def nominal(self) -> bool:
@@ -73,36 +80,40 @@ class Mismatch:
 
 
 NOMINAL = Mismatch()
+#: the flag's and the files' keys: the declared fields
+MISMATCH_KEYS = tuple(specs(Mismatch))
+
+
+def _build(values: dict[str, Any], where: str) -> Mismatch:
+    try:
+        return Mismatch(**values)
+    except SpecError as exc:
+        raise ConfigError(f"{where}{exc}") from None
 
 
 def parse_mismatch(text: str | None) -> Mismatch:
     """``key=value,key=value`` or a YAML file of the same keys -> Mismatch; one-line errors
-    (``ConfigError``, exit code 2) naming the key."""
+    (``ConfigError``, exit code 2) naming the flag and the key, in paramspec's form
+    (``--mismatch inertia must be in (0, 1e+06) (a factor on the plant), got 0.0``)."""
     if not text:
         return NOMINAL
     if text.endswith((".yaml", ".yml")):
         path = require_file(Path(text), "mismatch")
         return mismatch_from_dict(load_yaml(path), path)
-    kwargs: dict[str, float] = {}
-    for key, value in key_values(text, "--mismatch", [f.name for f in fields(Mismatch)]):
-        try:
-            kwargs[key] = float(value)
-        except ValueError:
-            raise ConfigError(f"--mismatch {key} must be a number > 0, got {value!r}") from None
-    return Mismatch(**kwargs)
+    declared = specs(Mismatch)
+    return _build({key: from_text(declared[key], value)
+                   for key, value in key_values(text, FLAG, MISMATCH_KEYS)}, f"{FLAG} ")
 
 
 def mismatch_from_dict(data: Any, path: Path) -> Mismatch:
-    """A preset's ``mismatch:`` section (or a mismatch YAML file) -> Mismatch."""
+    """A preset's ``mismatch:`` section (or a mismatch YAML file) -> Mismatch; errors name
+    the file and the dotted key (``mismatch.inertia``)."""
     if data is None:
         return NOMINAL
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: mismatch must be a mapping, got {type(data).__name__}")
-    check_keys(data, {f.name for f in fields(Mismatch)}, "mismatch", path)
-    try:
-        return Mismatch(**data)
-    except ConfigError as exc:
-        raise ConfigError(f"{path}: {str(exc).removeprefix('--')}") from None
+    check_keys(data, MISMATCH_KEYS, "mismatch", path)
+    return _build(dict(data), f"{path}: mismatch.")
 
 
 def apply_mismatch(params: PlantParams, m: Mismatch) -> PlantParams:

@@ -66,8 +66,9 @@ def test_scenario_lengths_and_rates_are_resolved(tmp_path):
 
 
 BAD = {
-    "unknown top key": ("grids: {}", "s.yaml: unknown key grids"),
-    "unknown factor": ("grid: {controler: [pid]}", "unknown factor grid.controler"),
+    "unknown top key": ("grids: {}", "s.yaml: grids is not a known key"),
+    "unknown factor": ("grid: {controler: [pid]}",
+                       "grid.controler is not a known key (expected one of controller, preset"),
     "bad level": ("grid: {controller: [pid, smc, lqr]}",
                   "grid.controller[2] must be a controller that resolves, got 'lqr': not a "
                   "known controller; give a built-in (smc_rbf_paper, smc_rbf, smc, pid, adrc)"),

@@ -79,7 +79,7 @@ def test_sigint_mid_run_leaves_a_complete_recording(tmp_path):
     "content, expected",
     [
         ("controllers: {smc_rbf: {Lambda: [8, 8]\n", "not valid YAML"),
-        ("plant_base: bench\ncontrolers: {}\n", "unknown key controlers"),
+        ("plant_base: bench\ncontrolers: {}\n", "controlers is not a known key"),
         ("controllers:\n  pid: {Kp: [-1, 5]}\n", "Kp"),
         ("bridge: {watchdog_ms: -3}\n", "bridge.watchdog_ms must be > 0, got -3"),
         ("plant:\n  actuator:\n    az:\n      gear_ratio: -3\n", "gear_ratio"),
@@ -160,7 +160,7 @@ def test_traffic_format_by_suffix_and_faults_from_yaml(tmp_path):
     assert n == summary["loop"]["frames_logged"] > 0
     faults.write_text("dorp: 0.1\n")
     bad = hil("loop", "--faults", str(faults), "--out", str(tmp_path / "x"))
-    assert bad.returncode == 2 and "unknown key dorp" in bad.stderr
+    assert bad.returncode == 2 and "dorp is not a known key" in bad.stderr
 
 
 def test_cpu_pinning_errors_are_one_line(tmp_path):

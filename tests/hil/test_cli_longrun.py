@@ -152,7 +152,7 @@ def test_sigint_on_hil_sim_leaves_a_complete_run_directory_marked_cut_off(tmp_pa
     (["sim", "--excitation", str(ROAD)], "--excitation is for --scenario replay"),
     (["sim", "--road-class", "E"], "--road-class is for --scenario road"),
     (["loop", "--traffic", "t.xyz"], "--traffic t.xyz: python-can has no writer for '.xyz'"),
-    (["loop", "--faults", "dsp_kill_at_s=-3"], "dsp_kill_at_s is a time in the run, >= 0 s"),
+    (["loop", "--faults", "dsp_kill_at_s=-3"], "--faults dsp_kill_at_s must be >= 0, got -3.0"),
     (["sim", "--signals", "signals.xyz"], "--signals signals.xyz: unknown format"),
     (["loop", "--wait-dsp-s", "0"], "--wait-dsp-s must be a number of seconds > 0"),
     (["sim", "--scenario", "replay", "--excitation", str(ROAD), "--duration-s", "20"],

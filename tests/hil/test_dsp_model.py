@@ -214,10 +214,14 @@ def test_a_plant_without_equilibrator_gets_a_spring_when_the_moment_must_change(
 
 
 @pytest.mark.parametrize(("spec", "msg"), [
-    ("inertia=1.3,drag=2", r"^--mismatch: unknown item 'drag=2' \(known: inertia, friction"),
-    ("friction=-1", r"^--mismatch friction must be a number > 0, got -1.0$"),
-    ("lag=abc", r"^--mismatch lag must be a number > 0, got 'abc'$"),
-    ("inertia", r"^--mismatch: unknown item 'inertia'"),
+    ("inertia=1.3,drag=2", r"^--mismatch drag is not a known key \(expected one of inertia, "
+                           r"friction, unbalance, lag, gyro_bias\)$"),
+    ("friction=-1", r"^--mismatch friction must be in \(0, 1e\+06\) \(a factor on the plant\), "
+                    r"got -1.0$"),
+    ("lag=abc", r"^--mismatch lag must be a number, got 'abc'$"),
+    ("lag=1e7", r"^--mismatch lag must be in \(0, 1e\+06\) \(a factor on the plant\), got "
+                r"10000000.0$"),
+    ("inertia", r"^--mismatch inertia must be given as inertia=value, got 'inertia'$"),
 ])
 def test_parse_errors_name_the_key(spec, msg):
     with pytest.raises(ConfigError, match=msg):
@@ -229,7 +233,8 @@ def test_mismatch_yaml_file_and_preset_section(tmp_path):
     f.write_text("inertia: 1.3\nfriction: 2\n", encoding="utf-8")
     assert parse_mismatch(str(f)) == Mismatch(inertia=1.3, friction=2.0)
     f.write_text("inertai: 1.3\n", encoding="utf-8")
-    with pytest.raises(ConfigError, match=r"unknown key mismatch\.inertai"):
+    with pytest.raises(ConfigError, match=r"m\.yaml: mismatch\.inertai is not a known key "
+                                          r"\(expected one of inertia, friction, "):
         parse_mismatch(str(f))
     bad = tmp_path / "bad.yaml"
     bad.write_text(load_preset("bench").path.read_text(encoding="utf-8").replace(
@@ -251,4 +256,4 @@ def test_cli_reports_the_mismatch_and_refuses_a_bad_one(tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines() == [
-        "hil: error: --mismatch inertia must be a number > 0, got 0.0"]
+        "hil: error: --mismatch inertia must be in (0, 1e+06) (a factor on the plant), got 0.0"]

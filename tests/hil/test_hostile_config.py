@@ -244,9 +244,10 @@ def test_a_preset_rate_outside_the_loops_range_is_refused(capsys, tmp_path, rate
 
 # ------------------------------------------------------------- odd YAML that parses fine
 @pytest.mark.parametrize("content, words", [
-    ("1: a\nb: c\n", "key 1 must be a name, got int"),
+    ("1: a\nb: c\n", "1 is not a known key (expected one of allow_implausible, bridge"),
     ("controllers:\n  pid: {}\n  5: {}\n  x: {}\n", "controllers.5: not a controller"),
-    ("model: {1: 2, base: bench}\ncontrollers: {pid: {}}\n", "key model.1 must be a name"),
+    ("model: {1: 2, base: bench}\ncontrollers: {pid: {}}\n",
+     "model.1 is not a known key (expected one of"),
     ("a: " + "[" * 100_000 + "]" * 100_000 + "\n", "nested too deeply"),
     ("? [a, b]\n: 1\n", "not valid YAML"),
     ("rate_hz: !!python/object:os.system echo\n", "not valid YAML"),
@@ -309,9 +310,15 @@ def test_linkage_null_is_still_the_ideal_joint():
 
 @pytest.mark.parametrize("content, words", [
     ("drop: x\n", "drop must be a number, got 'x'"),
-    ("delay_ticks: a\n", "delay_ticks must be N or N-M ticks"),
-    ("delay_ticks: [1, 2, 3]\n", "delay_ticks must be N or N-M ticks"),
-    ("dsp_stall_at_s: x\n", "dsp_stall_at_s must be a time in s, got 'x'"),
+    ("delay_ticks: a\n", "delay_ticks must be a list of integers >= 1 (N or N-M ticks), got 'a'"),
+    ("delay_ticks: [1, 2, 3]\n", "delay_ticks must be N or N-M ticks with 1 <= N <= M, got 1-2-3"),
+    ("delay_ticks: 4-2\n", "delay_ticks must be N or N-M ticks with 1 <= N <= M, got 4-2"),
+    ("delay_ticks: [0, 2]\n", "delay_ticks[0] must be an integer >= 1 (N or N-M ticks), got 0"),
+    ("dsp_stall_at_s: x\n", "dsp_stall_at_s must be a number, got 'x'"),
+    ("dsp_stall_at_s: -1\n", "dsp_stall_at_s must be >= 0, got -1"),
+    ("drop: 1.5\n", "drop must be in [0, 1] (a probability), got 1.5"),
+    ("direction: up\n", "direction must be one of rx, tx, both, got 'up'"),
+    ("dorp: 0.1\n", "dorp is not a known key (expected one of drop, delay, delay_ticks, "),
     ("seed: x\n", "seed must be an integer, got 'x'"),
     ("seed: 1.5\n", "seed must be an integer, got 1.5"),
 ])
@@ -326,8 +333,10 @@ def test_fault_delay_ticks_as_text_in_a_file_and_a_flag_without_its_end(capsys, 
 
     path = write(tmp_path / "f.yaml", "delay_ticks: 2-4\n")
     assert parse_faults(str(path)).delay_ticks == (2, 4)
-    assert "--faults: delay_ticks needs a number, got '5-'" in one_line_error(
-        capsys, "loop", "--faults", "delay_ticks=5-", "--out", str(tmp_path / "o"))
+    line = one_line_error(capsys, "loop", "--faults", "delay_ticks=5-", "--out",
+                          str(tmp_path / "o"))
+    assert line == ("hil: error: --faults delay_ticks must be a list of integers >= 1 (N or N-M "
+                    "ticks), got '5-'")
 
 
 def test_a_bus_profile_echoes_own_must_be_a_boolean(capsys, tmp_path):

@@ -32,7 +32,8 @@ def test_the_grid_is_the_issues_evaluation():
 def test_grid_errors_name_the_factor(tmp_path):
     bad = tmp_path / "g.yaml"
     bad.write_text("grid: {controller: [pid], colour: [red]}\n", encoding="utf-8")
-    with pytest.raises(ConfigError, match=r"unknown factor grid\.colour"):
+    with pytest.raises(ConfigError,
+                       match=r"grid\.colour is not a known key \(expected one of controller, "):
         heldout.load_grid(bad)
     bad.write_text("grid: {controller: []}\n", encoding="utf-8")
     with pytest.raises(ConfigError, match=r"grid\.controller must have at least one level"):

@@ -284,9 +284,7 @@ def _levels(path: Path, key: str, factor: str, v: Any) -> list[Any]:
 
 
 def _factor_name(path: Path, where: str, name: Any, taken: dict[str, str]) -> str:
-    if name not in FACTORS:
-        raise ConfigError(f"{path}: unknown factor {where}.{name} (expected one of: "
-                          f"{', '.join(FACTORS)})")
+    check_keys({name: None}, FACTORS, where, path)  # the one unknown-key form
     if name in taken:
         raise ConfigError(f"{path}: {where}.{name} is already given in {taken[name]}")
     taken[name] = where
