@@ -4,7 +4,11 @@ A logger's file can be wrong in ways that parse: milliseconds in ``t_s``, degree
 ``_rad`` column, gravity left in ``accel_z_m_s2``, a rate that is not the derivative of its
 angle, a dropout. Each check here looks at the file's own samples (before resampling and
 scaling) and returns the one-line problem naming the column and the likely cause, or None.
-The limits are those of a tracked vehicle's hull, with margin:
+A column's range is a paramspec declaration (:data:`LIMITS`), and a value outside it is
+said in the project's one form, with the time and the likely cause after it:
+``column 'pitch_rad' must be in [-0.6, 0.6] rad (a hull's range), got -1.312 at t = 1.28 s:
+degrees? (the column is in rad)``. The limits are those of a tracked vehicle's hull, with
+margin:
 
 - pitch within ±:data:`PITCH_MAX_RAD` (a 60 % slope is 0.54 rad); the yaw angle is a
   heading and may take any value (only its rate is limited);
@@ -25,6 +29,8 @@ import math
 
 import numpy as np
 
+from paramspec import Spec
+
 PITCH_MAX_RAD = 0.6
 RATE_MAX_RAD_S = 2.0
 ACC_MAX_RAD_S2 = 100.0
@@ -37,13 +43,21 @@ DERIVATIVE_CORRELATION = 0.5
 SMOOTH_S = 0.05
 DEG = 180.0 / math.pi
 
-LIMITS = {  # column -> (limit, unit)
-    "pitch_rad": (PITCH_MAX_RAD, "rad"),
-    "pitch_rate_rad_s": (RATE_MAX_RAD_S, "rad/s"),
-    "yaw_rate_rad_s": (RATE_MAX_RAD_S, "rad/s"),
-    "pitch_acc_rad_s2": (ACC_MAX_RAD_S2, "rad/s²"),
-    "yaw_acc_rad_s2": (ACC_MAX_RAD_S2, "rad/s²"),
-    "accel_z_m_s2": (AZ_MAX_M_S2, "m/s²"),
+
+
+def _within(limit: float, unit: str, doc: str) -> Spec:
+    return Spec(low=-limit, high=limit, unit=unit, doc=doc, hint="a hull's range")
+
+
+#: column -> its declared range (the yaw angle, a heading, has none)
+LIMITS: dict[str, Spec] = {
+    "pitch_rad": _within(PITCH_MAX_RAD, "rad", "hull pitch (a 60 % slope is 0.54 rad)"),
+    "pitch_rate_rad_s": _within(RATE_MAX_RAD_S, "rad/s", "hull pitch rate"),
+    "yaw_rate_rad_s": _within(RATE_MAX_RAD_S, "rad/s", "hull yaw rate"),
+    "pitch_acc_rad_s2": _within(ACC_MAX_RAD_S2, "rad/s²", "hull pitch acceleration"),
+    "yaw_acc_rad_s2": _within(ACC_MAX_RAD_S2, "rad/s²", "hull yaw acceleration"),
+    "accel_z_m_s2": _within(AZ_MAX_M_S2, "m/s²", "hull vertical acceleration, gravity "
+                                                  "excluded"),
 }
 
 
@@ -82,17 +96,18 @@ def value_problem(name: str, t_s: np.ndarray, x: np.ndarray) -> str | None:
                     "acceleration averages ~0): wrong unit or offset?")
     if name not in LIMITS:
         return None
-    limit, unit = LIMITS[name]
+    s = LIMITS[name]
+    assert s.low is not None and s.high is not None
     i = int(np.argmax(np.abs(x)))
     peak = float(x[i])
-    if abs(peak) <= limit:
+    if s.low <= peak <= s.high:
         return None
-    if abs(peak) / DEG <= limit:
+    if s.low <= peak / DEG <= s.high:
         cause = "degrees? (the column is in rad)" if "rad" in name else "wrong unit?"
     else:
         cause = "a scaled or raw-count column? (or degrees)"
-    return (f"column {name!r} reaches {peak:.4g} {unit} at t = {float(t_s[i]):g} s (a hull "
-            f"stays within ±{limit:g} {unit}): {cause}")
+    return (f"column {name!r} must be {s.bound_text()} {s.unit} ({s.hint}), got {peak:.4g} "
+            f"at t = {float(t_s[i]):g} s: {cause}")
 
 
 def _smooth(x: np.ndarray, n: int) -> np.ndarray:

@@ -86,9 +86,10 @@ def test_resampling_to_the_loop_rate_is_named(tmp_path):
 
 
 @pytest.mark.parametrize("name, expected", [
-    ("excitation_degrees.csv", "column 'pitch_rad' reaches -1.312 rad at t = 1.28 s (a hull "
-                               "stays within ±0.6 rad): degrees?"),
-    ("excitation_pitch_scaled.csv", "column 'pitch_rad' reaches -228.9 rad"),
+    ("excitation_degrees.csv", "column 'pitch_rad' must be in [-0.6, 0.6] rad (a hull's "
+                               "range), got -1.312 at t = 1.28 s: degrees?"),
+    ("excitation_pitch_scaled.csv", "column 'pitch_rad' must be in [-0.6, 0.6] rad (a hull's "
+                                    "range), got -228.9 at t = "),
     ("excitation_gravity.csv", "column 'accel_z_m_s2' has a mean of 9.83 m/s²: gravity "
                                "included?"),
     ("excitation_milliseconds.csv", "column 't_s' advances by 5 per sample (0.2 samples/s; "

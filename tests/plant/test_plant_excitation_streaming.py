@@ -81,7 +81,8 @@ def test_the_checks_hold_for_the_rows_read(tmp_path):
     for until in (5.0, 20.0):
         assert not read_hull_motion(p, 1e-3, until_s=until).source["whole_file"]
     for until in (40.0, None):
-        with pytest.raises(ExcitationError, match=r"column 'pitch_rad' reaches .*degrees\?"):
+        with pytest.raises(ExcitationError,
+                           match=r"column 'pitch_rad' must be in \[-0\.6, 0\.6\] rad .*degrees\?"):
             read_hull_motion(p, 1e-3, until_s=until)
 
 
