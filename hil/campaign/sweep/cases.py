@@ -58,7 +58,7 @@ from pathlib import Path
 from typing import Any
 
 from hil.config import scenarios
-from hil.config.mismatch import Mismatch, apply_mismatch, parse_mismatch
+from hil.config.mismatch import MISMATCH_KEYS, Mismatch, apply_mismatch, parse_mismatch
 from hil.config.plausibility import check_plant
 from hil.config.preset import Preset, load_preset
 from hil.config.scenarios import checks
@@ -70,8 +70,6 @@ from plant.params import PlantParams
 __all__ = ["FACTORS", "MISMATCH_KEYS", "Case", "case_from_factors", "check_factor",
            "load_case_preset", "sensor_scaled_params"]
 
-#: the factors of hil.config.mismatch.Mismatch, one sweep factor ``mismatch.<key>`` each
-MISMATCH_KEYS = tuple(f.name for f in dataclasses.fields(Mismatch))
 #: the scenarios' fields that are sweep factors (hil/config/scenarios/), at import
 SCENARIO_FIELDS = tuple(f for f in scenarios.fields() if f.factor is not None)
 
