@@ -21,7 +21,7 @@ import numpy as np
 import protocol
 from hil.config import scenarios
 from hil.config.preset import load_preset
-from hil.dspkit import native, presets_c
+from hil.dspkit import laws_c, native, presets_c
 from hil.dspkit.build import ensure_built
 from hil.loop import wire
 from hil.run import factory
@@ -71,15 +71,16 @@ def per_tick(n_ticks: int, repeats: int = 3) -> dict[str, Any]:
     frames, ticks, raw, meas = _frames(n_ticks, dt_s)
     out: dict[str, Any] = {"what": __doc__.split("\n\n")[1].replace("\n", " "),
                            "ticks": n_ticks, "repeats": repeats, "per_controller": {}}
-    for name in presets_c.C_CONTROLLERS:
+    for port in laws_c.ports():  # the kit's C laws
+        name = port.name
         wire_s, ctrl_s = math.inf, math.inf
         for _ in range(repeats):
-            host = native.Host(kit, "bench", name, dt_s=dt_s, status_every_ticks=50,
+            host = native.Host(kit, "bench", port.c_port, dt_s=dt_s, status_every_ticks=50,
                                reference=ref)
             t0 = time.perf_counter()
             results, _, sent = host.rx_batch(frames)
             wire_s = min(wire_s, time.perf_counter() - t0)
-            host = native.Host(kit, "bench", name, dt_s=dt_s, status_every_ticks=50,
+            host = native.Host(kit, "bench", port.c_port, dt_s=dt_s, status_every_ticks=50,
                                reference=ref)
             t0 = time.perf_counter()
             host.controller_batch(ticks, raw)

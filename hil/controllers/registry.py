@@ -53,7 +53,8 @@ class ControllerEntry:
     c`` and ``hil dsp --impl c`` refuse it). :attr:`batched` follows from it: the sweep
     engine batches the C port (hil/engine/kit_law.py); a law without one runs its cases one
     by one on the scalar loop. ``source``: "built-in", or where an outside one came from.
-    tests/dspkit/test_dspkit_kit.py holds the built-ins' ``c_port`` to what exists.
+    The row's ``c_port`` is the port's one registration: the kit's table of laws, kinds and
+    unions are generated from it (hil/dspkit/laws_c.py; tests/dspkit/test_dspkit_laws.py).
     """
 
     name: str

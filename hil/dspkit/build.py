@@ -7,7 +7,9 @@ layer: plant cannot import hil): the kit here (its targets, flags and cache belo
 plant kernel plant/batch/c and the gyro noise hil/engine/c/gauss.c through
 :func:`plant.batch.native.load_library` (each one file, cached by content and flags under
 ``build/native/``). The batched engine's laws are the kit's: nothing else in the tree
-compiles a controller.
+compiles a controller. The firmware's sources are the node's (:data:`NODE`) and every
+``src/ctrl_*.c`` of the kit (:func:`firmware`): a new law's file is compiled for being there,
+and generated/dspkit_laws.c (hil/dspkit/laws_c.py) lists it from the registry.
 
 - ``libdspkit.so`` (float) and ``libdspkit_double.so`` (double): the kit plus the host
   layer, loaded by hil.dspkit.native; ``hil sim`` / ``hil loop --dsp-impl c`` and the
@@ -42,7 +44,7 @@ import fcntl
 import os
 import re
 import subprocess
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -77,11 +79,23 @@ def cpu_key() -> str:
     return "avx2" if "avx2" in native.cpu_flags() else "base"
 SANITIZE = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g",
             "-fno-sanitize-recover=all")
-FIRMWARE = ("generated/stabilizer.c", "generated/dspkit_proto.c", "generated/dspkit_presets.c",
-            "src/dspkit_node.c", "src/dspkit_units.c", "src/dspkit_control.c",
-            "src/ctrl_common.c", "src/ctrl_pid.c", "src/ctrl_smc.c", "src/ctrl_smc_rbf_paper.c",
-            "src/ctrl_smc_rbf.c", "src/ctrl_registry.c")
+#: the firmware's sources besides the controllers' (every src/ctrl_*.c: :func:`firmware`)
+NODE = ("generated/stabilizer.c", "generated/dspkit_proto.c", "generated/dspkit_presets.c",
+        "generated/dspkit_laws.c", "src/dspkit_node.c", "src/dspkit_units.c",
+        "src/dspkit_control.c")
+_CTRL = re.compile(r"src/ctrl_\w+\.c")
 HOST = ("host/dspkit_host.c", "host/dspkit_sim.c", "host/dspkit_batch.c")
+
+
+def firmware(names: Iterable[str]) -> tuple[str, ...]:
+    """The firmware's sources of a kit holding the files ``names`` (paths relative to the
+    kit): :data:`NODE` and every ``src/ctrl_*.c`` (a new law's file is compiled for being
+    there; generated/dspkit_laws.c lists it)."""
+    return (*NODE, *sorted(n for n in names if _CTRL.fullmatch(n)))
+
+
+def _kit_names(kit: Path) -> list[str]:
+    return [p.relative_to(kit).as_posix() for p in kit.rglob("*.c")]
 
 
 class DspKitError(HilError):
@@ -170,25 +184,27 @@ def _cdef(cc: str, kit: Path, out: Path, extra: Sequence[str]) -> None:
     cdef_path(out).write_text(cdef_text(p.stdout), encoding="utf-8")
 
 
-def _jobs(built: Built) -> list[tuple[Path, tuple[str, ...], tuple[str, ...]]]:
-    """(target, sources, extra flags) of every target of a build."""
+def _jobs(built: Built, fw: Sequence[str]
+          ) -> list[tuple[Path, tuple[str, ...], tuple[str, ...]]]:
+    """(target, sources, extra flags) of every target of a build; ``fw`` the firmware's
+    sources (:func:`firmware`)."""
     hd = host_double()
     jobs = [
-        (built.lib, (*FIRMWARE, *HOST), ("-fPIC", "-shared")),
-        (built.lib_double, (*FIRMWARE, *HOST), ("-fPIC", "-shared", *hd)),
-        (built.exe, (*FIRMWARE, *HOST, "host/stabilizer_dsp.c"), hd),
-        (built.test, (*FIRMWARE, *HOST, "host/test_dspkit.c"), ()),
-        (built.test_double, (*FIRMWARE, *HOST, "host/test_dspkit.c"), hd),
+        (built.lib, (*fw, *HOST), ("-fPIC", "-shared")),
+        (built.lib_double, (*fw, *HOST), ("-fPIC", "-shared", *hd)),
+        (built.exe, (*fw, *HOST, "host/stabilizer_dsp.c"), hd),
+        (built.test, (*fw, *HOST, "host/test_dspkit.c"), ()),
+        (built.test_double, (*fw, *HOST, "host/test_dspkit.c"), hd),
     ]
     if built.test_sanitized is not None:
-        jobs.append((built.test_sanitized, (*FIRMWARE, *HOST, "host/test_dspkit.c"), SANITIZE))
+        jobs.append((built.test_sanitized, (*fw, *HOST, "host/test_dspkit.c"), SANITIZE))
     return jobs
 
 
-def _recipe(sanitize: bool) -> str:
+def _recipe(sanitize: bool, fw: Sequence[str]) -> str:
     """What a cached build was made with (targets, sources, flags): a build made another way
     (an older recipe of this module) is made again, not reused."""
-    jobs = _jobs(Built.at(Path("kit"), Path("bin"), sanitize))
+    jobs = _jobs(Built.at(Path("kit"), Path("bin"), sanitize), fw)
     return repr((CFLAGS, [(str(t), s, e) for t, s, e in jobs])) + "\n"
 
 
@@ -197,7 +213,7 @@ def build(kit: Path, out: Path, *, sanitize: bool = True) -> Built:
     cc = find_compiler()
     out.mkdir(parents=True, exist_ok=True)
     built = Built.at(kit, out, sanitize)
-    jobs = _jobs(built)
+    jobs = _jobs(built, firmware(_kit_names(kit)))
     with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
         for f in [pool.submit(_compile, cc, kit, *job) for job in jobs]:
             f.result()
@@ -207,15 +223,16 @@ def build(kit: Path, out: Path, *, sanitize: bool = True) -> Built:
 
 
 def ensure_built(nominal: NominalFactory, presets: Sequence[Preset] | None = None, *,
-                 root: Path | None = None, sanitize: bool = False) -> Built:
+                 root: Path | None = None, sanitize: bool = False,
+                 sources: Path | None = None) -> Built:
     """The build of the kit for ``presets`` (default: every preset in configs/presets/),
-    compiled once per content hash."""
-    files = kit_files(presets if presets is not None else builtin_presets(), nominal)
+    compiled once per content hash; ``sources``: the hand-written C (kit_files')."""
+    files = kit_files(presets if presets is not None else builtin_presets(), nominal, sources)
     base = (root or build_root()) / f"{content_hash(files)}-{cpu_key()}"
     kit, out = base / "kit", base / "bin"
     built = Built.at(kit, out, sanitize)
     stamp = out / (".built-asan" if sanitize else ".built")
-    recipe = _recipe(sanitize)
+    recipe = _recipe(sanitize, firmware(files))
     if stamp.is_file() and stamp.read_text() == recipe:
         return built
     with _locked(base / ".lock"):  # another process (a pytest-xdist worker) may be building
@@ -239,5 +256,6 @@ def _locked(path: Path) -> Iterator[None]:
         os.close(fd)  # closing the last descriptor releases the lock
 
 
-__all__ = ["AVX2", "Built", "CFLAGS", "DOUBLE", "DspKitError", "HOST_DOUBLE", "SANITIZE",
-           "build", "build_root", "cpu_key", "ensure_built", "find_compiler", "host_double"]
+__all__ = ["AVX2", "Built", "CFLAGS", "DOUBLE", "DspKitError", "HOST_DOUBLE", "NODE", "SANITIZE",
+           "build", "build_root", "cpu_key", "ensure_built", "find_compiler", "firmware",
+           "host_double"]

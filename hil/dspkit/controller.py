@@ -30,7 +30,7 @@ class CController:
     preset : its gains, model and rate (compiled into the kit; a preset outside
         configs/presets gets a kit of its own, as hil loop --dsp-impl c does).
     reference : the scenario's StepReference / HoldReference (others are refused in one line).
-    name : a law with a C port (presets_c.C_CONTROLLERS; others are refused in one line).
+    name : a law with a C port (its registry row's c_port; others are refused in one line).
     nominal : hil.run.factory.nominal_model.
     """
 

@@ -6,6 +6,8 @@ Layout of a kit directory (``hil dsp-kit DIR``)::
     generated/  stabilizer.[ch]      cantools generate_c_source, no floating point
                 dspkit_proto.[ch]    message table, E2E Profile 2, receive checks
                 dspkit_gains.h       gains structs and enums (hil/controllers/gains.py)
+                dspkit_laws.[ch]     the C laws' kinds, unions, prototypes and ops table
+                                     (the registry's c_ports and src/ctrl_<c_port>.c)
                 dspkit_presets.[ch]  gains, nominal models, bridge settings
     src/        dspkit.h dspkit_node.c dspkit_units.c dspkit_control.c   the node
                 dspkit_ctrl.h ctrl_*.c                                   the controllers
@@ -23,6 +25,7 @@ import re
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import cantools
 
@@ -30,7 +33,7 @@ from hil.config.files import config_dir
 from hil.config.preset import Preset, load_preset
 from protocol.catalogue import database
 
-from . import gains_c, presets_c, proto_c
+from . import gains_c, laws_c, presets_c, proto_c
 from .presets_c import NominalFactory
 
 README = """\
@@ -66,8 +69,8 @@ def _cantools_sources() -> dict[str, str]:
     }
 
 
-def _hand_written() -> dict[str, str]:
-    root = resources.files(__package__).joinpath("c")
+def _hand_written(sources: Path | None) -> dict[str, str]:
+    root: Any = resources.files(__package__).joinpath("c") if sources is None else sources
     out = {}
     for sub, dest in (("", "src"), ("host", "host")):
         folder = root.joinpath(sub) if sub else root
@@ -77,16 +80,22 @@ def _hand_written() -> dict[str, str]:
     return out
 
 
-def kit_files(presets: Sequence[Preset], nominal: NominalFactory) -> dict[str, str]:
-    """Relative path -> text of every file of the kit."""
+def kit_files(presets: Sequence[Preset], nominal: NominalFactory,
+              sources: Path | None = None) -> dict[str, str]:
+    """Relative path -> text of every file of the kit; ``sources``: the hand-written C
+    (default: this package's ``c/``; a folder of the same layout, ``host/`` in it)."""
     specs = proto_c.message_specs()
     files = _cantools_sources()
+    hand = _hand_written(sources)
+    laws = laws_c.ports()
     files["generated/dspkit_proto.h"] = proto_c.header(specs)
     files["generated/dspkit_proto.c"] = proto_c.source(specs)
     files["generated/dspkit_gains.h"] = gains_c.header(presets_c.gains_types())
+    files["generated/dspkit_laws.h"] = laws_c.header(laws, hand)
+    files["generated/dspkit_laws.c"] = laws_c.source(laws)
     files["generated/dspkit_presets.h"] = presets_c.header()
     files["generated/dspkit_presets.c"] = presets_c.source(presets, nominal)
-    files.update(_hand_written())
+    files.update(hand)
     files["README.md"] = README.format(presets=", ".join(p.name for p in presets))
     return files
 

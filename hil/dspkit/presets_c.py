@@ -37,15 +37,11 @@ from hil.controllers import (
 )
 from hil.errors import ConfigError
 
-from . import gains_c
+from . import gains_c, laws_c
 from .cgen import banner, c_float32_lo, c_real, c_reals
 
 #: hil.run.factory.nominal_model: the DSP's own model (DspModel) -> NominalModel
 NominalFactory = Callable[[Any], Any]
-#: The controllers the kit has in C (hil names -> DSPKIT_CTRL_*; ctrl_registry.c): all of
-#: hil.controllers' (tests/dspkit/test_dspkit_kit.py checks both lists).
-C_CONTROLLERS = {"pid": "DSPKIT_CTRL_PID", "smc": "DSPKIT_CTRL_SMC",
-                 "smc_rbf_paper": "DSPKIT_CTRL_SMC_RBF_PAPER", "smc_rbf": "DSPKIT_CTRL_SMC_RBF"}
 NEVER = 0xFFFFFFFF
 
 
@@ -134,13 +130,9 @@ def _fields(name: str, g: Any, model: Any, dt_s: float) -> list[str]:
 
 
 def gains_types() -> list[type[Gains]]:
-    """The gains types of the controllers the kit has in C, in C_CONTROLLERS' order."""
-    out = []
-    for n in C_CONTROLLERS:
-        g = REGISTRY[n].gains
-        assert g is not None and g.C_STRUCT is not None, n  # a C port has a gains struct
-        out.append(g)
-    return out
+    """The gains types of the kit's C laws (laws_c.ports: the registry's c_ports), in
+    kind order."""
+    return [p.gains for p in laws_c.ports()]
 
 
 def gains_type(name: str) -> str:
@@ -168,17 +160,16 @@ def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
     dt_s = preset.dt_s
     ref = tick_reference(StepReference(STEP_TIME_S, STEP_RAD[0], STEP_RAD[1]), dt_s)
     blocks = {}
-    have = []
-    for name in C_CONTROLLERS:
+    for port in laws_c.ports():
+        name = port.name
         try:
             g = gains_from_dict(name, preset.controllers.get(name, {}))
         except ValueError:
             continue  # the preset cannot build it in Python either (check_controller says so)
-        have.append(name)
         if getattr(g, "gravity_ff", False):
             raise ConfigError(f"{preset.path}: controllers.{name}.gravity_ff: the C kit has "
                               "no gravity model")
-        blocks[name] = _fields(name, g, model, dt_s)
+        blocks[port.c_port] = _fields(name, g, model, dt_s)
     b = preset.bridge
     fields = [
         f'.name = "{preset.name}"',
@@ -190,11 +181,14 @@ def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
         f".model = {{{c_real(fit.m11_a)}, {c_real(fit.m11_b)}, {c_real(fit.m11_c)}, "
         f"{c_real(fit.m22)}}}",
         f".gyro_bias_rad_s = {c_reals(preset.model.gyro_bias_rad_s)}",
-        ".controllers = " + (" | ".join(f"(1u << {C_CONTROLLERS[n]})" for n in have) or "0u"),
+        ".controllers = " + (" | ".join(f"(1u << {laws_c.kind(p)})" for p in blocks) or "0u"),
         f".step_reference = {{{ref.step_tick}u, {c_reals(ref.qd_before_rad)}, "
         f"{c_reals(ref.qd_after_rad)}, {_los(ref.qd_before_rad)}, {_los(ref.qd_after_rad)}}}",
     ]
-    fields += [f".{name} = {_struct(block, '        ')}" for name, block in blocks.items()]
+    gains = [f"[{laws_c.kind(p)}] = {{.{p} = {_struct(block, '            ')}}}"
+             for p, block in blocks.items()]
+    if gains:  # a preset without gains for any law leaves them zero (controllers = 0u)
+        fields.append(".gains = " + _struct(gains, "        "))
     return _struct(fields, "    ")
 
 
@@ -220,7 +214,9 @@ def header() -> str:
         "    dspkit_real_t gyro_bias_rad_s[2];       /* its drift calibration */",
         "    uint32_t controllers;           /* 1 << DSPKIT_CTRL_*: those with gains here */",
         "    dspkit_reference_t step_reference;  /* Eq. 16 at rate_hz */",
-        *(f"    {gains_type(n)} {n};" for n in C_CONTROLLERS),
+        "    /* by DSPKIT_CTRL_*, the member named by the law's c_port (gains[k].pid); valid",
+        "     * where controllers has bit k */",
+        "    dspkit_ctrl_gains_t gains[DSPKIT_N_CONTROLLERS];",
         "} dspkit_preset_t;",
         "",
         "extern const dspkit_preset_t dspkit_presets[];",
@@ -271,9 +267,9 @@ def source(presets: Sequence[Preset], nominal: NominalFactory) -> str:
 def check_controller(name: str, preset: Preset | None = None) -> None:
     """One line when the C kit has no port of controller ``name``, or (given ``preset``)
     when the preset has no valid gains for it (the Python factory's refusal)."""
-    if name not in C_CONTROLLERS:
-        have = ", ".join(C_CONTROLLERS)
-        raise ConfigError(f"--controller {name}: the C DSP kit has {have}"
+    names = [p.name for p in laws_c.ports()]
+    if name not in names:
+        raise ConfigError(f"--controller {name}: the C DSP kit has {', '.join(names)}"
                           + ("" if name in CONTROLLER_NAMES else f" (and {name} is unknown)"))
     if preset is not None:
         try:
@@ -283,7 +279,7 @@ def check_controller(name: str, preset: Preset | None = None) -> None:
 
 
 __all__ = [
-    "C_CONTROLLERS", "NEVER", "NominalFactory", "TickReference",
+    "NEVER", "NominalFactory", "TickReference",
     "check_controller", "fit_nominal", "gains_type", "gains_types", "header", "preset_entry",
     "reenable_after_ticks", "source", "status_every_ticks", "tick_reference", "ticks_at",
 ]

@@ -14,6 +14,7 @@ from pathlib import Path
 from hil.config.bus_profile import BusProfile
 from hil.config.faults import FaultSpec
 from hil.config.preset import Preset
+from hil.controllers import registry
 from hil.errors import ConfigError
 
 from . import presets_c as pc
@@ -60,7 +61,8 @@ def c_dsp_argv(profile: BusProfile, preset: Preset, reference: object, controlle
     check_bus(profile)
     pc.check_controller(controller, preset)
     built = ensure_built(nominal, kit_presets(preset))
-    return stabilizer_dsp_argv(built.exe, profile, preset, reference, controller,
+    return stabilizer_dsp_argv(built.exe, profile, preset, reference,
+                               registry.c_port(controller),  # the kit's name of the law
                                **kwargs)  # type: ignore[arg-type]
 
 

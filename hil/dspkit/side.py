@@ -20,6 +20,7 @@ import protocol
 from hil.config.faults import FaultSpec
 from hil.config.files import config_dir
 from hil.config.preset import Preset
+from hil.controllers import registry
 from hil.loop.clock import Clock
 from hil.loop.dsp_side import DspSide
 
@@ -60,11 +61,12 @@ def make_host(preset: Preset, reference: object, controller_name: str, nominal: 
     """A C DSP node for this run (the kit's double build, as hil sim's and stabilizer-dsp's),
     and the stabilizer-dsp program of the same build."""
     check_controller(controller_name, preset)
+    c_port = registry.c_port(controller_name)  # the kit's name of the law
     built = ensure_built(nominal, kit_presets(preset))
     dt_s = preset.dt_s
     kill, stall = fault_ticks(faults or FaultSpec(), dt_s)
     host = native.Host(  # the host build (double), as stabilizer-dsp
-        native.load(built.lib_double), preset.name, controller_name, dt_s=dt_s,
+        native.load(built.lib_double), preset.name, c_port, dt_s=dt_s,
         status_every_ticks=status_every_ticks(preset.bridge.status_period_ms, dt_s),
         reference=tick_reference(reference, dt_s),
         reenable_after_ticks=reenable_after_ticks(reenable_after_ms, dt_s),

@@ -14,8 +14,7 @@ from pathlib import Path
 import pytest
 
 import protocol
-from hil.controllers import CONTROLLER_NAMES, REGISTRY
-from hil.dspkit import build, kit, presets_c, proto_c
+from hil.dspkit import build, kit, proto_c
 from hil.run.factory import nominal_model
 from protocol import e2e
 
@@ -61,19 +60,6 @@ def test_hand_written_c_has_no_wire_constants_and_no_float_in_the_wire_code(
     for path in wire:
         text = re.sub(r"/\*.*?\*/", "", path.read_text(), flags=re.S)
         assert not re.search(r"\b(float|double)\b", text), path.name
-
-
-def test_c_controller_names_are_hil_controllers() -> None:
-    # a law may have no C port; the built-ins' registry rows say which have one, the kit
-    # has exactly those, each in its own ctrl_<c_port>.c
-    rows = {name: e.c_port for name, e in REGISTRY.items() if e.c_port is not None}
-    assert set(presets_c.C_CONTROLLERS) == set(rows)
-    assert set(presets_c.C_CONTROLLERS) <= set(CONTROLLER_NAMES)
-    c_dir = Path(build.__file__).parent / "c"
-    for port in rows.values():
-        assert (c_dir / f"ctrl_{port}.c").is_file(), port
-    src = (c_dir / "ctrl_registry.c").read_text()
-    assert re.findall(r'\{"(\w+)", dspkit_', src) == list(presets_c.C_CONTROLLERS)
 
 
 def test_kit_is_deterministic_and_hil_dsp_kit_writes_it(tmp_path: Path) -> None:

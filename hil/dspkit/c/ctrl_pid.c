@@ -11,6 +11,17 @@
 
 #include "dspkit_ctrl.h"
 
+/* The law's state, c->st.pid. `hil dsp-kit` lifts this block into generated/dspkit_laws.h
+ * (hil/dspkit/laws_c.py), where dspkit_controller_t's state union holds it; this file sees
+ * that copy through dspkit_ctrl.h, so the block is compiled once, from there. */
+#ifndef DSPKIT_LAWS_H
+typedef struct {
+    dspkit_real_t integral_nm[2];
+    dspkit_real_t dfilt_rad_s[2];
+    dspkit_real_t th_prev_rad[2];
+} dspkit_pid_state_t;
+#endif /* DSPKIT_LAWS_H */
+
 void dspkit_pid_reset(dspkit_controller_t *c)
 {
     memset(&c->st.pid, 0, sizeof c->st.pid);

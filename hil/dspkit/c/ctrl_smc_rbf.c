@@ -20,6 +20,29 @@
 
 #include "dspkit_ctrl.h"
 
+/* The law's state, c->st.smc_rbf. `hil dsp-kit` lifts this block into generated/dspkit_laws.h
+ * (hil/dspkit/laws_c.py), where dspkit_controller_t's state union holds it; this file sees
+ * that copy through dspkit_ctrl.h, so the block is compiled once, from there. */
+#ifndef DSPKIT_LAWS_H
+/* smc_rbf.py AxisNetwork: one axis' network (node 0 the bias) and its rate estimate. */
+typedef struct {
+    dspkit_real_t w[DSPKIT_RBF_MAX_NODES + 1u]; /* weights, N*m */
+    dspkit_real_t sig[DSPKIT_RBF_MAX_NODES + 1u]; /* sigma of the last tick, sig[0] = 1 */
+    dspkit_real_t p_raw_nm;     /* sum w sig of the last tick, before the projection */
+    dspkit_real_t s;            /* s of the last tick, rad/s */
+    dspkit_real_t norm2;        /* S = sum sig^2 of the last tick */
+    dspkit_real_t v_hat_rad_s;  /* the relative-rate estimate */
+    dspkit_real_t q_prev_rad;   /* the encoder angle of the last tick */
+    uint8_t frozen;             /* the next update is skipped */
+} dspkit_rbf_axis_t;
+
+typedef struct {
+    dspkit_rbf_axis_t axis[2];
+    uint8_t has_q_prev;
+} dspkit_smc_rbf_state_t;
+
+#endif /* DSPKIT_LAWS_H */
+
 static dspkit_real_t clip(dspkit_real_t v, dspkit_real_t lim)
 {
     return v > lim ? lim : (v < -lim ? -lim : v);

@@ -14,6 +14,19 @@
 
 #include "dspkit_ctrl.h"
 
+/* The law's state, c->st.smc_rbf_paper. `hil dsp-kit` lifts this block into generated/dspkit_laws.h
+ * (hil/dspkit/laws_c.py), where dspkit_controller_t's state union holds it; this file sees
+ * that copy through dspkit_ctrl.h, so the block is compiled once, from there. */
+#ifndef DSPKIT_LAWS_H
+typedef struct {
+    dspkit_real_t w1[DSPKIT_RBF_MAX_NODES]; /* column 1 of W_hat (az output) */
+    dspkit_real_t w2[DSPKIT_RBF_MAX_NODES]; /* column 2 (el output) */
+    dspkit_real_t sig_prev[DSPKIT_RBF_MAX_NODES];
+    dspkit_real_t s_prev[2];
+    uint8_t has_prev;
+} dspkit_smc_rbf_paper_state_t;
+#endif /* DSPKIT_LAWS_H */
+
 void dspkit_smc_rbf_paper_reset(dspkit_controller_t *c)
 {
     memset(&c->st.smc_rbf_paper, 0, sizeof c->st.smc_rbf_paper);

@@ -2,11 +2,17 @@
  * dspkit_ctrl.h - the reference controllers of the DSP kit, in dspkit_real_t (float for the
  * firmware, double for the host: dspkit_real.h).
  *
- * Hand-written once. C ports of hil/controllers (PID: pid.py, the sliding-mode part and
- * plain SMC: smc.py, the paper's SMC-RBF: smc_rbf_paper.py, the redesigned SMC-RBF:
- * smc_rbf.py) with the same equations, parameters and departures from the paper; each
+ * Hand-written once: the context every law runs in and the shared pieces. The laws are C
+ * ports of hil/controllers (PID: pid.py, the sliding-mode part and plain SMC: smc.py, the
+ * paper's SMC-RBF: smc_rbf_paper.py, the redesigned SMC-RBF: smc_rbf.py), one file each
+ * (ctrl_<law>.c), with the same equations, parameters and departures from the paper; each
  * function says which Python function it copies. tests/dspkit/test_dspkit_controllers.py
  * holds them equal on recorded measurement sequences.
+ *
+ * What the kit knows of its laws is generated (generated/dspkit_laws.h, .c, by
+ * hil/dspkit/laws_c.py from the registry rows' c_port and the laws' files): the kinds
+ * DSPKIT_CTRL_*, the gains and state unions, the prototypes and the ops table. A new law is
+ * one ctrl_<law>.c and one registry row; nothing here changes.
  *
  * The kit calls controller_step() once per valid measurement pair and controller_reset()
  * before the first step after a re-enable. A DSP team that brings its own controller
@@ -63,29 +69,6 @@ typedef struct {
     dspkit_real_t m22;
 } dspkit_nominal_t;
 
-/* Which reference controller runs (names in ctrl_registry.c). */
-typedef enum {
-    DSPKIT_CTRL_PID = 0,
-    DSPKIT_CTRL_SMC = 1,
-    DSPKIT_CTRL_SMC_RBF_PAPER = 2,
-    DSPKIT_CTRL_SMC_RBF = 3,
-    DSPKIT_N_CONTROLLERS = 4
-} dspkit_ctrl_kind_t;
-
-typedef struct {
-    uint8_t kind;               /* dspkit_ctrl_kind_t */
-    dspkit_real_t dt_s;         /* one plant tick, s */
-    dspkit_reference_t ref;
-    dspkit_nominal_t model;
-    dspkit_real_t gyro_bias_rad_s[2]; /* the drift calibration's bias, subtracted from the gyros */
-    union {
-        dspkit_pid_gains_t pid;
-        dspkit_smc_gains_t smc;
-        dspkit_smc_rbf_paper_gains_t smc_rbf_paper;
-        dspkit_smc_rbf_gains_t smc_rbf;
-    } gains;
-} dspkit_ctrl_config_t;
-
 /* hil.controllers.base.InertialEstimator: theta = q_enc(first) + trapezoid of the gyro.
  * Departure (float32 only): the sum is Kahan-compensated, so 10^4..10^6 ticks of 1 ms do
  * not accumulate float32 rounding (comp holds the lost low part). */
@@ -97,54 +80,43 @@ typedef struct {
     uint8_t started;
 } dspkit_estimator_t;
 
-typedef struct {
-    dspkit_real_t integral_nm[2];
-    dspkit_real_t dfilt_rad_s[2];
-    dspkit_real_t th_prev_rad[2];
-} dspkit_pid_state_t;
+/* The context of one controller, declared below (the laws' prototypes take it by pointer). */
+typedef struct dspkit_controller dspkit_controller_t;
+
+/* The kinds DSPKIT_CTRL_*, the gains and state unions (dspkit_ctrl_gains_t,
+ * dspkit_ctrl_state_t) and the laws' prototypes, generated from the registry and the laws'
+ * own files (each law's state struct is declared in its ctrl_<law>.c). */
+#include "dspkit_laws.h"
 
 typedef struct {
-    dspkit_real_t w1[DSPKIT_RBF_MAX_NODES]; /* column 1 of W_hat (az output) */
-    dspkit_real_t w2[DSPKIT_RBF_MAX_NODES]; /* column 2 (el output) */
-    dspkit_real_t sig_prev[DSPKIT_RBF_MAX_NODES];
-    dspkit_real_t s_prev[2];
-    uint8_t has_prev;
-} dspkit_smc_rbf_paper_state_t;
+    uint8_t kind;               /* dspkit_ctrl_kind_t */
+    dspkit_real_t dt_s;         /* one plant tick, s */
+    dspkit_reference_t ref;
+    dspkit_nominal_t model;
+    dspkit_real_t gyro_bias_rad_s[2]; /* the drift calibration's bias, subtracted from the gyros */
+    dspkit_ctrl_gains_t gains;  /* the member of kind (dspkit_laws.h) */
+} dspkit_ctrl_config_t;
 
-/* smc_rbf.py AxisNetwork: one axis' network (node 0 the bias) and its rate estimate. */
-typedef struct {
-    dspkit_real_t w[DSPKIT_RBF_MAX_NODES + 1u]; /* weights, N*m */
-    dspkit_real_t sig[DSPKIT_RBF_MAX_NODES + 1u]; /* sigma of the last tick, sig[0] = 1 */
-    dspkit_real_t p_raw_nm;     /* sum w sig of the last tick, before the projection */
-    dspkit_real_t s;            /* s of the last tick, rad/s */
-    dspkit_real_t norm2;        /* S = sum sig^2 of the last tick */
-    dspkit_real_t v_hat_rad_s;  /* the relative-rate estimate */
-    dspkit_real_t q_prev_rad;   /* the encoder angle of the last tick */
-    uint8_t frozen;             /* the next update is skipped */
-} dspkit_rbf_axis_t;
-
-typedef struct {
-    dspkit_rbf_axis_t axis[2];
-    uint8_t has_q_prev;
-} dspkit_smc_rbf_state_t;
-
-typedef struct {
+struct dspkit_controller {
     dspkit_ctrl_config_t cfg;
     dspkit_estimator_t est;
-    union {
-        dspkit_pid_state_t pid;
-        dspkit_smc_rbf_paper_state_t smc_rbf_paper;
-        dspkit_smc_rbf_state_t smc_rbf;
-    } st;
+    dspkit_ctrl_state_t st;     /* the member of cfg.kind, if its law keeps state */
     uint32_t saturation_count;  /* ticks in which an axis was clipped to tau_max_nm */
-} dspkit_controller_t;
+};
+
+/* One row of the generated table dspkit_ctrl_ops (generated/dspkit_laws.c), by kind. */
+typedef struct {
+    const char *name;           /* the registry row's c_port */
+    void (*reset)(dspkit_controller_t *c);
+    dspkit_torque_t (*step)(dspkit_controller_t *c, const dspkit_meas_t *m, dspkit_real_t dt_s);
+} dspkit_ctrl_ops_t;
+extern const dspkit_ctrl_ops_t dspkit_ctrl_ops[DSPKIT_N_CONTROLLERS];
 
 /* The hook: one call per valid measurement pair. */
 dspkit_torque_t controller_step(dspkit_controller_t *ctx, const dspkit_meas_t *meas);
 /* Forget all state (estimator, integrators, weights); the config stays. */
 void controller_reset(dspkit_controller_t *ctx);
-/* DSPKIT_CTRL_* for a hil controller name ("pid", "smc", "smc_rbf_paper", "smc_rbf"),
- * or -1. */
+/* DSPKIT_CTRL_* of a law by its c_port (a registry row's: "pid", "smc_rbf", ...), or -1. */
 int dspkit_controller_kind(const char *name);
 const char *dspkit_controller_name(int kind);
 
@@ -159,10 +131,8 @@ void dspkit_tracking_error(const dspkit_controller_t *c, uint32_t tick,
 /* clip_pair of hil/controllers/base.py: returns 1 when either axis was clipped. */
 int dspkit_clip_pair(dspkit_real_t *v1, dspkit_real_t *v2, const dspkit_real_t lim[2]);
 
-/* The controllers (one file each). */
-void dspkit_pid_reset(dspkit_controller_t *c);
-dspkit_torque_t dspkit_pid_step(dspkit_controller_t *c, const dspkit_meas_t *m, dspkit_real_t dt_s);
-/* The sliding-mode part (ctrl_smc.c, SlidingModeController._compute without the hook):
+/* The sliding-mode part every SMC law shares (ctrl_smc.c, SlidingModeController._compute
+ * without the hook):
  * e (Eq. 2), s (Eq. 3) and u (Eq. 14 without P_hat) of this tick. */
 typedef struct {
     dspkit_real_t e_rad[2];
@@ -175,13 +145,5 @@ void dspkit_smc_part(const dspkit_controller_t *c, const dspkit_smc_gains_t *g,
 dspkit_torque_t dspkit_smc_finish(dspkit_controller_t *c, const dspkit_smc_gains_t *g,
                                   const dspkit_smc_part_t *part, dspkit_real_t p_az_nm,
                                   dspkit_real_t p_el_nm);
-void dspkit_smc_reset(dspkit_controller_t *c);
-dspkit_torque_t dspkit_smc_step(dspkit_controller_t *c, const dspkit_meas_t *m, dspkit_real_t dt_s);
-void dspkit_smc_rbf_paper_reset(dspkit_controller_t *c);
-dspkit_torque_t dspkit_smc_rbf_paper_step(dspkit_controller_t *c, const dspkit_meas_t *m,
-                                          dspkit_real_t dt_s);
-void dspkit_smc_rbf_reset(dspkit_controller_t *c);
-dspkit_torque_t dspkit_smc_rbf_step(dspkit_controller_t *c, const dspkit_meas_t *m,
-                                    dspkit_real_t dt_s);
 
 #endif /* DSPKIT_CTRL_H */

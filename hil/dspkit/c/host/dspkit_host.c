@@ -34,12 +34,7 @@ int dspkit_host_init(dspkit_host_t *h, const char *preset, const char *controlle
     h->cfg.ctrl.model = p->model;
     h->cfg.ctrl.gyro_bias_rad_s[0] = p->gyro_bias_rad_s[0];
     h->cfg.ctrl.gyro_bias_rad_s[1] = p->gyro_bias_rad_s[1];
-    switch (kind) {
-    case DSPKIT_CTRL_PID: h->cfg.ctrl.gains.pid = p->pid; break;
-    case DSPKIT_CTRL_SMC: h->cfg.ctrl.gains.smc = p->smc; break;
-    case DSPKIT_CTRL_SMC_RBF_PAPER: h->cfg.ctrl.gains.smc_rbf_paper = p->smc_rbf_paper; break;
-    default: h->cfg.ctrl.gains.smc_rbf = p->smc_rbf; break;
-    }
+    h->cfg.ctrl.gains = p->gains[kind];
     h->kill_at_tick = DSPKIT_NEVER;
     h->stall_from_tick = DSPKIT_NEVER;
     h->stall_until_tick = DSPKIT_NEVER;

@@ -95,15 +95,15 @@ static void test_crc_check_value(void)
 
 static void test_answer_and_counters(void)
 {
-    /* every controller of the registry answers every pair */
-    static const char *const names[] = {"pid", "smc", "smc_rbf_paper", "smc_rbf"};
-    unsigned c;
-    for (c = 0; c < sizeof names / sizeof names[0]; c++) {
+    /* every law of the generated table answers every pair */
+    int c;
+    CHECK(DSPKIT_N_CONTROLLERS >= 1);
+    for (c = 0; c < (int)DSPKIT_N_CONTROLLERS; c++) {
         dspkit_host_t h;
         int32_t cmd[8];
         uint32_t k;
-        CHECK(dspkit_controller_kind(names[c]) == (int)c);
-        start(&h, names[c]);
+        CHECK(dspkit_controller_kind(dspkit_controller_name(c)) == c);
+        start(&h, dspkit_controller_name(c));
         for (k = 0; k < 40; k++) {
             int n = tick(&h, k, cmd);
             CHECK(n == (k % h.cfg.node.status_every_ticks == 0u ? 2 : 1));

@@ -1,0 +1,178 @@
+"""A law's C port is one C file and one registration line (issue 21): the kit's table of
+laws (generated/dspkit_laws.[ch], hil/dspkit/laws_c.py) is the registry's c_ports, and a
+law added as one ctrl_x.c plus one registry row compiles, is listed and steps."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from collections.abc import Iterator
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+import pytest
+
+from hil.config.preset import load_preset
+from hil.controllers import CONTROLLER_NAMES, PidController, PidGains, registry
+from hil.controllers.registry import ControllerEntry
+from hil.dspkit import build, kit, laws_c, native
+from hil.dspkit.presets_c import TickReference
+from hil.errors import ConfigError
+from hil.run.factory import nominal_model
+
+#: the added law: tau_az = Kp[0] e_az (its gains are PidGains', the row's gains), tau_el =
+#: the steps since the last reset (its state, lifted into the generated header)
+CTRL_X = """\
+/* ctrl_x.c - a law added in a test: tau_az = Kp[0] e_az, tau_el = steps since the reset. */
+#include <string.h>
+
+#include "dspkit_ctrl.h"
+
+#ifndef DSPKIT_LAWS_H
+typedef struct {
+    uint32_t steps;
+} dspkit_x_state_t;
+#endif /* DSPKIT_LAWS_H */
+
+void dspkit_x_reset(dspkit_controller_t *c)
+{
+    memset(&c->st.x, 0, sizeof c->st.x);
+}
+
+dspkit_torque_t dspkit_x_step(dspkit_controller_t *c, const dspkit_meas_t *m,
+                              dspkit_real_t dt_s)
+{
+    dspkit_real_t e[2];
+    dspkit_torque_t tau;
+    (void)dt_s;
+    dspkit_tracking_error(c, m->tick, e);
+    c->st.x.steps++;
+    tau.tau_az_nm = c->cfg.gains.x.Kp[0] * e[0];
+    tau.tau_el_nm = (dspkit_real_t)c->st.x.steps;
+    return tau;
+}
+"""
+_ROW = re.compile(r'\{"(\w+)", dspkit_(\w+)_reset, dspkit_(\w+)_step\}')
+
+
+def _c_ports() -> list[str]:
+    return [r.c_port for r in registry.REGISTRY.values() if r.c_port is not None]
+
+
+def _table(files: dict[str, str]) -> list[str]:
+    """The names of generated/dspkit_laws.c's ops table, each row's functions its own."""
+    rows = _ROW.findall(files["generated/dspkit_laws.c"])
+    assert all(a == b == c for a, b, c in rows), rows
+    return [a for a, _, _ in rows]
+
+
+def _kinds(files: dict[str, str]) -> list[tuple[str, int]]:
+    found = re.findall(r"DSPKIT_CTRL_(\w+) = (\d+),", files["generated/dspkit_laws.h"])
+    return [(k, int(v)) for k, v in found]
+
+
+def test_the_generated_table_lists_exactly_the_registry_c_ports() -> None:
+    files = kit.kit_files(kit.builtin_presets(), nominal_model)
+    ports = _c_ports()
+    assert ports and set(ports) <= set(CONTROLLER_NAMES)
+    assert _table(files) == ports
+    assert _kinds(files) == [(p.upper(), i) for i, p in enumerate(ports)]
+    assert f"DSPKIT_N_CONTROLLERS = {len(ports)}" in files["generated/dspkit_laws.h"]
+    for p in ports:  # the one C file of each, compiled for being there
+        assert f"src/ctrl_{p}.c" in files
+        assert f"src/ctrl_{p}.c" in build.firmware(files)
+    # nothing else in the kit lists the laws: the hand-written C that holds the context,
+    # dispatches and configures names none of them
+    for name in ("src/dspkit_ctrl.h", "src/ctrl_registry.c", "host/dspkit_host.c"):
+        code = re.sub(r"/\*.*?\*/", "", files[name], flags=re.S)
+        for p in ports:
+            assert f'"{p}"' not in code and f"DSPKIT_CTRL_{p.upper()}" not in code, (name, p)
+
+
+def test_the_built_kit_lists_the_registry_c_ports(kit: native.Native) -> None:
+    lib, ffi = kit.lib, kit.ffi
+    names = [ffi.string(lib.dspkit_controller_name(k)).decode()
+             for k in range(lib.DSPKIT_N_CONTROLLERS)]
+    assert names == _c_ports()
+    assert [lib.dspkit_controller_kind(n.encode()) for n in names] == list(range(len(names)))
+    assert lib.dspkit_controller_kind(b"adrc") == -1  # a row without a c_port
+
+
+@pytest.fixture
+def law_x(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[Path]:
+    """The kit's C sources with ctrl_x.c added, and the registry with its row ``x``."""
+    src = tmp_path / "c"
+    shutil.copytree(Path(str(resources.files("hil.dspkit").joinpath("c"))), src)
+    (src / "ctrl_x.c").write_text(CTRL_X, encoding="utf-8")
+    row = ControllerEntry("x", "X", PidGains, PidController, False, c_port="x")
+    monkeypatch.setattr(registry, "REGISTRY", MappingProxyType({**registry.REGISTRY, "x": row}))
+    registry.forget()
+    yield src
+    registry.forget()
+
+
+def test_a_law_added_as_one_c_file_and_one_row_compiles_is_listed_and_steps(
+        law_x: Path, tmp_path: Path) -> None:
+    try:
+        build.find_compiler()
+    except build.DspKitError as exc:
+        pytest.skip(str(exc))
+    preset = load_preset("bench")
+    files = kit.kit_files([preset], nominal_model, law_x)
+    assert _table(files) == [*_c_ports()] and _table(files)[-1] == "x"
+    assert "} dspkit_x_state_t;" in files["generated/dspkit_laws.h"]
+    # -std=c99 -Wall -Wextra -Werror -pedantic, float and double, with the C unit tests
+    built = build.ensure_built(nominal_model, root=tmp_path / "b", sources=law_x)
+    p = subprocess.run([str(built.test)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and re.search(r"\d+ checks, 0 failed", p.stdout), p.stdout
+    nat = native.load(built.lib_double)
+    lib = nat.lib
+    k = lib.dspkit_controller_kind(b"x")
+    assert k == lib.DSPKIT_CTRL_X == len(_c_ports()) - 1 == lib.DSPKIT_N_CONTROLLERS - 1
+    assert nat.ffi.string(lib.dspkit_controller_name(k)) == b"x"
+    qd = (0.1, 0.2)
+    kp_az = registry.gains_from_dict("x", preset.controllers.get("x")).Kp[0]
+    host = native.Host(nat, preset.name, "x", dt_s=preset.dt_s, status_every_ticks=50,
+                       reference=TickReference(0, qd, qd))
+    ticks = np.arange(5, dtype=np.uint32)
+    for first_step, reset in ((1, False), (6, False), (1, True)):  # its state, then reset
+        if reset:
+            lib.dspkit_host_control_reset(host.h)
+        tau = host.controller_batch(ticks + first_step - 1, np.zeros((5, 4)))
+        np.testing.assert_array_equal(tau[:, 1], np.arange(first_step, first_step + 5))
+        if first_step == 1:  # e = qd - theta, theta = q_enc(first) = 0 after a reset
+            assert tau[0, 0] == kp_az * qd[0]
+
+
+def test_a_c_port_the_kit_cannot_take_is_one_line() -> None:
+    x = laws_c.Port("x", "x", PidGains)
+    body = CTRL_X.replace("#ifndef DSPKIT_LAWS_H", "").replace("#endif /* DSPKIT_LAWS_H */", "")
+    cases = {
+        "no file": ({}, "no src/ctrl_x.c"),
+        "no step": ({"src/ctrl_x.c": CTRL_X.replace("dspkit_x_step(", "x_step(")},
+                    "no definition of dspkit_x_step()"),
+        "wrong state": ({"src/ctrl_x.c": CTRL_X.replace("} dspkit_x_state_t;", "} x_t;")},
+                        "declares no dspkit_x_state_t"),
+        "no end": ({"src/ctrl_x.c": CTRL_X.replace("#endif /* DSPKIT_LAWS_H */", "#endif")},
+                   "one block from '#ifndef DSPKIT_LAWS_H'"),
+    }
+    for what, (files, message) in cases.items():
+        with pytest.raises(ConfigError) as exc:
+            laws_c.header([x], files)
+        assert message in str(exc.value) and "\n" not in str(exc.value), what
+    # a law without state has no block and no state member
+    assert "dspkit_x_state_t" not in laws_c.header(
+        [x], {"src/ctrl_x.c": body.replace("c->st.x.steps++;", "")})
+
+
+@pytest.mark.parametrize("c_port, message", [("Bad-Name", "not a lower-case C identifier"),
+                                             ("pid", "is pid's already")])
+def test_a_registry_row_the_kit_cannot_take_is_one_line(
+        monkeypatch: pytest.MonkeyPatch, c_port: str, message: str) -> None:
+    row = ControllerEntry("x", "X", PidGains, PidController, False, c_port=c_port)
+    monkeypatch.setattr(registry, "REGISTRY", MappingProxyType({**registry.REGISTRY, "x": row}))
+    with pytest.raises(ConfigError, match=message):
+        laws_c.ports()
