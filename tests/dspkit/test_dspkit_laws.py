@@ -4,24 +4,34 @@ law added as one ctrl_x.c plus one registry row compiles, is listed and steps.""
 
 from __future__ import annotations
 
+import importlib
+import math
 import re
 import shutil
 import subprocess
 from collections.abc import Iterator
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
+from typing import ClassVar
 
 import numpy as np
 import pytest
 
+from hil.config import scenarios
 from hil.config.preset import load_preset
-from hil.controllers import CONTROLLER_NAMES, PidController, PidGains, registry
+from hil.controllers import CONTROLLER_NAMES, Gains, PidController, PidGains, registry
 from hil.controllers.registry import ControllerEntry
-from hil.dspkit import build, kit, laws_c, native
+from hil.dspkit import build, kit, laws_c, native, presets_c
 from hil.dspkit.presets_c import TickReference
 from hil.errors import ConfigError
+from hil.loop.wire import WireMeasurement
+from hil.run import factory
 from hil.run.factory import nominal_model
+from paramspec import param
+from paramspec.cstruct import CStruct
+from tests.test_docs_controllers import example_source
 
 #: the added law: tau_az = Kp[0] e_az (its gains are PidGains', the row's gains), tau_el =
 #: the steps since the last reset (its state, lifted into the generated header)
@@ -176,3 +186,69 @@ def test_a_registry_row_the_kit_cannot_take_is_one_line(
     monkeypatch.setattr(registry, "REGISTRY", MappingProxyType({**registry.REGISTRY, "x": row}))
     with pytest.raises(ConfigError, match=message):
         laws_c.ports()
+
+
+@dataclass(frozen=True)
+class PdGainsC(Gains):
+    """The doc's PdGains declared for the kit: a C_STRUCT and each field's c_type."""
+
+    KEY: ClassVar[str] = "controllers.mypd"
+    C_STRUCT: ClassVar[CStruct | None] = CStruct("dspkit_mypd_gains_t", "the doc's PD")
+    Kp: tuple = param((4.0e6, 1.5e7), shape="pair", low=0.0, doc="Kp", c_type="real")
+    Kd: tuple = param((8.0e5, 1.0e6), shape="pair", low=0.0, doc="Kd", c_type="real")
+    tau_max_nm: tuple = param((49500.0, 41521.0), shape="pair", low=0.0, doc="limit",
+                              c_type="real")
+
+
+def _doc_c_example() -> str:
+    doc = Path(__file__).resolve().parents[2] / "docs" / "controllers.md"
+    blocks = re.findall(r"^ *```c\n(.*?)^ *```", doc.read_text(encoding="utf-8"), re.S | re.M)
+    assert len(blocks) == 1, "docs/controllers.md has one C law"
+    return "".join(line[3:] if line.startswith("   ") else line
+                   for line in blocks[0].splitlines(keepends=True))
+
+
+def test_the_c_law_of_docs_controllers_md_builds_and_equals_its_python_pd(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """The doc's ctrl_mypd.c as written, registered with one row, against the doc's PD
+    (tests/test_docs_controllers.py runs that one): the host build within 1e-9 of the
+    torque limit on a step run's ticks."""
+    try:
+        build.find_compiler()
+    except build.DspKitError as exc:
+        pytest.skip(str(exc))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / "mypd_doc.py").write_text(example_source(), encoding="utf-8")
+    pd_controller = importlib.import_module("mypd_doc").PdController  # the doc's, as written
+
+    src = tmp_path / "c"
+    shutil.copytree(Path(str(resources.files("hil.dspkit").joinpath("c"))), src)
+    (src / "ctrl_mypd.c").write_text(_doc_c_example(), encoding="utf-8")
+    row = ControllerEntry("mypd", "PD", PdGainsC, pd_controller, False, c_port="mypd")
+    monkeypatch.setattr(registry, "REGISTRY",
+                        MappingProxyType({**registry.REGISTRY, "mypd": row}))
+    registry.forget()
+    try:
+        built = build.ensure_built(nominal_model, root=tmp_path / "b", sources=src)
+        preset = load_preset("bench")
+        dt_s = preset.dt_s
+        sc = scenarios.build(scenarios.ScenarioSpec("step"), dt_s)
+        py = factory.make_controller(preset, sc, "mypd")
+        host = native.Host(native.load(built.lib_double), preset.name, "mypd", dt_s=dt_s,
+                           status_every_ticks=50,
+                           reference=presets_c.tick_reference(sc.reference, dt_s))
+        tau = host.native.ffi.new("dspkit_real_t[2]")
+        worst, unclipped = 0.0, 0
+        lim = PdGainsC().tau_max_nm
+        for k in range(3000):  # a millirad motion (gyro = dq/dt), the step at 2 s clips
+            t = k * dt_s
+            m = WireMeasurement(k, 1e-3 * math.sin(3 * t), 1e-3 * math.cos(2 * t),
+                                3e-3 * math.cos(3 * t), -2e-3 * math.sin(2 * t))
+            host.native.lib.dspkit_host_control(host.h, k, m.q_az_rad, m.q_el_rad,
+                                                m.omega_az_rad_s, m.omega_el_rad_s, tau)
+            want = py.update(t, m)
+            worst = max(worst, *(abs(tau[i] - want[i]) / lim[i] for i in (0, 1)))
+            unclipped += all(abs(want[i]) < lim[i] for i in (0, 1))
+        assert worst < 1e-9 and unclipped > 1000, (worst, unclipped)
+    finally:
+        registry.forget()
