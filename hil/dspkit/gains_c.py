@@ -26,7 +26,8 @@ from paramspec.cstruct import CStruct, Derived, Nested
 
 from .cgen import banner, c_real, c_reals
 
-__all__ = ["RBF_MAX_NODES", "enums", "header", "initializer", "members", "structs"]
+__all__ = ["RBF_MAX_NODES", "Member", "enums", "header", "initializer", "member_values", "members",
+           "structs"]
 
 #: DSPKIT_RBF_MAX_NODES: the length of the kit's RBF arrays (a centres list's c_len)
 RBF_MAX_NODES = 16
@@ -166,37 +167,69 @@ def _value(c_type: str, shape: str, v: Any) -> str:
     return c_real(v) if c_type == "real" else f"{int(v)}u"
 
 
-def _field_value(g: Gains, name: str, s: Spec) -> str:
+def _checked(g: Gains, name: str, s: Spec) -> Any:
+    """Field ``name`` of ``g`` as the C takes it (None only with a ``c_none``, a list
+    within its ``c_len``): the value itself, else an error in one line."""
     v = getattr(g, name)
     if v is None:
         if not s.c_none:
             raise TypeError(f"{g.KEY}.{name}: None has no C value (no c_none)")
-        return "{" + ", ".join([s.c_none] * 2) + "}" if s.shape == "pair" else s.c_none
-    if s.c_enum:
-        return f"{s.c_enum}_{v.upper()}"
-    if s.shape == "list":
+        return v
+    if s.shape == "list" and not s.c_enum:
         cap = _LENGTHS.get(s.c_len)
         if cap is None:
             raise TypeError(f"{g.KEY}.{name}: c_len {s.c_len!r} is not a known length")
         if len(v) > cap:
             raise ConfigError(f"{g.KEY}.{name}: the C kit takes at most {cap} nodes, got "
                               f"{len(v)}")
+    return v
+
+
+Member = tuple[str, Nested | Derived | Spec, Any]
+
+
+def member_values(g: Gains, ctrl: Any, cls: type[Gains] | None = None) -> list[Member]:
+    """(name, declaration, value) of each member of ``g``'s struct (or of ``cls``'s, a set
+    ``g`` extends), in :func:`members` order: a nested set's value is its own list, a
+    derived member's what it computes from ``g`` and ``ctrl`` (the Python controller ``g``
+    built), a field's the gains' value checked for C. The compiled-in initializer
+    (:func:`initializer`) and the run-time writer (hil/dspkit/gains_rt.py) both walk it."""
+    cls = cls or type(g)
+    table = specs(cls)
+    out: list[Member] = []
+    for m in members(cls):
+        if isinstance(m, Nested):
+            out.append((m.name, m, member_values(g, ctrl, m.of)))
+        elif isinstance(m, Derived):
+            out.append((m.name, m, m.value(g, ctrl)))
+        else:
+            out.append((m, table[m], _checked(g, m, table[m])))
+    return out
+
+
+def _field_text(s: Spec, v: Any) -> str:
+    if v is None:
+        return "{" + ", ".join([s.c_none] * 2) + "}" if s.shape == "pair" else s.c_none
+    if s.c_enum:
+        return f"{s.c_enum}_{v.upper()}"
     return _value(s.c_type or "real", s.shape, v)
+
+
+def _texts(values: list[Member]) -> list[str]:
+    out = []
+    for name, decl, v in values:
+        if isinstance(decl, Nested):
+            inner = ",\n                ".join(_texts(v))
+            out.append(f".{name} = {{\n                {inner}\n            }}")
+        elif isinstance(decl, Derived):
+            out.append(f".{name} = {_value(decl.c_type, decl.shape, v)}")
+        else:
+            out.append(f".{name} = {_field_text(decl, v)}")
+    return out
 
 
 def initializer(g: Gains, ctrl: Any, cls: type[Gains] | None = None) -> list[str]:
     """The C initializer's fields (``.name = value``) of ``g``'s struct (or of ``cls``'s,
     a set ``g`` extends); ``ctrl`` is the Python controller ``g`` built, for the derived
     members read off it."""
-    cls = cls or type(g)
-    table = specs(cls)
-    out = []
-    for m in members(cls):
-        if isinstance(m, Nested):
-            inner = ",\n                ".join(initializer(g, ctrl, m.of))
-            out.append(f".{m.name} = {{\n                {inner}\n            }}")
-        elif isinstance(m, Derived):
-            out.append(f".{m.name} = {_value(m.c_type, m.shape, m.value(g, ctrl))}")
-        else:
-            out.append(f".{m} = {_field_value(g, m, table[m])}")
-    return out
+    return _texts(member_values(g, ctrl, cls))

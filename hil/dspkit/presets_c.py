@@ -126,11 +126,15 @@ def fit_nominal(mass: Any) -> NominalFit:
     return NominalFit(m11_a, m11_b, m11_c, m22)
 
 
-def _fields(name: str, g: Any, model: Any, dt_s: float) -> list[str]:
-    """The C initializer's fields of controller ``name``'s gains (gains_c, from the gains'
-    declarations; the derived members read off the Python controller they build)."""
-    ctrl = make_controller(name, g, HoldReference(), model, dt_s)
-    return gains_c.initializer(g, ctrl)
+def derived_source(name: str, g: Any, model: Any, dt_s: float, where: str) -> Any:
+    """The Python controller ``name`` that gains ``g`` build with the DSP's ``model`` at
+    ``dt_s``: the C gains' derived members are read off it (gains_c.member_values), in the
+    compiled-in presets and at run time (gains_rt) alike. One line (naming ``where``) for
+    gains the kit cannot take."""
+    if getattr(g, "gravity_ff", False):
+        raise ConfigError(f"{where}: controllers.{name}.gravity_ff: the C kit has no gravity "
+                          "model")
+    return make_controller(name, g, HoldReference(), model, dt_s)
 
 
 def gains_types() -> list[type[Gains]]:
@@ -175,10 +179,8 @@ def preset_entry(preset: Preset, nominal: NominalFactory) -> str:
         except ValueError:
             continue  # the preset cannot build it in Python either (check_controller says so)
         have.append(name)
-        if getattr(g, "gravity_ff", False):
-            raise ConfigError(f"{preset.path}: controllers.{name}.gravity_ff: the C kit has "
-                              "no gravity model")
-        blocks[name] = _fields(name, g, model, dt_s)
+        blocks[name] = gains_c.initializer(g, derived_source(name, g, model, dt_s,
+                                                             str(preset.path)))
     b = preset.bridge
     fields = [
         f'.name = "{preset.name}"',
@@ -284,6 +286,7 @@ def check_controller(name: str, preset: Preset | None = None) -> None:
 
 __all__ = [
     "C_CONTROLLERS", "NEVER", "NominalFactory", "TickReference",
-    "check_controller", "fit_nominal", "gains_type", "gains_types", "header", "preset_entry",
+    "check_controller", "derived_source", "fit_nominal", "gains_type", "gains_types", "header",
+    "preset_entry",
     "reenable_after_ticks", "source", "status_every_ticks", "tick_reference", "ticks_at",
 ]
