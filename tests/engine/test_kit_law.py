@@ -5,11 +5,13 @@ tick. Fed N measurement sequences at once, each run's torques and clip count equ
 :class:`hil.dspkit.controller.CController` (the controller ``hil sim --dsp-impl c`` runs)
 fed that sequence alone, bit for bit; a run whose torque goes non-finite stops at zero
 torque and leaves the others as they were. The registry says which laws batch: those with
-a C port.
+a C port. Given per-run gains, one batch runs N gain sets, each run as a batch of its set
+alone; given the preset's own set, nothing changes.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections import namedtuple
 
 import numpy as np
@@ -17,7 +19,7 @@ import pytest
 
 from hil.config import scenarios
 from hil.config.preset import load_preset
-from hil.controllers import ControllerError, registry
+from hil.controllers import ControllerError, gains_from_dict, registry
 from hil.dspkit.controller import CController
 from hil.engine.kit_law import KitBatchLaw, has_c_port, make_batch_controller
 from hil.errors import ConfigError
@@ -100,3 +102,62 @@ def test_a_batch_needs_runs():
     preset, scenario = setup("smc")
     with pytest.raises(ValueError, match="n >= 1"):
         KitBatchLaw(preset, scenario, "smc", 0)
+
+
+def gain_sets(preset, name: str, n: int) -> list:
+    """``n`` gains sets of law ``name`` that no preset compiles in: the preset's with the
+    sliding surface (or the PID's Kp) scaled per run, and run 1's torque limit lowered."""
+    base = gains_from_dict(name, preset.controllers.get(name, {}))
+    key = "Kp" if name == "pid" else "Lambda"
+    out = []
+    for i in range(n):
+        g = dataclasses.replace(base, **{key: tuple((0.6 + 0.3 * i) * x
+                                                   for x in getattr(base, key))})
+        if i == 1:
+            g = dataclasses.replace(g, tau_max_nm=(2e3, 1.5e3))
+        out.append(g)
+    return out
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_per_run_gains_run_as_n_single_gain_batches(name):
+    preset, scenario = setup(name)
+    seq = sequences(10 + LAWS.index(name), N_RUNS, TICKS)
+    sets = gain_sets(preset, name, N_RUNS)
+    batch = KitBatchLaw(preset, scenario, name, N_RUNS, gains=sets)
+    dt = preset.dt_s
+    got = np.array([batch.update(k * dt, *seq[k]) for k in range(TICKS)])  # (T, 2, N)
+    for j in range(N_RUNS):
+        one = KitBatchLaw(preset, scenario, name, 1, gains=sets[j])
+        want = np.array([one.update(k * dt, *seq[k, :, j:j + 1]) for k in range(TICKS)])
+        assert np.array_equal(got[:, :, j], want[:, :, 0]), (name, j)
+        assert batch.saturation_count[j] == one.saturation_count[0], (name, j)
+        assert (batch.tau_max_nm[0][j], batch.tau_max_nm[1][j]) == sets[j].tau_max_nm
+    assert batch.saturation_count[1] > 0  # run 1's lowered limit clips
+    # the gains matter: run 0 differs from run 2 fed the same measurements
+    other = KitBatchLaw(preset, scenario, name, 1, gains=sets[2])
+    again = np.array([other.update(k * dt, *seq[k, :, 0:1]) for k in range(TICKS)])
+    assert not np.array_equal(again[:, :, 0], got[:, :, 0])
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_the_presets_own_gains_given_at_run_time_change_nothing(name):
+    preset, scenario = setup(name)
+    seq = sequences(20, 3, 200)
+    g = gains_from_dict(name, preset.controllers.get(name, {}))
+    plain = KitBatchLaw(preset, scenario, name, 3)
+    given = KitBatchLaw(preset, scenario, name, 3, gains=g)
+    dt = preset.dt_s
+    for k in range(200):
+        assert np.array_equal(plain.update(k * dt, *seq[k]), given.update(k * dt, *seq[k]))
+    assert plain.tau_max_nm == tuple(x[0] for x in given.tau_max_nm)
+
+
+def test_per_run_gains_of_the_wrong_count_or_law_are_refused():
+    preset, scenario = setup("smc")
+    sets = gain_sets(preset, "smc", 2)
+    with pytest.raises(ValueError, match="one Gains or 3 of them"):
+        KitBatchLaw(preset, scenario, "smc", 3, gains=sets)
+    pid = gains_from_dict("pid", preset.controllers.get("pid", {}))
+    with pytest.raises(ConfigError, match="the C law takes dspkit_smc_gains_t"):
+        KitBatchLaw(preset, scenario, "smc", 2, gains=pid)
