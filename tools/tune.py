@@ -20,16 +20,21 @@ Usage::
     python tools/tune.py --controllers mypd:PdController   # one of your own with a tune_space
     python tools/tune.py --executor dask --scheduler tcp://HOST:8786   # on a Dask cluster
 
-A generation's cost evaluations go through the executor of ``hil sweep``
-(hil.engine.executors: the local process pool, or Dask), passed to scipy as its
-map-like ``workers``; each evaluation runs the closed loop of hil.loop.closed_loop, the tick
-``hil sim`` runs. The result does not depend on the executor or the number of workers.
+A generation is evaluated as one population (scipy's ``vectorized``): its candidates are
+split into one chunk per worker of ``hil sweep``'s executor (hil.engine.executors: the local
+process pool, or Dask). A law with a C port runs each chunk as one batch on the engine: the
+DSP kit's law in its host build, each candidate's gains written into its own context at
+run time (hil.engine.traces.simulate_batch; no kit build per candidate), the code the DSP
+runs. A law without one (or ``--dsp-impl python``) runs each candidate's Python class on
+the scalar loop of ``hil sim`` (hil.engine.traces.simulate), said once per controller. The
+result does not depend on the executor or the number of workers.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import math
 import re
 import sys
@@ -40,9 +45,9 @@ from typing import Any
 
 import numpy as np
 
-from hil.controllers import ControllerError
 from hil.controllers.registry import NAMES
 from hil.engine.executors import EXECUTORS
+from hil.engine.traces import Run, simulate, simulate_batch
 
 REPO = Path(__file__).resolve().parent.parent
 BENCH_YAML = REPO / "configs" / "presets" / "bench.yaml"
@@ -148,64 +153,6 @@ def joint_limits_nm(plant_params: Any) -> tuple[float, float]:
     return (float(tau_az), float(force * r0))
 
 
-@dataclass
-class Run:
-    """Per-tick records of one closed-loop run (what the cost needs, nothing more)."""
-
-    t_s: np.ndarray
-    err_rad: np.ndarray  # (n, 2) reference minus inertial angle
-    tau_cmd_nm: np.ndarray  # (n, 2)
-    completed: bool
-    end_stop_hits: int
-
-
-def simulate(preset: Any, spec: Any, controller: str, seed: int = 0,
-             diverge_error_rad: float = 1.0) -> Run:
-    """The closed loop of hil.run.sim.run_offline (same plant, controller and tick order) kept
-    in memory, stopped early when the error passes ``diverge_error_rad`` or goes NaN."""
-    from hil.config import scenarios
-    from hil.loop.closed_loop import ClosedLoop
-    from hil.record.signals_file import INDEX
-    from hil.run import factory
-
-    ERR_AZ, ERR_EL = INDEX["err_az_rad"], INDEX["err_el_rad"]
-
-    scenario = scenarios.build(spec, preset.dt_s)
-    plant = factory.make_plant(preset, scenario, seed=seed)
-    ctrl = factory.make_controller(preset, scenario, controller)
-    ctrl.reset()
-    dt = preset.dt_s
-    loop = ClosedLoop(plant, ctrl, scenario.reference, dt)
-    n = int(round(scenario.duration_s / dt))
-    t_l: list[float] = []
-    e_l: list[tuple[float, float]] = []
-    u_l: list[tuple[float, float]] = []
-    completed = True
-    # the road scenarios start with the hull level (hil/config/scenarios/road.py rebases its
-    # attitude), so the inertial angle error is the one hil.record.metrics scores
-    for k in range(n):
-        try:
-            meas, tau = loop.control(k)
-        except ControllerError:  # a non-finite torque: diverged
-            completed = False
-            break
-        row = loop.record(k, meas, tau)
-        e1, e2 = row[ERR_AZ], row[ERR_EL]
-        t_l.append(k * dt)
-        e_l.append((e1, e2))
-        u_l.append((tau[0], tau[1]))
-        if not (abs(e1) < diverge_error_rad and abs(e2) < diverge_error_rad) or not (
-                math.isfinite(tau[0]) and math.isfinite(tau[1])):
-            completed = False
-            break
-        loop.step(tau)
-        if plant.end_stop_hits:
-            completed = False
-            break
-    return Run(np.asarray(t_l), np.asarray(e_l).reshape(-1, 2), np.asarray(u_l).reshape(-1, 2),
-               completed, plant.end_stop_hits)
-
-
 def cost_from_runs(step: Run, roads: list[Run], tau_max_nm: tuple[float, float],
                    cs: CostSettings, step_time_s: float = 2.0,
                    step_rad: tuple[float, float] = (0.2, 0.1)) -> dict[str, float]:
@@ -292,15 +239,34 @@ def ablation_gains(smc_rbf_gains: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in smc_rbf_gains.items() if k in SMC_KEYS}
 
 
+IMPLS = ("c", "python")  # the law's C port (batched) or its Python class (the spec)
+RUNS = {"c": "its C port (the DSP kit's host build), one batch per worker",
+        "python": "its Python class on hil sim's scalar loop, one by one"}
+
+
+def default_impl(controller: str) -> str:
+    """"c" for a law with a C port (the registry's ``c_port``), else "python"."""
+    from hil.engine.kit_law import has_c_port
+
+    return "c" if has_c_port(controller) else "python"
+
+
 class Objective:
-    """Picklable cost of a log10 gain vector for one controller (for DE's workers)."""
+    """Picklable cost of log10 gain vectors for one controller (:meth:`costs`, for DE's
+    workers), on the law's C port (``impl`` "c", the default where it has one) or its
+    Python class ("python")."""
 
     def __init__(self, controller: str, preset_name: str = "bench",
-                 cs: CostSettings | None = None, seed: int = 0) -> None:
+                 cs: CostSettings | None = None, seed: int = 0, impl: str | None = None
+                 ) -> None:
         self.controller = controller
         self.preset_name = preset_name
         self.cs = cs or CostSettings()
         self.seed = seed
+        self.impl = impl or default_impl(controller)
+        if self.impl not in IMPLS or (self.impl == "c" and default_impl(controller) != "c"):
+            raise ValueError(f"{controller}: --dsp-impl {self.impl} is not available (it has "
+                             f"{default_impl(controller)})")
         self._preset: Any = None
 
     def preset(self) -> Any:
@@ -315,46 +281,72 @@ class Objective:
         d["_preset"] = None
         return d
 
-    def evaluate_gains(self, gains: dict[str, Any]) -> dict[str, float]:
+    def _runs(self, gains: list[dict[str, Any]], spec: Any, seed: int) -> list[Run]:
+        """One run of ``spec`` per gains mapping: a batch of the C port, or the Python law
+        one by one."""
+        base = self.preset()
+        if self.impl == "c":
+            from hil.controllers import gains_from_dict
+
+            sets = [gains_from_dict(self.controller, g) for g in gains]
+            return simulate_batch(base, spec, self.controller, sets, seed,
+                                  self.cs.diverge_error_rad)
+        return [simulate(dataclasses.replace(base, controllers={**base.controllers,
+                                                                self.controller: g}),
+                         spec, self.controller, seed, self.cs.diverge_error_rad)
+                for g in gains]
+
+    def evaluate_many(self, gains: list[dict[str, Any]]) -> list[dict[str, float]]:
+        """The cost and its parts of each gains mapping; the roads are driven only by the
+        sets whose step completed (a diverged step costs what it costs already)."""
         from hil.config.scenarios import ScenarioSpec
 
-        base = self.preset()
-        preset = dataclasses.replace(base, controllers={**base.controllers,
-                                                        self.controller: gains})
         cs = self.cs
         step_seed = cs.road_cases[0][2]  # the gyro noise of the step: a training seed too
-        step = simulate(preset, ScenarioSpec("step", duration_s=cs.step_duration_s,
-                                             seed=step_seed),
-                        self.controller, step_seed, cs.diverge_error_rad)
-        roads = []
-        for cls, kmh, seed in cs.road_cases:
-            if not step.completed:
-                break  # diverged already: no need to drive
-            roads.append(simulate(preset, ScenarioSpec("road", road_class=cls, speed_kmh=kmh,
-                                                       duration_s=cs.road_duration_s,
-                                                       seed=seed),
-                                  self.controller, seed, cs.diverge_error_rad))
-        if len(roads) < len(cs.road_cases):
-            roads += [Run(np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)), False, 0)] * (
-                len(cs.road_cases) - len(roads))
-        return cost_from_runs(step, roads, joint_limits_nm(base.plant), cs)
+        steps = self._runs(gains, ScenarioSpec("step", duration_s=cs.step_duration_s,
+                                               seed=step_seed), step_seed)
+        going = [i for i, s in enumerate(steps) if s.completed]
+        none = Run(np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)), False, 0)
+        roads: list[list[Run]] = [[none] * len(cs.road_cases) for _ in gains]
+        for j, (cls, kmh, seed) in enumerate(cs.road_cases if going else ()):
+            spec = ScenarioSpec("road", road_class=cls, speed_kmh=kmh,
+                                duration_s=cs.road_duration_s, seed=seed)
+            for i, run in zip(going, self._runs([gains[i] for i in going], spec, seed),
+                              strict=True):
+                roads[i][j] = run
+        lim = joint_limits_nm(self.preset().plant)
+        return [cost_from_runs(s, r, lim, cs) for s, r in zip(steps, roads, strict=True)]
 
-    def __call__(self, x_log10: np.ndarray) -> float:
+    def evaluate_gains(self, gains: dict[str, Any]) -> dict[str, float]:
+        return self.evaluate_many([gains])[0]
+
+    def costs(self, xs: list[np.ndarray]) -> list[float]:
+        """J of each log10 gain vector of ``xs`` (one batch on the C port)."""
         p = self.preset()
-        gains = gains_from_vector(self.controller, np.asarray(x_log10),
-                                  joint_limits_nm(p.plant), p.model.inertia_at_zero())
-        return float(self.evaluate_gains(gains)["J"])
+        lim, m0 = joint_limits_nm(p.plant), p.model.inertia_at_zero()
+        gains = [gains_from_vector(self.controller, np.asarray(x), lim, m0) for x in xs]
+        return [float(r["J"]) for r in self.evaluate_many(gains)]
+
+
+def population_costs(obj: Objective, executor: Any, x: np.ndarray) -> np.ndarray:
+    """DE's vectorized cost of the (dims, S) candidates ``x``: one contiguous chunk per
+    worker of ``executor``, each one :meth:`Objective.costs` call, J in order."""
+    xs = list(np.asarray(x).reshape(x.shape[0], -1).T)
+    parts = np.array_split(np.arange(len(xs)), max(1, min(executor.workers, len(xs))))
+    chunks = [[xs[i] for i in idx] for idx in parts if len(idx)]
+    return np.array([j for c in executor.map(obj.costs, chunks) for j in c])
 
 
 def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers: int = 1,
          cs: CostSettings | None = None, preset_name: str = "bench",
-         executor: Any = None) -> dict[str, Any]:
+         executor: Any = None, impl: str | None = None) -> dict[str, Any]:
     """Differential evolution over ``SPACES[controller]`` with ``pop_per_dim`` members per
-    dimension; returns gains, cost and budget.
+    dimension; returns gains, cost, budget and ``impl`` (the law's code that ran: "c" or
+    "python", :class:`Objective`).
 
-    The cost evaluations of a generation go through ``executor`` (a
-    hil.engine.executors.Executor: any map-like), or a local pool of ``workers``
-    processes when it is None (1: in this process).
+    A generation's candidates go through ``executor`` (a hil.engine.executors.Executor),
+    or a local pool of ``workers`` processes when it is None (1: in this process), one
+    chunk per worker (:func:`population_costs`).
     """
     from scipy.optimize import differential_evolution
     from scipy.stats import qmc
@@ -369,17 +361,16 @@ def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers:
     # hypercube inside the controller's own box
     popsize = pop_per_dim * len(space)
     init = lo + qmc.LatinHypercube(d=len(space), seed=seed).random(popsize) * (hi - lo)
-    obj = Objective(controller, preset_name, cs, seed=0)
+    obj = Objective(controller, preset_name, cs, seed=0, impl=impl)
     t0 = time.perf_counter()
     own = executor is None
     ex = LocalExecutor(workers) if own else executor
     ex.send_by_value(sys.modules[Objective.__module__])  # this script: workers cannot import it
     try:
         res = differential_evolution(
-            obj, bounds, init=init, maxiter=maxiter, seed=seed, polish=False, tol=0.0,
-            atol=0.0, mutation=(0.5, 1.0), recombination=0.7, updating="deferred",
-            workers=ex.map,
-        )
+            functools.partial(population_costs, obj, ex), bounds, init=init, maxiter=maxiter,
+            seed=seed, polish=False, tol=0.0, atol=0.0, mutation=(0.5, 1.0), recombination=0.7,
+            updating="deferred", vectorized=True)
     finally:
         if own:
             ex.close()
@@ -387,8 +378,9 @@ def tune(controller: str, *, maxiter: int, pop_per_dim: int, seed: int, workers:
     tau_max = joint_limits_nm(obj.preset().plant)
     gains = gains_from_vector(controller, res.x, tau_max, obj.preset().model.inertia_at_zero())
     return {"controller": controller, "gains": gains, "x_log10": res.x.tolist(),
-            "cost": float(res.fun), "parts": obj.evaluate_gains(gains), "nfev": int(res.nfev),
-            "dims": len(space), "wall_s": wall}
+            "cost": float(res.fun), "parts": obj.evaluate_gains(gains),
+            "nfev": int(res.nfev) * popsize,  # vectorized: nfev counts calls of a population
+            "dims": len(space), "wall_s": wall, "impl": obj.impl}
 
 
 # ------------------------------------------------------------------------ bench.yaml
@@ -457,6 +449,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="Dask scheduler (default with --executor dask: a LocalCluster of "
                    "--workers processes)")
+    p.add_argument("--dsp-impl", choices=IMPLS, default=None, help="the law's code the "
+                   "candidates run: c (its C port, the default where it has one) or python")
     p.add_argument("--write", action="store_true", help="write the tuned gains into the "
                    "controllers section of configs/presets/bench.yaml")
     args = p.parse_args(argv)
@@ -466,6 +460,7 @@ def main(argv: list[str] | None = None) -> int:
             if space_of(c) and args.write and c not in TUNED:
                 raise ValueError(f"{c}: --write writes the built-ins only (put its printed "
                                  "gains in a preset of your own)")
+            Objective(c, impl=args.dsp_impl)  # a law without a C port refuses c
         except ValueError as exc:
             print(f"tune.py: error: --controllers {exc}", file=sys.stderr)
             return 2
@@ -480,8 +475,11 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     with executor:
         for c in names:
+            impl = Objective(c, impl=args.dsp_impl).impl
+            print(f"{c}: candidates run {RUNS[impl]}" + (
+                " (no C port)" if default_impl(c) == "python" else ""), flush=True)
             r = tune(c, maxiter=args.maxiter, pop_per_dim=args.pop_per_dim, seed=args.seed,
-                     executor=executor)
+                     executor=executor, impl=impl)
             results.append(r)
             parts = ", ".join(f"{k} {v:.4g}" for k, v in r["parts"].items() if k != "J")
             print(f"{c}: J = {r['cost']:.4g} after {r['nfev']} evaluations, {r['wall_s']:.0f} "
