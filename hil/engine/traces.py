@@ -119,33 +119,38 @@ def simulate_batch(preset: Any, spec: Any, controller: str, gains: Sequence[Gain
     hits = np.zeros(n, dtype=np.int64)  # end-stop hits when the run stopped
     live = np.ones(n, dtype=bool)
     sample = scenario.reference.sample
+    d = diverge_error_rad
     with np.errstate(invalid="ignore", over="ignore"):
         for k in range(n_ticks):
             tau1, tau2 = loop.control(k)
-            refused = live & law.failed  # the scalar loop's ControllerError: not recorded
-            length[refused] = k
-            hits[refused] = plant.end_stop_hits[refused]
-            live &= ~refused
             ref = sample(k * dt)
-            e1 = ref[0] - plant.theta_az_rad
-            e2 = ref[1] - plant.theta_el_rad
-            err[k, 0], err[k, 1] = e1, e2
-            tau[k, 0], tau[k, 1] = tau1, tau2
-            ok = ((np.abs(e1) < diverge_error_rad) & (np.abs(e2) < diverge_error_rad)
-                  & np.isfinite(tau1) & np.isfinite(tau2))
-            out = live & ~ok
-            length[out] = k + 1
-            hits[out] = plant.end_stop_hits[out]
-            live &= ok
-            tau1[~live] = 0.0  # stopped runs: the safe state, no longer recorded
-            tau2[~live] = 0.0
+            e, u = err[k], tau[k]
+            e[0] = ref[0] - plant.theta_az_rad
+            e[1] = ref[1] - plant.theta_el_rad
+            u[0], u[1] = tau1, tau2
+            ok = (np.abs(e) < d).all(axis=0) & np.isfinite(u).all(axis=0)
+            failed = law.failed
+            if not live.all() or not ok.all() or failed.any():  # a run stops (rare)
+                refused = live & failed  # the scalar loop's ControllerError: not recorded
+                length[refused] = k
+                hits[refused] = plant.end_stop_hits[refused]
+                live &= ~refused
+                out = live & ~ok
+                length[out] = k + 1
+                hits[out] = plant.end_stop_hits[out]
+                live &= ok
+                if not live.any():
+                    break
+                tau1[~live] = 0.0  # stopped runs: the safe state, no longer recorded
+                tau2[~live] = 0.0
             plant.step(tau1, tau2)
-            hit = live & (plant.end_stop_hits > 0)
-            length[hit] = k + 1
-            hits[hit] = plant.end_stop_hits[hit]
-            live &= ~hit
-            if not live.any():
-                break
+            if plant.end_stop_hits.any():
+                hit = live & (plant.end_stop_hits > 0)
+                length[hit] = k + 1
+                hits[hit] = plant.end_stop_hits[hit]
+                live &= ~hit
+                if not live.any():
+                    break
     hits[live] = plant.end_stop_hits[live]
     t_s = np.arange(n_ticks) * dt
     return [Run(t_s[:length[i]].copy(), err[:length[i], :, i].copy(),
