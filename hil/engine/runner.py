@@ -161,7 +161,7 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None, dsp_impl: st
                       seed=case.seed)
     else:
         plant = fmu_source(case.plant_fmu, case.plant_map, dt).plant(dt, scenario.excitation)
-    controller = _controller(preset, scenario, case.controller, dsp_impl)
+    controller = factory.make_dsp_controller(preset, scenario, case.controller, dsp_impl)
     controller.reset()
     loop = ClosedLoop(plant, controller, scenario.reference, dt,
                       quantize_wire=case.quantize_wire)
@@ -205,17 +205,6 @@ def scalar_run(case: Case, timings: dict[str, float] | None = None, dsp_impl: st
                   else "diverged" if diverged else "completed"),
     })
     return _rows([case], [row])[0], signals
-
-
-def _controller(preset: Any, scenario: Any, name: str, dsp_impl: str) -> Any:
-    """``hil sim``'s controller of ``dsp_impl``: the Python law or its C port."""
-    if dsp_impl == "python":
-        return factory.make_controller(preset, scenario, name)
-    if dsp_impl != "c":
-        raise ValueError(f"dsp_impl must be python or c, got {dsp_impl!r}")
-    from hil.dspkit.controller import CController
-
-    return CController(preset, scenario.reference, name, factory.nominal_model)
 
 
 def run_chunk(cases: Sequence[Case], engine: str = "batched",

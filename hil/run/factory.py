@@ -8,7 +8,7 @@ own nominal model) and never sees the plant's parameters.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from hil.config.mismatch import apply_mismatch
 from hil.config.preset import Preset
@@ -71,6 +71,18 @@ def make_controller(preset: Preset, scenario: Scenario, name: str) -> Controller
             raise
         raise ConfigError(f"--controller {name}: building it failed: "
                           f"{type(exc).__name__}: {exc}") from None
+
+
+def make_dsp_controller(preset: Preset, scenario: Scenario, name: str, dsp_impl: str) -> Any:
+    """Controller ``name`` as ``hil sim --dsp-impl`` runs it: the Python law (``python``)
+    or its C port in the DSP kit's double build (``c``, hil.dspkit.controller)."""
+    if dsp_impl == "python":
+        return make_controller(preset, scenario, name)
+    if dsp_impl != "c":
+        raise ValueError(f"dsp_impl must be python or c, got {dsp_impl!r}")
+    from hil.dspkit.controller import CController
+
+    return CController(preset, scenario.reference, name, nominal_model)
 
 
 def resolve_controller(name: str) -> ControllerEntry:

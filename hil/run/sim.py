@@ -44,17 +44,6 @@ STATUS_CHECK_TICKS = 64  # the clock is looked at for the live status every this
 STATUS_EVERY_S = 0.25
 
 
-def _controller(preset: Preset, scenario: Scenario, name: str, dsp_impl: str) -> Any:
-    """The Python law, or (dsp_impl "c") its C port in the kit's double build."""
-    if dsp_impl == "python":
-        return factory.make_controller(preset, scenario, name)
-    if dsp_impl != "c":
-        raise ValueError(f"dsp_impl must be python or c, got {dsp_impl!r}")
-    from hil.dspkit.controller import CController
-
-    return CController(preset, scenario.reference, name, factory.nominal_model)
-
-
 def _compiled(plant: Any, controller: Any, quantize_wire: bool) -> Any:
     """hil sim's compiled path (the C law and the C plant, hil.dspkit.sim_block) when it
     applies: --dsp-impl c without --quantize-wire, a C compiler for the plant kernel, the
@@ -175,7 +164,7 @@ def run_offline(
     """
     dt_s = preset.dt_s
     plant = factory.make_plant(preset, scenario, seed=seed, plant_fmu=plant_fmu)
-    controller = _controller(preset, scenario, controller_name, dsp_impl)
+    controller = factory.make_dsp_controller(preset, scenario, controller_name, dsp_impl)
     controller.reset()
     loop = ClosedLoop(plant, controller, scenario.reference, dt_s, quantize_wire=quantize_wire)
     n_ticks = int(round(scenario.duration_s / dt_s))
