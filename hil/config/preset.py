@@ -39,7 +39,7 @@ from hil.config.plausibility import check_plant
 from hil.controllers import registry as controller_registry
 from hil.controllers.model import DspModel
 from hil.errors import ConfigError
-from paramspec import number, param, validate
+from paramspec import Spec, check, choice, flag, param, validate
 from plant.params import PlantParams
 
 
@@ -131,10 +131,14 @@ def load_preset(name_or_path: str, allow_implausible: bool = False) -> Preset:
         raise ConfigError(f"{path}: the preset is empty ({NEEDS})")
     check_keys(data, PRESET_KEYS, "", path)
 
-    base_name = data.get("plant_base", "bench")
     bases = {"bench": plant_params.BENCH, "paper": plant_params.PAPER}
-    if not isinstance(base_name, str) or base_name not in bases:
-        raise ConfigError(f"{path}: plant_base must be one of bench, paper; got {base_name!r}")
+    try:  # the preset's top-level keys in paramspec's one form, as every other parameter
+        base_name = choice("plant_base", data.get("plant_base", "bench"), tuple(bases))
+        allow = flag("allow_implausible", data.get("allow_implausible", False))
+        lo, hi = RATE_HZ_RANGE
+        rate_hz = check(Spec(low=lo, high=hi, unit="Hz"), "rate_hz", data.get("rate_hz", 1000.0))
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
     plant_over = data.get("plant") or {}
     if not isinstance(plant_over, dict):
         raise ConfigError(f"{path}: plant must be a mapping, got {type(plant_over).__name__}")
@@ -142,9 +146,6 @@ def load_preset(name_or_path: str, allow_implausible: bool = False) -> Preset:
         plant = plant_params.params_from_dict(plant_over, base=bases[base_name])
     except (ValueError, TypeError, KeyError) as exc:
         raise ConfigError(f"{path}: plant.{_strip_quotes(exc)}") from None
-    allow = data.get("allow_implausible", False)
-    if not isinstance(allow, bool):
-        raise ConfigError(f"{path}: allow_implausible must be true or false, got {allow!r}")
     allow = allow or allow_implausible
     try:
         check_plant(plant, allow)
@@ -178,14 +179,6 @@ def load_preset(name_or_path: str, allow_implausible: bool = False) -> Preset:
         bridge = BridgeSettings(**bridge_data)
     except ValueError as exc:
         raise ConfigError(f"{path}: {exc}") from None
-
-    try:
-        rate_hz = number("rate_hz", data.get("rate_hz", 1000.0), low=0.0)
-    except ValueError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
-    lo, hi = RATE_HZ_RANGE
-    if not lo <= rate_hz <= hi:
-        raise ConfigError(f"{path}: rate_hz must be in [{lo:g}, {hi:g}] Hz, got {rate_hz:g}")
 
     if not controllers:  # last: an error in what is given says more than what is not
         state = "is missing" if data.get("controllers") is None else "is empty"

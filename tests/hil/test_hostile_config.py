@@ -238,7 +238,7 @@ def test_a_mismatch_that_makes_the_plant_implausible_is_refused(capsys, tmp_path
 @pytest.mark.parametrize("rate", ["1.0e+9", "0.5"])
 def test_a_preset_rate_outside_the_loops_range_is_refused(capsys, tmp_path, rate):
     bad = write(tmp_path / "r.yaml", BENCH.replace("rate_hz: 1000", f"rate_hz: {rate}"))
-    assert f"{bad}: rate_hz must be in [1, 20000] Hz" in sim(capsys, tmp_path, "--preset",
+    assert f"{bad}: rate_hz must be in [1, 20000], got" in sim(capsys, tmp_path, "--preset",
                                                               str(bad))
 
 
