@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hil.api.compose import bridge_preset
+from hil.api.options import namespace
 from hil.config.preset import load_preset
 from hil.dspkit.build import ensure_built
 from hil.record.signals_file import read_signals
@@ -72,6 +74,12 @@ def guest(vm_run, tmp_path_factory):
     bench, _ = snapshot_presets(inputs)
     build_dir = share / "build"
     ensure_built(nominal_model, [load_preset(str(bench))], root=build_dir)
+    # and the kit of the 50 Hz checks (bc.LOW_RATE: another preset, another content hash),
+    # as hil dsp in the guest derives it: built there under TCG it took 8 min (-O3 host
+    # build) and the watchdog check timed out waiting for the DSP's first commands
+    low = bridge_preset(namespace(preset=str(bench), rate_hz=50.0, watchdog_ms=200.0))
+    assert dspkit_checks.bc.LOW_RATE == ["--rate-hz", "50", "--watchdog-ms", "200"]
+    ensure_built(nominal_model, [low], root=build_dir)
     g = Guest(share)
     for impl in ("c", "python"):
         out = share / f"host-{impl}"
