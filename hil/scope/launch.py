@@ -15,6 +15,7 @@ two commands do with it.
 from __future__ import annotations
 
 import contextlib
+import signal
 import socket
 import subprocess
 import sys
@@ -127,8 +128,19 @@ class ScopeBeside:
             return
         print(f"{URL_PREFIX}the run has ended; still serving it at {self.scope.url}; "
               "Ctrl-C stops", file=self.stream, flush=True)
-        with contextlib.suppress(KeyboardInterrupt):
-            self.scope.process.wait()
+        # Ctrl-C (or SIGTERM) stops the wait, whatever this process inherited: a parent that
+        # ignores SIGINT (a pytest-xdist worker, nohup) leaves it ignored here, and Python
+        # then raises no KeyboardInterrupt (the run's own handler is gone with the run)
+        def stop(_signum: int, _frame: object) -> None:
+            raise KeyboardInterrupt
+
+        old = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            with contextlib.suppress(KeyboardInterrupt):
+                self.scope.process.wait()
+        finally:
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
 
     def stop(self) -> None:
         if self.scope is not None:

@@ -74,9 +74,9 @@ def test_law_without_a_port_or_reference_is_one_line() -> None:
     preset = load_preset("bench")
     sc = _scenario("step", preset.dt_s)
     with pytest.raises(ConfigError, match="the C DSP kit has"):
-        sim._controller(preset, sc, "lqr", "c")
+        factory.make_dsp_controller(preset, sc, "lqr", "c")
     with pytest.raises(ValueError, match="dsp_impl must be"):
-        sim._controller(preset, sc, "pid", "fortran")
+        factory.make_dsp_controller(preset, sc, "pid", "fortran")
 
 
 def test_double_build_on_recorded_measurements(built: object) -> None:

@@ -161,8 +161,9 @@ def test_on_a_terminal_the_scope_follows_the_run_then_serves_it_until_ctrl_c(tmp
                  and d, "the scope reading the run while it runs")
     assert live["run_dir"] == str(out)
     h.read_until(b"still serving it at " + url.encode())
-    body = _data(url)
-    assert body is not None and body["ended"] == "completed"
+    # the scope re-reads the directory every few hundred ms: it catches up with the end
+    body = _wait(lambda: (d := _data(url)) and d["ended"] == "completed" and d,
+                 "the scope showing the completed run")
     assert body["rows_read"] == _file_rows(out / "signals.csv") == 400  # the whole run
     assert h.proc.poll() is None  # a terminal: it waits for Ctrl-C
     h.proc.send_signal(signal.SIGINT)
