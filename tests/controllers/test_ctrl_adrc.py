@@ -8,23 +8,16 @@ critically damped s² + 2ω_c s + ω_c²: a step of size r follows
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 import pytest
 
 from hil.controllers import NominalModel, StepReference, make_controller
 from hil.controllers import registry as reg
+from tests.controllers.meas import Meas
 
 J = (30000.0, 20000.0)
 DT_S = 1e-3
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
 
 
 def simulate(gains: dict, d_nm: tuple[float, float], t_end_s: float,

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -24,16 +23,10 @@ from hil.controllers import (
     StepReference,
     make_controller,
 )
+from tests.controllers.meas import Meas
 
 J = 10.0
 DT = 1e-3
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
 
 
 def simulate(ctrl: Controller, t_end_s: float, hull: Callable[[float], tuple[float, float]]

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -18,16 +17,10 @@ from numpy.testing import assert_allclose
 
 from hil.controllers import NominalModel
 from hil.controllers.eso import DisturbanceObserver, eso_gains
+from tests.controllers.meas import Meas
 
 J_KG_M2 = (30000.0, 20000.0)
 DT_S = 1e-3
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
 
 
 def _model() -> NominalModel:

@@ -4,7 +4,6 @@ are said to be, and pid / smc themselves unchanged."""
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -12,6 +11,7 @@ import pytest
 from hil.controllers import HoldReference, NominalModel, StepReference, make_controller
 from hil.controllers import registry as reg
 from hil.controllers.model import FRICTION_SMOOTHING_RAD_S
+from tests.controllers.meas import Meas
 
 DT_S = 1e-3
 LIM = (49500.0, 41521.0)
@@ -21,13 +21,6 @@ PID = {"Kp": [4.0e6, 1.5e7], "Ki": [2.7e6, 2.7e7], "Kd": [8.0e5, 1.0e6],
        "tau_max_nm": list(LIM), "integral_max_nm": [14850.0, 12456.3]}
 SMC = {"Lambda": [5.39, 14.8], "gamma": [20.6, 39.4], "nu": [0.0016, 1.25],
        "phi": [0.0032, 0.31], "tau_max_nm": list(LIM)}
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
 
 
 def friction(axis: int, v: float) -> float:

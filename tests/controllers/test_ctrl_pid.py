@@ -3,20 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
 from hil.controllers import HoldReference, NominalModel, PidController, PidGains, StepReference
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
+from tests.controllers.meas import Meas
 
 
 def test_proportional_and_derivative_on_measurement() -> None:

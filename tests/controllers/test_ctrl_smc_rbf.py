@@ -10,7 +10,6 @@ torque on the relative rate by the rate nodes.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -26,14 +25,7 @@ from hil.controllers import (
     SmcRbfGains,
 )
 from hil.controllers.smc_rbf import scaled_rate
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
-
+from tests.controllers.meas import Meas
 
 MODEL = NominalModel(mass_matrix=lambda q: np.diag([10.0, 5.0]))
 SMC = dict(Lambda=(2.0, 3.0), gamma=(5.0, 6.0), nu=(3.0, 4.0), switching="sat", phi=(1.0, 2.0))

@@ -4,7 +4,6 @@ Eqs. 3, 10, 13, 14, 15."""
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -22,14 +21,7 @@ from hil.controllers import (
 )
 from hil.controllers.smc import switch
 from hil.controllers.smc_rbf_paper import rbf_layer
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
-
+from tests.controllers.meas import Meas
 
 M_HAND = np.array([[10.0, 1.0], [1.0, 5.0]])
 MODEL = NominalModel(mass_matrix=lambda q: M_HAND)

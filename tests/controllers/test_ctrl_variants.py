@@ -10,7 +10,6 @@ import re
 import subprocess
 import sys
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -19,16 +18,10 @@ from hil.controllers import HoldReference, NominalModel, StepReference, make_con
 from hil.controllers import registry as reg
 from hil.controllers.eso import DisturbanceObserver
 from hil.controllers.variants import preset_gains
+from tests.controllers.meas import Meas
 
 DT_S = 1e-3
 LIM = (49500.0, 41521.0)
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
 
 
 def _model() -> NominalModel:

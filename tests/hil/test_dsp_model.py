@@ -10,7 +10,6 @@ import math
 import subprocess
 import sys
 import textwrap
-from typing import NamedTuple
 
 import can
 import numpy as np
@@ -24,15 +23,8 @@ from hil.loop.clock import FakeClock
 from hil.run import dsp_child, factory
 from hil.run.dsp import make_dsp
 from plant import BENCH, PAPER, dynamics
+from tests.controllers.meas import Meas
 from tests.hil.fakes import run_fake_loop
-
-
-class Meas(NamedTuple):
-    q_az_rad: float
-    q_el_rad: float
-    omega_az_rad_s: float
-    omega_el_rad_s: float
-
 
 ALL_THREE = "inertia=1.3,friction=2,unbalance=3"
 # a measurement sequence that moves both axes and passes the step (t = 2 s) inside it
